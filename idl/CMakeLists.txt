@@ -1,0 +1,40 @@
+# Runs fastddsgen on every IDL file at build time into the build tree and exposes the result as
+# one library, iwm_idl. Nothing generated is committed.
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+
+set(IWM_IDL_FILES common camera arm soil greenhouse)
+set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/generated")
+file(MAKE_DIRECTORY "${gen_dir}/iwm/msg")
+
+# -cs: IDL is case-insensitive by default, which rejects a member `header` of type `Header`.
+# -typeobject: type information for dynamic tools (Fast DDS monitor, discovery of types).
+set(FASTDDSGEN_FLAGS -cs -typeobject -replace)
+
+set(idl_paths)
+set(gen_outputs)
+set(gen_sources)
+foreach(name IN LISTS IWM_IDL_FILES)
+  list(APPEND idl_paths "${CMAKE_CURRENT_SOURCE_DIR}/${name}.idl")
+  foreach(suffix "" PubSubTypes TypeObject)
+    list(APPEND gen_outputs "${gen_dir}/iwm/msg/${name}${suffix}.cxx" "${gen_dir}/iwm/msg/${name}${suffix}.h")
+    list(APPEND gen_sources "${gen_dir}/iwm/msg/${name}${suffix}.cxx")
+  endforeach()
+endforeach()
+
+# One run for all files: fastddsgen also generates every included file, so per-file runs would
+# write common.* several times (and race in parallel builds); one JVM start is also faster.
+add_custom_command(
+  OUTPUT ${gen_outputs}
+  COMMAND ${FASTDDSGEN} ${FASTDDSGEN_FLAGS} -I "${CMAKE_CURRENT_SOURCE_DIR}" -d "${gen_dir}/iwm/msg"
+          ${idl_paths}
+  DEPENDS ${idl_paths}
+  COMMENT "fastddsgen: generating C++ for ${IWM_IDL_FILES}"
+  VERBATIM)
+
+add_library(iwm_idl STATIC ${gen_sources})
+add_library(iwm::idl ALIAS iwm_idl)
+# Generated code includes its siblings by bare name ("common.h"): expose both roots.
+target_include_directories(iwm_idl SYSTEM PUBLIC "${gen_dir}" "${gen_dir}/iwm/msg")
+target_link_libraries(iwm_idl PUBLIC fastrtps fastcdr)
+target_compile_features(iwm_idl PUBLIC cxx_std_20)
+set_target_properties(iwm_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)

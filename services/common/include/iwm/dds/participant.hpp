@@ -1,0 +1,63 @@
+#pragma once
+// A DomainParticipant made from an XML profile, owning every topic and entity created through
+// it. Creation failures throw DdsError with context, as in the Fast DDS examples.
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+namespace iwm::dds {
+
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ParticipantOptions {
+  int domain = 0;
+  std::string name = "iwm";          ///< participant name, shown by discovery tools
+  std::string profile_file;          ///< empty: $IWM_DDS_PROFILE, else config/dds/loopback.xml
+  std::string participant_profile = "iwm_participant";
+  /// Send TypeInformation/TypeObject in discovery. Cyclone DDS 0.10 rejects it, so turn this
+  /// off to talk to Cyclone (see docs/interop.md). Default from $IWM_DDS_TYPE_INFORMATION
+  /// ("0" disables), else on.
+  bool type_information = true;
+};
+
+/// Resolves the default profile file path (env, then the shipped loopback profile).
+std::string default_profile_file();
+/// Loads an XML profile file into the factory once per path; throws DdsError on failure.
+void load_profiles(const std::string& path);
+
+class Participant {
+ public:
+  explicit Participant(ParticipantOptions options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  eprosima::fastdds::dds::DomainParticipant* get() const { return participant_; }
+  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
+  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  const ParticipantOptions& options() const { return options_; }
+
+  /// Registers the type (once) and returns the topic of that name (created once).
+  eprosima::fastdds::dds::Topic* topic(const std::string& name,
+                                       eprosima::fastdds::dds::TypeSupport type);
+
+ private:
+  ParticipantOptions options_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::mutex mutex_;
+};
+
+}  // namespace iwm::dds

@@ -1,0 +1,92 @@
+#pragma once
+// Every topic of the graph in one place: its name, its type and its QoS class.
+// docs/architecture.md has the same table for people.
+
+#include "camera.h"
+#include "cameraPubSubTypes.h"
+#include "arm.h"
+#include "armPubSubTypes.h"
+#include "soil.h"
+#include "soilPubSubTypes.h"
+#include "greenhouse.h"
+#include "greenhousePubSubTypes.h"
+
+#include "iwm/dds/qos.hpp"
+
+namespace iwm::dds {
+
+/// Maps a generated message type to its generated PubSubType.
+template <class T>
+struct PubSubOf;
+
+#define IWM_DDS_PUBSUB(T)                       \
+  template <>                                   \
+  struct PubSubOf<::iwm::msg::T> {              \
+    using type = ::iwm::msg::T##PubSubType;     \
+  };
+IWM_DDS_PUBSUB(CameraInfo)
+IWM_DDS_PUBSUB(PointCloud)
+IWM_DDS_PUBSUB(Image)
+IWM_DDS_PUBSUB(CaptureRequest)
+IWM_DDS_PUBSUB(ArmState)
+IWM_DDS_PUBSUB(SampleRequest)
+IWM_DDS_PUBSUB(SampleFeedback)
+IWM_DDS_PUBSUB(SampleResult)
+IWM_DDS_PUBSUB(SoilSurface)
+IWM_DDS_PUBSUB(ProbeRequest)
+IWM_DDS_PUBSUB(ProbeReading)
+IWM_DDS_PUBSUB(SoilAssessment)
+IWM_DDS_PUBSUB(ContainerStatus)
+IWM_DDS_PUBSUB(Plan)
+IWM_DDS_PUBSUB(UgvMission)
+IWM_DDS_PUBSUB(UgvStatus)
+IWM_DDS_PUBSUB(IrrigationCommand)
+IWM_DDS_PUBSUB(IrrigationEvent)
+IWM_DDS_PUBSUB(SimClock)
+IWM_DDS_PUBSUB(SimTruth)
+#undef IWM_DDS_PUBSUB
+
+/// A topic: name, type T and QoS class.
+template <class T>
+struct Topic {
+  using Type = T;
+  const char* name;
+  QosClass qos;
+};
+
+namespace topics {
+using namespace ::iwm::msg;
+// camera (workstation)
+inline constexpr Topic<CameraInfo> kCameraInfo{"iwm/camera/info", QosClass::State};
+inline constexpr Topic<PointCloud> kPointCloud{"iwm/camera/points", QosClass::Sensor};
+inline constexpr Topic<Image> kImage{"iwm/camera/image", QosClass::Sensor};
+inline constexpr Topic<CaptureRequest> kCaptureRequest{"iwm/camera/capture_request",
+                                                       QosClass::Command};
+// arm (workstation)
+inline constexpr Topic<ArmState> kArmState{"iwm/arm/state", QosClass::Sensor};
+inline constexpr Topic<SampleRequest> kSampleRequest{"iwm/arm/sample_request",
+                                                     QosClass::Command};
+inline constexpr Topic<SampleFeedback> kSampleFeedback{"iwm/arm/sample_feedback",
+                                                       QosClass::Sensor};
+inline constexpr Topic<SampleResult> kSampleResult{"iwm/arm/sample_result", QosClass::Event};
+// soil data (what other DDS tools subscribe to)
+inline constexpr Topic<SoilSurface> kSoilSurface{"iwm/soil/surface", QosClass::State};
+inline constexpr Topic<ProbeRequest> kProbeRequest{"iwm/probe/request", QosClass::Command};
+inline constexpr Topic<ProbeReading> kProbeReading{"iwm/soil/probe_reading", QosClass::State};
+inline constexpr Topic<SoilAssessment> kSoilAssessment{"iwm/soil/assessment", QosClass::State};
+// greenhouse
+inline constexpr Topic<ContainerStatus> kContainerStatus{"iwm/greenhouse/container_status",
+                                                         QosClass::State};
+inline constexpr Topic<Plan> kPlan{"iwm/greenhouse/plan", QosClass::State};
+inline constexpr Topic<UgvMission> kUgvMission{"iwm/ugv/mission", QosClass::Command};
+inline constexpr Topic<UgvStatus> kUgvStatus{"iwm/ugv/status", QosClass::State};
+inline constexpr Topic<IrrigationCommand> kIrrigationCommand{"iwm/irrigation/command",
+                                                             QosClass::Command};
+inline constexpr Topic<IrrigationEvent> kIrrigationEvent{"iwm/irrigation/event",
+                                                         QosClass::Event};
+// simulation only
+inline constexpr Topic<SimClock> kSimClock{"iwm/sim/clock", QosClass::Sensor};
+inline constexpr Topic<SimTruth> kSimTruth{"iwm/sim/truth", QosClass::State};
+}  // namespace topics
+
+}  // namespace iwm::dds
