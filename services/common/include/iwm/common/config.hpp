@@ -16,14 +16,19 @@
 
 namespace iwm::common {
 
-/// \brief Thrown for any configuration problem. what() is "<file>: key '<key>': <problem>".
+/// \brief Thrown for any configuration problem. what() is "<origin>: key '<key>': <problem>"
+/// (without "<origin>: " when the origin is unknown).
 class ConfigError : public std::runtime_error {
  public:
-  ConfigError(std::string key, const std::string& message);
+  ConfigError(std::string key, std::string problem, std::string origin = "");
   const std::string& key() const { return key_; }
+  const std::string& problem() const { return problem_; }
+  const std::string& origin() const { return origin_; }
 
  private:
   std::string key_;
+  std::string problem_;
+  std::string origin_;
 };
 
 enum class ParamType { Bool, Int, Double, String, DoubleList, Node };

@@ -43,7 +43,7 @@ bool wait_until_count(F count, std::size_t n, std::chrono::milliseconds timeout)
 template <class T>
 class Writer {
  public:
-  Writer(Participant& p, const Topic<T>& topic) : Writer(p, topic, writer_qos(topic.qos)) {}
+  Writer(Participant& p, const Topic<T>& topic) : Writer(p, topic, writer_qos(p, topic.qos)) {}
   Writer(Participant& p, const Topic<T>& topic, const eprosima::fastdds::dds::DataWriterQos& qos)
       : participant_(p) {
     using PS = typename PubSubOf<T>::type;
@@ -99,7 +99,7 @@ class Reader {
   /// (at most `queue_limit`, oldest dropped) for take().
   Reader(Participant& p, const Topic<T>& topic, Callback on_sample = {},
          std::size_t queue_limit = 1000)
-      : Reader(p, topic, reader_qos(topic.qos), std::move(on_sample), queue_limit) {}
+      : Reader(p, topic, reader_qos(p, topic.qos), std::move(on_sample), queue_limit) {}
   Reader(Participant& p, const Topic<T>& topic, const eprosima::fastdds::dds::DataReaderQos& qos,
          Callback on_sample, std::size_t queue_limit = 1000)
       : participant_(p), listener_(std::move(on_sample), queue_limit) {

@@ -31,8 +31,10 @@ struct ParticipantOptions {
   bool type_information = true;
 };
 
-/// Resolves the default profile file path (env, then the shipped loopback profile).
+/// Resolves the default profile file path ($IWM_DDS_PROFILE, then config/dds/loopback.xml).
 std::string default_profile_file();
+/// The QoS class profiles, config/dds/qos.xml (always loaded).
+std::string qos_profile_file();
 /// Loads an XML profile file into the factory once per path; throws DdsError on failure.
 void load_profiles(const std::string& path);
 

@@ -17,8 +17,13 @@ namespace iwm::dds {
 
 enum class QosClass { Sensor, State, Command, Event };
 
+class Participant;
+
 const char* qos_class_name(QosClass c);
-eprosima::fastdds::dds::DataWriterQos writer_qos(QosClass c);
-eprosima::fastdds::dds::DataReaderQos reader_qos(QosClass c);
+/// Name of the XML profile of the class: "iwm_<class>_writer" / "iwm_<class>_reader".
+std::string writer_profile_name(QosClass c);
+std::string reader_profile_name(QosClass c);
+eprosima::fastdds::dds::DataWriterQos writer_qos(const Participant& p, QosClass c);
+eprosima::fastdds::dds::DataReaderQos reader_qos(const Participant& p, QosClass c);
 
 }  // namespace iwm::dds

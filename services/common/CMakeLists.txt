@@ -1,0 +1,26 @@
+# iwm_common: configuration, logging, clock, shutdown, CLI and the shared workstation/greenhouse
+# descriptions. Pure: no DDS.
+add_library(iwm_common STATIC
+  src/config.cpp
+  src/log.cpp
+  src/clock.cpp
+  src/shutdown.cpp
+  src/cli.cpp
+  src/workstation.cpp
+  src/greenhouse.cpp)
+add_library(iwm::common ALIAS iwm_common)
+target_include_directories(iwm_common PUBLIC include)
+target_link_libraries(iwm_common PUBLIC yaml-cpp spdlog::spdlog CLI11::CLI11 Eigen3::Eigen)
+target_compile_definitions(iwm_common PRIVATE IWM_DEFAULT_CONFIG_DIR="${IWM_CONFIG_DIR}")
+iwm_target_defaults(iwm_common)
+
+# iwm_dds: the Fast DDS runtime (participant from XML profiles, QoS classes, topics, typed
+# writers/readers, conversions).
+add_library(iwm_dds STATIC
+  src/participant.cpp
+  src/qos.cpp
+  src/convert.cpp)
+add_library(iwm::dds ALIAS iwm_dds)
+target_include_directories(iwm_dds PUBLIC include)
+target_link_libraries(iwm_dds PUBLIC iwm_common iwm_idl fastrtps fastcdr Threads::Threads)
+iwm_target_defaults(iwm_dds)

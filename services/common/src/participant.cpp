@@ -1,0 +1,106 @@
+#include "iwm/dds/participant.hpp"
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+
+#include <cstdlib>
+#include <set>
+
+#include "iwm/common/cli.hpp"
+#include "iwm/common/log.hpp"
+
+namespace iwm::dds {
+
+using eprosima::fastdds::dds::DomainParticipantFactory;
+using eprosima::fastrtps::types::ReturnCode_t;
+namespace fdds = eprosima::fastdds::dds;
+
+std::string default_profile_file() {
+  if (const char* env = std::getenv("IWM_DDS_PROFILE"); env != nullptr && *env != '\0') return env;
+  return common::config_dir() + "/dds/loopback.xml";
+}
+
+std::string qos_profile_file() { return common::config_dir() + "/dds/qos.xml"; }
+
+void load_profiles(const std::string& path) {
+  static std::mutex mutex;
+  static std::set<std::string> loaded;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (loaded.count(path) != 0) return;
+  // Without this the factory does not know any profile, even one named by
+  // FASTRTPS_DEFAULT_PROFILES_FILE (TOOLCHAIN.md).
+  DomainParticipantFactory::get_instance()->load_profiles();
+  if (DomainParticipantFactory::get_instance()->load_XML_profiles_file(path) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError("cannot load Fast DDS XML profiles from '" + path + "'");
+  }
+  loaded.insert(path);
+}
+
+namespace {
+bool type_information_default() {
+  const char* env = std::getenv("IWM_DDS_TYPE_INFORMATION");
+  return env == nullptr || std::string(env) != "0";
+}
+}  // namespace
+
+Participant::Participant(ParticipantOptions options) : options_(std::move(options)) {
+  if (options_.profile_file.empty()) options_.profile_file = default_profile_file();
+  if (!type_information_default()) options_.type_information = false;
+  load_profiles(qos_profile_file());
+  load_profiles(options_.profile_file);
+
+  auto* factory = DomainParticipantFactory::get_instance();
+  fdds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(options_.participant_profile, qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw DdsError("participant profile '" + options_.participant_profile + "' not found in '" +
+                   options_.profile_file + "'");
+  }
+  qos.name(options_.name);
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), qos);
+  if (participant_ == nullptr) {
+    throw DdsError("cannot create participant '" + options_.name + "' on domain " +
+                   std::to_string(options_.domain) + " with profile '" +
+                   options_.participant_profile + "'");
+  }
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (publisher_ == nullptr || subscriber_ == nullptr) {
+    factory->delete_participant(participant_);
+    throw DdsError("cannot create publisher/subscriber for participant '" + options_.name + "'");
+  }
+  IWM_LOG_DEBUG("dds_participant", "name={} domain={} profile={}", options_.name, options_.domain,
+                options_.profile_file);
+}
+
+Participant::~Participant() {
+  if (participant_ == nullptr) return;
+  // Writers and readers are owned by Writer/Reader objects, which must be destroyed first;
+  // delete_contained_entities catches any left over.
+  participant_->delete_contained_entities();
+  DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+fdds::Topic* Participant::topic(const std::string& name, fdds::TypeSupport type) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (participant_->find_type(type.get_type_name()).empty()) {
+    // Cyclone DDS 0.10 rejects TypeInformation in discovery; see ParticipantOptions.
+    type->auto_fill_type_information(options_.type_information);
+    type->auto_fill_type_object(options_.type_information);
+    if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+      throw DdsError("cannot register type " + type.get_type_name());
+    }
+  }
+  if (auto* desc = participant_->lookup_topicdescription(name)) {
+    auto* existing = dynamic_cast<fdds::Topic*>(desc);
+    if (existing == nullptr || existing->get_type_name() != type.get_type_name()) {
+      throw DdsError("topic '" + name + "' exists with another type");
+    }
+    return existing;
+  }
+  auto* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (t == nullptr) throw DdsError("cannot create topic '" + name + "'");
+  return t;
+}
+
+}  // namespace iwm::dds

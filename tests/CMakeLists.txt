@@ -1,0 +1,7 @@
+include(GoogleTest)
+add_subdirectory(unit)
+foreach(dir integration bench)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
+    add_subdirectory(${dir})
+  endif()
+endforeach()
