@@ -1,0 +1,122 @@
+#pragma once
+// The feel-and-appearance assessment of one visit: probe VWC, arm compliance (feel) and soil
+// lightness (appearance), each turned by an inverse model into a Gaussian likelihood over
+// available water (% of the available water capacity), multiplied with the container's prior
+// (its water balance) and clipped to 0..100. docs/assessment.md documents the models and their
+// sources. Pure: no DDS. Library target iwm_assessment.
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "iwm/common/config.hpp"
+#include "iwm/common/greenhouse.hpp"
+
+namespace iwm::probe {
+
+using common::Texture;
+
+struct ProbeFeature {
+  double vwc = 0.0;              ///< m3/m3
+  std::string quality = "ok";    ///< ProbeReading.quality
+  double vwc_std = 0.0;          ///< spread over the window, m3/m3 (adds to the sigma)
+};
+
+struct FeelFeature {
+  double compliance_m_per_n = 0.0;  ///< the arm's final compliance estimate, m/N (soil + robot)
+  std::string status = "ok";        ///< SampleResult.status; anything but "ok" drops it
+};
+
+struct AppearanceFeature {
+  double lightness = 0.0;            ///< CIELAB L* of the soil region, 0-100
+  double chroma = 0.0;               ///< C*ab (reported, not used by the model)
+  double reference_lightness = 0.0;  ///< L* of the white patch, 0 when none was seen
+  std::size_t soil_pixels = 1000000; ///< pixels the lightness is the median of
+};
+
+struct PriorFeature {
+  double available_water_pct = 50.0;  ///< the water balance's estimate, %
+  double sigma_pct = 20.0;            ///< its 1-sigma, %
+};
+
+/// Features of one visit.
+struct VisitFeatures {
+  Texture texture = Texture::Medium;
+  double field_capacity = 0.30;  ///< theta_FC, m3/m3
+  double wilting_point = 0.15;   ///< theta_WP, m3/m3
+  std::optional<ProbeFeature> probe;
+  std::optional<FeelFeature> feel;
+  std::optional<AppearanceFeature> appearance;
+  std::optional<PriorFeature> prior;
+};
+
+/// One modality's own estimate. modality: "probe", "feel", "appearance", "prior".
+struct ModalityEstimate {
+  std::string modality;
+  bool valid = false;
+  double available_water_pct = 0.0;  ///< clipped to 0..100 for display; the fusion uses raw
+  double raw_pct = 0.0;              ///< unclipped inverse-model value, %
+  double sigma_pct = 0.0;
+  std::string note;                  ///< why invalid / what was adjusted
+};
+
+struct Assessment {
+  bool valid = false;                 ///< false when no modality and no prior was usable
+  double available_water_pct = 50.0;  ///< posterior mean, clipped 0..100
+  double sigma_pct = 0.0;             ///< posterior 1-sigma, %
+  std::string band;                   ///< "0-25", "25-50", "50-75", "75-100"
+  std::string band_description;       ///< NRCS chart text for the texture and band
+  double confidence = 0.0;            ///< 0-1 (see docs/assessment.md)
+  double chi2 = 0.0;                  ///< sum of squared normalised residuals of the used sources
+  std::vector<ModalityEstimate> modalities;  ///< probe, feel, appearance, prior (in that order)
+  std::string note;                   ///< summary of dropped modalities
+};
+
+/// Inverse-model coefficients of one texture (as calibrated; not the world's truth).
+struct TextureModel {
+  double stiffness_dry_n_per_m;
+  double stiffness_fc_n_per_m;
+  double lightness_dry;
+  double lightness_drop_fc;
+};
+
+struct AssessmentParams {
+  std::array<TextureModel, 4> texture{};  ///< indexed by Texture
+  double probe_sigma_vwc = 0.008;         ///< calibration error of the probe, m3/m3
+  double drift_sigma_factor = 2.0;        ///< probe sigma multiplier when drift_suspected
+  double feel_sigma_log = 0.25;           ///< sigma of ln(stiffness) about the model
+  double robot_compliance_m_per_n = 0.0;  ///< subtracted from the arm's estimate
+  double min_soil_compliance_m_per_n = 2e-6;  ///< below: rigid (a stone), not soil
+  double appearance_sigma_l = 2.5;        ///< sigma of L* about the model
+  double reference_white_l = 95.0;        ///< L* the white patch has under reference light
+  double min_lightness = 8.0;             ///< darker: image too dark to use
+  std::size_t min_soil_pixels = 200;
+  double outlier_sigma = 3.5;             ///< a source this far from the others is dropped
+  double min_sigma_pct = 1.0;             ///< floor of any likelihood's sigma
+  AssessmentParams();
+};
+
+/// Adds `<prefix>.*` keys (default prefix "assessment") to a schema, defaults = AssessmentParams.
+void add_assessment_keys(common::Schema& schema, const std::string& prefix = "assessment");
+AssessmentParams assessment_params_from(const common::Params& p,
+                                        const std::string& prefix = "assessment");
+
+/// "0-25", "25-50", "50-75", "75-100"; [0,25) [25,50) [50,75) [75,100]. Clamps outside.
+const char* nrcs_band(double available_water_pct);
+/// Index 0..3 of the band.
+int nrcs_band_index(double available_water_pct);
+/// The NRCS feel-and-appearance chart text for a texture and band index 0..3.
+const char* nrcs_description(Texture t, int band_index);
+
+/// Per-modality inverse models (exposed for tests and the bench).
+ModalityEstimate estimate_probe(const VisitFeatures& f, const AssessmentParams& p);
+ModalityEstimate estimate_feel(const VisitFeatures& f, const AssessmentParams& p);
+ModalityEstimate estimate_appearance(const VisitFeatures& f, const AssessmentParams& p);
+ModalityEstimate estimate_prior(const VisitFeatures& f, const AssessmentParams& p);
+
+/// The fused assessment. Throws std::invalid_argument naming the field for non-finite inputs
+/// or field_capacity <= wilting_point.
+Assessment assess(const VisitFeatures& f, const AssessmentParams& p = AssessmentParams());
+
+}  // namespace iwm::probe

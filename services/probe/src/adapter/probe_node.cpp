@@ -1,0 +1,171 @@
+#include "iwm/probe/probe_node.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "iwm/common/clock.hpp"
+#include "iwm/common/log.hpp"
+#include "iwm/common/shutdown.hpp"
+#include "iwm/dds/convert.hpp"
+
+namespace iwm::probe {
+
+ProbeNode::ProbeNode(dds::Participant& participant, ProbeConfig config)
+    : config_(std::move(config)),
+      backend_(config_.reader.front_end, config_.sim),
+      reader_(backend_, fit_calibrations(config_), config_.reader),
+      writer_(participant, dds::topics::kProbeReading) {
+  thread_ = std::thread([this] { worker(); });
+  truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
+      participant, dds::topics::kSimTruth, [this](const msg::SimTruth& t) { on_truth(t); });
+  request_reader_ = std::make_unique<dds::Reader<msg::ProbeRequest>>(
+      participant, dds::topics::kProbeRequest,
+      [this](const msg::ProbeRequest& r) { on_request(r); });
+}
+
+ProbeNode::~ProbeNode() { stop(); }
+
+void ProbeNode::stop() {
+  request_reader_.reset();
+  truth_reader_.reset();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+std::size_t ProbeNode::readings_published() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return published_;
+}
+
+void ProbeNode::on_truth(const msg::SimTruth& t) {
+  Texture texture;
+  try {
+    texture = common::texture_from_name(t.texture());
+  } catch (const std::invalid_argument&) {
+    IWM_LOG_WARN("bad_truth", "container={} texture={}", t.container_id(), t.texture());
+    return;
+  }
+  backend_.set_truth(t.container_id(), {texture, t.vwc(), config_.sim_soil_temperature_c});
+  std::lock_guard<std::mutex> lock(mutex_);
+  textures_[t.container_id()] = texture;
+}
+
+void ProbeNode::on_request(const msg::ProbeRequest& r) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(r);
+  }
+  cv_.notify_one();
+}
+
+msg::ProbeReading ProbeNode::rejected(const msg::ProbeRequest& r, const std::string& reason) {
+  msg::ProbeReading out;
+  out.container_id(r.container_id());
+  out.request_id(r.request_id());
+  out.quality("rejected");
+  out.reason(reason);
+  return out;
+}
+
+msg::ProbeReading ProbeNode::handle(const msg::ProbeRequest& r) {
+  if (r.request_id().empty()) return rejected(r, "empty request_id");
+  if (r.container_id().empty()) return rejected(r, "empty container_id");
+  if (!std::isfinite(r.insertion_depth_m()) || !std::isfinite(r.window_s())) {
+    return rejected(r, "insertion_depth_m or window_s is not finite");
+  }
+  if (r.window_s() > config_.max_window_s) {
+    return rejected(r, "window_s " + std::to_string(r.window_s()) + " exceeds max_window_s " +
+                           std::to_string(config_.max_window_s));
+  }
+  std::optional<Texture> texture;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = textures_.find(r.container_id());
+    if (it != textures_.end()) texture = it->second;
+  }
+  if (!texture) {
+    return rejected(r, "unknown container '" + r.container_id() + "' (no SimTruth for it)");
+  }
+  const double window = r.window_s() > 0.0 ? r.window_s() : config_.default_window_s;
+  const auto start = std::chrono::steady_clock::now();
+  const ProbeReading pr = reader_.read(r.container_id(), *texture, r.insertion_depth_m(), window);
+  if (config_.pace_realtime && pr.quality != ProbeQuality::Rejected) {
+    const auto until = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                       std::chrono::duration<double>(window));
+    while (std::chrono::steady_clock::now() < until && !common::shutdown_requested()) {
+      std::unique_lock<std::mutex> lock(mutex_);
+      if (stop_) break;
+      cv_.wait_until(lock, std::min(until, std::chrono::steady_clock::now() +
+                                               std::chrono::milliseconds(50)));
+    }
+  }
+  msg::ProbeReading out;
+  out.container_id(r.container_id());
+  out.request_id(r.request_id());
+  out.quality(quality_name(pr.quality));
+  out.reason(pr.reason);
+  out.raw(pr.raw);
+  out.resistance_ohm(std::isfinite(pr.resistance_ohm) ? pr.resistance_ohm : 1e12);
+  out.vwc(pr.vwc);
+  out.vwc_std(pr.vwc_std);
+  out.samples(static_cast<std::uint32_t>(pr.samples));
+  out.texture(common::texture_name(pr.texture));
+  return out;
+}
+
+void ProbeNode::worker() {
+  common::WallClock clock;
+  for (;;) {
+    msg::ProbeRequest req;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      cv_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+      if (stop_) return;
+      req = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    msg::ProbeReading out;
+    bool repeat = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = done_.find(req.request_id());
+      if (it != done_.end()) {
+        out = it->second;
+        repeat = true;
+      }
+    }
+    if (repeat) {
+      IWM_LOG_INFO("probe_request_repeated", "request={} container={}", req.request_id(),
+                   req.container_id());
+    } else {
+      IWM_LOG_INFO("probe_request", "request={} container={} depth_m={} window_s={}",
+                   req.request_id(), req.container_id(), req.insertion_depth_m(), req.window_s());
+      out = handle(req);
+      out.header(dds::make_header(clock.now(), "probe", seq_));
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!req.request_id().empty()) done_[req.request_id()] = out;
+    }
+    if (out.quality() == "rejected") {
+      IWM_LOG_WARN("probe_rejected", "request={} container={} reason={}", req.request_id(),
+                   req.container_id(), out.reason());
+    } else {
+      IWM_LOG_INFO("probe_reading",
+                   "request={} container={} quality={} raw={:.1f} r_ohm={:.0f} vwc={:.4f} "
+                   "std={:.4f} samples={}",
+                   out.request_id(), out.container_id(), out.quality(), out.raw(),
+                   out.resistance_ohm(), out.vwc(), out.vwc_std(), out.samples());
+    }
+    if (!writer_.write(out)) {
+      IWM_LOG_ERROR("write_failed", "topic={} request={}", dds::topics::kProbeReading.name,
+                    req.request_id());
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++published_;
+  }
+}
+
+}  // namespace iwm::probe

@@ -1,0 +1,342 @@
+#include "iwm/probe/assessment.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace iwm::probe {
+namespace {
+
+/// Standard deviation of a uniform distribution over 0..100 %: what "knowing nothing" is.
+constexpr double kUniformSigmaPct = 100.0 / 3.4641016151377544;
+
+int texture_index(Texture t) { return static_cast<int>(t); }
+
+void require_finite(double v, const char* name) {
+  if (!std::isfinite(v)) throw std::invalid_argument(std::string(name) + " is not finite");
+}
+
+ModalityEstimate make(const char* modality, double frac, double sigma_frac,
+                      const AssessmentParams& p, std::string note = {}) {
+  ModalityEstimate e;
+  e.modality = modality;
+  e.valid = true;
+  e.raw_pct = 100.0 * frac;
+  e.available_water_pct = std::clamp(e.raw_pct, 0.0, 100.0);
+  e.sigma_pct = std::max(p.min_sigma_pct, 100.0 * sigma_frac);
+  if (e.raw_pct > 100.0 + e.sigma_pct) {
+    note += (note.empty() ? "" : "; ") + std::string("wetter than field capacity");
+  } else if (e.raw_pct < -e.sigma_pct) {
+    note += (note.empty() ? "" : "; ") + std::string("drier than the wilting point");
+  }
+  e.note = std::move(note);
+  return e;
+}
+
+ModalityEstimate invalid(const char* modality, std::string note) {
+  ModalityEstimate e;
+  e.modality = modality;
+  e.valid = false;
+  e.note = std::move(note);
+  return e;
+}
+
+std::string fmt(double v, int prec = 3) {
+  std::ostringstream os;
+  os.precision(prec);
+  os << v;
+  return os.str();
+}
+
+struct Source {
+  std::size_t index;  // into Assessment::modalities
+  double mu;
+  double sigma;
+};
+
+void combine(const std::vector<Source>& s, double& mu, double& sigma, double& chi2) {
+  double w = 0.0, wm = 0.0;
+  for (const auto& x : s) {
+    w += 1.0 / (x.sigma * x.sigma);
+    wm += x.mu / (x.sigma * x.sigma);
+  }
+  mu = wm / w;
+  sigma = 1.0 / std::sqrt(w);
+  chi2 = 0.0;
+  for (const auto& x : s) chi2 += (x.mu - mu) * (x.mu - mu) / (x.sigma * x.sigma);
+}
+
+}  // namespace
+
+AssessmentParams::AssessmentParams() {
+  // Calibrated coefficients (a few % off the world's truth in soil_models.hpp on purpose: a
+  // real calibration from a finite sample set is never exact). Order: Texture enum.
+  texture[texture_index(Texture::Coarse)] = {8400.0, 1900.0, 62.8, 19.4};
+  texture[texture_index(Texture::ModeratelyCoarse)] = {11500.0, 1560.0, 54.3, 18.5};
+  texture[texture_index(Texture::Medium)] = {21000.0, 1150.0, 48.6, 15.5};
+  texture[texture_index(Texture::Fine)] = {38500.0, 840.0, 41.4, 14.4};
+}
+
+void add_assessment_keys(common::Schema& schema, const std::string& prefix) {
+  const AssessmentParams d;
+  for (Texture t : {Texture::Coarse, Texture::ModeratelyCoarse, Texture::Medium, Texture::Fine}) {
+    const TextureModel& m = d.texture[texture_index(t)];
+    schema.add_double_list(prefix + ".texture." + common::texture_name(t),
+                           {m.stiffness_dry_n_per_m, m.stiffness_fc_n_per_m, m.lightness_dry,
+                            m.lightness_drop_fc},
+                           "N/m, N/m, L*, L*", 4, 0.0, 1e7,
+                           "inverse models: [stiffness at WP, stiffness at FC, L* dry, L* drop "
+                           "dry->FC]");
+  }
+  schema
+      .add_double(prefix + ".probe_sigma_vwc", d.probe_sigma_vwc, "m3/m3", 1e-4, 0.2,
+                  "probe calibration error (1 sigma)")
+      .add_double(prefix + ".drift_sigma_factor", d.drift_sigma_factor, "", 1.0, 20.0,
+                  "probe sigma multiplier when the reading is drift_suspected")
+      .add_double(prefix + ".feel_sigma_log", d.feel_sigma_log, "", 0.01, 5.0,
+                  "sigma of ln(stiffness) about the stiffness-moisture model")
+      .add_double(prefix + ".robot_compliance_m_per_n", d.robot_compliance_m_per_n, "m/N", 0.0,
+                  1e-2, "robot compliance included in the arm's estimate, subtracted")
+      .add_double(prefix + ".min_soil_compliance_m_per_n", d.min_soil_compliance_m_per_n, "m/N",
+                  0.0, 1e-2, "below this the contact is rigid (stone), not soil")
+      .add_double(prefix + ".appearance_sigma_l", d.appearance_sigma_l, "L*", 0.1, 50.0,
+                  "sigma of L* about the darkening model")
+      .add_double(prefix + ".reference_white_l", d.reference_white_l, "L*", 50.0, 100.0,
+                  "L* of the white patch under the reference illumination")
+      .add_double(prefix + ".min_lightness", d.min_lightness, "L*", 0.0, 100.0,
+                  "darker soil images are too dark to use")
+      .add_int(prefix + ".min_soil_pixels", static_cast<std::int64_t>(d.min_soil_pixels), "px",
+               0, 1e8, "fewer soil pixels: appearance unusable")
+      .add_double(prefix + ".outlier_sigma", d.outlier_sigma, "sigma", 1.0, 100.0,
+                  "a source this many sigmas from the others is dropped (>= 3 sources)")
+      .add_double(prefix + ".min_sigma_pct", d.min_sigma_pct, "%", 0.01, 50.0,
+                  "floor of any likelihood's sigma");
+}
+
+AssessmentParams assessment_params_from(const common::Params& p, const std::string& prefix) {
+  AssessmentParams a;
+  for (Texture t : {Texture::Coarse, Texture::ModeratelyCoarse, Texture::Medium, Texture::Fine}) {
+    const std::string key = prefix + ".texture." + common::texture_name(t);
+    const auto& v = p.get_double_list(key);
+    if (v[0] <= v[1] || v[0] <= 0.0 || v[1] <= 0.0) {
+      throw common::ConfigError(key, "stiffness at WP must exceed stiffness at FC, both > 0");
+    }
+    if (v[3] <= 0.0 || v[2] > 100.0) {
+      throw common::ConfigError(key, "L* dry must be <= 100 and the drop > 0");
+    }
+    a.texture[texture_index(t)] = {v[0], v[1], v[2], v[3]};
+  }
+  a.probe_sigma_vwc = p.get_double(prefix + ".probe_sigma_vwc");
+  a.drift_sigma_factor = p.get_double(prefix + ".drift_sigma_factor");
+  a.feel_sigma_log = p.get_double(prefix + ".feel_sigma_log");
+  a.robot_compliance_m_per_n = p.get_double(prefix + ".robot_compliance_m_per_n");
+  a.min_soil_compliance_m_per_n = p.get_double(prefix + ".min_soil_compliance_m_per_n");
+  a.appearance_sigma_l = p.get_double(prefix + ".appearance_sigma_l");
+  a.reference_white_l = p.get_double(prefix + ".reference_white_l");
+  a.min_lightness = p.get_double(prefix + ".min_lightness");
+  a.min_soil_pixels = static_cast<std::size_t>(p.get_int(prefix + ".min_soil_pixels"));
+  a.outlier_sigma = p.get_double(prefix + ".outlier_sigma");
+  a.min_sigma_pct = p.get_double(prefix + ".min_sigma_pct");
+  return a;
+}
+
+int nrcs_band_index(double pct) {
+  if (!(pct >= 25.0)) return 0;  // NaN lands in the driest band
+  if (pct < 50.0) return 1;
+  if (pct < 75.0) return 2;
+  return 3;
+}
+
+const char* nrcs_band(double pct) {
+  static const char* kBands[4] = {"0-25", "25-50", "50-75", "75-100"};
+  return kBands[nrcs_band_index(pct)];
+}
+
+const char* nrcs_description(Texture t, int band) {
+  // USDA NRCS, "Estimating Soil Moisture by Feel and Appearance" (Program Aid 1619), abridged.
+  static const char* kText[4][4] = {
+      {"Coarse (fine sand, loamy fine sand) 0-25 %: dry, loose, will hold together if not "
+       "disturbed, loose sand grains on fingers with applied pressure.",
+       "Coarse 25-50 %: slightly moist, forms a very weak ball with well-defined finger marks, "
+       "light coating of loose and aggregated sand grains remains on fingers.",
+       "Coarse 50-75 %: moist, forms a weak ball with loose and aggregated sand grains on "
+       "fingers, darkened color, moderate water staining on fingers, will not ribbon.",
+       "Coarse 75-100 %: wet, forms a weak ball, loose and aggregated sand grains remain on "
+       "fingers, darkened color, heavy water staining on fingers, will not ribbon."},
+      {"Moderately coarse (sandy loam, fine sandy loam) 0-25 %: dry, forms a very weak ball, "
+       "aggregated soil grains break away easily from the ball.",
+       "Moderately coarse 25-50 %: slightly moist, forms a weak ball with defined finger marks, "
+       "darkened color, no water staining on fingers, grains break away.",
+       "Moderately coarse 50-75 %: moist, forms a ball with defined finger marks, very light "
+       "soil/water staining on fingers, darkened color, will not slick.",
+       "Moderately coarse 75-100 %: wet, forms a ball with wet outline left on hand, light to "
+       "medium water staining on fingers, makes a weak ribbon between thumb and forefinger."},
+      {"Medium (sandy clay loam, loam, silt loam) 0-25 %: dry, soil aggregations break away "
+       "easily, no moisture staining on fingers, clods crumble with applied pressure.",
+       "Medium 25-50 %: slightly moist, forms a weak ball with rough surfaces, no water staining "
+       "on fingers, few aggregated soil grains break away.",
+       "Medium 50-75 %: moist, forms a ball, very light staining on fingers, darkened color, "
+       "pliable, forms a weak ribbon between thumb and forefinger.",
+       "Medium 75-100 %: wet, forms a ball with well-defined finger marks, light to heavy "
+       "soil/water coating on fingers, ribbons between thumb and forefinger."},
+      {"Fine (clay, clay loam, silty clay loam) 0-25 %: dry, soil aggregations separate easily, "
+       "clods are hard to crumble with applied pressure.",
+       "Fine 25-50 %: slightly moist, forms a weak ball, very few soil aggregations break away, "
+       "no water stains, clods flatten with applied pressure.",
+       "Fine 50-75 %: moist, forms a smooth ball with defined finger marks, light soil/water "
+       "staining on fingers, ribbons between thumb and forefinger.",
+       "Fine 75-100 %: wet, forms a ball, uneven medium to heavy soil/water coating on fingers, "
+       "ribbons easily between thumb and forefinger."}};
+  return kText[texture_index(t)][std::clamp(band, 0, 3)];
+}
+
+ModalityEstimate estimate_probe(const VisitFeatures& f, const AssessmentParams& p) {
+  constexpr const char* kName = "probe";
+  if (!f.probe) return invalid(kName, "no probe reading");
+  const ProbeFeature& pr = *f.probe;
+  const bool drift = pr.quality == "drift_suspected";
+  if (pr.quality != "ok" && !drift) return invalid(kName, "probe reading flagged " + pr.quality);
+  if (!std::isfinite(pr.vwc) || pr.vwc < 0.0 || pr.vwc > 0.7) {
+    return invalid(kName, "probe VWC " + fmt(pr.vwc) + " m3/m3 is implausible");
+  }
+  const double awc = f.field_capacity - f.wilting_point;
+  double sigma_vwc = std::hypot(p.probe_sigma_vwc, std::isfinite(pr.vwc_std) ? pr.vwc_std : 0.0);
+  std::string note;
+  if (drift) {
+    sigma_vwc *= p.drift_sigma_factor;
+    note = "pads drift suspected: sigma x" + fmt(p.drift_sigma_factor);
+  }
+  return make(kName, (pr.vwc - f.wilting_point) / awc, sigma_vwc / awc, p, note);
+}
+
+ModalityEstimate estimate_feel(const VisitFeatures& f, const AssessmentParams& p) {
+  constexpr const char* kName = "feel";
+  if (!f.feel) return invalid(kName, "no compliance estimate");
+  const FeelFeature& fe = *f.feel;
+  if (fe.status != "ok") return invalid(kName, "arm status " + fe.status + ": compliance unused");
+  if (!std::isfinite(fe.compliance_m_per_n) || fe.compliance_m_per_n <= 0.0) {
+    return invalid(kName, "compliance " + fmt(fe.compliance_m_per_n) + " m/N is not positive");
+  }
+  const double c_soil = fe.compliance_m_per_n - p.robot_compliance_m_per_n;
+  if (c_soil < p.min_soil_compliance_m_per_n) {
+    return invalid(kName, "compliance " + fmt(fe.compliance_m_per_n) +
+                              " m/N is rigid (a stone or root, not soil)");
+  }
+  const TextureModel& m = p.texture[texture_index(f.texture)];
+  const double beta = std::log(m.stiffness_dry_n_per_m / m.stiffness_fc_n_per_m);
+  const double k = 1.0 / c_soil;
+  return make(kName, std::log(m.stiffness_dry_n_per_m / k) / beta, p.feel_sigma_log / beta, p);
+}
+
+ModalityEstimate estimate_appearance(const VisitFeatures& f, const AssessmentParams& p) {
+  constexpr const char* kName = "appearance";
+  if (!f.appearance) return invalid(kName, "no soil image");
+  const AppearanceFeature& ap = *f.appearance;
+  if (ap.soil_pixels < p.min_soil_pixels) {
+    return invalid(kName, "only " + std::to_string(ap.soil_pixels) + " soil pixels");
+  }
+  if (!std::isfinite(ap.lightness) || ap.lightness < 0.0 || ap.lightness > 100.0) {
+    return invalid(kName, "lightness " + fmt(ap.lightness) + " outside 0-100");
+  }
+  double l = ap.lightness;
+  std::string note;
+  if (std::isfinite(ap.reference_lightness) && ap.reference_lightness > 1.0) {
+    l = std::clamp(l * p.reference_white_l / ap.reference_lightness, 0.0, 100.0);
+    note = "normalised by white patch L*=" + fmt(ap.reference_lightness);
+  }
+  if (l < p.min_lightness) return invalid(kName, "image too dark (L*=" + fmt(l) + ")");
+  const TextureModel& m = p.texture[texture_index(f.texture)];
+  return make(kName, (m.lightness_dry - l) / m.lightness_drop_fc,
+              p.appearance_sigma_l / m.lightness_drop_fc, p, note);
+}
+
+ModalityEstimate estimate_prior(const VisitFeatures& f, const AssessmentParams& p) {
+  constexpr const char* kName = "prior";
+  if (!f.prior) return invalid(kName, "no water-balance prior");
+  if (!std::isfinite(f.prior->available_water_pct) || !std::isfinite(f.prior->sigma_pct) ||
+      f.prior->sigma_pct <= 0.0) {
+    return invalid(kName, "prior is not finite or has no positive sigma");
+  }
+  ModalityEstimate e = make(kName, f.prior->available_water_pct / 100.0,
+                            f.prior->sigma_pct / 100.0, p);
+  e.note.clear();
+  return e;
+}
+
+Assessment assess(const VisitFeatures& f, const AssessmentParams& p) {
+  require_finite(f.field_capacity, "field_capacity");
+  require_finite(f.wilting_point, "wilting_point");
+  if (f.field_capacity <= f.wilting_point || f.wilting_point < 0.0 || f.field_capacity > 1.0) {
+    throw std::invalid_argument("field_capacity " + fmt(f.field_capacity) +
+                                " must exceed wilting_point " + fmt(f.wilting_point) +
+                                " within 0..1");
+  }
+  Assessment a;
+  a.modalities = {estimate_probe(f, p), estimate_feel(f, p), estimate_appearance(f, p),
+                  estimate_prior(f, p)};
+
+  std::vector<Source> used;
+  for (std::size_t i = 0; i < a.modalities.size(); ++i) {
+    const auto& m = a.modalities[i];
+    if (m.valid) used.push_back({i, m.raw_pct, m.sigma_pct});
+  }
+  // Drop the worst inconsistent source while at least three remain to outvote it.
+  while (used.size() >= 3) {
+    double worst_z = 0.0;
+    std::size_t worst = 0;
+    for (std::size_t i = 0; i < used.size(); ++i) {
+      std::vector<Source> others;
+      for (std::size_t j = 0; j < used.size(); ++j) {
+        if (j != i) others.push_back(used[j]);
+      }
+      double mu_o, sigma_o, chi_o;
+      combine(others, mu_o, sigma_o, chi_o);
+      const double z = std::abs(used[i].mu - mu_o) / std::hypot(used[i].sigma, sigma_o);
+      if (z > worst_z) {
+        worst_z = z;
+        worst = i;
+      }
+    }
+    if (worst_z <= p.outlier_sigma) break;
+    auto& m = a.modalities[used[worst].index];
+    m.valid = false;
+    m.note += (m.note.empty() ? "" : "; ") + std::string("inconsistent with the others (") +
+              fmt(worst_z, 2) + " sigma), dropped";
+    used.erase(used.begin() + static_cast<std::ptrdiff_t>(worst));
+  }
+
+  std::string dropped;
+  for (const auto& m : a.modalities) {
+    if (!m.valid && m.modality != "prior") {
+      dropped += (dropped.empty() ? "" : "; ") + m.modality + " dropped: " + m.note;
+    }
+  }
+
+  if (used.empty()) {
+    a.valid = false;
+    a.available_water_pct = 50.0;
+    a.sigma_pct = kUniformSigmaPct;
+    a.confidence = 0.0;
+    a.note = "no usable modality; " + dropped;
+  } else {
+    double mu, sigma, chi2;
+    combine(used, mu, sigma, chi2);
+    a.valid = true;
+    a.available_water_pct = std::clamp(mu, 0.0, 100.0);
+    a.sigma_pct = sigma;
+    a.chi2 = chi2;
+    const double dof = static_cast<double>(used.size() - 1);
+    double consistency = 1.0;
+    if (dof > 0.0 && chi2 > dof) consistency = std::exp(-0.5 * (chi2 / dof - 1.0));
+    a.confidence = std::clamp((1.0 - sigma / kUniformSigmaPct) * consistency, 0.0, 1.0);
+    a.note = dropped.empty() ? "all modalities used" : dropped;
+    if (consistency < 0.999) a.note += "; sources disagree (chi2 " + fmt(chi2, 3) + ")";
+  }
+  const int band = nrcs_band_index(a.available_water_pct);
+  a.band = nrcs_band(a.available_water_pct);
+  a.band_description = nrcs_description(f.texture, band);
+  return a;
+}
+
+}  // namespace iwm::probe

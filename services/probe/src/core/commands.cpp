@@ -1,0 +1,172 @@
+#include "iwm/probe/commands.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <iomanip>
+#include <random>
+#include <stdexcept>
+
+namespace iwm::probe {
+namespace {
+
+bool check_range(std::ostream& err, const char* name, double v, double lo, double hi,
+                 const char* unit) {
+  if (std::isfinite(v) && v >= lo && v <= hi) return true;
+  err << "error: " << name << " = " << v << " is out of range [" << lo << ", " << hi << "] "
+      << unit << "\n";
+  return false;
+}
+
+}  // namespace
+
+std::string assessment_json(const Assessment& a, int indent) {
+  nlohmann::json j;
+  j["available_water_pct"] = a.available_water_pct;
+  j["sigma_pct"] = a.sigma_pct;
+  j["band"] = a.band;
+  j["band_description"] = a.band_description;
+  j["confidence"] = a.confidence;
+  j["valid"] = a.valid;
+  j["chi2"] = a.chi2;
+  j["note"] = a.note;
+  j["modalities"] = nlohmann::json::array();
+  for (const auto& m : a.modalities) {
+    j["modalities"].push_back({{"modality", m.modality},
+                               {"valid", m.valid},
+                               {"available_water_pct", m.available_water_pct},
+                               {"raw_pct", m.raw_pct},
+                               {"sigma_pct", m.sigma_pct},
+                               {"note", m.note}});
+  }
+  return j.dump(indent);
+}
+
+int assess_command(const AssessArgs& args, const AssessmentParams& params, std::ostream& out,
+                   std::ostream& err) {
+  VisitFeatures f;
+  try {
+    f.texture = common::texture_from_name(args.texture);
+  } catch (const std::invalid_argument&) {
+    err << "error: --texture '" << args.texture
+        << "' is unknown (coarse, moderately_coarse, medium, fine)\n";
+    return 2;
+  }
+  const auto hyd = common::typical_hydraulics(f.texture);
+  f.field_capacity = args.field_capacity.value_or(hyd.field_capacity);
+  f.wilting_point = args.wilting_point.value_or(hyd.wilting_point);
+  bool ok = check_range(err, "--vwc", args.vwc, 0.0, 0.6, "m3/m3");
+  if (args.compliance) ok &= check_range(err, "--compliance", *args.compliance, 1e-9, 1.0, "m/N");
+  if (args.lightness) ok &= check_range(err, "--lightness", *args.lightness, 0.0, 100.0, "L*");
+  if (args.reference_lightness) {
+    ok &= check_range(err, "--reference-lightness", *args.reference_lightness, 1.0, 100.0, "L*");
+  }
+  ok &= check_range(err, "--field-capacity", f.field_capacity, 0.01, 0.8, "m3/m3");
+  ok &= check_range(err, "--wilting-point", f.wilting_point, 0.0, 0.79, "m3/m3");
+  if (ok && f.wilting_point >= f.field_capacity) {
+    err << "error: --wilting-point " << f.wilting_point << " must be below --field-capacity "
+        << f.field_capacity << "\n";
+    ok = false;
+  }
+  if (args.prior_pct) ok &= check_range(err, "--prior", *args.prior_pct, 0.0, 100.0, "%");
+  if (args.prior_sigma_pct) {
+    ok &= check_range(err, "--prior-sigma", *args.prior_sigma_pct, 0.1, 100.0, "%");
+  }
+  if (!ok) return 2;
+
+  f.probe = ProbeFeature{args.vwc, args.probe_quality, 0.0};
+  if (args.compliance) f.feel = FeelFeature{*args.compliance, args.feel_status};
+  if (args.lightness) {
+    AppearanceFeature ap;
+    ap.lightness = *args.lightness;
+    ap.reference_lightness = args.reference_lightness.value_or(0.0);
+    f.appearance = ap;
+  }
+  if (args.prior_pct) f.prior = PriorFeature{*args.prior_pct, args.prior_sigma_pct.value_or(20.0)};
+
+  const Assessment a = assess(f, params);
+  if (args.json) {
+    out << assessment_json(a) << "\n";
+    return 0;
+  }
+  out << std::fixed << std::setprecision(1);
+  out << "available water: " << a.available_water_pct << " % (+/- " << a.sigma_pct
+      << ")  band " << a.band << "  confidence " << std::setprecision(2) << a.confidence << "\n";
+  out << a.band_description << "\n";
+  for (const auto& m : a.modalities) {
+    out << "  " << std::left << std::setw(11) << m.modality << std::right;
+    if (m.valid) {
+      out << std::setprecision(1) << std::setw(6) << m.available_water_pct << " % +/- "
+          << m.sigma_pct;
+    } else {
+      out << "   --- ";
+    }
+    if (!m.note.empty()) out << "  (" << m.note << ")";
+    out << "\n";
+  }
+  out << "note: " << a.note << "\n";
+  return 0;
+}
+
+int calibrate_command(const CalibrateArgs& args, const ProbeConfig& config, std::ostream& out,
+                      std::ostream& err) {
+  Texture texture;
+  try {
+    texture = common::texture_from_name(args.texture);
+  } catch (const std::invalid_argument&) {
+    err << "error: --texture '" << args.texture
+        << "' is unknown (coarse, moderately_coarse, medium, fine)\n";
+    return 2;
+  }
+  std::vector<CalibrationPoint> points;
+  if (args.synthesize > 0) {
+    SimProbeParams sp = config.sim;
+    sp.seed = args.seed;
+    SimProbeBackend sim(config.reader.front_end, sp);
+    // Lab samples prepared at log-spaced water contents (the curve is a power law), each
+    // within +/-3 % of its nominal value, read for one second with fresh pads at the
+    // calibration temperature.
+    std::mt19937 rng(args.seed);
+    std::uniform_real_distribution<double> jitter(-0.03, 0.03);
+    const int n_conv = std::max(1, static_cast<int>(config.reader.sample_rate_hz));
+    for (int i = 0; i < args.synthesize; ++i) {
+      const double s = args.synthesize > 1 ? static_cast<double>(i) / (args.synthesize - 1) : 0.5;
+      const double vwc = args.vwc_lo * std::pow(args.vwc_hi / args.vwc_lo, s) * (1.0 + jitter(rng));
+      sim.set_truth("lab", {texture, vwc, config.reader.calibration_temperature_c});
+      std::string reason;
+      sim.begin({"lab", 1.0, config.reader.pad_length_m, 0}, reason);
+      double sum = 0.0;
+      for (int k = 0; k < n_conv; ++k) sum += sim.sample_raw();
+      points.push_back({sum / n_conv, vwc});
+    }
+  } else if (!args.samples_file.empty()) {
+    try {
+      points = read_calibration_file(args.samples_file);
+    } catch (const std::exception& e) {
+      err << "error: --samples " << e.what() << "\n";
+      return 2;
+    }
+  } else {
+    err << "error: give --samples FILE or --synthesize N\n";
+    return 2;
+  }
+  Calibration cal;
+  try {
+    cal = Calibration::fit(points, config.reader.front_end, config.calibration_model);
+  } catch (const std::invalid_argument& e) {
+    err << "error: --samples: " << e.what() << "\n";
+    return 2;
+  }
+  const auto knots = cal.knots_raw(config.reader.front_end);
+  if (args.synthesize > 0) {
+    err << "# synthesized samples (raw,vwc):\n";
+    for (const auto& p : points) err << "#   " << p.raw << "," << p.vwc << "\n";
+  }
+  err << "calibration " << args.texture << ": " << points.size() << " samples, " << knots.size()
+      << " monotone knots, fit RMSE " << cal.fit_rmse() << " m3/m3; power law R(0.25) = "
+      << cal.power_law_r_ref_ohm() << " ohm, n = " << cal.power_law_exponent() << "\n";
+  out << calibration_yaml(texture, knots);
+  return 0;
+}
+
+}  // namespace iwm::probe

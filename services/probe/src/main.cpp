@@ -1,0 +1,83 @@
+// iwm_probe: the probe service (no subcommand), or `assess` / `calibrate` on the command line.
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+
+#include "iwm/common/cli.hpp"
+#include "iwm/common/log.hpp"
+#include "iwm/common/shutdown.hpp"
+#include "iwm/probe/commands.hpp"
+#include "iwm/probe/probe_node.hpp"
+
+int main(int argc, char** argv) {
+  using namespace iwm;
+  CLI::App app{"iwm_probe: resistive soil-moisture probe service and feel-and-appearance assessment"};
+  common::ServiceOptions opts;
+  const common::Schema& schema = probe::probe_schema();
+  common::add_service_options(app, opts, schema);
+
+  probe::AssessArgs aa;
+  auto* assess = app.add_subcommand("assess", "assess available water from visit features");
+  assess->add_option("--vwc", aa.vwc, "probe VWC, m3/m3")->required();
+  assess->add_option("--texture", aa.texture, "coarse, moderately_coarse, medium, fine")
+      ->required();
+  assess->add_option("--compliance", aa.compliance, "arm compliance estimate, m/N");
+  assess->add_option("--lightness", aa.lightness, "soil CIELAB L*, 0-100");
+  assess->add_option("--reference-lightness", aa.reference_lightness,
+                     "L* of the white reference patch");
+  assess->add_option("--field-capacity", aa.field_capacity, "theta_FC, m3/m3 (default: typical)");
+  assess->add_option("--wilting-point", aa.wilting_point, "theta_WP, m3/m3 (default: typical)");
+  assess->add_option("--prior", aa.prior_pct, "water-balance prior, % available water");
+  assess->add_option("--prior-sigma", aa.prior_sigma_pct, "its 1-sigma, % (default 20)");
+  assess->add_option("--probe-quality", aa.probe_quality, "probe reading quality flag");
+  assess->add_option("--feel-status", aa.feel_status, "arm sample status");
+  assess->add_flag("--json", aa.json, "print one JSON object");
+
+  probe::CalibrateArgs ca;
+  auto* calibrate = app.add_subcommand("calibrate", "fit a texture's calibration curve raw->VWC");
+  calibrate->add_option("--texture", ca.texture, "coarse, moderately_coarse, medium, fine")
+      ->required();
+  calibrate->add_option("--samples", ca.samples_file, "file of 'raw,vwc' lines");
+  calibrate->add_option("--synthesize", ca.synthesize,
+                        "instead: N simulated lab samples of known VWC (sim backend)");
+  calibrate->add_option("--seed", ca.seed, "seed of the synthesized samples");
+  app.require_subcommand(0, 1);
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    common::init_logging("probe", opts.log_level);
+  } catch (const std::exception& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  }
+  auto params = common::load_config_or_report(schema, opts);
+  if (!params) return 2;
+  std::optional<probe::ProbeConfig> config;
+  probe::AssessmentParams ap;
+  try {
+    config = probe::probe_config_from(*params);
+    probe::fit_calibrations(*config);
+    ap = probe::assessment_params_from(*params);
+  } catch (const common::ConfigError& e) {
+    std::cerr << "configuration rejected: " << e.what() << "\n";
+    return 2;
+  }
+
+  if (*assess) return probe::assess_command(aa, ap, std::cout, std::cerr);
+  if (*calibrate) return probe::calibrate_command(ca, *config, std::cout, std::cerr);
+
+  try {
+    common::install_shutdown_handlers();
+    iwm::dds::Participant participant({opts.domain, "iwm_probe", opts.profile_file});
+    probe::ProbeNode node(participant, *config);
+    IWM_LOG_INFO("ready", "service={}", "probe");
+    while (!common::wait_for_shutdown(std::chrono::milliseconds(200))) {
+    }
+    node.stop();
+    IWM_LOG_INFO("stopped", "service={} readings={}", "probe", node.readings_published());
+  } catch (const std::exception& e) {
+    IWM_LOG_ERROR("fatal", "service={} error={}", "probe", e.what());
+    return 1;
+  }
+  return 0;
+}
