@@ -1,0 +1,201 @@
+#include "iwm/sim/sim_node.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "iwm/common/log.hpp"
+#include "iwm/dds/convert.hpp"
+#include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/participant.hpp"
+#include "iwm/dds/topics.hpp"
+
+namespace iwm::sim {
+
+namespace {
+
+msg::SimTruth to_msg(const ContainerTruth& t, common::TimeNs stamp, std::uint64_t& seq) {
+  msg::SimTruth m;
+  m.container_id(t.container_id);
+  m.header(dds::make_header(stamp, "greenhouse", seq));
+  m.texture(t.texture);
+  m.vwc(t.vwc);
+  m.field_capacity(t.field_capacity);
+  m.wilting_point(t.wilting_point);
+  m.depletion_mm(t.depletion_mm);
+  m.soil_stiffness_n_per_m(t.soil_stiffness_n_per_m);
+  m.soil_surface_height_m(t.soil_surface_height_m);
+  m.pot_height_m(t.pot_height_m);
+  m.pot_top_diameter_m(t.pot_top_diameter_m);
+  m.pot_bottom_diameter_m(t.pot_bottom_diameter_m);
+  m.stone_depth_m(t.stone_depth_m);
+  m.at_workstation(t.at_workstation);
+  m.seed(t.seed);
+  return m;
+}
+
+std::set<std::string> split_ids(const std::string& s) {
+  std::set<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) out.insert(item);
+  }
+  return out;
+}
+
+}  // namespace
+
+struct SimNode::Impl {
+  Impl(World w, SimNodeOptions o)
+      : world(std::move(w)),
+        options(std::move(o)),
+        clock_driver(options.service.speedup),
+        participant(dds::ParticipantOptions{options.domain, "iwm_sim", options.profile_file}),
+        clock_writer(participant, dds::topics::kSimClock),
+        truth_writer(participant, dds::topics::kSimTruth),
+        status_reader(participant, dds::topics::kUgvStatus,
+                      [this](const msg::UgvStatus& s) {
+                        std::lock_guard<std::mutex> lock(inbox_mutex);
+                        statuses.push_back(s);
+                      }),
+        event_reader(participant, dds::topics::kIrrigationEvent,
+                     [this](const msg::IrrigationEvent& e) {
+                       std::lock_guard<std::mutex> lock(inbox_mutex);
+                       events.push_back(e);
+                     }) {}
+
+  void run() {
+    using clock = std::chrono::steady_clock;
+    const auto period = std::chrono::duration<double>(options.service.wall_period_s);
+    auto last = clock::now();
+    auto next = last;
+    double since_clock = 1e9;
+    double since_truth = 1e9;
+    publish_truth(world.containers());
+    while (running.load()) {
+      next += std::chrono::duration_cast<clock::duration>(period);
+      std::this_thread::sleep_until(next);
+      const auto now = clock::now();
+      // Bounded so a suspended process does not jump the world by hours.
+      const double wall_dt = std::min(std::chrono::duration<double>(now - last).count(),
+                                      5.0 * options.service.wall_period_s);
+      last = now;
+      if (now - next > std::chrono::seconds(1)) next = now;
+
+      std::set<std::string> dirty = handle_inputs();
+      world.step(clock_driver.sim_dt(wall_dt));
+
+      since_clock += wall_dt;
+      since_truth += wall_dt;
+      if (since_clock >= 1.0 / options.service.clock_rate_hz) {
+        since_clock = 0.0;
+        msg::SimClock c;
+        c.sim_time(dds::to_msg_time(world.now()));
+        c.speedup(clock_driver.speedup());
+        c.paused(clock_driver.paused());
+        clock_writer.write(c);
+      }
+      if (since_truth >= 1.0 / options.service.truth_rate_hz) {
+        since_truth = 0.0;
+        publish_truth(world.containers());
+      } else if (!dirty.empty()) {
+        publish_truth(std::vector<std::string>(dirty.begin(), dirty.end()));
+      }
+    }
+  }
+
+  std::set<std::string> handle_inputs() {
+    std::vector<msg::UgvStatus> st;
+    std::vector<msg::IrrigationEvent> ev;
+    {
+      std::lock_guard<std::mutex> lock(inbox_mutex);
+      st.swap(statuses);
+      ev.swap(events);
+    }
+    std::set<std::string> dirty;
+    for (const auto& s : st) {
+      // A container is at the workstation while the UGV holds it there (after a FETCH
+      // succeeded, until a RETURN leaves).
+      const auto held = split_ids(s.carrying());
+      const bool there = s.location() == "workstation";
+      for (const auto& id : world.containers()) {
+        const bool at = there && held.count(id) != 0;
+        if (world.truth(id).at_workstation != at) {
+          world.set_at_workstation(id, at);
+          dirty.insert(id);
+          IWM_LOG_INFO("at_workstation", "container={} value={} mission={}", id, at,
+                       s.mission_id());
+        }
+      }
+    }
+    for (const auto& e : ev) {
+      if (e.status() != "applied") continue;
+      if (!applied_commands.insert(e.command_id()).second) continue;
+      if (!world.has(e.container_id())) {
+        IWM_LOG_WARN("irrigation_ignored", "command={} reason=unknown container '{}'",
+                     e.command_id(), e.container_id());
+        continue;
+      }
+      if (!std::isfinite(e.volume_l()) || e.volume_l() < 0.0) {
+        IWM_LOG_WARN("irrigation_ignored", "command={} reason=invalid volume {}",
+                     e.command_id(), e.volume_l());
+        continue;
+      }
+      const IrrigationResult r = world.apply_irrigation(e.container_id(), e.volume_l());
+      dirty.insert(e.container_id());
+      IWM_LOG_INFO("irrigation_applied",
+                   "command={} container={} volume_l={:.3f} drained_l={:.3f} "
+                   "depletion_mm={:.2f}->{:.2f}",
+                   e.command_id(), e.container_id(), r.applied_l, r.drained_l,
+                   r.depletion_before_mm, r.depletion_after_mm);
+    }
+    return dirty;
+  }
+
+  void publish_truth(const std::vector<std::string>& ids) {
+    const common::TimeNs stamp = world.now();
+    for (const auto& id : ids) truth_writer.write(to_msg(world.truth(id), stamp, seq));
+  }
+
+  World world;
+  SimNodeOptions options;
+  SimClockDriver clock_driver;
+  dds::Participant participant;
+  dds::Writer<msg::SimClock> clock_writer;
+  dds::Writer<msg::SimTruth> truth_writer;
+  std::mutex inbox_mutex;
+  std::vector<msg::UgvStatus> statuses;
+  std::vector<msg::IrrigationEvent> events;
+  dds::Reader<msg::UgvStatus> status_reader;
+  dds::Reader<msg::IrrigationEvent> event_reader;
+  std::set<std::string> applied_commands;
+  std::uint64_t seq = 0;
+  std::atomic<bool> running{false};
+  std::thread thread;
+};
+
+SimNode::SimNode(World world, SimNodeOptions options)
+    : impl_(std::make_unique<Impl>(std::move(world), std::move(options))) {
+  IWM_LOG_INFO("ready", "service={} containers={} speedup={}", "sim",
+               impl_->world.containers().size(), impl_->options.service.speedup);
+}
+
+SimNode::~SimNode() { stop(); }
+
+void SimNode::start() {
+  if (impl_->running.exchange(true)) return;
+  impl_->thread = std::thread([this] { impl_->run(); });
+}
+
+void SimNode::stop() {
+  if (!impl_ || !impl_->running.exchange(false)) return;
+  if (impl_->thread.joinable()) impl_->thread.join();
+}
+
+}  // namespace iwm::sim

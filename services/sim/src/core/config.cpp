@@ -1,0 +1,173 @@
+#include "iwm/sim/config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace iwm::sim {
+
+namespace {
+const char* kTextureKeys[] = {"coarse", "moderately_coarse", "medium", "fine"};
+}
+
+const common::Schema& sim_schema() {
+  static const common::Schema schema = [] {
+    common::Schema s("sim");
+    s.add_int("seed", 1, "", 0, 4294967295.0, "seed of weather, initial state and scenes")
+        .add_double("speedup", 600.0, "sim s / wall s", 0.0, 1e6,
+                    "simulated seconds per wall second (0: paused)")
+        .add_double("wall_period_s", 0.05, "s", 0.001, 1.0, "world thread period (wall)")
+        .add_double("clock_rate_hz", 10.0, "Hz", 0.1, 1000.0, "SimClock publishing rate")
+        .add_double("truth_rate_hz", 1.0, "Hz", 0.01, 100.0,
+                    "SimTruth republishing rate (also published on every change)")
+        .add_double("start_time_h", 6.0, "h", 0.0, 24.0 * 3650.0,
+                    "simulated time at start, hours since season day 0 00:00")
+        .add_double("weather.eto_mm_per_day", 4.0, "mm/day", 0.0, 20.0,
+                    "mean daily reference evapotranspiration ET0")
+        .add_double("weather.eto_variation", 0.15, "", 0.0, 1.0,
+                    "relative 1-sigma of day-to-day ET0 (seeded)")
+        .add_double("weather.sunrise_h", 6.0, "h", 0.0, 24.0, "ET0 half-sine starts")
+        .add_double("weather.sunset_h", 20.0, "h", 0.0, 24.0, "ET0 half-sine ends")
+        .add_double("crop.kc_ini", 0.60, "", 0.0, 2.0, "FAO-56 Kc initial stage (sweet pepper)")
+        .add_double("crop.kc_mid", 1.05, "", 0.0, 2.0, "FAO-56 Kc mid-season")
+        .add_double("crop.kc_end", 0.90, "", 0.0, 2.0, "FAO-56 Kc end of season")
+        .add_double_list("crop.stage_days", {25.0, 35.0, 40.0, 20.0}, "day", 4, 0.0, 365.0,
+                         "FAO-56 stage lengths L_ini, L_dev, L_mid, L_late")
+        .add_double_list("soil.initial_depletion_raw", {0.2, 0.8}, "", 2, 0.0, 3.0,
+                         "initial D_r drawn uniformly in [a, b] x RAW")
+        .add_double("soil.initial_freeboard_m", 0.02, "m", 0.0, 1.0,
+                    "pot rim above the initial soil surface")
+        .add_double("soil.surface_jitter_m", 0.003, "m", 0.0, 0.1,
+                    "+- jitter of the initial surface height")
+        .add_double("soil.settle_per_irrigation_m", 0.001, "m", 0.0, 0.1,
+                    "surface settling per irrigation (bounded by max_settling_m)")
+        .add_double("soil.settle_per_day_m", 0.0005, "m", 0.0, 0.1, "surface settling per day")
+        .add_double("soil.max_settling_m", 0.02, "m", 0.0, 0.5, "bound of the total settling");
+    s.add_string("soil.stiffness_model", "probe_soil_models",
+                 "probe_soil_models: iwm/probe/soil_models.hpp (the assessment's truth); "
+                 "table: soil.stiffness.* below",
+                 {"probe_soil_models", "table"});
+    s.add_double_list("soil.stiffness.coarse", {2000.0, 300.0}, "N/m", 2, 1.0, 1e7,
+                      "stiffness [dry at WP, wet at FC], log-linear between")
+        .add_double_list("soil.stiffness.moderately_coarse", {5000.0, 500.0}, "N/m", 2, 1.0, 1e7,
+                         "stiffness [dry, wet]")
+        .add_double_list("soil.stiffness.medium", {10000.0, 800.0}, "N/m", 2, 1.0, 1e7,
+                         "stiffness [dry, wet]")
+        .add_double_list("soil.stiffness.fine", {30000.0, 1500.0}, "N/m", 2, 1.0, 1e7,
+                         "stiffness [dry, wet]")
+        .add_node("stones", "map container id -> stone depth below the surface, m",
+                  YAML::Load("{}"))
+        .add_double("stone_probability", 0.0, "", 0.0, 1.0,
+                    "chance of a stone in each container not listed in `stones`")
+        .add_double_list("stone_depth_range_m", {0.03, 0.08}, "m", 2, 0.001, 1.0,
+                         "depth range of random stones")
+        .add_double("max_substep_s", 300.0, "s", 1.0, 86400.0,
+                    "longest internal integration step");
+    return s;
+  }();
+  return schema;
+}
+
+WorldParams world_params_from(const common::Params& p) {
+  WorldParams w;
+  w.eto_mm_per_day = p.get_double("weather.eto_mm_per_day");
+  w.eto_variation = p.get_double("weather.eto_variation");
+  w.sunrise_h = p.get_double("weather.sunrise_h");
+  w.sunset_h = p.get_double("weather.sunset_h");
+  if (!(w.sunrise_h < w.sunset_h)) {
+    throw common::ConfigError("sim.weather.sunset_h", "must be after weather.sunrise_h");
+  }
+  w.start_time_s = p.get_double("start_time_h") * 3600.0;
+  w.crop.kc_ini = p.get_double("crop.kc_ini");
+  w.crop.kc_mid = p.get_double("crop.kc_mid");
+  w.crop.kc_end = p.get_double("crop.kc_end");
+  const auto& stages = p.get_double_list("crop.stage_days");
+  for (int i = 0; i < 4; ++i) w.crop.stage_days[i] = stages.at(static_cast<std::size_t>(i));
+  const auto& d0 = p.get_double_list("soil.initial_depletion_raw");
+  if (d0.at(0) > d0.at(1)) {
+    throw common::ConfigError("sim.soil.initial_depletion_raw", "need a <= b");
+  }
+  w.initial_depletion_raw_min = d0[0];
+  w.initial_depletion_raw_max = d0[1];
+  w.initial_freeboard_m = p.get_double("soil.initial_freeboard_m");
+  w.surface_jitter_m = p.get_double("soil.surface_jitter_m");
+  w.settle_per_irrigation_m = p.get_double("soil.settle_per_irrigation_m");
+  w.settle_per_day_m = p.get_double("soil.settle_per_day_m");
+  w.max_settling_m = p.get_double("soil.max_settling_m");
+  w.stiffness_model = p.get_string("soil.stiffness_model") == "table"
+                         ? WorldParams::StiffnessModel::Table
+                         : WorldParams::StiffnessModel::ProbeSoilModels;
+  for (const char* key : kTextureKeys) {
+    const auto& v = p.get_double_list(std::string("soil.stiffness.") + key);
+    w.stiffness[common::texture_from_name(key)] = {v.at(0), v.at(1)};
+  }
+  const YAML::Node& stones = p.get_node("stones");
+  if (stones && !stones.IsNull()) {
+    if (!stones.IsMap()) throw common::ConfigError("sim.stones", "must be a map id -> depth_m");
+    for (const auto& kv : stones) {
+      const std::string id = kv.first.as<std::string>();
+      double depth = 0.0;
+      try {
+        depth = kv.second.as<double>();
+      } catch (const YAML::Exception&) {
+        throw common::ConfigError("sim.stones." + id, "must be a number (m)");
+      }
+      if (!std::isfinite(depth) || depth <= 0.0 || depth > 1.0) {
+        throw common::ConfigError("sim.stones." + id, "must be in (0, 1] m");
+      }
+      w.stones[id] = depth;
+    }
+  }
+  w.stone_probability = p.get_double("stone_probability");
+  const auto& sr = p.get_double_list("stone_depth_range_m");
+  if (sr.at(0) > sr.at(1)) throw common::ConfigError("sim.stone_depth_range_m", "need a <= b");
+  w.stone_depth_min_m = sr[0];
+  w.stone_depth_max_m = sr[1];
+  w.max_substep_s = p.get_double("max_substep_s");
+  return w;
+}
+
+SimServiceParams service_params_from(const common::Params& p) {
+  SimServiceParams s;
+  s.seed = static_cast<std::uint64_t>(p.get_int("seed"));
+  s.speedup = p.get_double("speedup");
+  s.wall_period_s = p.get_double("wall_period_s");
+  s.clock_rate_hz = p.get_double("clock_rate_hz");
+  s.truth_rate_hz = p.get_double("truth_rate_hz");
+  return s;
+}
+
+common::Greenhouse greenhouse_or_default(const std::string& config_file) {
+  if (!config_file.empty() && YAML::LoadFile(config_file)["greenhouse"]) {
+    return common::load_greenhouse(config_file);
+  }
+  return common::greenhouse_from(common::greenhouse_schema().defaults());
+}
+
+RunSummary run_world(World& world, double days, const std::string& policy,
+                     double refill_trigger, double check_interval_s) {
+  if (policy != "none" && policy != "refill") {
+    throw std::invalid_argument("run_world: unknown policy '" + policy + "' (none, refill)");
+  }
+  if (!std::isfinite(days) || days < 0.0 || !(check_interval_s > 0.0)) {
+    throw std::invalid_argument("run_world: days must be >= 0 and the interval > 0");
+  }
+  RunSummary out;
+  out.containers = static_cast<int>(world.containers().size());
+  out.days = days;
+  const double t_end = world.now_s() + days * 86400.0;
+  while (world.now_s() < t_end) {
+    world.step(std::min(check_interval_s, t_end - world.now_s()));
+    for (const auto& t : world.truths()) {
+      out.min_available_water_pct = std::min(out.min_available_water_pct, t.available_water_pct);
+      if (policy == "refill" && t.depletion_mm > refill_trigger * t.raw_mm) {
+        const auto& spec = *world.greenhouse().find(t.container_id);
+        world.apply_irrigation(t.container_id, spec.litres_for_mm(t.depletion_mm));
+      }
+    }
+  }
+  out.totals = world.totals();
+  return out;
+}
+
+}  // namespace iwm::sim

@@ -1,0 +1,339 @@
+#include "iwm/sim/world.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#if __has_include("iwm/probe/soil_models.hpp")
+#include "iwm/probe/soil_models.hpp"
+#define IWM_SIM_HAVE_PROBE_SOIL_MODELS 1
+#endif
+
+namespace iwm::sim {
+
+namespace {
+
+constexpr double kDay = 86400.0;
+
+/// splitmix64: a portable, well-mixed hash of a 64-bit state (identical on every platform,
+/// unlike the std distributions).
+std::uint64_t mix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+std::uint64_t hash_string(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+/// Counter-based uniform in [0, 1) from (key, n).
+double uniform(std::uint64_t key, std::uint64_t n) {
+  return static_cast<double>(mix(key ^ mix(n)) >> 11) * 0x1.0p-53;
+}
+
+/// Standard normal (Box-Muller) from (key, n).
+double normal(std::uint64_t key, std::uint64_t n) {
+  const double u1 = std::max(uniform(key, 2 * n), 1e-300);
+  const double u2 = uniform(key, 2 * n + 1);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+}
+
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("WorldParams: " + what);
+}
+
+void validate(const WorldParams& p) {
+  require(std::isfinite(p.eto_mm_per_day) && p.eto_mm_per_day >= 0.0,
+          "eto_mm_per_day must be >= 0");
+  require(std::isfinite(p.eto_variation) && p.eto_variation >= 0.0 && p.eto_variation <= 1.0,
+          "eto_variation must be in [0, 1]");
+  require(p.sunrise_h >= 0.0 && p.sunset_h <= 24.0 && p.sunrise_h < p.sunset_h,
+          "need 0 <= sunrise_h < sunset_h <= 24");
+  require(std::isfinite(p.start_time_s) && p.start_time_s >= 0.0, "start_time_s must be >= 0");
+  for (double d : p.crop.stage_days) require(d >= 0.0, "crop stage_days must be >= 0");
+  require(p.crop.kc_ini >= 0.0 && p.crop.kc_mid >= 0.0 && p.crop.kc_end >= 0.0,
+          "crop coefficients must be >= 0");
+  require(p.initial_depletion_raw_min >= 0.0 &&
+              p.initial_depletion_raw_min <= p.initial_depletion_raw_max,
+          "need 0 <= initial_depletion_raw_min <= initial_depletion_raw_max");
+  require(p.initial_freeboard_m >= 0.0 && p.surface_jitter_m >= 0.0,
+          "freeboard and jitter must be >= 0");
+  require(p.settle_per_irrigation_m >= 0.0 && p.settle_per_day_m >= 0.0 &&
+              p.max_settling_m >= 0.0,
+          "settling parameters must be >= 0");
+  require(p.stone_probability >= 0.0 && p.stone_probability <= 1.0,
+          "stone_probability must be in [0, 1]");
+  require(p.stone_depth_min_m > 0.0 && p.stone_depth_min_m <= p.stone_depth_max_m,
+          "need 0 < stone_depth_min_m <= stone_depth_max_m");
+  require(p.max_substep_s > 0.0, "max_substep_s must be > 0");
+  for (const auto& [t, s] : p.stiffness) {
+    require(s.dry_n_per_m > 0.0 && s.wet_n_per_m > 0.0, "stiffness must be > 0");
+  }
+}
+
+}  // namespace
+
+std::map<common::Texture, StiffnessParams> default_stiffness() {
+  using common::Texture;
+  return {{Texture::Coarse, {2000.0, 300.0}},
+          {Texture::ModeratelyCoarse, {5000.0, 500.0}},
+          {Texture::Medium, {10000.0, 800.0}},
+          {Texture::Fine, {30000.0, 1500.0}}};
+}
+
+double crop_coefficient(const CropParams& c, double age) {
+  const double l0 = c.stage_days[0];
+  const double l1 = l0 + c.stage_days[1];
+  const double l2 = l1 + c.stage_days[2];
+  const double l3 = l2 + c.stage_days[3];
+  if (age < l0) return c.kc_ini;
+  if (age < l1) return c.kc_ini + (c.kc_mid - c.kc_ini) * (age - l0) / (l1 - l0);
+  if (age < l2) return c.kc_mid;
+  if (age < l3) return c.kc_mid + (c.kc_end - c.kc_mid) * (age - l2) / (l3 - l2);
+  return c.kc_end;
+}
+
+double water_stress_coefficient(double dr, double taw, double raw) {
+  if (dr <= raw) return 1.0;
+  if (taw <= raw) return 0.0;
+  return std::clamp((taw - dr) / (taw - raw), 0.0, 1.0);
+}
+
+double soil_stiffness(const StiffnessParams& s, double vwc, double fc, double wp) {
+  const double w = fc > wp ? std::clamp((vwc - wp) / (fc - wp), 0.0, 1.0) : 1.0;
+  if (w <= 0.0) return s.dry_n_per_m;
+  if (w >= 1.0) return s.wet_n_per_m;
+  return s.dry_n_per_m * std::pow(s.wet_n_per_m / s.dry_n_per_m, w);
+}
+
+World::World(const common::Greenhouse& gh, WorldParams params, std::uint64_t seed)
+    : gh_(gh), params_(std::move(params)), seed_(seed) {
+  validate(params_);
+  if (params_.stiffness.empty()) params_.stiffness = default_stiffness();
+  for (const auto& [t, s] : default_stiffness()) params_.stiffness.emplace(t, s);
+#ifndef IWM_SIM_HAVE_PROBE_SOIL_MODELS
+  params_.stiffness_model = WorldParams::StiffnessModel::Table;
+#endif
+  start_s_ = now_s_ = params_.start_time_s;
+  states_.reserve(gh_.containers.size());
+  for (const auto& spec : gh_.containers) {
+    if (index_.count(spec.id) != 0) {
+      throw std::invalid_argument("World: duplicate container id '" + spec.id + "'");
+    }
+    if (!(spec.field_capacity > spec.wilting_point) || !(spec.root_depth_m > 0.0) ||
+        !(spec.pot_height_m > 0.0) || !(spec.soil_area_m2() > 0.0)) {
+      throw std::invalid_argument("World: container '" + spec.id + "' has invalid soil or pot");
+    }
+    const std::uint64_t key = mix(seed_ ^ hash_string(spec.id));
+    State s;
+    s.spec_index = states_.size();
+    const double u = uniform(key, 1);
+    s.depletion_mm = spec.raw_mm() * (params_.initial_depletion_raw_min +
+                                      u * (params_.initial_depletion_raw_max -
+                                           params_.initial_depletion_raw_min));
+    const double jitter = (2.0 * uniform(key, 2) - 1.0) * params_.surface_jitter_m;
+    s.surface0_m = std::clamp(spec.pot_height_m - params_.initial_freeboard_m + jitter,
+                              0.3 * spec.pot_height_m, spec.pot_height_m);
+    if (auto it = params_.stones.find(spec.id); it != params_.stones.end()) {
+      s.stone_depth_m = it->second;
+    } else if (uniform(key, 3) < params_.stone_probability) {
+      s.stone_depth_m = params_.stone_depth_min_m +
+                        uniform(key, 4) * (params_.stone_depth_max_m - params_.stone_depth_min_m);
+    }
+    if (s.stone_depth_m > 0.0) s.stone_depth_m = std::min(s.stone_depth_m, 0.9 * s.surface0_m);
+    s.seed = static_cast<std::uint32_t>(mix(key ^ 0x5ce9eULL) & 0xffffffffULL);
+    index_[spec.id] = states_.size();
+    ids_.push_back(spec.id);
+    states_.push_back(s);
+  }
+}
+
+double World::eto_of_day(long day_index) const {
+  if (params_.eto_variation <= 0.0) return params_.eto_mm_per_day;
+  const double z = normal(mix(seed_ ^ 0xe70ULL), static_cast<std::uint64_t>(day_index));
+  return params_.eto_mm_per_day * std::clamp(1.0 + params_.eto_variation * z, 0.2, 1.8);
+}
+
+double World::eto_between(double t0, double t1) const {
+  if (!(t1 > t0)) return 0.0;
+  const double sr = params_.sunrise_h * 3600.0;
+  const double ss = params_.sunset_h * 3600.0;
+  // Cumulative fraction of the day's ET0 at second-of-day x.
+  auto frac = [&](double x) {
+    if (x <= sr) return 0.0;
+    if (x >= ss) return 1.0;
+    return 0.5 * (1.0 - std::cos(std::numbers::pi * (x - sr) / (ss - sr)));
+  };
+  double total = 0.0;
+  long d = static_cast<long>(std::floor(t0 / kDay));
+  const long d_end = static_cast<long>(std::floor(t1 / kDay));
+  for (; d <= d_end; ++d) {
+    const double day0 = static_cast<double>(d) * kDay;
+    const double a = std::max(t0, day0) - day0;
+    const double b = std::min(t1, day0 + kDay) - day0;
+    if (b <= a) continue;
+    total += eto_of_day(d) * (frac(b) - frac(a));
+  }
+  return total;
+}
+
+void World::step(double dt_s) {
+  if (!std::isfinite(dt_s) || dt_s < 0.0) {
+    throw std::invalid_argument("World::step: dt must be finite and >= 0");
+  }
+  const double t_end = now_s_ + dt_s;
+  while (now_s_ < t_end) {
+    const double next_day = (std::floor(now_s_ / kDay) + 1.0) * kDay;
+    const double t1 = std::min({t_end, now_s_ + params_.max_substep_s, next_day});
+    substep(now_s_, t1);
+    now_s_ = t1;
+  }
+}
+
+void World::advance_to(double t_s) {
+  if (t_s > now_s_) step(t_s - now_s_);
+}
+
+void World::substep(double t0, double t1) {
+  const double et0 = eto_between(t0, t1);
+  const double dt_days = (t1 - t0) / kDay;
+  const double mid_day = 0.5 * (t0 + t1) / kDay;
+  const long day_index = static_cast<long>(std::floor(t0 / kDay));
+  for (auto& s : states_) {
+    const auto& spec = spec_of(s);
+    const double taw = spec.taw_mm();
+    const double raw = spec.raw_mm();
+    const double kc = crop_coefficient(params_.crop, mid_day - spec.planted_day);
+    const double ks = water_stress_coefficient(s.depletion_mm, taw, raw);
+    const double etc = kc * et0;
+    const double eta = std::min(ks * etc, taw - s.depletion_mm);
+    s.depletion_mm = std::clamp(s.depletion_mm + eta, 0.0, taw);
+    s.et_actual_mm += std::max(eta, 0.0);
+    s.et_potential_mm += etc;
+    if (s.depletion_mm > raw) {
+      s.stress_days += dt_days;
+      if (s.last_stress_day != day_index) {
+        s.last_stress_day = day_index;
+        ++s.stress_day_count;
+      }
+    }
+    settle(s, params_.settle_per_day_m * dt_days);
+  }
+}
+
+void World::settle(State& s, double amount_m) {
+  if (params_.max_settling_m <= 0.0 || amount_m <= 0.0) return;
+  s.settling_m += amount_m * std::max(0.0, 1.0 - s.settling_m / params_.max_settling_m);
+  s.settling_m = std::min(s.settling_m, params_.max_settling_m);
+}
+
+World::State& World::state(const std::string& id) {
+  auto it = index_.find(id);
+  if (it == index_.end()) throw std::out_of_range("unknown container '" + id + "'");
+  return states_[it->second];
+}
+
+const World::State& World::state(const std::string& id) const {
+  auto it = index_.find(id);
+  if (it == index_.end()) throw std::out_of_range("unknown container '" + id + "'");
+  return states_[it->second];
+}
+
+bool World::has(const std::string& id) const { return index_.count(id) != 0; }
+
+IrrigationResult World::apply_irrigation(const std::string& id, double litres) {
+  State& s = state(id);
+  if (!std::isfinite(litres) || litres < 0.0) {
+    throw std::invalid_argument("apply_irrigation: volume must be finite and >= 0");
+  }
+  IrrigationResult r;
+  r.applied_l = litres;
+  r.depletion_before_mm = s.depletion_mm;
+  const double mm = litres / spec_of(s).soil_area_m2();  // 1 L over 1 m2 = 1 mm
+  const double excess_mm = std::max(0.0, mm - s.depletion_mm);
+  s.depletion_mm = std::max(0.0, s.depletion_mm - mm);
+  r.drained_l = spec_of(s).litres_for_mm(excess_mm);
+  r.depletion_after_mm = s.depletion_mm;
+  s.applied_l += litres;
+  s.drained_l += r.drained_l;
+  if (litres > 0.0) {
+    ++s.irrigations;
+    settle(s, params_.settle_per_irrigation_m);
+  }
+  return r;
+}
+
+void World::set_at_workstation(const std::string& id, bool at) { state(id).at_workstation = at; }
+
+ContainerTruth World::make_truth(const State& s) const {
+  const auto& spec = spec_of(s);
+  ContainerTruth t;
+  t.container_id = spec.id;
+  t.texture = common::texture_name(spec.texture);
+  t.field_capacity = spec.field_capacity;
+  t.wilting_point = spec.wilting_point;
+  t.depletion_mm = s.depletion_mm;
+  t.taw_mm = spec.taw_mm();
+  t.raw_mm = spec.raw_mm();
+  t.vwc = spec.field_capacity - s.depletion_mm / (1000.0 * spec.root_depth_m);
+  t.available_water_pct = t.taw_mm > 0.0 ? 100.0 * (1.0 - s.depletion_mm / t.taw_mm) : 0.0;
+  t.kc = crop_coefficient(params_.crop, day() - spec.planted_day);
+  t.ks = water_stress_coefficient(s.depletion_mm, t.taw_mm, t.raw_mm);
+  t.soil_stiffness_n_per_m =
+      soil_stiffness(params_.stiffness.at(spec.texture), t.vwc, spec.field_capacity,
+                     spec.wilting_point);
+#ifdef IWM_SIM_HAVE_PROBE_SOIL_MODELS
+  if (params_.stiffness_model == WorldParams::StiffnessModel::ProbeSoilModels) {
+    t.soil_stiffness_n_per_m = probe::expected_stiffness_n_per_m(
+        spec.texture,
+        probe::available_water_frac(t.vwc, spec.field_capacity, spec.wilting_point));
+  }
+#endif
+  t.soil_surface_height_m = s.surface0_m - s.settling_m;
+  t.pot_height_m = spec.pot_height_m;
+  t.pot_top_diameter_m = spec.pot_top_diameter_m;
+  t.pot_bottom_diameter_m = spec.pot_bottom_diameter_m;
+  t.stone_depth_m = s.stone_depth_m;
+  t.at_workstation = s.at_workstation;
+  t.seed = s.seed;
+  t.applied_l = s.applied_l;
+  t.drained_l = s.drained_l;
+  t.et_actual_mm = s.et_actual_mm;
+  t.stress_days = s.stress_days;
+  t.irrigations = s.irrigations;
+  return t;
+}
+
+ContainerTruth World::truth(const std::string& id) const { return make_truth(state(id)); }
+
+std::vector<ContainerTruth> World::truths() const {
+  std::vector<ContainerTruth> out;
+  out.reserve(states_.size());
+  for (const auto& s : states_) out.push_back(make_truth(s));
+  return out;
+}
+
+WorldTotals World::totals() const {
+  WorldTotals t;
+  for (const auto& s : states_) {
+    t.water_applied_l += s.applied_l;
+    t.drained_l += s.drained_l;
+    t.stress_days += s.stress_days;
+    t.stress_day_count += s.stress_day_count;
+    t.et_actual_l += spec_of(s).litres_for_mm(s.et_actual_mm);
+    t.et_potential_l += spec_of(s).litres_for_mm(s.et_potential_mm);
+    t.irrigations += s.irrigations;
+  }
+  t.sim_days = (now_s_ - start_s_) / kDay;
+  return t;
+}
+
+}  // namespace iwm::sim

@@ -1,0 +1,5 @@
+add_executable(iwm_ugv_test ugv_test.cpp)
+target_link_libraries(iwm_ugv_test PRIVATE iwm_ugv_core GTest::gtest_main)
+target_compile_definitions(iwm_ugv_test PRIVATE IWM_TEST_CONFIG_DIR="${IWM_CONFIG_DIR}")
+iwm_target_defaults(iwm_ugv_test)
+gtest_discover_tests(iwm_ugv_test PROPERTIES LABELS unit)
