@@ -372,6 +372,13 @@ void Params::set_double(const std::string& key, double value) {
   values_[key] = value;
 }
 
+void Params::set_string(const std::string& key, const std::string& value) {
+  auto it = specs_.find(key);
+  if (it == specs_.end()) throw ConfigError(key, "not declared in the schema");
+  if (it->second.type != ParamType::String) throw ConfigError(key, "is not a string");
+  values_[key] = convert(it->second, YAML::Node(value), key);
+}
+
 namespace {
 YAML::Node child(const YAML::Node& node, const std::string& key, const std::string& path,
                  bool required) {

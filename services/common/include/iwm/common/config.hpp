@@ -113,6 +113,7 @@ class Params {
 
   /// Overrides one value after loading (command-line flags); checked like a file value.
   void set_double(const std::string& key, double value);
+  void set_string(const std::string& key, const std::string& value);
 
  private:
   friend class Schema;

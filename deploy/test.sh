@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Installs missing packages, builds, and runs every test (unit, integration over real Fast DDS
+# on loopback, system). Extra arguments go to ctest, e.g. `deploy/test.sh -L unit`.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(dirname "$here")"
+build="${IWM_BUILD_DIR:-$root/build}"
+
+"$here/build.sh"
+# Stale Fast DDS shared-memory segments of killed processes would confuse new participants.
+command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1 || true
+cd "$build"
+ctest --output-on-failure --timeout 600 -j "${IWM_TEST_JOBS:-2}" "$@"

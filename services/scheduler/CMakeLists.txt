@@ -1,0 +1,25 @@
+# iwm_scheduler_core: water balance, planner, visit state machine, SQLite store, reports.
+# No DDS. Links the assessment library of the probe service (the fusion runs where the
+# scheduler runs).
+add_library(iwm_scheduler_core STATIC
+  src/core/water_balance.cpp
+  src/core/planner.cpp
+  src/core/visit.cpp
+  src/core/store.cpp
+  src/core/scheduler.cpp
+  src/core/report.cpp)
+add_library(iwm::scheduler_core ALIAS iwm_scheduler_core)
+target_include_directories(iwm_scheduler_core PUBLIC include)
+target_link_libraries(iwm_scheduler_core PUBLIC iwm_common iwm_assessment SQLite::SQLite3
+                                         PRIVATE nlohmann_json::nlohmann_json)
+iwm_target_defaults(iwm_scheduler_core)
+
+add_library(iwm_scheduler_adapter STATIC src/adapter/scheduler_node.cpp)
+target_include_directories(iwm_scheduler_adapter PUBLIC include)
+target_link_libraries(iwm_scheduler_adapter PUBLIC iwm_scheduler_core iwm_dds
+                                            PRIVATE nlohmann_json::nlohmann_json)
+iwm_target_defaults(iwm_scheduler_adapter)
+
+add_executable(iwm_scheduler src/main.cpp)
+target_link_libraries(iwm_scheduler PRIVATE iwm_scheduler_adapter)
+iwm_target_defaults(iwm_scheduler)

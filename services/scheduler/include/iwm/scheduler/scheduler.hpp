@@ -1,0 +1,90 @@
+#pragma once
+// The greenhouse brain without DDS: the registry and beliefs (persisted in the Store), the
+// planner, and the assessment and irrigation decision of a visit. The DDS node and
+// `simulate-season` drive this same class.
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "iwm/common/config.hpp"
+#include "iwm/common/greenhouse.hpp"
+#include "iwm/probe/assessment.hpp"
+#include "iwm/scheduler/planner.hpp"
+#include "iwm/scheduler/store.hpp"
+#include "iwm/scheduler/visit.hpp"
+#include "iwm/scheduler/water_balance.hpp"
+
+namespace iwm::scheduler {
+
+struct SchedulerParams {
+  WaterBalanceParams water;
+  PlannerParams planner;
+  VisitParams visit;
+  probe::AssessmentParams assessment;
+  double initial_depletion_raw_frac = 0.5;  ///< belief of a new container: D_r = this x RAW
+  double initial_sigma_raw_frac = 0.5;      ///< and its sigma
+  double irrigate_above_raw_frac = 0.3;     ///< irrigate when D_r exceeds this x RAW
+  double refill_k_sigma = 0.5;              ///< refill erring low by this many sigma
+  double ugv_speed_m_s = 0.5;               ///< for visit durations in the plan
+  std::string policy = "planner";           ///< planner | timer | oracle (simulate-season)
+  double timer_interval_s = 86400.0;        ///< the timer policy's irrigation interval
+  double timer_volume_mm = 0.0;             ///< 0: the timer refills RAW of the plan ET0
+};
+
+/// The scheduler's config schema (section `scheduler`); the visit and planner keys and the
+/// assessment's (prefix `assessment`) are in it.
+common::Schema scheduler_schema();
+SchedulerParams scheduler_params_from(const common::Params& p);
+
+/// Everything a visit produced, as the scheduler records it.
+struct VisitRecord {
+  probe::Assessment assessment;
+  Decision decision;
+  double depletion_before_mm = 0;
+  double depletion_after_mm = 0;
+};
+
+class Scheduler {
+ public:
+  Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store);
+
+  const common::Greenhouse& greenhouse() const { return gh_; }
+  const SchedulerParams& params() const { return params_; }
+  Store& store() { return store_; }
+
+  /// Advances every belief to `now_s`.
+  void advance(double now_s);
+  /// The next container to visit at `now_s`, if any is due.
+  std::optional<std::string> due_now(double now_s) const;
+  std::vector<PlannedVisit> plan(double now_s, double horizon_s) const;
+
+  /// Assessment and decision for a visit's findings; assimilates the assessment into the
+  /// belief and records both. Throws std::out_of_range for an unknown container.
+  VisitRecord assess_and_decide(const std::string& visit_id, const std::string& container_id,
+                                const VisitFindings& f, double now_s);
+  /// Irrigation the executor confirmed (status "applied") lowers the belief's depletion.
+  void record_irrigation(const IrrigationRow& r);
+  void begin_visit(const std::string& visit_id, const std::string& container_id, double now_s);
+  void end_visit(const std::string& visit_id, const std::string& container_id, double now_s,
+                 const std::string& outcome, const std::string& reason);
+  void set_location(const std::string& container_id, const std::string& location);
+
+  const WaterBalance& belief(const std::string& id) const;
+  const ContainerRow& row(const std::string& id) const;
+  /// Duration of a visit of `id` in the plan (travel at ugv_speed plus service), s.
+  double visit_duration_s(const std::string& id) const;
+
+ private:
+  void persist(const std::string& id);
+  common::Greenhouse gh_;
+  SchedulerParams params_;
+  Store& store_;
+  Planner planner_;
+  std::map<std::string, WaterBalance> beliefs_;
+  std::map<std::string, ContainerRow> rows_;
+};
+
+}  // namespace iwm::scheduler

@@ -1,0 +1,116 @@
+#pragma once
+// Everything the scheduler acknowledges, in SQLite: the container registry and belief, visits,
+// every measurement, assessment, decision, mission and irrigation. WAL mode with synchronous
+// FULL, so a row that was committed survives a crash of any process; the schema is versioned
+// (table meta) and migrated forward on open. Pure: no DDS.
+
+#include <sqlite3.h>
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "iwm/common/greenhouse.hpp"
+#include "iwm/scheduler/water_balance.hpp"
+
+namespace iwm::scheduler {
+
+class StoreError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ContainerRow {
+  std::string id;
+  std::string slot;
+  std::string texture;
+  std::string location = "slot";
+  WaterState water;
+  double last_visit_s = -1.0;   ///< simulated time, -1: never
+  double last_irrigation_l = 0.0;
+  int visits = 0;
+};
+
+struct VisitRow {
+  std::string id;
+  std::string container_id;
+  double started_s = 0;
+  double ended_s = -1;
+  std::string status;  ///< "running", "completed", "failed", "abandoned"
+  std::string reason;
+};
+
+struct AssessmentRow {
+  std::string visit_id;
+  std::string container_id;
+  double time_s = 0;
+  double available_water_pct = 0;
+  std::string band;
+  double confidence = 0;
+  std::string detail_json;
+};
+
+struct IrrigationRow {
+  std::string command_id;
+  std::string visit_id;
+  std::string container_id;
+  double volume_l = 0;
+  std::string status;  ///< "commanded", "applied", "rejected", "failed"
+  std::string reason;
+  double time_s = 0;
+};
+
+class Store {
+ public:
+  static constexpr int kSchemaVersion = 1;
+
+  /// Opens (creating when needed) the database at `path` (":memory:" for tests).
+  explicit Store(const std::string& path);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  int schema_version() const;
+
+  /// Adds containers not yet known with their initial belief; existing rows are kept (a
+  /// restart resumes from the database). Returns how many were added.
+  int register_containers(const common::Greenhouse& g, const WaterState& initial);
+  std::vector<ContainerRow> containers() const;
+  std::optional<ContainerRow> container(const std::string& id) const;
+  void save_container(const ContainerRow& row);
+
+  void begin_visit(const VisitRow& v);
+  void end_visit(const std::string& visit_id, double ended_s, const std::string& status,
+                 const std::string& reason);
+  std::vector<VisitRow> visits(const std::string& container_id = "") const;
+  /// Visits still "running" (interrupted by a crash).
+  std::vector<VisitRow> unfinished_visits() const;
+
+  /// kind: "soil_surface", "sample", "probe"; payload is JSON.
+  void add_measurement(const std::string& visit_id, const std::string& kind,
+                       const std::string& request_id, const std::string& status,
+                       double time_s, const std::string& payload_json);
+  int count_measurements(const std::string& visit_id, const std::string& kind) const;
+  void add_assessment(const AssessmentRow& a);
+  std::vector<AssessmentRow> assessments(const std::string& container_id) const;
+  void add_decision(const std::string& visit_id, const std::string& container_id, double time_s,
+                    bool irrigate, double volume_l, double depletion_mm, const std::string& reason);
+
+  /// Missions and commands are written before they are sent, with their state updated as the
+  /// executor reports it.
+  void upsert_mission(const std::string& id, const std::string& visit_id, const std::string& type,
+                      const std::string& container_id, const std::string& state,
+                      const std::string& reason);
+  void upsert_irrigation(const IrrigationRow& r);
+  std::vector<IrrigationRow> irrigations(const std::string& container_id = "") const;
+  /// Sum of applied litres.
+  double applied_litres() const;
+
+ private:
+  void exec(const std::string& sql) const;
+  void migrate();
+  sqlite3* db_ = nullptr;
+};
+
+}  // namespace iwm::scheduler

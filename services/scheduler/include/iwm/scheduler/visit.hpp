@@ -1,0 +1,216 @@
+#pragma once
+// One container visit as a state machine, free of DDS: events from the graph go in, commands
+// for the graph come out. Every command carries a fresh id derived from the visit id and the
+// attempt, so a repeat is recognisable by its executor and never runs twice.
+//
+//   fetch -> capture -> sample (probe read while the arm holds) -> assess & decide
+//         -> irrigate (when decided) -> return -> done
+//
+// Timeouts and retries per step; when something cannot be done the visit abandons safely:
+// a container at the workstation is always returned before the visit ends.
+
+#include <Eigen/Core>
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "iwm/common/greenhouse.hpp"
+
+namespace iwm::scheduler {
+
+enum class MissionKind { Fetch, Return, Irrigate };
+enum class MissionOutcome { Accepted, Active, Succeeded, Failed, Rejected };
+
+// ---- commands (visit -> graph)
+struct MissionCommand {
+  std::string mission_id;
+  MissionKind kind;
+  std::string container_id;
+  std::string slot;
+  double volume_l = 0;
+};
+struct CaptureCommand {
+  std::string request_id;
+  std::string container_id;
+  int frames = 1;
+  double pot_height_m = 0;
+  double pot_top_diameter_m = 0;
+};
+struct SampleCommand {
+  std::string request_id;
+  std::string container_id;
+  Eigen::Vector3d target;   ///< base frame, m
+  Eigen::Vector3d normal;
+  double force_n = 0;
+  double max_depth_m = 0;
+  double hold_s = 0;
+};
+struct ProbeCommand {
+  std::string request_id;
+  std::string container_id;
+  double insertion_depth_m = 0;
+  double window_s = 0;
+};
+struct IrrigateCommand {
+  std::string command_id;
+  std::string container_id;
+  double volume_l = 0;
+};
+using Command =
+    std::variant<MissionCommand, CaptureCommand, SampleCommand, ProbeCommand, IrrigateCommand>;
+
+// ---- events (graph -> visit)
+struct MissionEvent {
+  std::string mission_id;
+  MissionOutcome outcome;
+  std::string reason;
+};
+struct SurfaceEvent {
+  std::string request_id;
+  std::string status;  ///< "ok" or the reason class
+  std::string reason;
+  Eigen::Vector3d center{0, 0, 0};
+  Eigen::Vector3d target{0, 0, 0};
+  Eigen::Vector3d normal{0, 0, 1};
+  double lightness = 0;        ///< CIELAB L* of the soil, 0 when not seen
+  double chroma = 0;
+  double reference_lightness = 0;
+  unsigned soil_pixels = 0;
+  unsigned inliers = 0;
+};
+struct HoldEvent {  ///< the arm is holding at the set force
+  std::string request_id;
+  double depth_m = 0;
+};
+struct SampleEvent {
+  std::string request_id;
+  std::string status;  ///< "ok", "rigid_obstacle", ...
+  std::string reason;
+  double final_force_n = 0;
+  double peak_force_n = 0;
+  double depth_m = 0;
+  double compliance_m_per_n = 0;
+  double soil_compliance_m_per_n = 0;
+  double settling_time_s = 0;
+};
+struct ProbeEvent {
+  std::string request_id;
+  std::string quality;  ///< "ok", "not_inserted", ...
+  std::string reason;
+  double vwc = 0;
+  double vwc_std = 0;
+  double raw = 0;
+  double resistance_ohm = 0;
+};
+struct IrrigationEvent {
+  std::string command_id;
+  std::string status;  ///< "applied", "rejected", "failed"
+  std::string reason;
+  double volume_l = 0;
+};
+using Event =
+    std::variant<MissionEvent, SurfaceEvent, HoldEvent, SampleEvent, ProbeEvent, IrrigationEvent>;
+
+/// What the visit learnt, handed to the decision function.
+struct VisitFindings {
+  std::optional<SurfaceEvent> surface;
+  std::optional<SampleEvent> sample;
+  std::optional<ProbeEvent> probe;
+};
+
+/// The scheduler's decision after the measurements: litres to apply (0: none).
+struct Decision {
+  double volume_l = 0;
+  std::string reason;
+};
+
+struct VisitParams {
+  double mission_timeout_s = 120;
+  double capture_timeout_s = 20;
+  double sample_timeout_s = 60;
+  double probe_timeout_s = 20;
+  double irrigation_timeout_s = 60;
+  int capture_attempts = 3;
+  int sample_attempts = 2;
+  int mission_attempts = 2;
+  double force_n = 5.0;
+  double max_depth_m = 0.06;
+  double hold_s = 2.0;
+  double probe_window_s = 1.0;
+  int frames = 1;
+};
+
+enum class VisitStep { Fetch, Capture, Sample, Decide, Irrigate, Return, Done };
+const char* step_name(VisitStep s);
+
+/// Progress notes for the log and the console ("fetch: mission ... succeeded").
+struct VisitNote {
+  VisitStep step;
+  std::string text;
+  bool failure = false;
+};
+
+class Visit {
+ public:
+  using Decider = std::function<Decision(const VisitFindings&)>;
+
+  Visit(std::string visit_id, common::ContainerSpec container, VisitParams params, Decider decide);
+
+  /// Commands to start the visit (the fetch mission).
+  std::vector<Command> start(double now_s);
+  /// Feeds one event; returns the commands it causes. Events of other visits or stale
+  /// attempts are ignored.
+  std::vector<Command> on_event(const Event& e, double now_s);
+  /// Checks the deadline of the current step (wall seconds); returns retries or the next
+  /// commands of a safe abandonment.
+  std::vector<Command> on_tick(double now_s);
+
+  VisitStep step() const { return step_; }
+  bool finished() const { return step_ == VisitStep::Done; }
+  /// "completed", "abandoned" (container returned without a full sample) or "failed"
+  /// (container could not be brought back, or never came).
+  const std::string& outcome() const { return outcome_; }
+  const std::string& outcome_reason() const { return outcome_reason_; }
+  const VisitFindings& findings() const { return findings_; }
+  const std::optional<Decision>& decision() const { return decision_; }
+  double irrigated_l() const { return irrigated_l_; }
+  const std::string& id() const { return id_; }
+  const common::ContainerSpec& container() const { return container_; }
+  /// Notes since the last call.
+  std::vector<VisitNote> take_notes();
+
+ private:
+  std::vector<Command> enter(VisitStep s, double now_s);
+  std::vector<Command> retry_or_abandon(const std::string& why, double now_s);
+  std::vector<Command> abandon(const std::string& why, double now_s);
+  std::vector<Command> after_sample(double now_s);
+  std::string next_id(const char* what);
+  void note(const std::string& text, bool failure = false);
+
+  std::string id_;
+  common::ContainerSpec container_;
+  VisitParams params_;
+  Decider decide_;
+
+  VisitStep step_ = VisitStep::Fetch;
+  int attempt_ = 0;          ///< attempts of the current step
+  int serial_ = 0;           ///< for ids
+  double deadline_s_ = 0;
+  std::string pending_id_;   ///< id of the outstanding request of the current step
+  std::string probe_id_;     ///< outstanding probe request (during Sample)
+  bool probe_done_ = false;
+  bool at_workstation_ = false;
+  bool abandoning_ = false;
+
+  VisitFindings findings_;
+  std::optional<Decision> decision_;
+  double irrigated_l_ = 0;
+  std::string outcome_;
+  std::string outcome_reason_;
+  std::vector<VisitNote> notes_;
+};
+
+}  // namespace iwm::scheduler

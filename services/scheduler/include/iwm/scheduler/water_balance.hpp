@@ -1,0 +1,73 @@
+#pragma once
+// The scheduler's belief of each container's root-zone water: the FAO-56 depletion balance
+// (Allen et al. 1998, ch. 8) driven by the reference evapotranspiration of the weather config
+// and the crop coefficient of the growth stage, corrected at each visit by the assessment with
+// a scalar Kalman filter on the depletion D_r (mm). Pure: no DDS.
+
+#include <string>
+
+#include "iwm/common/greenhouse.hpp"
+
+namespace iwm::scheduler {
+
+/// FAO-56 single crop coefficient curve (Table 12 / Fig. 25 shape): Kc_ini over the initial
+/// stage, linear to Kc_mid over development, Kc_mid over mid-season, linear to Kc_end.
+struct CropCurve {
+  double kc_ini = 0.6;   ///< sweet pepper, FAO-56 Table 12
+  double kc_mid = 1.05;
+  double kc_end = 0.9;
+  double l_ini = 25;     ///< stage lengths, days (FAO-56 Table 11, peppers)
+  double l_dev = 35;
+  double l_mid = 40;
+  double l_late = 20;
+  /// Kc on `day_after_planting`.
+  double kc(double day_after_planting) const;
+};
+
+struct WaterBalanceParams {
+  double eto_mm_per_day = 4.0;        ///< the weather forecast the scheduler plans with
+  double process_noise_mm2_per_day = 1.0;  ///< growth of the depletion variance per day
+  double initial_sigma_mm = 5.0;
+  CropCurve crop;
+};
+
+/// Belief of one container.
+struct WaterState {
+  double depletion_mm = 0.0;   ///< D_r, 0 = field capacity
+  double variance_mm2 = 25.0;  ///< of D_r
+  double time_s = 0.0;         ///< simulated time of the belief
+};
+
+class WaterBalance {
+ public:
+  WaterBalance(const common::ContainerSpec& spec, WaterBalanceParams params, WaterState initial);
+
+  /// Crop evapotranspiration rate at `time_s` (Kc ET0 Ks), mm/day. Ks < 1 once D_r > RAW.
+  double etc_mm_per_day(double time_s) const;
+  /// Advances the belief to `time_s` (no-op for earlier times).
+  void predict(double time_s);
+  /// Assimilates an assessment: available water (% of TAW) with its 1-sigma (percentage
+  /// points). Returns the innovation (measured minus predicted depletion), mm.
+  double assimilate(double available_water_pct, double sigma_pct);
+  /// Water applied: lowers the depletion (never below 0: the rest drains). Returns the mm that
+  /// went into storage.
+  double irrigate_mm(double mm);
+
+  /// Litres that bring the container back to field capacity, erring low by `k_sigma` standard
+  /// deviations so uncertainty never makes it overflow. 0 when nothing is needed.
+  double refill_litres(double k_sigma = 0.5) const;
+  /// Simulated time at which D_r + k_sigma*sigma reaches RAW (now if already there).
+  double time_reaching_raw_s(double k_sigma) const;
+
+  const WaterState& state() const { return state_; }
+  double sigma_mm() const;
+  double available_water_pct() const;
+  const common::ContainerSpec& spec() const { return spec_; }
+
+ private:
+  common::ContainerSpec spec_;
+  WaterBalanceParams params_;
+  WaterState state_;
+};
+
+}  // namespace iwm::scheduler

@@ -1,0 +1,518 @@
+#include "iwm/scheduler/scheduler_node.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+
+#include "iwm/common/clock.hpp"
+#include "iwm/common/log.hpp"
+#include "iwm/common/shutdown.hpp"
+#include "iwm/dds/convert.hpp"
+#include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/participant.hpp"
+#include "iwm/dds/topics.hpp"
+
+namespace iwm::scheduler {
+
+namespace t = iwm::dds::topics;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double wall_s() {
+  return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
+}
+
+// ---- msg -> visit events (the one place this service converts incoming samples)
+MissionOutcome outcome_from(msg::MissionState s) {
+  switch (s) {
+    case msg::MissionState::MISSION_ACCEPTED: return MissionOutcome::Accepted;
+    case msg::MissionState::MISSION_ACTIVE: return MissionOutcome::Active;
+    case msg::MissionState::MISSION_SUCCEEDED: return MissionOutcome::Succeeded;
+    case msg::MissionState::MISSION_FAILED: return MissionOutcome::Failed;
+    case msg::MissionState::MISSION_REJECTED: return MissionOutcome::Rejected;
+  }
+  return MissionOutcome::Failed;
+}
+
+SurfaceEvent event_from(const msg::SoilSurface& s) {
+  SurfaceEvent e;
+  e.request_id = s.request_id();
+  e.status = s.status();
+  e.reason = s.reason();
+  e.center = dds::from_msg(s.center());
+  e.target = dds::from_msg(s.target());
+  e.normal = Eigen::Vector3d(s.plane()[0], s.plane()[1], s.plane()[2]);
+  if (!(e.normal.norm() > 0.5)) e.normal = Eigen::Vector3d::UnitZ();
+  e.normal.normalize();
+  e.lightness = s.soil_lightness();
+  e.chroma = s.soil_chroma();
+  e.reference_lightness = s.reference_lightness();
+  e.soil_pixels = s.soil_pixels();
+  e.inliers = s.inliers();
+  return e;
+}
+
+SampleEvent event_from(const msg::SampleResult& r) {
+  return {r.request_id(),        r.status(),           r.reason(),
+          r.final_force_n(),     r.peak_force_n(),     r.insertion_depth_m(),
+          r.compliance_m_per_n(), r.soil_compliance_m_per_n(), r.settling_time_s()};
+}
+
+ProbeEvent event_from(const msg::ProbeReading& p) {
+  return {p.request_id(), p.quality(), p.reason(), p.vwc(), p.vwc_std(), p.raw(), p.resistance_ohm()};
+}
+
+const char* mission_kind_name(MissionKind k) {
+  switch (k) {
+    case MissionKind::Fetch: return "fetch";
+    case MissionKind::Return: return "return";
+    case MissionKind::Irrigate: return "irrigate";
+  }
+  return "?";
+}
+
+msg::MissionType mission_type(MissionKind k) {
+  switch (k) {
+    case MissionKind::Fetch: return msg::MissionType::MISSION_FETCH;
+    case MissionKind::Return: return msg::MissionType::MISSION_RETURN;
+    case MissionKind::Irrigate: return msg::MissionType::MISSION_IRRIGATE;
+  }
+  return msg::MissionType::MISSION_FETCH;
+}
+
+// A queue of visit events handed over by the DDS listener threads.
+class EventQueue {
+ public:
+  void push(Event e) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      queue_.push_back(std::move(e));
+    }
+    cv_.notify_one();
+  }
+  std::optional<Event> pop(std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (!cv_.wait_for(lock, timeout, [this] { return !queue_.empty(); })) return std::nullopt;
+    Event e = std::move(queue_.front());
+    queue_.pop_front();
+    return e;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<Event> queue_;
+};
+
+}  // namespace
+
+struct SchedulerNode::Impl {
+  common::ServiceOptions opts;
+  SchedulerParams params;
+  std::string clock_kind;
+  std::unique_ptr<Store> store;
+  std::unique_ptr<Scheduler> scheduler;
+  common::WallClock wall_clock;
+  common::SimClockFollower sim_clock;
+  EventQueue events;
+  std::uint64_t seq = 0;
+
+  std::unique_ptr<dds::Participant> participant;
+  std::unique_ptr<dds::Writer<msg::UgvMission>> mission_w;
+  std::unique_ptr<dds::Writer<msg::CaptureRequest>> capture_w;
+  std::unique_ptr<dds::Writer<msg::SampleRequest>> sample_w;
+  std::unique_ptr<dds::Writer<msg::ProbeRequest>> probe_w;
+  std::unique_ptr<dds::Writer<msg::IrrigationCommand>> irrigation_w;
+  std::unique_ptr<dds::Writer<msg::SoilAssessment>> assessment_w;
+  std::unique_ptr<dds::Writer<msg::ContainerStatus>> status_w;
+  std::unique_ptr<dds::Writer<msg::Plan>> plan_w;
+  std::unique_ptr<dds::Reader<msg::UgvStatus>> ugv_r;
+  std::unique_ptr<dds::Reader<msg::SoilSurface>> surface_r;
+  std::unique_ptr<dds::Reader<msg::SampleFeedback>> feedback_r;
+  std::unique_ptr<dds::Reader<msg::SampleResult>> result_r;
+  std::unique_ptr<dds::Reader<msg::ProbeReading>> probe_r;
+  std::unique_ptr<dds::Reader<msg::IrrigationEvent>> irrigation_r;
+  std::unique_ptr<dds::Reader<msg::SimClock>> clock_r;
+
+  // Payloads of measurements as they came in, stored with the visit that asked for them.
+  std::mutex raw_mutex;
+  std::deque<std::tuple<std::string, std::string, std::string, std::string>> raw_measurements;
+
+  const common::Clock& clock() const {
+    if (clock_kind == "sim") return sim_clock;
+    return wall_clock;
+  }
+  double now_s() const { return common::to_seconds(clock().now()); }
+
+  void progress(const RunOptions& run, const std::string& line) {
+    IWM_LOG_INFO("progress", "{}", line);
+    if (run.progress) {
+      std::printf("%s\n", line.c_str());
+      std::fflush(stdout);
+    }
+  }
+
+  void keep_raw(const std::string& kind, const std::string& request_id, const std::string& status,
+                const std::string& payload) {
+    std::lock_guard<std::mutex> lock(raw_mutex);
+    raw_measurements.emplace_back(kind, request_id, status, payload);
+  }
+
+  void create_entities() {
+    dds::ParticipantOptions po;
+    po.domain = opts.domain;
+    po.name = "iwm_scheduler";
+    po.profile_file = opts.profile_file;
+    participant = std::make_unique<dds::Participant>(po);
+    auto& p = *participant;
+    mission_w = std::make_unique<dds::Writer<msg::UgvMission>>(p, t::kUgvMission);
+    capture_w = std::make_unique<dds::Writer<msg::CaptureRequest>>(p, t::kCaptureRequest);
+    sample_w = std::make_unique<dds::Writer<msg::SampleRequest>>(p, t::kSampleRequest);
+    probe_w = std::make_unique<dds::Writer<msg::ProbeRequest>>(p, t::kProbeRequest);
+    irrigation_w = std::make_unique<dds::Writer<msg::IrrigationCommand>>(p, t::kIrrigationCommand);
+    assessment_w = std::make_unique<dds::Writer<msg::SoilAssessment>>(p, t::kSoilAssessment);
+    status_w = std::make_unique<dds::Writer<msg::ContainerStatus>>(p, t::kContainerStatus);
+    plan_w = std::make_unique<dds::Writer<msg::Plan>>(p, t::kPlan);
+
+    ugv_r = std::make_unique<dds::Reader<msg::UgvStatus>>(p, t::kUgvStatus, [this](const msg::UgvStatus& s) {
+      events.push(MissionEvent{s.mission_id(), outcome_from(s.mission_state()), s.reason()});
+    });
+    surface_r = std::make_unique<dds::Reader<msg::SoilSurface>>(p, t::kSoilSurface, [this](const msg::SoilSurface& s) {
+      nlohmann::json j{{"container_id", s.container_id()}, {"status", s.status()}, {"reason", s.reason()},
+                       {"center", {s.center().x(), s.center().y(), s.center().z()}},
+                       {"g_min", {s.g_min().x(), s.g_min().y(), s.g_min().z()}},
+                       {"target", {s.target().x(), s.target().y(), s.target().z()}},
+                       {"plane", s.plane()}, {"inliers", s.inliers()}, {"residual_m", s.residual_m()},
+                       {"tilt_deg", s.tilt_deg()}, {"soil_lightness", s.soil_lightness()},
+                       {"soil_pixels", s.soil_pixels()}};
+      keep_raw("soil_surface", s.request_id(), s.status(), j.dump());
+      events.push(event_from(s));
+    });
+    feedback_r = std::make_unique<dds::Reader<msg::SampleFeedback>>(p, t::kSampleFeedback, [this](const msg::SampleFeedback& f) {
+      if (f.phase() == msg::SamplePhase::SAMPLE_PHASE_HOLD) events.push(HoldEvent{f.request_id(), f.depth_m()});
+    });
+    result_r = std::make_unique<dds::Reader<msg::SampleResult>>(p, t::kSampleResult, [this](const msg::SampleResult& r) {
+      nlohmann::json j{{"container_id", r.container_id()}, {"status", r.status()}, {"reason", r.reason()},
+                       {"final_force_n", r.final_force_n()}, {"peak_force_n", r.peak_force_n()},
+                       {"insertion_depth_m", r.insertion_depth_m()}, {"settling_time_s", r.settling_time_s()},
+                       {"compliance_m_per_n", r.compliance_m_per_n()},
+                       {"soil_compliance_m_per_n", r.soil_compliance_m_per_n()},
+                       {"surface_offset_m", r.surface_offset_m()}, {"trace_points", r.trace().size()}};
+      keep_raw("sample", r.request_id(), r.status(), j.dump());
+      events.push(event_from(r));
+    });
+    probe_r = std::make_unique<dds::Reader<msg::ProbeReading>>(p, t::kProbeReading, [this](const msg::ProbeReading& r) {
+      nlohmann::json j{{"container_id", r.container_id()}, {"quality", r.quality()}, {"reason", r.reason()},
+                       {"raw", r.raw()}, {"resistance_ohm", r.resistance_ohm()}, {"vwc", r.vwc()},
+                       {"vwc_std", r.vwc_std()}, {"samples", r.samples()}, {"texture", r.texture()}};
+      keep_raw("probe", r.request_id(), r.quality(), j.dump());
+      events.push(event_from(r));
+    });
+    irrigation_r = std::make_unique<dds::Reader<msg::IrrigationEvent>>(p, t::kIrrigationEvent, [this](const msg::IrrigationEvent& e) {
+      events.push(IrrigationEvent{e.command_id(), e.status(), e.reason(), e.volume_l()});
+    });
+    clock_r = std::make_unique<dds::Reader<msg::SimClock>>(p, t::kSimClock, [this](const msg::SimClock& c) {
+      sim_clock.update(dds::from_msg_time(c.sim_time()), c.speedup(), c.paused());
+    });
+  }
+
+  // Writes a command to the store first, then to DDS: what was sent is always on record.
+  void send(const Command& c, const std::string& visit_id) {
+    const auto stamp = clock().now();
+    if (const auto* m = std::get_if<MissionCommand>(&c)) {
+      store->upsert_mission(m->mission_id, visit_id, mission_kind_name(m->kind), m->container_id, "sent", "");
+      msg::UgvMission out;
+      out.mission_id(m->mission_id);
+      out.header(dds::make_header(stamp, "greenhouse", seq));
+      out.type(mission_type(m->kind));
+      out.container_id(m->container_id);
+      out.slot(m->slot);
+      out.volume_l(m->volume_l);
+      mission_w->write(out);
+    } else if (const auto* cap = std::get_if<CaptureCommand>(&c)) {
+      msg::CaptureRequest out;
+      out.request_id(cap->request_id);
+      out.header(dds::make_header(stamp, "base", seq));
+      out.container_id(cap->container_id);
+      out.frames(static_cast<uint32_t>(cap->frames));
+      out.pot_height_m(cap->pot_height_m);
+      out.pot_top_diameter_m(cap->pot_top_diameter_m);
+      capture_w->write(out);
+    } else if (const auto* s = std::get_if<SampleCommand>(&c)) {
+      msg::SampleRequest out;
+      out.request_id(s->request_id);
+      out.header(dds::make_header(stamp, "base", seq));
+      out.container_id(s->container_id);
+      out.target(dds::to_msg(s->target));
+      out.surface_normal(dds::to_msg(s->normal));
+      out.force_n(s->force_n);
+      out.max_depth_m(s->max_depth_m);
+      out.hold_s(s->hold_s);
+      out.cancel(false);
+      sample_w->write(out);
+    } else if (const auto* pr = std::get_if<ProbeCommand>(&c)) {
+      msg::ProbeRequest out;
+      out.request_id(pr->request_id);
+      out.header(dds::make_header(stamp, "base", seq));
+      out.container_id(pr->container_id);
+      out.insertion_depth_m(pr->insertion_depth_m);
+      out.window_s(pr->window_s);
+      probe_w->write(out);
+    } else if (const auto* ir = std::get_if<IrrigateCommand>(&c)) {
+      store->upsert_irrigation({ir->command_id, visit_id, ir->container_id, ir->volume_l,
+                                "commanded", "", now_s()});
+      msg::IrrigationCommand out;
+      out.command_id(ir->command_id);
+      out.header(dds::make_header(stamp, "greenhouse", seq));
+      out.container_id(ir->container_id);
+      out.volume_l(ir->volume_l);
+      irrigation_w->write(out);
+    }
+  }
+
+  void publish_assessment(const std::string& visit_id, const std::string& container_id,
+                          const VisitRecord& rec, const VisitFindings& f) {
+    msg::SoilAssessment out;
+    out.container_id(container_id);
+    out.header(dds::make_header(clock().now(), "greenhouse", seq));
+    out.visit_id(visit_id);
+    out.available_water_pct(rec.assessment.available_water_pct);
+    out.band(rec.assessment.band);
+    out.band_description(rec.assessment.band_description);
+    out.confidence(rec.assessment.confidence);
+    for (const auto& m : rec.assessment.modalities) {
+      msg::ModalityEstimate e;
+      e.modality(m.modality);
+      e.valid(m.valid);
+      e.available_water_pct(m.available_water_pct);
+      e.sigma_pct(m.sigma_pct);
+      e.note(m.note);
+      out.modalities().push_back(e);
+    }
+    out.vwc(f.probe ? f.probe->vwc : 0.0);
+    out.compliance_m_per_n(f.sample ? f.sample->compliance_m_per_n : 0.0);
+    out.lightness(f.surface ? f.surface->lightness : 0.0);
+    assessment_w->write(out);
+  }
+
+  void publish_status(const std::string& id) {
+    const auto& spec = *scheduler->greenhouse().find(id);
+    const auto& b = scheduler->belief(id);
+    const auto& r = scheduler->row(id);
+    msg::ContainerStatus s;
+    s.container_id(id);
+    s.header(dds::make_header(clock().now(), "greenhouse", seq));
+    s.slot(spec.slot);
+    s.texture(common::texture_name(spec.texture));
+    s.location(r.location);
+    s.depletion_mm(b.state().depletion_mm);
+    s.depletion_sigma_mm(b.sigma_mm());
+    s.taw_mm(spec.taw_mm());
+    s.raw_mm(spec.raw_mm());
+    s.available_water_pct(b.available_water_pct());
+    s.last_visit(dds::to_msg_time(common::from_seconds(std::max(0.0, r.last_visit_s))));
+    s.next_visit_due(dds::to_msg_time(common::from_seconds(
+        std::min(1e12, b.time_reaching_raw_s(params.planner.k_sigma)))));
+    s.last_irrigation_l(r.last_irrigation_l);
+    s.visits(static_cast<uint32_t>(r.visits));
+    status_w->write(s);
+  }
+
+  void publish_plan(double now) {
+    msg::Plan p;
+    p.header(dds::make_header(clock().now(), "greenhouse", seq));
+    for (const auto& v : scheduler->plan(now, 2 * 86400.0)) {
+      msg::PlannedVisit pv;
+      pv.container_id(v.container_id);
+      pv.due(dds::to_msg_time(common::from_seconds(v.start_s)));
+      pv.priority(v.priority);
+      pv.reason(v.reason);
+      p.visits().push_back(pv);
+    }
+    plan_w->write(p);
+  }
+
+  void store_raw(const std::string& visit_id) {
+    std::deque<std::tuple<std::string, std::string, std::string, std::string>> batch;
+    {
+      std::lock_guard<std::mutex> lock(raw_mutex);
+      batch.swap(raw_measurements);
+    }
+    for (const auto& [kind, request_id, status, payload] : batch) {
+      // Only what this visit asked for belongs to it (ids start with the visit id).
+      if (request_id.rfind(visit_id + "/", 0) != 0) continue;
+      store->add_measurement(visit_id, kind, request_id, status, now_s(), payload);
+    }
+  }
+};
+
+SchedulerNode::SchedulerNode(const common::ServiceOptions& opts, const common::Params& params,
+                             common::Greenhouse gh)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->opts = opts;
+  impl_->params = scheduler_params_from(params);
+  impl_->clock_kind = params.get_string("clock");
+  impl_->store = std::make_unique<Store>(params.get_string("database"));
+  impl_->scheduler = std::make_unique<Scheduler>(std::move(gh), impl_->params, *impl_->store);
+  for (const auto& v : impl_->store->unfinished_visits()) {
+    // A visit interrupted by a crash: its commands carry ids, so executors will not redo
+    // them; it is closed here and the container's location is left as recorded.
+    impl_->store->end_visit(v.id, v.started_s, "interrupted", "scheduler restarted mid-visit");
+    IWM_LOG_WARN("visit_interrupted", "visit={} container={}", v.id, v.container_id);
+  }
+  impl_->create_entities();
+}
+
+SchedulerNode::~SchedulerNode() = default;
+
+RunSummary SchedulerNode::run(const RunOptions& run) {
+  auto& m = *impl_;
+  RunSummary summary;
+  IWM_LOG_INFO("ready", "service=scheduler domain={} containers={}", m.opts.domain,
+               m.scheduler->greenhouse().containers.size());
+
+  // Wait for the executors and, with the simulated clock, for time.
+  const auto wait_until = Clock::now() + std::chrono::milliseconds(static_cast<int>(run.wait_for_graph_s * 1000));
+  auto matched = [&] {
+    return m.mission_w->matched() > 0 && m.capture_w->matched() > 0 && m.sample_w->matched() > 0 &&
+           m.probe_w->matched() > 0 && m.irrigation_w->matched() > 0 &&
+           (m.clock_kind != "sim" || m.sim_clock.has_time());
+  };
+  while (!matched() && Clock::now() < wait_until && !common::shutdown_requested()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (!matched()) {
+    std::ostringstream os;
+    os << "graph not ready after " << run.wait_for_graph_s << " s: ugv " << m.mission_w->matched()
+       << ", camera " << m.capture_w->matched() << ", arm " << m.sample_w->matched() << ", probe "
+       << m.probe_w->matched() << ", irrigation " << m.irrigation_w->matched()
+       << (m.clock_kind == "sim" ? (m.sim_clock.has_time() ? ", sim clock ok" : ", no sim clock") : "");
+    summary.first_failure = os.str();
+    m.progress(run, "scheduler: " + os.str());
+    return summary;
+  }
+  m.progress(run, "scheduler: graph ready (ugv, camera, soil surface, arm, probe" +
+                      std::string(m.clock_kind == "sim" ? ", sim clock)" : ")"));
+
+  std::unique_ptr<Visit> visit;
+  double last_status = 0;
+  int visit_serial = static_cast<int>(m.store->visits().size());
+  while (!common::shutdown_requested()) {
+    const double now = m.now_s();
+    m.scheduler->advance(now);
+    if (run.max_sim_days > 0 && now / 86400.0 >= run.max_sim_days && !visit) break;
+    if (run.max_visits > 0 && summary.visits >= run.max_visits && !visit) break;
+
+    if (!visit) {
+      if (auto id = m.scheduler->due_now(now)) {
+        const auto& spec = *m.scheduler->greenhouse().find(*id);
+        char vid[64];
+        std::snprintf(vid, sizeof(vid), "v%05d-%s", ++visit_serial, id->c_str());
+        const std::string visit_id = vid;
+        auto* sched = m.scheduler.get();
+        auto* impl = &m;
+        visit = std::make_unique<Visit>(
+            visit_id, spec, m.params.visit, [sched, impl, visit_id, id](const VisitFindings& f) {
+              const double t_now = impl->now_s();
+              impl->store_raw(visit_id);
+              VisitRecord rec;
+              try {
+                rec = sched->assess_and_decide(visit_id, *id, f, t_now);
+              } catch (const std::exception& e) {
+                IWM_LOG_ERROR("assessment_failed", "visit={} error={}", visit_id, e.what());
+                return Decision{0.0, std::string("assessment failed: ") + e.what()};
+              }
+              impl->publish_assessment(visit_id, *id, rec, f);
+              char line[256];
+              std::snprintf(line, sizeof(line),
+                            "[%s] assessment: available water %.1f %% (band %s, confidence %.2f)",
+                            visit_id.c_str(), rec.assessment.available_water_pct,
+                            rec.assessment.band.c_str(), rec.assessment.confidence);
+              std::printf("%s\n", line);
+              IWM_LOG_INFO("assessment", "visit={} aw_pct={:.1f} band={} confidence={:.2f}", visit_id,
+                           rec.assessment.available_water_pct, rec.assessment.band,
+                           rec.assessment.confidence);
+              return rec.decision;
+            });
+        m.scheduler->begin_visit(visit_id, *id, now);
+        m.progress(run, "[" + visit_id + "] visit starts (day " + std::to_string(now / 86400.0).substr(0, 5) + ")");
+        for (const auto& c : visit->start(wall_s())) m.send(c, visit_id);
+      }
+    }
+
+    auto ev = m.events.pop(std::chrono::milliseconds(50));
+    if (visit) {
+      std::vector<Command> cmds;
+      if (ev) {
+        if (const auto* me = std::get_if<MissionEvent>(&*ev)) {
+          if (me->mission_id.rfind(visit->id() + "/", 0) == 0) {
+            const char* state = me->outcome == MissionOutcome::Succeeded ? "succeeded"
+                                : me->outcome == MissionOutcome::Failed  ? "failed"
+                                : me->outcome == MissionOutcome::Rejected ? "rejected"
+                                                                          : "active";
+            m.store->upsert_mission(me->mission_id, visit->id(), visit->step() == VisitStep::Fetch ? "fetch" : "return",
+                                    visit->container().id, state, me->reason);
+            if (me->outcome == MissionOutcome::Succeeded) {
+              m.scheduler->set_location(visit->container().id,
+                                        visit->step() == VisitStep::Fetch ? "workstation" : "slot");
+            }
+          }
+        }
+        if (const auto* ie = std::get_if<IrrigationEvent>(&*ev)) {
+          if (ie->command_id.rfind(visit->id() + "/", 0) == 0) {
+            m.scheduler->record_irrigation({ie->command_id, visit->id(), visit->container().id,
+                                            ie->volume_l, ie->status, ie->reason, m.now_s()});
+          }
+        }
+        cmds = visit->on_event(*ev, wall_s());
+      }
+      auto tick = visit->on_tick(wall_s());
+      cmds.insert(cmds.end(), tick.begin(), tick.end());
+      for (const auto& n : visit->take_notes()) {
+        m.progress(run, "[" + visit->id() + "] " + step_name(n.step) + ": " + n.text);
+      }
+      for (const auto& c : cmds) m.send(c, visit->id());
+      if (visit->finished()) {
+        m.store_raw(visit->id());
+        const double t_end = m.now_s();
+        m.scheduler->end_visit(visit->id(), visit->container().id, t_end, visit->outcome(),
+                               visit->outcome_reason());
+        ++summary.visits;
+        if (visit->outcome() == "completed") {
+          ++summary.completed;
+        } else {
+          ++summary.failed;
+          if (summary.first_failure.empty()) summary.first_failure = visit->id() + ": " + visit->outcome_reason();
+        }
+        summary.water_l += visit->irrigated_l();
+        char line[256];
+        std::snprintf(line, sizeof(line), "[%s] visit %s%s%s (irrigated %.3f l)", visit->id().c_str(),
+                      visit->outcome().c_str(), visit->outcome_reason().empty() ? "" : ": ",
+                      visit->outcome_reason().c_str(), visit->irrigated_l());
+        m.progress(run, line);
+        m.publish_status(visit->container().id);
+        m.publish_plan(t_end);
+        visit.reset();
+      }
+    }
+    if (wall_s() - last_status > 5.0) {
+      for (const auto& c : m.scheduler->greenhouse().containers) m.publish_status(c.id);
+      m.publish_plan(m.now_s());
+      last_status = wall_s();
+    }
+  }
+  // Let reliable readers get the last status before the participant goes.
+  for (const auto& c : m.scheduler->greenhouse().containers) m.publish_status(c.id);
+  m.status_w->wait_for_acknowledgments(std::chrono::milliseconds(2000));
+  m.assessment_w->wait_for_acknowledgments(std::chrono::milliseconds(2000));
+  return summary;
+}
+
+}  // namespace iwm::scheduler

@@ -1,0 +1,275 @@
+#include "iwm/scheduler/scheduler.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace iwm::scheduler {
+
+common::Schema scheduler_schema() {
+  common::Schema s("scheduler");
+  const SchedulerParams d;
+  s.add_string("clock", "sim", "Time of the water balance: the simulated clock topic or wall time",
+               {"sim", "wall"});
+  s.add_string("database", "iwm.db", "SQLite database (created when missing)");
+  s.add_double("eto_mm_per_day", d.water.eto_mm_per_day, "mm/day", 0.0, 20.0,
+               "Reference evapotranspiration the water balance forecasts with");
+  s.add_double("process_noise_mm2_per_day", d.water.process_noise_mm2_per_day, "mm^2/day", 0.0,
+               100.0, "Growth of the depletion variance per day (model error)");
+  s.add_double("initial_depletion_raw_frac", d.initial_depletion_raw_frac, "", 0.0, 2.0,
+               "Belief of a new container: depletion as a fraction of RAW");
+  s.add_double("initial_sigma_raw_frac", d.initial_sigma_raw_frac, "", 0.0, 2.0,
+               "Belief of a new container: 1-sigma of the depletion as a fraction of RAW");
+  s.add_double("irrigate_above_raw_frac", d.irrigate_above_raw_frac, "", 0.0, 1.0,
+               "Irrigate when the assessed depletion exceeds this fraction of RAW");
+  s.add_double("refill_k_sigma", d.refill_k_sigma, "", 0.0, 3.0,
+               "Refill to field capacity less this many sigma of the depletion (never overfill)");
+  s.add_double("ugv_speed_m_s", d.ugv_speed_m_s, "m/s", 0.01, 5.0, "UGV speed for plan durations");
+  s.add_double("planner.k_sigma", d.planner.k_sigma, "", 0.0, 5.0,
+               "Pessimism of the forecast (sigma of the depletion added)");
+  s.add_double("planner.lead_h", d.planner.lead_s / 3600.0, "h", 0.0, 72.0,
+               "Visit this long before the forecast reaches RAW");
+  s.add_double("planner.max_sigma_mm", d.planner.max_sigma_mm, "mm", 0.1, 100.0,
+               "A belief more uncertain than this is due for a visit now");
+  s.add_double("planner.service_s", d.planner.service_s, "s", 0.0, 7200.0,
+               "Workstation time of one visit, for the plan");
+  s.add_double("planner.min_revisit_h", d.planner.min_revisit_s / 3600.0, "h", 0.0, 240.0,
+               "Never revisit a container sooner than this");
+  s.add_double("visit.force_n", d.visit.force_n, "N", 0.5, 30.0, "Insertion set force F_r");
+  s.add_double("visit.max_depth_m", d.visit.max_depth_m, "m", 0.005, 0.2, "Deepest insertion");
+  s.add_double("visit.hold_s", d.visit.hold_s, "s", 0.2, 60.0, "Hold at the set force");
+  s.add_double("visit.probe_window_s", d.visit.probe_window_s, "s", 0.05, 30.0,
+               "Probe averaging window (inside the hold)");
+  s.add_int("visit.frames", d.visit.frames, "", 1, 30, "Frames per capture");
+  s.add_double("visit.mission_timeout_s", d.visit.mission_timeout_s, "s", 1.0, 3600.0,
+               "Wall time a UGV mission may take");
+  s.add_double("visit.capture_timeout_s", d.visit.capture_timeout_s, "s", 0.5, 600.0,
+               "Wall time from capture request to soil surface");
+  s.add_double("visit.sample_timeout_s", d.visit.sample_timeout_s, "s", 1.0, 600.0,
+               "Wall time of one sampling");
+  s.add_double("visit.probe_timeout_s", d.visit.probe_timeout_s, "s", 0.5, 600.0,
+               "Wall time for the probe reading");
+  s.add_double("visit.irrigation_timeout_s", d.visit.irrigation_timeout_s, "s", 1.0, 3600.0,
+               "Wall time for an irrigation to be confirmed");
+  s.add_int("visit.capture_attempts", d.visit.capture_attempts, "", 1, 10, "Capture attempts");
+  s.add_int("visit.sample_attempts", d.visit.sample_attempts, "", 1, 10, "Sampling attempts");
+  s.add_int("visit.mission_attempts", d.visit.mission_attempts, "", 1, 10,
+            "Sends of one UGV mission (same id) before giving up");
+  s.add_string("policy", d.policy, "simulate-season policy", {"planner", "timer", "oracle"});
+  s.add_double("timer_interval_h", d.timer_interval_s / 3600.0, "h", 1.0, 240.0,
+               "The timer policy's irrigation interval");
+  s.add_double("timer_volume_mm", d.timer_volume_mm, "mm", 0.0, 200.0,
+               "The timer policy's depth per irrigation (0: a generous fixed schedule, the "
+               "plan ET0 x Kc_mid x interval x 1.3)");
+  probe::add_assessment_keys(s, "assessment");
+  return s;
+}
+
+SchedulerParams scheduler_params_from(const common::Params& p) {
+  SchedulerParams o;
+  o.water.eto_mm_per_day = p.get_double("eto_mm_per_day");
+  o.water.process_noise_mm2_per_day = p.get_double("process_noise_mm2_per_day");
+  o.initial_depletion_raw_frac = p.get_double("initial_depletion_raw_frac");
+  o.initial_sigma_raw_frac = p.get_double("initial_sigma_raw_frac");
+  o.irrigate_above_raw_frac = p.get_double("irrigate_above_raw_frac");
+  o.refill_k_sigma = p.get_double("refill_k_sigma");
+  o.ugv_speed_m_s = p.get_double("ugv_speed_m_s");
+  o.planner.k_sigma = p.get_double("planner.k_sigma");
+  o.planner.lead_s = p.get_double("planner.lead_h") * 3600.0;
+  o.planner.max_sigma_mm = p.get_double("planner.max_sigma_mm");
+  o.planner.service_s = p.get_double("planner.service_s");
+  o.planner.min_revisit_s = p.get_double("planner.min_revisit_h") * 3600.0;
+  o.visit.force_n = p.get_double("visit.force_n");
+  o.visit.max_depth_m = p.get_double("visit.max_depth_m");
+  o.visit.hold_s = p.get_double("visit.hold_s");
+  o.visit.probe_window_s = p.get_double("visit.probe_window_s");
+  if (o.visit.probe_window_s > o.visit.hold_s) {
+    throw common::ConfigError("scheduler.visit.probe_window_s",
+                              "must fit in visit.hold_s", p.origin());
+  }
+  o.visit.frames = static_cast<int>(p.get_int("visit.frames"));
+  o.visit.mission_timeout_s = p.get_double("visit.mission_timeout_s");
+  o.visit.capture_timeout_s = p.get_double("visit.capture_timeout_s");
+  o.visit.sample_timeout_s = p.get_double("visit.sample_timeout_s");
+  o.visit.probe_timeout_s = p.get_double("visit.probe_timeout_s");
+  o.visit.irrigation_timeout_s = p.get_double("visit.irrigation_timeout_s");
+  o.visit.capture_attempts = static_cast<int>(p.get_int("visit.capture_attempts"));
+  o.visit.sample_attempts = static_cast<int>(p.get_int("visit.sample_attempts"));
+  o.visit.mission_attempts = static_cast<int>(p.get_int("visit.mission_attempts"));
+  o.policy = p.get_string("policy");
+  o.timer_interval_s = p.get_double("timer_interval_h") * 3600.0;
+  o.timer_volume_mm = p.get_double("timer_volume_mm");
+  o.assessment = probe::assessment_params_from(p, "assessment");
+  return o;
+}
+
+Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store)
+    : gh_(std::move(gh)), params_(std::move(params)), store_(store),
+      planner_(params_.planner, params_.water) {
+  for (const auto& c : gh_.containers) {
+    WaterState initial;
+    initial.depletion_mm = params_.initial_depletion_raw_frac * c.raw_mm();
+    initial.variance_mm2 = std::pow(params_.initial_sigma_raw_frac * c.raw_mm(), 2);
+    common::Greenhouse one;
+    one.layout = gh_.layout;
+    one.containers = {c};
+    store_.register_containers(one, initial);
+    auto row = store_.container(c.id);
+    if (!row) throw StoreError("container '" + c.id + "' missing after registration");
+    beliefs_.emplace(c.id, WaterBalance(c, params_.water, row->water));
+    rows_.emplace(c.id, *row);
+  }
+}
+
+void Scheduler::advance(double now_s) {
+  for (auto& [id, b] : beliefs_) b.predict(now_s);
+}
+
+const WaterBalance& Scheduler::belief(const std::string& id) const { return beliefs_.at(id); }
+const ContainerRow& Scheduler::row(const std::string& id) const { return rows_.at(id); }
+
+double Scheduler::visit_duration_s(const std::string& id) const {
+  const auto* c = gh_.find(id);
+  if (c == nullptr) return params_.planner.service_s;
+  const auto it = gh_.layout.slots.find(c->slot);
+  const double d = it == gh_.layout.slots.end() ? 0.0 : (it->second - gh_.layout.workstation).norm();
+  return 2.0 * d / params_.ugv_speed_m_s + params_.planner.service_s;
+}
+
+std::optional<std::string> Scheduler::due_now(double now_s) const {
+  std::optional<std::string> best;
+  double best_due = std::numeric_limits<double>::infinity();
+  for (const auto& c : gh_.containers) {
+    const auto& r = rows_.at(c.id);
+    if (r.location != "slot") continue;
+    const double due = planner_.due(beliefs_.at(c.id), r.last_visit_s).first;
+    if (due <= now_s && due < best_due) {
+      best_due = due;
+      best = c.id;
+    }
+  }
+  return best;
+}
+
+std::vector<PlannedVisit> Scheduler::plan(double now_s, double horizon_s) const {
+  std::vector<const WaterBalance*> b;
+  std::vector<double> last;
+  for (const auto& c : gh_.containers) {
+    b.push_back(&beliefs_.at(c.id));
+    last.push_back(rows_.at(c.id).last_visit_s);
+  }
+  return planner_.plan(b, last, now_s, horizon_s,
+                       [this](const std::string& id) { return visit_duration_s(id); });
+}
+
+namespace {
+nlohmann::json modalities_json(const probe::Assessment& a) {
+  nlohmann::json m = nlohmann::json::array();
+  for (const auto& e : a.modalities) {
+    m.push_back({{"modality", e.modality}, {"valid", e.valid},
+                 {"available_water_pct", e.available_water_pct}, {"sigma_pct", e.sigma_pct},
+                 {"note", e.note}});
+  }
+  return m;
+}
+}  // namespace
+
+VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
+                                         const std::string& container_id, const VisitFindings& f,
+                                         double now_s) {
+  const auto* spec = gh_.find(container_id);
+  if (spec == nullptr) throw std::out_of_range("unknown container '" + container_id + "'");
+  auto& b = beliefs_.at(container_id);
+  b.predict(now_s);
+
+  probe::VisitFeatures feat;
+  feat.texture = spec->texture;
+  feat.field_capacity = spec->field_capacity;
+  feat.wilting_point = spec->wilting_point;
+  if (f.probe && f.probe->quality != "rejected") {
+    feat.probe = probe::ProbeFeature{f.probe->vwc, f.probe->quality, f.probe->vwc_std};
+  }
+  if (f.sample) feat.feel = probe::FeelFeature{f.sample->compliance_m_per_n, f.sample->status};
+  if (f.surface && f.surface->soil_pixels > 0) {
+    feat.appearance = probe::AppearanceFeature{f.surface->lightness, f.surface->chroma,
+                                               f.surface->reference_lightness,
+                                               f.surface->soil_pixels};
+  }
+  VisitRecord rec;
+  rec.depletion_before_mm = b.state().depletion_mm;
+  // Assimilate the measurements alone (the prior is the belief itself: fusing it twice would
+  // count it twice); publish the assessment that includes the prior.
+  const probe::Assessment measured = probe::assess(feat, params_.assessment);
+  const double taw = spec->taw_mm();
+  feat.prior = probe::PriorFeature{b.available_water_pct(), 100.0 * b.sigma_mm() / taw};
+  rec.assessment = probe::assess(feat, params_.assessment);
+  if (measured.valid) b.assimilate(measured.available_water_pct, measured.sigma_pct);
+  rec.depletion_after_mm = b.state().depletion_mm;
+
+  const double threshold = params_.irrigate_above_raw_frac * spec->raw_mm();
+  std::ostringstream why;
+  why.precision(3);
+  why << "depletion " << b.state().depletion_mm << " +- " << b.sigma_mm() << " mm, RAW "
+      << spec->raw_mm() << " mm";
+  if (!measured.valid) why << ", no usable measurement: water balance only";
+  if (b.state().depletion_mm > threshold) {
+    rec.decision.volume_l = b.refill_litres(params_.refill_k_sigma);
+    why << ", above " << threshold << " mm: refill to field capacity";
+  } else {
+    why << ", below " << threshold << " mm";
+  }
+  rec.decision.reason = why.str();
+
+  nlohmann::json detail{{"sigma_pct", rec.assessment.sigma_pct},
+                        {"band_description", rec.assessment.band_description},
+                        {"note", rec.assessment.note},
+                        {"modalities", modalities_json(rec.assessment)},
+                        {"measured_only_pct", measured.available_water_pct},
+                        {"measured_only_valid", measured.valid}};
+  store_.add_assessment({visit_id, container_id, now_s, rec.assessment.available_water_pct,
+                         rec.assessment.band, rec.assessment.confidence, detail.dump()});
+  store_.add_decision(visit_id, container_id, now_s, rec.decision.volume_l > 0,
+                      rec.decision.volume_l, b.state().depletion_mm, rec.decision.reason);
+  persist(container_id);
+  return rec;
+}
+
+void Scheduler::record_irrigation(const IrrigationRow& r) {
+  store_.upsert_irrigation(r);
+  if (r.status != "applied") return;
+  auto it = beliefs_.find(r.container_id);
+  if (it == beliefs_.end()) return;
+  const auto* spec = gh_.find(r.container_id);
+  it->second.irrigate_mm(r.volume_l / spec->soil_area_m2());
+  rows_.at(r.container_id).last_irrigation_l = r.volume_l;
+  persist(r.container_id);
+}
+
+void Scheduler::begin_visit(const std::string& visit_id, const std::string& container_id,
+                            double now_s) {
+  store_.begin_visit({visit_id, container_id, now_s, -1, "running", ""});
+}
+
+void Scheduler::end_visit(const std::string& visit_id, const std::string& container_id,
+                          double now_s, const std::string& outcome, const std::string& reason) {
+  store_.end_visit(visit_id, now_s, outcome, reason);
+  auto& r = rows_.at(container_id);
+  r.last_visit_s = now_s;
+  ++r.visits;
+  persist(container_id);
+}
+
+void Scheduler::set_location(const std::string& container_id, const std::string& location) {
+  rows_.at(container_id).location = location;
+  persist(container_id);
+}
+
+void Scheduler::persist(const std::string& id) {
+  auto& r = rows_.at(id);
+  r.water = beliefs_.at(id).state();
+  store_.save_container(r);
+}
+
+}  // namespace iwm::scheduler

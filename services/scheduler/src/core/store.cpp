@@ -1,0 +1,329 @@
+#include "iwm/scheduler/store.hpp"
+
+#include <memory>
+
+namespace iwm::scheduler {
+
+namespace {
+
+// A prepared statement with positional binds; throws StoreError with the SQL's message.
+class Stmt {
+ public:
+  Stmt(sqlite3* db, const char* sql) : db_(db) {
+    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK) {
+      throw StoreError(std::string("sqlite prepare: ") + sqlite3_errmsg(db) + " in: " + sql);
+    }
+  }
+  ~Stmt() { sqlite3_finalize(stmt_); }
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
+
+  Stmt& bind(int i, const std::string& v) {
+    sqlite3_bind_text(stmt_, i, v.c_str(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+    return *this;
+  }
+  Stmt& bind(int i, double v) {
+    sqlite3_bind_double(stmt_, i, v);
+    return *this;
+  }
+  Stmt& bind(int i, int v) {
+    sqlite3_bind_int(stmt_, i, v);
+    return *this;
+  }
+  /// Steps once: true while a row is available.
+  bool step() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    throw StoreError(std::string("sqlite step: ") + sqlite3_errmsg(db_));
+  }
+  void run() {
+    while (step()) {
+    }
+  }
+  std::string text(int c) const {
+    const auto* p = sqlite3_column_text(stmt_, c);
+    return p == nullptr ? std::string() : std::string(reinterpret_cast<const char*>(p));
+  }
+  double real(int c) const { return sqlite3_column_double(stmt_, c); }
+  int integer(int c) const { return sqlite3_column_int(stmt_, c); }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+const char* kSchemaV1 = R"SQL(
+CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS containers(
+  id TEXT PRIMARY KEY, slot TEXT NOT NULL, texture TEXT NOT NULL, location TEXT NOT NULL,
+  depletion_mm REAL NOT NULL, variance_mm2 REAL NOT NULL, belief_time_s REAL NOT NULL,
+  last_visit_s REAL NOT NULL, last_irrigation_l REAL NOT NULL, visits INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS visits(
+  id TEXT PRIMARY KEY, container_id TEXT NOT NULL REFERENCES containers(id),
+  started_s REAL NOT NULL, ended_s REAL NOT NULL, status TEXT NOT NULL, reason TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS measurements(
+  id INTEGER PRIMARY KEY AUTOINCREMENT, visit_id TEXT NOT NULL, kind TEXT NOT NULL,
+  request_id TEXT NOT NULL, status TEXT NOT NULL, time_s REAL NOT NULL, payload TEXT NOT NULL,
+  UNIQUE(kind, request_id));
+CREATE TABLE IF NOT EXISTS assessments(
+  id INTEGER PRIMARY KEY AUTOINCREMENT, visit_id TEXT NOT NULL, container_id TEXT NOT NULL,
+  time_s REAL NOT NULL, available_water_pct REAL NOT NULL, band TEXT NOT NULL,
+  confidence REAL NOT NULL, detail TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS decisions(
+  id INTEGER PRIMARY KEY AUTOINCREMENT, visit_id TEXT NOT NULL, container_id TEXT NOT NULL,
+  time_s REAL NOT NULL, irrigate INTEGER NOT NULL, volume_l REAL NOT NULL,
+  depletion_mm REAL NOT NULL, reason TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS missions(
+  id TEXT PRIMARY KEY, visit_id TEXT NOT NULL, type TEXT NOT NULL, container_id TEXT NOT NULL,
+  state TEXT NOT NULL, reason TEXT NOT NULL, updated TEXT NOT NULL DEFAULT CURRENT_TIMESTAMP);
+CREATE TABLE IF NOT EXISTS irrigations(
+  command_id TEXT PRIMARY KEY, visit_id TEXT NOT NULL, container_id TEXT NOT NULL,
+  volume_l REAL NOT NULL, status TEXT NOT NULL, reason TEXT NOT NULL, time_s REAL NOT NULL);
+CREATE INDEX IF NOT EXISTS visits_container ON visits(container_id);
+CREATE INDEX IF NOT EXISTS assessments_container ON assessments(container_id);
+)SQL";
+
+ContainerRow row_from(const Stmt& s) {
+  ContainerRow r;
+  r.id = s.text(0);
+  r.slot = s.text(1);
+  r.texture = s.text(2);
+  r.location = s.text(3);
+  r.water.depletion_mm = s.real(4);
+  r.water.variance_mm2 = s.real(5);
+  r.water.time_s = s.real(6);
+  r.last_visit_s = s.real(7);
+  r.last_irrigation_l = s.real(8);
+  r.visits = s.integer(9);
+  return r;
+}
+
+constexpr const char* kContainerColumns =
+    "id, slot, texture, location, depletion_mm, variance_mm2, belief_time_s, last_visit_s, "
+    "last_irrigation_l, visits";
+
+}  // namespace
+
+Store::Store(const std::string& path) {
+  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
+      SQLITE_OK) {
+    const std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw StoreError("cannot open database '" + path + "': " + msg);
+  }
+  sqlite3_busy_timeout(db_, 5000);
+  exec("PRAGMA journal_mode=WAL;");
+  // FULL: a committed transaction survives power loss, not only a process crash.
+  exec("PRAGMA synchronous=FULL;");
+  exec("PRAGMA foreign_keys=ON;");
+  migrate();
+}
+
+Store::~Store() { sqlite3_close(db_); }
+
+void Store::exec(const std::string& sql) const {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    const std::string msg = err ? err : "unknown error";
+    sqlite3_free(err);
+    throw StoreError("sqlite: " + msg);
+  }
+}
+
+void Store::migrate() {
+  exec("BEGIN IMMEDIATE;");
+  try {
+    exec("CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);");
+    int version = 0;
+    {
+      Stmt s(db_, "SELECT value FROM meta WHERE key='schema_version'");
+      if (s.step()) version = std::stoi(s.text(0));
+    }
+    if (version > kSchemaVersion) {
+      throw StoreError("database schema version " + std::to_string(version) +
+                       " is newer than this scheduler (" + std::to_string(kSchemaVersion) + ")");
+    }
+    if (version < 1) {
+      exec(kSchemaV1);
+      exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '1');");
+    }
+    exec("COMMIT;");
+  } catch (...) {
+    exec("ROLLBACK;");
+    throw;
+  }
+}
+
+int Store::schema_version() const {
+  Stmt s(db_, "SELECT value FROM meta WHERE key='schema_version'");
+  return s.step() ? std::stoi(s.text(0)) : 0;
+}
+
+int Store::register_containers(const common::Greenhouse& g, const WaterState& initial) {
+  int added = 0;
+  exec("BEGIN IMMEDIATE;");
+  try {
+    for (const auto& c : g.containers) {
+      Stmt s(db_,
+             "INSERT OR IGNORE INTO containers(id, slot, texture, location, depletion_mm, "
+             "variance_mm2, belief_time_s, last_visit_s, last_irrigation_l, visits) "
+             "VALUES(?,?,?,'slot',?,?,?,-1,0,0)");
+      s.bind(1, c.id).bind(2, c.slot).bind(3, std::string(common::texture_name(c.texture)));
+      s.bind(4, initial.depletion_mm).bind(5, initial.variance_mm2).bind(6, initial.time_s);
+      s.run();
+      added += sqlite3_changes(db_);
+    }
+    exec("COMMIT;");
+  } catch (...) {
+    exec("ROLLBACK;");
+    throw;
+  }
+  return added;
+}
+
+std::vector<ContainerRow> Store::containers() const {
+  Stmt s(db_, (std::string("SELECT ") + kContainerColumns + " FROM containers ORDER BY id").c_str());
+  std::vector<ContainerRow> out;
+  while (s.step()) out.push_back(row_from(s));
+  return out;
+}
+
+std::optional<ContainerRow> Store::container(const std::string& id) const {
+  Stmt s(db_, (std::string("SELECT ") + kContainerColumns + " FROM containers WHERE id=?").c_str());
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  return row_from(s);
+}
+
+void Store::save_container(const ContainerRow& r) {
+  Stmt s(db_,
+         "UPDATE containers SET slot=?, texture=?, location=?, depletion_mm=?, variance_mm2=?, "
+         "belief_time_s=?, last_visit_s=?, last_irrigation_l=?, visits=? WHERE id=?");
+  s.bind(1, r.slot).bind(2, r.texture).bind(3, r.location).bind(4, r.water.depletion_mm);
+  s.bind(5, r.water.variance_mm2).bind(6, r.water.time_s).bind(7, r.last_visit_s);
+  s.bind(8, r.last_irrigation_l).bind(9, r.visits).bind(10, r.id);
+  s.run();
+  if (sqlite3_changes(db_) == 0) throw StoreError("unknown container '" + r.id + "'");
+}
+
+void Store::begin_visit(const VisitRow& v) {
+  Stmt s(db_, "INSERT INTO visits(id, container_id, started_s, ended_s, status, reason) "
+              "VALUES(?,?,?,-1,'running','')");
+  s.bind(1, v.id).bind(2, v.container_id).bind(3, v.started_s);
+  s.run();
+}
+
+void Store::end_visit(const std::string& visit_id, double ended_s, const std::string& status,
+                      const std::string& reason) {
+  Stmt s(db_, "UPDATE visits SET ended_s=?, status=?, reason=? WHERE id=?");
+  s.bind(1, ended_s).bind(2, status).bind(3, reason).bind(4, visit_id);
+  s.run();
+}
+
+std::vector<VisitRow> Store::visits(const std::string& container_id) const {
+  Stmt s(db_, container_id.empty()
+                  ? "SELECT id, container_id, started_s, ended_s, status, reason FROM visits "
+                    "ORDER BY started_s"
+                  : "SELECT id, container_id, started_s, ended_s, status, reason FROM visits "
+                    "WHERE container_id=? ORDER BY started_s");
+  if (!container_id.empty()) s.bind(1, container_id);
+  std::vector<VisitRow> out;
+  while (s.step()) out.push_back({s.text(0), s.text(1), s.real(2), s.real(3), s.text(4), s.text(5)});
+  return out;
+}
+
+std::vector<VisitRow> Store::unfinished_visits() const {
+  std::vector<VisitRow> out;
+  for (auto& v : visits()) {
+    if (v.status == "running") out.push_back(v);
+  }
+  return out;
+}
+
+void Store::add_measurement(const std::string& visit_id, const std::string& kind,
+                            const std::string& request_id, const std::string& status,
+                            double time_s, const std::string& payload_json) {
+  // A repeated sample of the same request (a republished result) is stored once.
+  Stmt s(db_, "INSERT OR IGNORE INTO measurements(visit_id, kind, request_id, status, time_s, "
+              "payload) VALUES(?,?,?,?,?,?)");
+  s.bind(1, visit_id).bind(2, kind).bind(3, request_id).bind(4, status).bind(5, time_s);
+  s.bind(6, payload_json);
+  s.run();
+}
+
+int Store::count_measurements(const std::string& visit_id, const std::string& kind) const {
+  Stmt s(db_, "SELECT COUNT(*) FROM measurements WHERE visit_id=? AND kind=?");
+  s.bind(1, visit_id).bind(2, kind);
+  return s.step() ? s.integer(0) : 0;
+}
+
+void Store::add_assessment(const AssessmentRow& a) {
+  Stmt s(db_, "INSERT INTO assessments(visit_id, container_id, time_s, available_water_pct, "
+              "band, confidence, detail) VALUES(?,?,?,?,?,?,?)");
+  s.bind(1, a.visit_id).bind(2, a.container_id).bind(3, a.time_s).bind(4, a.available_water_pct);
+  s.bind(5, a.band).bind(6, a.confidence).bind(7, a.detail_json);
+  s.run();
+}
+
+std::vector<AssessmentRow> Store::assessments(const std::string& container_id) const {
+  Stmt s(db_, "SELECT visit_id, container_id, time_s, available_water_pct, band, confidence, "
+              "detail FROM assessments WHERE container_id=? ORDER BY time_s");
+  s.bind(1, container_id);
+  std::vector<AssessmentRow> out;
+  while (s.step()) {
+    out.push_back({s.text(0), s.text(1), s.real(2), s.real(3), s.text(4), s.real(5), s.text(6)});
+  }
+  return out;
+}
+
+void Store::add_decision(const std::string& visit_id, const std::string& container_id,
+                         double time_s, bool irrigate, double volume_l, double depletion_mm,
+                         const std::string& reason) {
+  Stmt s(db_, "INSERT INTO decisions(visit_id, container_id, time_s, irrigate, volume_l, "
+              "depletion_mm, reason) VALUES(?,?,?,?,?,?,?)");
+  s.bind(1, visit_id).bind(2, container_id).bind(3, time_s).bind(4, irrigate ? 1 : 0);
+  s.bind(5, volume_l).bind(6, depletion_mm).bind(7, reason);
+  s.run();
+}
+
+void Store::upsert_mission(const std::string& id, const std::string& visit_id,
+                           const std::string& type, const std::string& container_id,
+                           const std::string& state, const std::string& reason) {
+  Stmt s(db_, "INSERT INTO missions(id, visit_id, type, container_id, state, reason) "
+              "VALUES(?,?,?,?,?,?) ON CONFLICT(id) DO UPDATE SET state=excluded.state, "
+              "reason=excluded.reason, updated=CURRENT_TIMESTAMP");
+  s.bind(1, id).bind(2, visit_id).bind(3, type).bind(4, container_id).bind(5, state).bind(6, reason);
+  s.run();
+}
+
+void Store::upsert_irrigation(const IrrigationRow& r) {
+  Stmt s(db_, "INSERT INTO irrigations(command_id, visit_id, container_id, volume_l, status, "
+              "reason, time_s) VALUES(?,?,?,?,?,?,?) ON CONFLICT(command_id) DO UPDATE SET "
+              "status=excluded.status, reason=excluded.reason, volume_l=excluded.volume_l");
+  s.bind(1, r.command_id).bind(2, r.visit_id).bind(3, r.container_id).bind(4, r.volume_l);
+  s.bind(5, r.status).bind(6, r.reason).bind(7, r.time_s);
+  s.run();
+}
+
+std::vector<IrrigationRow> Store::irrigations(const std::string& container_id) const {
+  Stmt s(db_, container_id.empty()
+                  ? "SELECT command_id, visit_id, container_id, volume_l, status, reason, time_s "
+                    "FROM irrigations ORDER BY time_s"
+                  : "SELECT command_id, visit_id, container_id, volume_l, status, reason, time_s "
+                    "FROM irrigations WHERE container_id=? ORDER BY time_s");
+  if (!container_id.empty()) s.bind(1, container_id);
+  std::vector<IrrigationRow> out;
+  while (s.step()) {
+    out.push_back({s.text(0), s.text(1), s.text(2), s.real(3), s.text(4), s.text(5), s.real(6)});
+  }
+  return out;
+}
+
+double Store::applied_litres() const {
+  Stmt s(db_, "SELECT COALESCE(SUM(volume_l), 0) FROM irrigations WHERE status='applied'");
+  return s.step() ? s.real(0) : 0.0;
+}
+
+}  // namespace iwm::scheduler

@@ -1,0 +1,71 @@
+#include "iwm/scheduler/water_balance.hpp"
+
+#include <gtest/gtest.h>
+
+namespace iwm::scheduler {
+namespace {
+
+common::ContainerSpec spec() {
+  common::ContainerSpec c;
+  c.id = "c1";
+  c.field_capacity = 0.30;
+  c.wilting_point = 0.15;
+  c.root_depth_m = 0.15;  // TAW 22.5 mm, RAW 11.25 mm
+  c.planted_day = -80;    // mid-season: Kc = Kc_mid
+  return c;
+}
+
+TEST(CropCurve, FollowsTheFaoStages) {
+  CropCurve k;
+  EXPECT_DOUBLE_EQ(k.kc(0), k.kc_ini);
+  EXPECT_DOUBLE_EQ(k.kc(25 + 35 + 10), k.kc_mid);
+  EXPECT_NEAR(k.kc(25 + 17.5), 0.5 * (k.kc_ini + k.kc_mid), 1e-12);
+  EXPECT_DOUBLE_EQ(k.kc(500), k.kc_end);
+}
+
+TEST(WaterBalance, DepletionGrowsByKcEt0PerDay) {
+  WaterBalanceParams p;
+  p.eto_mm_per_day = 4.0;
+  WaterBalance b(spec(), p, WaterState{0.0, 1.0, 0.0});
+  b.predict(86400.0);
+  EXPECT_NEAR(b.state().depletion_mm, 1.05 * 4.0, 1e-9);
+  EXPECT_NEAR(b.state().variance_mm2, 1.0 + p.process_noise_mm2_per_day, 1e-9);
+  b.predict(1000.0);  // the past: no change
+  EXPECT_NEAR(b.state().depletion_mm, 1.05 * 4.0, 1e-9);
+}
+
+TEST(WaterBalance, StressSlowsUseAndNeverExceedsTaw) {
+  WaterBalance b(spec(), WaterBalanceParams{}, WaterState{0.0, 1.0, 0.0});
+  b.predict(30 * 86400.0);
+  EXPECT_GT(b.state().depletion_mm, spec().raw_mm());
+  EXPECT_LE(b.state().depletion_mm, spec().taw_mm());
+  EXPECT_LT(b.etc_mm_per_day(b.state().time_s), 1.05 * 4.0);
+}
+
+TEST(WaterBalance, AssimilationPullsTowardsTheMeasurementAndShrinksVariance) {
+  WaterBalance b(spec(), WaterBalanceParams{}, WaterState{10.0, 25.0, 0.0});
+  // 100 % available water = zero depletion, measured with 2 pp of sigma (0.45 mm).
+  b.assimilate(100.0, 2.0);
+  EXPECT_LT(b.state().depletion_mm, 1.0);
+  EXPECT_LT(b.state().variance_mm2, 1.0);
+}
+
+TEST(WaterBalance, RefillNeverOverfills) {
+  WaterBalance b(spec(), WaterBalanceParams{}, WaterState{10.0, 4.0, 0.0});
+  const double l = b.refill_litres(0.5);
+  EXPECT_NEAR(l, spec().litres_for_mm(10.0 - 0.5 * 2.0), 1e-12);
+  EXPECT_NEAR(b.irrigate_mm(50.0), 10.0, 1e-12);  // only the depletion is stored
+  EXPECT_DOUBLE_EQ(b.state().depletion_mm, 0.0);
+  EXPECT_DOUBLE_EQ(b.refill_litres(0.5), 0.0);
+}
+
+TEST(WaterBalance, ForecastOfReachingRaw) {
+  WaterBalance b(spec(), WaterBalanceParams{}, WaterState{0.0, 0.0, 0.0});
+  const double t = b.time_reaching_raw_s(0.0);
+  EXPECT_NEAR(t / 86400.0, spec().raw_mm() / (1.05 * 4.0), 1e-6);
+  WaterBalance late(spec(), WaterBalanceParams{}, WaterState{20.0, 0.0, 5.0});
+  EXPECT_DOUBLE_EQ(late.time_reaching_raw_s(0.0), 5.0);
+}
+
+}  // namespace
+}  // namespace iwm::scheduler
