@@ -25,7 +25,7 @@ struct SchedulerParams {
   VisitParams visit;
   probe::AssessmentParams assessment;
   double initial_depletion_raw_frac = 0.5;  ///< belief of a new container: D_r = this x RAW
-  double initial_sigma_raw_frac = 0.5;      ///< and its sigma
+  double initial_sigma_raw_frac = 0.8;      ///< and its sigma: unknown, so visited first
   double irrigate_above_raw_frac = 0.3;     ///< irrigate when D_r exceeds this x RAW
   double refill_k_sigma = 0.5;              ///< refill erring low by this many sigma
   double ugv_speed_m_s = 0.5;               ///< for visit durations in the plan

@@ -1,0 +1,32 @@
+# iwm_scheduler: the greenhouse brain (iwm_scheduler --help lists every key with its unit and
+# bounds, including scheduler.assessment.*).
+scheduler:
+  clock: sim                       # sim: follow iwm_sim's clock; wall: real time
+  database: iwm.db
+  eto_mm_per_day: 4.0              # the weather the water balance forecasts with
+  process_noise_mm2_per_day: 1.0
+  initial_depletion_raw_frac: 0.5  # a new container is believed half way to RAW...
+  initial_sigma_raw_frac: 0.8      # ...with this much doubt, so it is visited first
+  irrigate_above_raw_frac: 0.3
+  refill_k_sigma: 0.5
+  ugv_speed_m_s: 0.5
+  planner:
+    k_sigma: 1.0
+    lead_h: 3.0
+    max_sigma_mm: 6.0
+    service_s: 900.0
+    min_revisit_h: 6.0
+  visit:
+    force_n: 5.0
+    max_depth_m: 0.06
+    hold_s: 2.0
+    probe_window_s: 1.0
+    frames: 1
+    mission_timeout_s: 120.0
+    capture_timeout_s: 20.0
+    sample_timeout_s: 60.0
+    probe_timeout_s: 20.0
+    irrigation_timeout_s: 60.0
+    capture_attempts: 3
+    sample_attempts: 2
+    mission_attempts: 2

@@ -1,0 +1,135 @@
+#!/usr/bin/env bash
+# Starts the iwm graph on this machine, one process per service, waits until every service
+# says it is ready, runs an optional foreground command (typically the scheduler), then stops
+# everything cleanly: SIGTERM, a grace period, SIGKILL for stragglers, and removal of Fast DDS
+# shared-memory files the services left. Nothing stays running after this script.
+#
+#   deploy/launch.sh [options] [-- command args...]
+#
+# Options:
+#   --domain N        DDS domain (default $IWM_DOMAIN or 0)
+#   --config FILE     iwm config (default config/iwm.yaml)
+#   --profile FILE    Fast DDS profile (default config/dds/loopback.xml: loopback only)
+#   --log-dir DIR     one log per service (default a new temp dir)
+#   --services LIST   space-separated services to start (default: sim ugv camera soil_surface arm probe)
+#   --bin-dir DIR     where the iwm_* executables are (default build/services/*)
+#   --ready-timeout S seconds to wait for every service's "ready" (default 60)
+# The command runs with IWM_DOMAIN, IWM_CONFIG, IWM_DDS_PROFILE and IWM_LOG_DIR set; its exit
+# status is this script's. Without a command the graph runs until SIGINT/SIGTERM.
+set -uo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(dirname "$here")"
+
+domain="${IWM_DOMAIN:-0}"
+config="$root/config/iwm.yaml"
+profile="$root/config/dds/loopback.xml"
+log_dir=""
+services="sim ugv camera soil_surface arm probe"
+bin_dir=""
+ready_timeout=60
+
+usage() { sed -n '2,20p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --domain) domain="$2"; shift 2 ;;
+    --config) config="$2"; shift 2 ;;
+    --profile) profile="$2"; shift 2 ;;
+    --log-dir) log_dir="$2"; shift 2 ;;
+    --services) services="$2"; shift 2 ;;
+    --bin-dir) bin_dir="$2"; shift 2 ;;
+    --ready-timeout) ready_timeout="$2"; shift 2 ;;
+    -h|--help) usage; exit 0 ;;
+    --) shift; break ;;
+    *) echo "launch: unknown option '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+
+[ -f "$config" ] || { echo "launch: config '$config' not found" >&2; exit 2; }
+[ -f "$profile" ] || { echo "launch: DDS profile '$profile' not found" >&2; exit 2; }
+[ -n "$log_dir" ] || log_dir="$(mktemp -d /tmp/iwm-logs.XXXXXX)"
+mkdir -p "$log_dir"
+
+find_bin() {
+  local name="iwm_$1"
+  if [ -n "$bin_dir" ]; then echo "$bin_dir/$name"; return; fi
+  local build="${IWM_BUILD_DIR:-$root/build}"
+  echo "$build/services/$1/$name"
+}
+
+declare -A pids=()
+stopping=0
+stop_all() {
+  [ "$stopping" = 1 ] && return
+  stopping=1
+  local name pid
+  for name in "${!pids[@]}"; do
+    pid="${pids[$name]}"
+    kill -TERM "$pid" 2>/dev/null || true
+  done
+  local deadline=$((SECONDS + 10))
+  for name in "${!pids[@]}"; do
+    pid="${pids[$name]}"
+    while kill -0 "$pid" 2>/dev/null && [ $SECONDS -lt $deadline ]; do sleep 0.1; done
+    if kill -0 "$pid" 2>/dev/null; then
+      echo "launch: $name (pid $pid) ignored SIGTERM for 10 s: killing it" >&2
+      kill -KILL "$pid" 2>/dev/null || true
+    fi
+    wait "$pid" 2>/dev/null
+    local rc=$?
+    # 143 = terminated by our SIGTERM without a handler; services exit 0 on SIGTERM.
+    if [ $rc -ne 0 ] && [ $rc -ne 143 ]; then
+      echo "launch: $name exited with status $rc (log: $log_dir/$name.log)" >&2
+    fi
+  done
+  # Segments of processes that are gone (a killed service leaves its own behind).
+  command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1 || true
+}
+trap 'stop_all' EXIT
+trap 'stop_all; exit 130' INT
+trap 'stop_all; exit 143' TERM
+
+export IWM_DOMAIN="$domain" IWM_CONFIG="$config" IWM_DDS_PROFILE="$profile" IWM_LOG_DIR="$log_dir"
+export IWM_CONFIG_DIR="${IWM_CONFIG_DIR:-$root/config}"
+
+echo "launch: domain $domain, config $config, logs in $log_dir"
+for svc in $services; do
+  bin="$(find_bin "$svc")"
+  [ -x "$bin" ] || { echo "launch: $bin is missing: build first (deploy/build.sh)" >&2; exit 2; }
+  "$bin" --domain "$domain" --config "$config" --profile "$profile" >"$log_dir/$svc.log" 2>&1 &
+  pids[$svc]=$!
+done
+
+# Ready when each log has its "ready" line; a service that died is reported with its log.
+deadline=$((SECONDS + ready_timeout))
+for svc in $services; do
+  while ! grep -q " ready " "$log_dir/$svc.log" 2>/dev/null; do
+    if ! kill -0 "${pids[$svc]}" 2>/dev/null; then
+      echo "launch: $svc died during start-up; its log:" >&2
+      tail -n 20 "$log_dir/$svc.log" >&2
+      exit 1
+    fi
+    if [ $SECONDS -ge $deadline ]; then
+      echo "launch: $svc not ready after ${ready_timeout} s; its log:" >&2
+      tail -n 20 "$log_dir/$svc.log" >&2
+      exit 1
+    fi
+    sleep 0.1
+  done
+  echo "launch: $svc ready (pid ${pids[$svc]})"
+done
+
+if [ $# -gt 0 ]; then
+  "$@"
+  rc=$?
+  exit $rc
+fi
+echo "launch: graph running; Ctrl-C stops it"
+while true; do
+  for svc in $services; do
+    if ! kill -0 "${pids[$svc]}" 2>/dev/null; then
+      echo "launch: $svc exited; stopping the graph (log: $log_dir/$svc.log)" >&2
+      exit 1
+    fi
+  done
+  sleep 1
+done
