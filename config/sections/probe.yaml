@@ -39,10 +39,10 @@ probe:
   assessment:
     # [stiffness at WP N/m, stiffness at FC N/m, L* dry, L* drop dry->FC]
     texture:
-      coarse: [8400.0, 1900.0, 62.8, 19.4]
-      moderately_coarse: [11500.0, 1560.0, 54.3, 18.5]
-      medium: [21000.0, 1150.0, 48.6, 15.5]
-      fine: [38500.0, 840.0, 41.4, 14.4]
+      coarse: [8400.0, 1900.0, 62.5, 19.7]
+      moderately_coarse: [11500.0, 1560.0, 54.6, 18.3]
+      medium: [21000.0, 1150.0, 48.3, 15.7]
+      fine: [38500.0, 840.0, 41.7, 14.2]
     probe_sigma_vwc: 0.008
     drift_sigma_factor: 2.0
     feel_sigma_log: 0.25

@@ -72,10 +72,10 @@ void combine(const std::vector<Source>& s, double& mu, double& sigma, double& ch
 AssessmentParams::AssessmentParams() {
   // Calibrated coefficients (a few % off the world's truth in soil_models.hpp on purpose: a
   // real calibration from a finite sample set is never exact). Order: Texture enum.
-  texture[texture_index(Texture::Coarse)] = {8400.0, 1900.0, 62.8, 19.4};
-  texture[texture_index(Texture::ModeratelyCoarse)] = {11500.0, 1560.0, 54.3, 18.5};
-  texture[texture_index(Texture::Medium)] = {21000.0, 1150.0, 48.6, 15.5};
-  texture[texture_index(Texture::Fine)] = {38500.0, 840.0, 41.4, 14.4};
+  texture[texture_index(Texture::Coarse)] = {8400.0, 1900.0, 62.5, 19.7};
+  texture[texture_index(Texture::ModeratelyCoarse)] = {11500.0, 1560.0, 54.6, 18.3};
+  texture[texture_index(Texture::Medium)] = {21000.0, 1150.0, 48.3, 15.7};
+  texture[texture_index(Texture::Fine)] = {38500.0, 840.0, 41.7, 14.2};
 }
 
 void add_assessment_keys(common::Schema& schema, const std::string& prefix) {

@@ -74,10 +74,12 @@ const common::Schema& probe_schema() {
                     "curve through the calibration points: power_law (least squares) or "
                     "piecewise (isotonic knots, interpolated in log-log)",
                     {"power_law", "piecewise"})
+        // No default node: a non-empty YAML default would be shared by reference with every
+        // Params copy. Textures the file leaves out keep default_calibration_points().
         .add_node("calibration",
                   "per texture (coarse, moderately_coarse, medium, fine): list of [raw counts, "
-                  "vwc m3/m3]; fitted to a monotone curve",
-                  YAML::Load(kDefaultCalibrationYaml));
+                  "vwc m3/m3]; fitted to a monotone curve; textures not given keep the "
+                  "built-in points (config/sections/probe.yaml)");
     add_assessment_keys(s, "assessment");
     return s;
   }();
@@ -115,7 +117,9 @@ ProbeConfig probe_config_from(const common::Params& p) {
   c.calibration_model = p.get_string("calibration_model") == "piecewise"
                             ? Calibration::Model::kPiecewise
                             : Calibration::Model::kPowerLaw;
+  c.calibration_points = default_calibration_points();
   const YAML::Node& cal = p.get_node("calibration");
+  if (!cal.IsDefined() || cal.IsNull()) return c;
   if (!cal.IsMap()) throw common::ConfigError("calibration", "must be a map texture -> points");
   for (const auto& kv : cal) {
     const std::string name = kv.first.as<std::string>();

@@ -42,7 +42,7 @@ struct AdcFrontEnd {
 struct ProbeContext {
   std::string container_id;
   double insertion_depth_m = 0.0;  ///< depth of the pads below the soil surface, m
-  double pad_length_m = 0.03;      ///< exposed pad length, m
+  double pad_length_m = 0.025;     ///< exposed pad length, m
   std::uint64_t pad_uses = 0;      ///< readings done with these pads before this one
 };
 
@@ -169,8 +169,8 @@ struct ProbeReading {
 struct ReaderParams {
   AdcFrontEnd front_end;
   double sample_rate_hz = 50.0;        ///< conversions per second of window
-  double pad_length_m = 0.03;
-  double insertion_tolerance = 0.9;    ///< pads count as inserted from this fraction of length
+  double pad_length_m = 0.025;
+  double insertion_tolerance = 0.8;    ///< pads count as inserted from this fraction of length
   int rail_margin_counts = 8;          ///< counts this close to 0 / full scale are out of range
   double temperature_c = 22.0;         ///< assumed soil temperature for compensation, degC
   double calibration_temperature_c = 25.0;
@@ -193,6 +193,8 @@ class ProbeReader {
   std::uint64_t pad_uses() const { return pad_uses_; }
   /// New pads (or cleaned ones): the use counter restarts.
   void reset_pads() { pad_uses_ = 0; }
+  /// Pads that have already been used `uses` times (tests, benchmarks).
+  void set_pad_uses(std::uint64_t uses) { pad_uses_ = uses; }
   const ReaderParams& params() const { return params_; }
 
  private:

@@ -1,0 +1,14 @@
+add_executable(iwm_probe_test probe_model_test.cpp assessment_test.cpp)
+target_link_libraries(iwm_probe_test PRIVATE iwm_probe_core iwm_assessment nlohmann_json::nlohmann_json
+                                             GTest::gtest_main)
+target_compile_definitions(iwm_probe_test PRIVATE
+  IWM_PROBE_SECTION="${PROJECT_SOURCE_DIR}/config/sections/probe.yaml")
+iwm_target_defaults(iwm_probe_test)
+gtest_discover_tests(iwm_probe_test PROPERTIES LABELS unit)
+
+# The assessment benchmark lives in tests/bench/assessment; build it from here until
+# tests/bench has a CMakeLists of its own (its CMakeLists guards against a second inclusion).
+if(IWM_BUILD_BENCH AND NOT EXISTS "${PROJECT_SOURCE_DIR}/tests/bench/CMakeLists.txt")
+  add_subdirectory("${PROJECT_SOURCE_DIR}/tests/bench/assessment"
+                   "${PROJECT_BINARY_DIR}/tests/bench/assessment")
+endif()

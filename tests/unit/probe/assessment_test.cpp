@@ -1,0 +1,253 @@
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <sstream>
+
+#include "iwm/probe/assessment.hpp"
+#include "iwm/probe/commands.hpp"
+#include "iwm/probe/soil_models.hpp"
+#include "iwm/probe/synthetic.hpp"
+
+namespace iwm::probe {
+namespace {
+
+const Texture kTextures[] = {Texture::Coarse, Texture::ModeratelyCoarse, Texture::Medium,
+                             Texture::Fine};
+
+VisitFeatures base(Texture t) {
+  VisitFeatures f;
+  f.texture = t;
+  const auto h = common::typical_hydraulics(t);
+  f.field_capacity = h.field_capacity;
+  f.wilting_point = h.wilting_point;
+  return f;
+}
+
+// Each modality alone, fed the world's noiseless truth, recovers the true available water to
+// within its calibration error (the inverse coefficients are deliberately a few % off).
+TEST(Assessment, EachModalityAloneRecoversKnownAvailableWater) {
+  for (Texture t : kTextures) {
+    for (double a : {0.1, 0.4, 0.6, 0.9}) {
+      VisitFeatures f = base(t);
+      f.probe = ProbeFeature{vwc_from_available_water(a, f.field_capacity, f.wilting_point)};
+      Assessment p = assess(f);
+      EXPECT_NEAR(p.available_water_pct, 100 * a, 1e-9);
+      EXPECT_TRUE(p.modalities[0].valid);
+
+      VisitFeatures g = base(t);
+      g.feel = FeelFeature{1.0 / expected_stiffness_n_per_m(t, a)};
+      Assessment q = assess(g);
+      EXPECT_NEAR(q.available_water_pct, 100 * a, 6.0) << common::texture_name(t) << " " << a;
+      EXPECT_LT(std::abs(q.available_water_pct - 100 * a), q.modalities[1].sigma_pct);
+      EXPECT_TRUE(q.modalities[1].valid);
+      EXPECT_FALSE(q.modalities[0].valid);
+
+      VisitFeatures h = base(t);
+      AppearanceFeature ap;
+      ap.lightness = expected_lightness(t, a);
+      h.appearance = ap;
+      Assessment r = assess(h);
+      EXPECT_NEAR(r.available_water_pct, 100 * a, 5.0) << common::texture_name(t) << " " << a;
+      EXPECT_LT(std::abs(r.available_water_pct - 100 * a), r.modalities[2].sigma_pct);
+      EXPECT_TRUE(r.modalities[2].valid);
+    }
+  }
+}
+
+double rmse(const std::vector<double>& e) {
+  double s = 0.0;
+  for (double x : e) s += x * x;
+  return std::sqrt(s / static_cast<double>(e.size()));
+}
+
+TEST(Assessment, FusionBeatsEverySingleModalityOnSeededVisits) {
+  const ProbeConfig cfg = probe_config_from(probe_schema().defaults());
+  SyntheticVisitParams sp;
+  sp.seed = 42;
+  const auto visits = make_synthetic_visits(400, sp, cfg);
+  std::vector<double> e_fused, e_mod[3];
+  int band_ok = 0;
+  for (const auto& v : visits) {
+    const Assessment a = assess(v.features);
+    e_fused.push_back(a.available_water_pct - v.true_available_water_pct);
+    if (std::string(nrcs_band(v.true_available_water_pct)) == a.band) ++band_ok;
+    for (int m = 0; m < 3; ++m) {
+      VisitFeatures only = v.features;
+      if (m != 0) only.probe.reset();
+      if (m != 1) only.feel.reset();
+      if (m != 2) only.appearance.reset();
+      e_mod[m].push_back(assess(only).available_water_pct - v.true_available_water_pct);
+    }
+  }
+  const double fused = rmse(e_fused);
+  for (int m = 0; m < 3; ++m) EXPECT_LT(fused, rmse(e_mod[m])) << "modality " << m;
+  EXPECT_LT(fused, 6.0);
+  EXPECT_GT(band_ok, 300);
+}
+
+TEST(Assessment, MissingOrBadModalityLowersConfidenceAndSaysSo) {
+  const Texture t = Texture::Medium;
+  const double a = 0.55;
+  VisitFeatures f = base(t);
+  f.probe = ProbeFeature{vwc_from_available_water(a, f.field_capacity, f.wilting_point)};
+  f.feel = FeelFeature{1.0 / expected_stiffness_n_per_m(t, a)};
+  AppearanceFeature ap;
+  ap.lightness = expected_lightness(t, a);
+  f.appearance = ap;
+  const Assessment all = assess(f);
+  EXPECT_TRUE(all.valid);
+  EXPECT_EQ(all.note, "all modalities used");
+
+  VisitFeatures no_feel = f;
+  no_feel.feel->status = "rigid_obstacle";
+  const Assessment nf = assess(no_feel);
+  EXPECT_LT(nf.confidence, all.confidence);
+  EXPECT_FALSE(nf.modalities[1].valid);
+  EXPECT_NE(nf.note.find("feel dropped"), std::string::npos) << nf.note;
+  EXPECT_NE(nf.note.find("rigid_obstacle"), std::string::npos) << nf.note;
+
+  VisitFeatures dark = no_feel;
+  dark.appearance->lightness = 3.0;
+  const Assessment d = assess(dark);
+  EXPECT_LT(d.confidence, nf.confidence);
+  EXPECT_NE(d.modalities[2].note.find("too dark"), std::string::npos);
+
+  VisitFeatures flagged = dark;
+  flagged.probe->quality = "not_inserted";
+  const Assessment none = assess(flagged);
+  EXPECT_FALSE(none.valid);
+  EXPECT_DOUBLE_EQ(none.confidence, 0.0);
+  EXPECT_NE(none.note.find("no usable modality"), std::string::npos);
+
+  VisitFeatures drift = f;
+  drift.probe->quality = "drift_suspected";
+  const Assessment dr = assess(drift);
+  EXPECT_TRUE(dr.modalities[0].valid);
+  EXPECT_GT(dr.modalities[0].sigma_pct, all.modalities[0].sigma_pct);
+  EXPECT_LT(dr.confidence, all.confidence);
+
+  // A stone reported as "ok" with a rigid compliance is still not soil.
+  VisitFeatures stone = f;
+  stone.feel->compliance_m_per_n = 5e-7;
+  EXPECT_FALSE(assess(stone).modalities[1].valid);
+}
+
+TEST(Assessment, InconsistentSourceIsDropped) {
+  const Texture t = Texture::Fine;
+  const double a = 0.3;
+  VisitFeatures f = base(t);
+  f.probe = ProbeFeature{vwc_from_available_water(a, f.field_capacity, f.wilting_point)};
+  f.feel = FeelFeature{1.0 / expected_stiffness_n_per_m(t, a)};
+  AppearanceFeature ap;
+  ap.lightness = expected_lightness(t, 1.0) - 10.0;  // wet-looking (a puddle on top)
+  f.appearance = ap;
+  const Assessment r = assess(f);
+  EXPECT_FALSE(r.modalities[2].valid);
+  EXPECT_NE(r.modalities[2].note.find("inconsistent"), std::string::npos);
+  EXPECT_NEAR(r.available_water_pct, 30.0, 5.0);
+}
+
+TEST(Assessment, PriorCombinesAsBayesianProduct) {
+  VisitFeatures f = base(Texture::Medium);
+  f.probe = ProbeFeature{vwc_from_available_water(0.4, f.field_capacity, f.wilting_point)};
+  f.prior = PriorFeature{60.0, 20.0};
+  const Assessment a = assess(f);
+  const double sp = a.modalities[0].sigma_pct;
+  const double w1 = 1 / (sp * sp), w2 = 1 / 400.0;
+  EXPECT_NEAR(a.available_water_pct, (40.0 * w1 + 60.0 * w2) / (w1 + w2), 1e-9);
+  EXPECT_NEAR(a.sigma_pct, 1 / std::sqrt(w1 + w2), 1e-9);
+}
+
+TEST(Assessment, BandBoundariesAndDescriptions) {
+  EXPECT_STREQ(nrcs_band(0.0), "0-25");
+  EXPECT_STREQ(nrcs_band(24.999), "0-25");
+  EXPECT_STREQ(nrcs_band(25.0), "25-50");
+  EXPECT_STREQ(nrcs_band(49.999), "25-50");
+  EXPECT_STREQ(nrcs_band(50.0), "50-75");
+  EXPECT_STREQ(nrcs_band(75.0), "75-100");
+  EXPECT_STREQ(nrcs_band(100.0), "75-100");
+  EXPECT_STREQ(nrcs_band(-3.0), "0-25");
+  EXPECT_STREQ(nrcs_band(130.0), "75-100");
+  for (Texture t : kTextures) {
+    for (int b = 0; b < 4; ++b) EXPECT_GT(std::string(nrcs_description(t, b)).size(), 40u);
+  }
+  EXPECT_NE(std::string(nrcs_description(Texture::Coarse, 3)).find("will not ribbon"),
+            std::string::npos);
+  // Clipping: a probe far above field capacity gives 100 %, band 75-100.
+  VisitFeatures f = base(Texture::Coarse);
+  f.probe = ProbeFeature{0.3};
+  const Assessment a = assess(f);
+  EXPECT_DOUBLE_EQ(a.available_water_pct, 100.0);
+  EXPECT_EQ(a.band, "75-100");
+  EXPECT_NE(a.modalities[0].note.find("wetter than field capacity"), std::string::npos);
+  VisitFeatures bad = base(Texture::Coarse);
+  bad.field_capacity = bad.wilting_point;
+  EXPECT_THROW(assess(bad), std::invalid_argument);
+}
+
+TEST(Assessment, ParamsRoundTripThroughConfig) {
+  common::Schema s("scheduler");
+  add_assessment_keys(s);
+  const AssessmentParams d;
+  const AssessmentParams p = assessment_params_from(s.defaults());
+  EXPECT_DOUBLE_EQ(p.probe_sigma_vwc, d.probe_sigma_vwc);
+  EXPECT_DOUBLE_EQ(p.texture[2].stiffness_dry_n_per_m, d.texture[2].stiffness_dry_n_per_m);
+  const auto bad = s.load_string("scheduler:\n  assessment:\n    texture:\n      fine: [100, 200, 40, 10]\n");
+  EXPECT_THROW(assessment_params_from(bad), common::ConfigError);
+}
+
+int run_assess(const AssessArgs& a, std::string& out, std::string& err) {
+  std::ostringstream o, e;
+  const int rc = assess_command(a, AssessmentParams(), o, e);
+  out = o.str();
+  err = e.str();
+  return rc;
+}
+
+TEST(AssessCommand, JsonHasTheIssueFields) {
+  AssessArgs a;
+  a.vwc = 0.2;
+  a.texture = "medium";
+  a.compliance = 2e-4;
+  a.lightness = 40.0;
+  a.json = true;
+  std::string out, err;
+  ASSERT_EQ(run_assess(a, out, err), 0) << err;
+  const auto j = nlohmann::json::parse(out);
+  EXPECT_TRUE(j["available_water_pct"].is_number());
+  EXPECT_GE(j["confidence"].get<double>(), 0.0);
+  EXPECT_LE(j["confidence"].get<double>(), 1.0);
+  EXPECT_EQ(j["band"], "50-75");
+  ASSERT_EQ(j["modalities"].size(), 4u);
+  EXPECT_EQ(j["modalities"][0]["modality"], "probe");
+}
+
+TEST(AssessCommand, BadInputExitsNonZeroNamingTheInput) {
+  std::string out, err;
+  AssessArgs a;
+  a.vwc = 0.2;
+  a.texture = "loam";
+  EXPECT_NE(run_assess(a, out, err), 0);
+  EXPECT_NE(err.find("--texture"), std::string::npos);
+  a.texture = "fine";
+  a.vwc = 0.95;
+  EXPECT_NE(run_assess(a, out, err), 0);
+  EXPECT_NE(err.find("--vwc"), std::string::npos);
+  a.vwc = 0.3;
+  a.compliance = -1.0;
+  EXPECT_NE(run_assess(a, out, err), 0);
+  EXPECT_NE(err.find("--compliance"), std::string::npos);
+  a.compliance.reset();
+  a.lightness = 120.0;
+  EXPECT_NE(run_assess(a, out, err), 0);
+  EXPECT_NE(err.find("--lightness"), std::string::npos);
+  a.lightness = std::nan("");
+  EXPECT_NE(run_assess(a, out, err), 0);
+  EXPECT_NE(err.find("--lightness"), std::string::npos);
+  EXPECT_TRUE(out.empty());
+}
+
+}  // namespace
+}  // namespace iwm::probe

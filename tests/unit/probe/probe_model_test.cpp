@@ -1,0 +1,266 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "iwm/probe/probe.hpp"
+#include "iwm/probe/soil_models.hpp"
+
+namespace iwm::probe {
+namespace {
+
+const Texture kTextures[] = {Texture::Coarse, Texture::ModeratelyCoarse, Texture::Medium,
+                             Texture::Fine};
+
+TEST(SoilModels, ResistanceFallsWithWaterContent) {
+  for (Texture t : kTextures) {
+    double prev = std::numeric_limits<double>::infinity();
+    for (double vwc = 0.01; vwc <= 0.55; vwc += 0.01) {
+      const double r = probe_resistance_ohm(t, vwc, 25.0);
+      EXPECT_LT(r, prev) << common::texture_name(t) << " vwc " << vwc;
+      prev = r;
+    }
+  }
+}
+
+TEST(SoilModels, ResistanceFallsWithTemperatureAndFinerTexture) {
+  EXPECT_NEAR(probe_resistance_ohm(Texture::Medium, 0.25, 25.0), 1800.0, 1e-9);
+  const double r25 = probe_resistance_ohm(Texture::Medium, 0.2, 25.0);
+  const double r35 = probe_resistance_ohm(Texture::Medium, 0.2, 35.0);
+  EXPECT_NEAR(r25 / r35, 1.2, 1e-9);  // 2 %/degC
+  EXPECT_GT(probe_resistance_ohm(Texture::Coarse, 0.2, 25.0),
+            probe_resistance_ohm(Texture::Fine, 0.2, 25.0));
+}
+
+TEST(SoilModels, StiffnessAndLightnessFallWithWater) {
+  for (Texture t : kTextures) {
+    EXPECT_GT(expected_stiffness_n_per_m(t, 0.0), expected_stiffness_n_per_m(t, 0.5));
+    EXPECT_GT(expected_stiffness_n_per_m(t, 0.5), expected_stiffness_n_per_m(t, 1.0));
+    EXPECT_NEAR(expected_stiffness_n_per_m(t, 1.0), soil_physics(t).stiffness_fc_n_per_m, 1e-6);
+    EXPECT_GT(expected_lightness(t, 0.0), expected_lightness(t, 1.0));
+    EXPECT_DOUBLE_EQ(expected_lightness(t, 1.0), expected_lightness(t, 1.4));
+  }
+}
+
+TEST(AdcFrontEnd, QuantisesAndInverts) {
+  AdcFrontEnd fe;  // 12 bit, 3.3 V, 10 kOhm
+  EXPECT_EQ(fe.full_scale(), 4095);
+  EXPECT_EQ(fe.quantise(-1.0), 0);
+  EXPECT_EQ(fe.quantise(10.0), 4095);
+  const double lsb = 3.3 / 4095.0;
+  EXPECT_EQ(fe.quantise(100 * lsb + 0.49 * lsb), 100);
+  EXPECT_EQ(fe.quantise(100 * lsb + 0.51 * lsb), 101);
+  // Equal resistors: half scale.
+  EXPECT_NEAR(fe.counts(10000.0), 4095.0 / 2.0, 1e-9);
+  for (double r : {300.0, 1800.0, 10000.0, 90000.0}) {
+    EXPECT_NEAR(fe.resistance(fe.counts(r)), r, 1e-6 * r);
+  }
+  EXPECT_TRUE(std::isinf(fe.resistance(4095.0)));
+  AdcFrontEnd fe8;
+  fe8.bits = 8;
+  EXPECT_EQ(fe8.full_scale(), 255);
+  // A coarser ADC resolves a small resistance change worse: the quantised counts collapse.
+  const int a12 = fe.quantise(fe.voltage(1800.0)), b12 = fe.quantise(fe.voltage(1810.0));
+  const int a8 = fe8.quantise(fe8.voltage(1800.0)), b8 = fe8.quantise(fe8.voltage(1810.0));
+  EXPECT_NE(a12, b12);
+  EXPECT_EQ(a8, b8);
+}
+
+std::vector<CalibrationPoint> exact_points(Texture t, const AdcFrontEnd& fe) {
+  std::vector<CalibrationPoint> pts;
+  for (double vwc = 0.03; vwc <= 0.5; vwc *= 1.3) {
+    pts.push_back({fe.counts(probe_resistance_ohm(t, vwc, 25.0)), vwc});
+  }
+  return pts;
+}
+
+TEST(Calibration, RoundTripBothModels) {
+  AdcFrontEnd fe;
+  for (auto model : {Calibration::Model::kPowerLaw, Calibration::Model::kPiecewise}) {
+    for (Texture t : kTextures) {
+      const Calibration c = Calibration::fit(exact_points(t, fe), fe, model);
+      for (double vwc : {0.05, 0.12, 0.2, 0.33, 0.40}) {
+        const auto v = c.vwc(probe_resistance_ohm(t, vwc, 25.0));
+        EXPECT_TRUE(v.in_range);
+        EXPECT_NEAR(v.vwc, vwc, 1e-3) << common::texture_name(t);
+      }
+      // Written back as knots and refitted: the same curve.
+      const Calibration c2 = Calibration::fit(c.knots_raw(fe), fe, model);
+      EXPECT_NEAR(c2.vwc(2000.0).vwc, c.vwc(2000.0).vwc, 1e-4);
+    }
+  }
+  const Calibration p = Calibration::fit(exact_points(Texture::Medium, fe), fe);
+  EXPECT_NEAR(p.power_law_exponent(), 1.8, 1e-3);
+  EXPECT_NEAR(p.power_law_r_ref_ohm(), 1800.0, 1.0);
+}
+
+TEST(Calibration, IsotonicFitIsMonotoneOnNoisyPoints) {
+  AdcFrontEnd fe;
+  auto pts = exact_points(Texture::Medium, fe);
+  std::swap(pts[3].vwc, pts[4].vwc);  // a violation
+  const Calibration c = Calibration::fit(pts, fe, Calibration::Model::kPiecewise);
+  double prev = 1.0;
+  for (double r = 200.0; r < 60000.0; r *= 1.05) {
+    const double v = c.vwc(r).vwc;
+    EXPECT_LE(v, prev + 1e-12);
+    prev = v;
+  }
+  EXPECT_FALSE(c.vwc(1e6).in_range);
+  EXPECT_THROW(Calibration::fit({{1000.0, 0.2}}, fe), std::invalid_argument);
+}
+
+TEST(Calibration, ReadsSampleFileAndNamesBadLine) {
+  const std::string path = ::testing::TempDir() + "/cal_samples.csv";
+  {
+    std::ofstream f(path);
+    f << "raw,vwc\n# comment\n3000,0.05\n1500, 0.15\n\n400,0.40\n";
+  }
+  auto pts = read_calibration_file(path);
+  ASSERT_EQ(pts.size(), 3u);
+  EXPECT_DOUBLE_EQ(pts[1].raw, 1500.0);
+  EXPECT_DOUBLE_EQ(pts[1].vwc, 0.15);
+  {
+    std::ofstream f(path);
+    f << "3000,0.05\n1500;x\n";
+  }
+  try {
+    read_calibration_file(path);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(":2:"), std::string::npos) << e.what();
+  }
+  const std::string yaml = calibration_yaml(Texture::Fine, pts);
+  EXPECT_NE(yaml.find("fine: [[3000.0, 0.0500]"), std::string::npos) << yaml;
+}
+
+struct Rig {
+  explicit Rig(SimProbeParams sp = {}, ReaderParams rp = {})
+      : config(probe_config_from(probe_schema().defaults())),
+        backend(rp.front_end, sp),
+        reader(backend, fit_calibrations(config), rp) {}
+  ProbeConfig config;
+  SimProbeBackend backend;
+  ProbeReader reader;
+};
+
+TEST(ProbeReader, ReadsKnownWaterContent) {
+  SimProbeParams sp;
+  sp.contact_sigma = 0.0;
+  Rig rig(sp);
+  for (Texture t : kTextures) {
+    for (double vwc : {0.06, 0.15, 0.3}) {
+      rig.backend.set_truth("c1", {t, vwc, 22.0});
+      const ProbeReading r = rig.reader.read("c1", t, 0.04, 1.0);
+      EXPECT_EQ(r.quality, ProbeQuality::Ok) << r.reason;
+      EXPECT_EQ(r.samples, 50u);
+      EXPECT_NEAR(r.vwc, vwc, 0.012) << common::texture_name(t);
+      EXPECT_GT(r.raw_std, 0.0);  // noisy
+      EXPECT_LT(r.vwc_std, 0.01);
+      EXPECT_NEAR(r.resistance_ohm, probe_resistance_ohm(t, vwc, 22.0),
+                  0.05 * probe_resistance_ohm(t, vwc, 22.0));
+    }
+  }
+}
+
+TEST(ProbeReader, PadsNotFullyInsertedReadDrierAndAreFlagged) {
+  SimProbeParams sp;
+  sp.contact_sigma = 0.0;
+  Rig rig(sp);
+  rig.backend.set_truth("c1", {Texture::Medium, 0.25, 22.0});
+  const ProbeReading full = rig.reader.read("c1", Texture::Medium, 0.03, 1.0);
+  const ProbeReading half = rig.reader.read("c1", Texture::Medium, 0.0125, 1.0);
+  EXPECT_EQ(full.quality, ProbeQuality::Ok);
+  EXPECT_EQ(half.quality, ProbeQuality::NotInserted);
+  EXPECT_NE(half.reason.find("inserted"), std::string::npos);
+  EXPECT_NEAR(half.resistance_ohm / full.resistance_ohm, 2.0, 0.1);
+  EXPECT_LT(half.vwc, full.vwc - 0.05);
+  const ProbeReading out = rig.reader.read("c1", Texture::Medium, 0.0, 1.0);
+  EXPECT_EQ(out.quality, ProbeQuality::NotInserted);
+}
+
+TEST(ProbeReader, CorrosionDriftsAndIsFlagged) {
+  SimProbeParams sp;
+  sp.contact_sigma = 0.0;
+  sp.drift_per_use = 0.001;
+  ReaderParams rp;
+  rp.drift_suspect_after_uses = 300;
+  Rig rig(sp, rp);
+  rig.backend.set_truth("c1", {Texture::Medium, 0.25, 22.0});
+  const ProbeReading first = rig.reader.read("c1", Texture::Medium, 0.03, 0.2);
+  EXPECT_EQ(first.quality, ProbeQuality::Ok);
+  ProbeReading last;
+  for (int i = 0; i < 299; ++i) last = rig.reader.read("c1", Texture::Medium, 0.03, 0.2);
+  EXPECT_EQ(last.pad_uses, 300u);
+  EXPECT_EQ(last.quality, ProbeQuality::DriftSuspected) << last.reason;
+  EXPECT_GT(last.resistance_ohm, 1.25 * first.resistance_ohm);  // 1 + 0.001 * 299
+  EXPECT_LT(last.vwc, first.vwc - 0.02);
+  rig.reader.reset_pads();
+  EXPECT_EQ(rig.reader.pad_uses(), 0u);
+}
+
+TEST(ProbeReader, DrySoilIsOutOfRangeAndUnknownContainerRejected) {
+  Rig rig;
+  rig.backend.set_truth("dry", {Texture::Coarse, 0.004, 22.0});
+  const ProbeReading dry = rig.reader.read("dry", Texture::Coarse, 0.03, 1.0);
+  EXPECT_EQ(dry.quality, ProbeQuality::OutOfRange) << dry.reason;
+  const ProbeReading none = rig.reader.read("nope", Texture::Medium, 0.03, 1.0);
+  EXPECT_EQ(none.quality, ProbeQuality::Rejected);
+  EXPECT_NE(none.reason.find("nope"), std::string::npos);
+  EXPECT_STREQ(quality_name(ProbeQuality::DriftSuspected), "drift_suspected");
+}
+
+TEST(ProbeConfig, SectionFileEqualsSchemaDefaults) {
+  const auto file = probe_schema().load_file(IWM_PROBE_SECTION);
+  const auto def = probe_schema().defaults();
+  const ProbeConfig a = probe_config_from(file), b = probe_config_from(def);
+  ASSERT_TRUE(file.is_set("calibration"));
+  ASSERT_EQ(a.calibration_points.size(), 4u);
+  ASSERT_EQ(b.calibration_points.size(), 4u);
+  for (const auto& [t, pts] : b.calibration_points) {
+    ASSERT_EQ(a.calibration_points.at(t).size(), pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      EXPECT_DOUBLE_EQ(a.calibration_points.at(t)[i].raw, pts[i].raw);
+      EXPECT_DOUBLE_EQ(a.calibration_points.at(t)[i].vwc, pts[i].vwc);
+    }
+  }
+  for (const auto& spec : probe_schema().specs()) {
+    if (spec.type == common::ParamType::Double) {
+      EXPECT_DOUBLE_EQ(file.get_double(spec.key), def.get_double(spec.key)) << spec.key;
+    } else if (spec.type == common::ParamType::Int) {
+      EXPECT_EQ(file.get_int(spec.key), def.get_int(spec.key)) << spec.key;
+    } else if (spec.type == common::ParamType::DoubleList) {
+      EXPECT_EQ(file.get_double_list(spec.key), def.get_double_list(spec.key)) << spec.key;
+    } else if (spec.type == common::ParamType::String) {
+      EXPECT_EQ(file.get_string(spec.key), def.get_string(spec.key)) << spec.key;
+    } else if (spec.type == common::ParamType::Bool) {
+      EXPECT_EQ(file.get_bool(spec.key), def.get_bool(spec.key)) << spec.key;
+    }
+  }
+  EXPECT_NO_THROW(fit_calibrations(a));
+}
+
+TEST(ProbeConfig, BadCalibrationNamesTheKey) {
+  const auto p = probe_schema().load_string(
+      "probe:\n  calibration:\n    medium: [[1000, 0.2], [500, 1.5]]\n");
+  try {
+    probe_config_from(p);
+    FAIL() << "expected ConfigError";
+  } catch (const common::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("calibration.medium[1]"), std::string::npos) << e.what();
+  }
+  const auto q = probe_schema().load_string("probe:\n  calibration:\n    loam: [[1, 0.2], [2, 0.1]]\n");
+  EXPECT_THROW(probe_config_from(q), common::ConfigError);
+  // One texture given: the others keep their built-in points. Rising VWC with R is refused.
+  const auto one =
+      probe_schema().load_string("probe:\n  calibration:\n    medium: [[1000, 0.2], [500, 0.3]]\n");
+  EXPECT_NO_THROW(fit_calibrations(probe_config_from(one)));
+  const auto rising =
+      probe_schema().load_string("probe:\n  calibration:\n    medium: [[1000, 0.2], [500, 0.1]]\n");
+  EXPECT_THROW(fit_calibrations(probe_config_from(rising)), common::ConfigError);
+  EXPECT_THROW(probe_config_from(probe_schema().load_string("probe:\n  calibration:\n    fine: 3\n")),
+               common::ConfigError);
+  EXPECT_THROW(probe_schema().load_string("probe:\n  adc:\n    bits: 40\n"), common::ConfigError);
+}
+
+}  // namespace
+}  // namespace iwm::probe
