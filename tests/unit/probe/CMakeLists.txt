@@ -12,3 +12,9 @@ if(IWM_BUILD_BENCH AND NOT EXISTS "${PROJECT_SOURCE_DIR}/tests/bench/CMakeLists.
   add_subdirectory("${PROJECT_SOURCE_DIR}/tests/bench/assessment"
                    "${PROJECT_BINARY_DIR}/tests/bench/assessment")
 endif()
+
+add_executable(iwm_probe_node_test probe_node_test.cpp)
+target_link_libraries(iwm_probe_node_test PRIVATE iwm_probe_adapter GTest::gtest_main)
+iwm_target_defaults(iwm_probe_node_test)
+gtest_discover_tests(iwm_probe_node_test PROPERTIES LABELS unit
+                     ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")

@@ -1,0 +1,99 @@
+// The probe adapter over real Fast DDS on loopback (domain 164, see docs/testing.md).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/participant.hpp"
+#include "iwm/dds/topics.hpp"
+#include "iwm/probe/probe_node.hpp"
+
+namespace iwm::probe {
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr int kDomain = 164;
+
+std::optional<msg::ProbeReading> wait_for(dds::Reader<msg::ProbeReading>& r,
+                                          const std::string& request_id) {
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto s = r.take_one(200ms);
+    if (s && s->request_id() == request_id) return s;
+  }
+  return std::nullopt;
+}
+
+msg::ProbeRequest request(const std::string& id, const std::string& container, double depth) {
+  msg::ProbeRequest q;
+  q.request_id(id);
+  q.container_id(container);
+  q.insertion_depth_m(depth);
+  q.window_s(0.2);
+  return q;
+}
+
+TEST(ProbeNode, ReadsRejectsAndDeduplicatesOverDds) {
+  dds::ParticipantOptions po;
+  po.domain = kDomain;
+  po.name = "probe_node_test";
+  dds::Participant node_participant(po);
+  ProbeConfig cfg = probe_config_from(probe_schema().defaults());
+  cfg.pace_realtime = false;
+  ProbeNode node(node_participant, cfg);
+
+  po.name = "probe_node_test_peer";
+  dds::Participant peer(po);
+  dds::Writer<msg::SimTruth> truth(peer, dds::topics::kSimTruth);
+  dds::Writer<msg::ProbeRequest> requests(peer, dds::topics::kProbeRequest);
+  dds::Reader<msg::ProbeReading> readings(peer, dds::topics::kProbeReading);
+  ASSERT_TRUE(requests.wait_for_matched(1, 5s));
+  ASSERT_TRUE(readings.wait_for_matched(1, 5s));
+
+  msg::SimTruth t;
+  t.container_id("c7");
+  t.texture("fine");
+  t.vwc(0.30);
+  ASSERT_TRUE(truth.write(t));
+  std::this_thread::sleep_for(300ms);  // truth before the request (different topics)
+
+  ASSERT_TRUE(requests.write(request("r1", "c7", 0.03)));
+  auto r1 = wait_for(readings, "r1");
+  ASSERT_TRUE(r1);
+  EXPECT_EQ(r1->container_id(), "c7");
+  EXPECT_EQ(r1->quality(), "ok") << r1->reason();
+  EXPECT_EQ(r1->texture(), "fine");
+  EXPECT_NEAR(r1->vwc(), 0.30, 0.03);
+  EXPECT_EQ(r1->samples(), 10u);
+
+  // The same id again: the stored reading comes back, not a new read (new noise would differ).
+  ASSERT_TRUE(requests.write(request("r1", "c7", 0.03)));
+  auto again = wait_for(readings, "r1");
+  ASSERT_TRUE(again);
+  EXPECT_DOUBLE_EQ(again->raw(), r1->raw());
+  EXPECT_EQ(again->header().seq(), r1->header().seq());
+
+  ASSERT_TRUE(requests.write(request("r2", "c7", 0.005)));
+  auto r2 = wait_for(readings, "r2");
+  ASSERT_TRUE(r2);
+  EXPECT_EQ(r2->quality(), "not_inserted");
+
+  ASSERT_TRUE(requests.write(request("r3", "ghost", 0.03)));
+  auto r3 = wait_for(readings, "r3");
+  ASSERT_TRUE(r3);
+  EXPECT_EQ(r3->quality(), "rejected");
+  EXPECT_NE(r3->reason().find("ghost"), std::string::npos);
+
+  msg::ProbeRequest bad = request("r4", "c7", std::nan(""));
+  ASSERT_TRUE(requests.write(bad));
+  auto r4 = wait_for(readings, "r4");
+  ASSERT_TRUE(r4);
+  EXPECT_EQ(r4->quality(), "rejected");
+  node.stop();
+}
+
+}  // namespace
+}  // namespace iwm::probe
