@@ -1,0 +1,46 @@
+# Soil-surface service (iwm_soil_surface). Defaults equal the schema in
+# services/soil_surface/src/core/soil_surface_config.cpp. The reach box (Eq. 1), table height
+# and pot centre come from the `workstation` section.
+soil_surface:
+  method: rim                    # paper | rim (reported estimate; both are always computed)
+  crop:
+    epsilon_m: 0.02              # m, Eq. 1: z < z_TT + z_pot + epsilon
+    table_margin_m: 0.005        # m, also drop z < z_TT + margin
+    pot_radius_m: 0.0            # m about workstation.pot_center, 0: off (paper)
+  octree:
+    enabled: true
+    resolution_m: 0.005          # m voxel
+    min_points_per_voxel: 2
+    min_neighbours: 4            # of 26
+  bins:                          # Eq. 2-3
+    initial_dz_m: 0.07
+    shrink: 0.75
+    final_dz_m: 0.01
+  plane:                         # PCL RANSAC
+    distance_threshold_m: 0.005
+    max_iterations: 200
+    probability: 0.99
+    min_inliers: 30
+    max_tilt_deg: 15.0
+  rim:                           # improved estimator: pot rim circle
+    band_below_m: 0.004          # m, rim top points: |z - pot top| band
+    band_above_m: 0.004
+    expected_diameter_m: 0.20    # m, when the request does not give the pot diameter
+    diameter_tolerance: 0.2
+    min_sectors: 12              # of 72 five-degree sectors
+    iterations: 300
+    inlier_threshold_m: 0.002
+    soil_radius_quantile: 0.9
+  target:                        # probe target = g_min + offset along +y, checked
+    offset_m: 0.03
+    step_m: 0.01
+    max_offset_m: 0.07
+    wall_clearance_m: 0.015
+    stem_clearance_m: 0.02
+    obstacle_min_height_m: 0.015
+    obstacle_max_height_m: 0.08
+    obstacle_min_points: 3
+  appearance:
+    min_pixels: 30
+  service:
+    max_pending_requests: 256

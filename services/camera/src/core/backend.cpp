@@ -1,0 +1,52 @@
+#include "iwm/camera/backend.hpp"
+
+#include <algorithm>
+#include <filesystem>
+#include <stdexcept>
+
+#include "iwm/camera/cloud_io.hpp"
+
+namespace iwm::camera {
+
+SimBackend::SimBackend(Intrinsics intrinsics, NoiseParams noise, SceneParams default_scene)
+    : renderer_(intrinsics, noise), default_scene_(default_scene) {}
+
+Frame SimBackend::capture(const Eigen::Isometry3d& T_base_camera, const CaptureContext& ctx) {
+  return renderer_.render(ctx.scene ? *ctx.scene : default_scene_, T_base_camera,
+                          ctx.frame_seed);
+}
+
+FileBackend::FileBackend(const std::string& path, bool loop, Intrinsics intrinsics)
+    : loop_(loop), intrinsics_(intrinsics) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    for (const auto& e : fs::directory_iterator(path, ec)) {
+      auto ext = e.path().extension().string();
+      std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+      if (e.is_regular_file() && (ext == ".pcd" || ext == ".ply")) {
+        files_.push_back(e.path().string());
+      }
+    }
+    std::sort(files_.begin(), files_.end());
+  } else if (fs::is_regular_file(path, ec)) {
+    files_.push_back(path);
+  }
+  if (files_.empty()) throw std::runtime_error("file backend: no .pcd/.ply at '" + path + "'");
+}
+
+Frame FileBackend::capture(const Eigen::Isometry3d& T_base_camera, const CaptureContext&) {
+  if (next_ >= files_.size()) {
+    if (!loop_) throw std::runtime_error("file backend: end of the file sequence");
+    next_ = 0;
+  }
+  Frame f;
+  f.cloud = load_cloud(files_[next_++]);
+  f.T_base_camera = T_base_camera;
+  f.intrinsics = intrinsics_;
+  f.intrinsics.width = f.cloud.width;
+  f.intrinsics.height = f.cloud.height;
+  return f;
+}
+
+}  // namespace iwm::camera

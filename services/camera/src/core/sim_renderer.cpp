@@ -1,0 +1,516 @@
+#include "iwm/camera/sim_renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+
+namespace iwm::camera {
+
+namespace {
+
+using V2 = Eigen::Vector2d;
+using V3 = Eigen::Vector3d;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kTmin = 1e-6;
+
+enum class Material : std::uint8_t { None, Floor, Table, Wall, Pot, Soil, Stem, Leaf };
+
+struct Hit {
+  double t = kInf;
+  V3 n = V3::UnitZ();
+  Material m = Material::None;
+  const struct PotModel* pot = nullptr;
+};
+
+/// Soil relief: a sum of plane waves, |h| <= bound().
+struct Relief {
+  struct Wave {
+    double kx, ky, phase, amp;
+  };
+  std::vector<Wave> waves;
+  double height(double x, double y) const {
+    double h = 0.0;
+    for (const auto& w : waves) h += w.amp * std::cos(w.kx * x + w.ky * y + w.phase);
+    return h;
+  }
+  V2 gradient(double x, double y) const {
+    V2 g = V2::Zero();
+    for (const auto& w : waves) {
+      const double s = -w.amp * std::sin(w.kx * x + w.ky * y + w.phase);
+      g += V2(w.kx * s, w.ky * s);
+    }
+    return g;
+  }
+  double bound() const {
+    double b = 0.0;
+    for (const auto& w : waves) b += std::abs(w.amp);
+    return b;
+  }
+};
+
+struct Ellipsoid {
+  V3 c;
+  Eigen::Matrix3d R;  // columns: local axes in the base frame
+  V3 inv_axes;
+};
+
+struct PotModel {
+  V2 c;
+  double z0, ztop, rb, rt, thick, rim_r, rim_h;
+  double soil_z;  // nominal (mean-free relief around it)
+  double soil_r;  // radius of the soil disk
+  Relief relief;
+  bool plant = false;
+  V2 stem_xy = V2::Zero();
+  double stem_r = 0.0, stem_top = 0.0;
+  std::vector<Ellipsoid> leaves;
+  V3 plant_bs_c = V3::Zero();
+  double plant_bs_r = 0.0;
+
+  double b() const { return (rt - rb) / (ztop - z0); }
+  double r_out(double z) const { return rb + b() * (z - z0); }
+  double r_in(double z) const { return r_out(z) - thick; }
+};
+
+/// Nearest t in (kTmin, tbest) where the ray o + t d meets the surface of revolution
+/// r = a + b z about the vertical axis through c, with z in [zlo, zhi].
+bool hit_cone(const V3& o, const V3& d, const V2& c, double a, double b, double zlo, double zhi,
+              double tbest, double& t_out, V3& n_out) {
+  const double X0 = o.x() - c.x(), Y0 = o.y() - c.y(), R0 = a + b * o.z();
+  const double A = d.x() * d.x() + d.y() * d.y() - b * b * d.z() * d.z();
+  const double B = 2.0 * (X0 * d.x() + Y0 * d.y() - R0 * b * d.z());
+  const double C = X0 * X0 + Y0 * Y0 - R0 * R0;
+  if (std::abs(A) < 1e-14) return false;
+  const double disc = B * B - 4.0 * A * C;
+  if (disc < 0.0) return false;
+  const double sq = std::sqrt(disc);
+  double t1 = (-B - sq) / (2.0 * A), t2 = (-B + sq) / (2.0 * A);
+  if (t1 > t2) std::swap(t1, t2);
+  for (double t : {t1, t2}) {
+    if (t <= kTmin || t >= tbest) continue;
+    const double z = o.z() + t * d.z();
+    if (z < zlo || z > zhi || a + b * z <= 0.0) continue;
+    const double X = X0 + t * d.x(), Y = Y0 + t * d.y();
+    n_out = V3(X, Y, -(a + b * z) * b).normalized();
+    t_out = t;
+    return true;
+  }
+  return false;
+}
+
+/// Horizontal annulus z = zp, r1 <= r <= r2 about c.
+bool hit_annulus(const V3& o, const V3& d, const V2& c, double zp, double r1, double r2,
+                 double tbest, double& t_out) {
+  if (std::abs(d.z()) < 1e-12) return false;
+  const double t = (zp - o.z()) / d.z();
+  if (t <= kTmin || t >= tbest) return false;
+  const double X = o.x() + t * d.x() - c.x(), Y = o.y() + t * d.y() - c.y();
+  const double r2x = X * X + Y * Y;
+  if (r2x < r1 * r1 || r2x > r2 * r2) return false;
+  t_out = t;
+  return true;
+}
+
+bool hit_ellipsoid(const V3& o, const V3& d, const Ellipsoid& e, double tbest, double& t_out,
+                   V3& n_out) {
+  const V3 ol = (e.R.transpose() * (o - e.c)).cwiseProduct(e.inv_axes);
+  const V3 dl = (e.R.transpose() * d).cwiseProduct(e.inv_axes);
+  const double A = dl.squaredNorm(), B = 2.0 * ol.dot(dl), C = ol.squaredNorm() - 1.0;
+  const double disc = B * B - 4.0 * A * C;
+  if (disc < 0.0) return false;
+  const double t = (-B - std::sqrt(disc)) / (2.0 * A);
+  if (t <= kTmin || t >= tbest) return false;
+  const V3 pl = ol + t * dl;
+  n_out = (e.R * pl.cwiseProduct(e.inv_axes)).normalized();
+  t_out = t;
+  return true;
+}
+
+bool ray_near_axis(const V3& o, const V3& d, const V2& c, double r) {
+  const double X0 = o.x() - c.x(), Y0 = o.y() - c.y();
+  const double dd = d.x() * d.x() + d.y() * d.y();
+  if (dd < 1e-14) return X0 * X0 + Y0 * Y0 <= r * r;
+  const double ts = -(X0 * d.x() + Y0 * d.y()) / dd;
+  const double X = X0 + ts * d.x(), Y = Y0 + ts * d.y();
+  return X * X + Y * Y <= r * r;
+}
+
+bool hit_sphere(const V3& o, const V3& d, const V3& c, double r) {
+  const V3 oc = o - c;
+  const double A = d.squaredNorm(), B = 2.0 * oc.dot(d), C = oc.squaredNorm() - r * r;
+  return B * B - 4.0 * A * C >= 0.0;
+}
+
+bool hit_soil(const V3& o, const V3& d, const PotModel& p, double tbest, double& t_out,
+              V3& n_out) {
+  const double bound = p.relief.bound() + 1e-4;
+  const double hmax = p.soil_z + bound, hmin = p.soil_z - bound;
+  if (d.z() >= 0.0 || o.z() < hmin) return false;
+  double ta = o.z() > hmax ? (hmax - o.z()) / d.z() : kTmin;
+  const double tb = (hmin - o.z()) / d.z();
+  if (ta >= tbest) return false;
+  auto f = [&](double t) {
+    const V3 q = o + t * d;
+    return q.z() - p.soil_z - p.relief.height(q.x() - p.c.x(), q.y() - p.c.y());
+  };
+  constexpr int kSteps = 10;
+  double tprev = ta;
+  double fprev = f(ta);
+  if (fprev < 0.0) return false;
+  for (int i = 1; i <= kSteps; ++i) {
+    const double t = ta + (tb - ta) * i / kSteps;
+    const double ft = f(t);
+    if (ft < 0.0) {
+      double lo = tprev, hi = t;
+      for (int k = 0; k < 10; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (f(mid) >= 0.0 ? lo : hi) = mid;
+      }
+      const double th = 0.5 * (lo + hi);
+      if (th >= tbest) return false;
+      const V3 q = o + th * d;
+      const double X = q.x() - p.c.x(), Y = q.y() - p.c.y();
+      if (X * X + Y * Y > p.soil_r * p.soil_r) return false;
+      const V2 g = p.relief.gradient(X, Y);
+      n_out = V3(-g.x(), -g.y(), 1.0).normalized();
+      t_out = th;
+      return true;
+    }
+    tprev = t;
+    fprev = ft;
+  }
+  return false;
+}
+
+void intersect_pot(const V3& o, const V3& d, const PotModel& p, Hit& hit) {
+  if (ray_near_axis(o, d, p.c, p.rim_r)) {
+    double t;
+    V3 n;
+    const double zrim = p.ztop - p.rim_h;
+    const double b = p.b();
+    const double a_out = p.rb - b * p.z0;
+    if (hit_cone(o, d, p.c, a_out, b, p.z0, zrim, hit.t, t, n)) hit = {t, n, Material::Pot, &p};
+    if (hit_cone(o, d, p.c, p.rim_r, 0.0, zrim, p.ztop, hit.t, t, n))
+      hit = {t, n, Material::Pot, &p};
+    if (hit_annulus(o, d, p.c, p.ztop, p.r_in(p.ztop), p.rim_r, hit.t, t))
+      hit = {t, V3::UnitZ(), Material::Pot, &p};
+    if (hit_annulus(o, d, p.c, zrim, p.r_out(zrim), p.rim_r, hit.t, t))
+      hit = {t, -V3::UnitZ(), Material::Pot, &p};
+    if (hit_cone(o, d, p.c, a_out - p.thick, b, p.soil_z - 0.02, p.ztop, hit.t, t, n))
+      hit = {t, n, Material::Pot, &p};
+    if (hit_soil(o, d, p, hit.t, t, n)) hit = {t, n, Material::Soil, &p};
+  }
+  if (p.plant && hit_sphere(o, d, p.plant_bs_c, p.plant_bs_r)) {
+    double t;
+    V3 n;
+    if (hit_cone(o, d, p.stem_xy, p.stem_r, 0.0, p.soil_z - 0.02, p.stem_top, hit.t, t, n))
+      hit = {t, n, Material::Stem, &p};
+    for (const auto& e : p.leaves) {
+      if (hit_ellipsoid(o, d, e, hit.t, t, n)) hit = {t, n, Material::Leaf, &p};
+    }
+  }
+}
+
+Relief make_relief(std::mt19937_64& rng, double peak_to_peak) {
+  Relief r;
+  constexpr int kWaves = 7;
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::vector<double> amps;
+  double sum = 0.0;
+  for (int i = 0; i < kWaves; ++i) {
+    const double wavelength = 0.02 + 0.08 * u01(rng);  // 2..10 cm
+    const double dir = 2.0 * M_PI * u01(rng);
+    const double k = 2.0 * M_PI / wavelength;
+    const double amp = 0.3 + u01(rng);
+    r.waves.push_back({k * std::cos(dir), k * std::sin(dir), 2.0 * M_PI * u01(rng), amp});
+    sum += amp;
+  }
+  for (auto& w : r.waves) w.amp *= 0.5 * peak_to_peak / sum;
+  return r;
+}
+
+PotModel make_pot(const SceneParams& s, const V2& c, std::mt19937_64& rng, bool with_plant) {
+  PotModel p;
+  p.c = c;
+  p.z0 = s.table_z;
+  p.ztop = s.table_z + s.pot.height_m;
+  p.rt = 0.5 * s.pot.top_diameter_m;
+  p.rb = 0.5 * s.pot.bottom_diameter_m;
+  p.thick = s.pot.wall_thickness_m;
+  p.rim_r = p.rt + s.pot.rim_width_m;
+  p.rim_h = s.pot.rim_height_m;
+  p.soil_z = s.table_z + s.soil_surface_height_m;
+  p.soil_r = p.r_in(p.soil_z);
+  p.relief = make_relief(rng, s.soil_relief_m);
+  if (!with_plant || !s.plant.enabled) return p;
+  const auto& pl = s.plant;
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  p.plant = true;
+  const double ang = 2.0 * M_PI * u01(rng);
+  const double off = pl.stem_offset_max_m * std::sqrt(u01(rng));
+  p.stem_xy = c + off * V2(std::cos(ang), std::sin(ang));
+  p.stem_r = pl.stem_radius_m;
+  p.stem_top = p.soil_z + pl.stem_height_m;
+  double reach = 0.0;
+  for (int i = 0; i < pl.leaves; ++i) {
+    const double frac = std::clamp(
+        pl.leaf_height_min + (1.0 - pl.leaf_height_min) * (i + 0.5) / std::max(1, pl.leaves) +
+            0.05 * (u01(rng) - 0.5),
+        0.0, 1.0);
+    const double z_att = p.soil_z + frac * pl.stem_height_m;
+    const double az = i * 2.39996 + 0.6 * (u01(rng) - 0.5);
+    const double droop = -0.1 + 0.6 * u01(rng);
+    const double len = pl.leaf_length_m * (0.7 + 0.5 * u01(rng)) * (1.2 - 0.4 * frac);
+    const V3 dir(std::cos(az), std::sin(az), 0.0);
+    const V3 e1 = (std::cos(droop) * dir - std::sin(droop) * V3::UnitZ()).normalized();
+    const V3 e2(-std::sin(az), std::cos(az), 0.0);
+    const V3 e3 = e1.cross(e2);
+    Ellipsoid e;
+    e.R.col(0) = e1;
+    e.R.col(1) = e2;
+    e.R.col(2) = e3;
+    e.c = V3(p.stem_xy.x(), p.stem_xy.y(), z_att) + 0.5 * len * e1;
+    e.inv_axes = V3(2.0 / len, 2.0 / (pl.leaf_width_m * (0.8 + 0.4 * u01(rng))),
+                    2.0 / pl.leaf_thickness_m);
+    p.leaves.push_back(e);
+    reach = std::max(reach, len);
+  }
+  p.plant_bs_c = V3(p.stem_xy.x(), p.stem_xy.y(), p.soil_z + 0.5 * pl.stem_height_m);
+  p.plant_bs_r = std::hypot(0.5 * pl.stem_height_m + 0.02, reach + 0.02);
+  return p;
+}
+
+struct Scene {
+  std::vector<PotModel> pots;
+  SceneParams params;
+};
+
+Scene build_scene(const SceneParams& s) {
+  Scene sc;
+  sc.params = s;
+  std::mt19937_64 rng(0x5eedULL * (static_cast<std::uint64_t>(s.seed) + 1));
+  sc.pots.push_back(make_pot(s, s.pot_center, rng, true));
+  if (s.neighbour) {
+    sc.pots.push_back(make_pot(s, s.pot_center + V2(s.neighbour_offset_x_m, 0.0), rng, true));
+  }
+  return sc;
+}
+
+Hit cast(const Scene& sc, const V3& o, const V3& d) {
+  const auto& s = sc.params;
+  Hit hit;
+  if (std::abs(d.z()) > 1e-12) {
+    const double tf = (s.table_z - s.floor_drop_m - o.z()) / d.z();
+    if (tf > kTmin && tf < hit.t) hit = {tf, V3::UnitZ(), Material::Floor, nullptr};
+    const double tt = (s.table_z - o.z()) / d.z();
+    if (tt > kTmin && tt < hit.t) {
+      const V3 q = o + tt * d;
+      if (std::abs(q.x()) <= s.table_half_width_m && q.y() >= s.table_y_min_m &&
+          q.y() <= s.table_y_max_m) {
+        hit = {tt, V3::UnitZ(), Material::Table, nullptr};
+      }
+    }
+  }
+  if (s.back_wall && d.y() > 1e-12) {
+    const double tw = (s.pot_center.y() + s.wall_distance_m - o.y()) / d.y();
+    if (tw > kTmin && tw < hit.t) hit = {tw, -V3::UnitY(), Material::Wall, nullptr};
+  }
+  for (const auto& p : sc.pots) intersect_pot(o, d, p, hit);
+  return hit;
+}
+
+/// Deterministic value noise in [-1, 1] on a 3 mm lattice (soil texture).
+double lattice_noise(double x, double y, std::uint64_t seed) {
+  const auto ix = static_cast<std::int64_t>(std::floor(x / 0.003));
+  const auto iy = static_cast<std::int64_t>(std::floor(y / 0.003));
+  std::uint64_t h = seed ^ (static_cast<std::uint64_t>(ix) * 0x9E3779B97F4A7C15ULL) ^
+                    (static_cast<std::uint64_t>(iy) * 0xC2B2AE3D27D4EB4FULL);
+  h ^= h >> 33;
+  h *= 0xff51afd7ed558ccdULL;
+  h ^= h >> 33;
+  return static_cast<double>(h % 2001) / 1000.0 - 1.0;
+}
+
+Eigen::Vector3d base_colour(Material m, double wetness, const V3& q, std::uint64_t seed) {
+  switch (m) {
+    case Material::Floor: return {105, 105, 110};
+    case Material::Table: return {170, 160, 145};
+    case Material::Wall: return {205, 205, 200};
+    case Material::Pot: return {60, 60, 66};
+    case Material::Soil: {
+      const V3 dry(150, 118, 88), wet(62, 45, 33);
+      const V3 c = dry + std::clamp(wetness, 0.0, 1.0) * (wet - dry);
+      return c * (1.0 + 0.12 * lattice_noise(q.x(), q.y(), seed));
+    }
+    case Material::Stem: return {80, 125, 55};
+    case Material::Leaf: return {45, 120, 40};
+    default: return {0, 0, 0};
+  }
+}
+
+std::uint64_t mix_seed(std::uint64_t a, std::uint64_t b) {
+  std::uint64_t z = a * 0x9E3779B97F4A7C15ULL + b + 0x632BE59BD9B4E019ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+}  // namespace
+
+Intrinsics Intrinsics::d435(std::uint32_t width, std::uint32_t height) {
+  Intrinsics k;
+  if (width == 640 && height == 480) {
+    return k;
+  }
+  if (width == 848 && height == 480) {
+    k.width = 848;
+    k.fx = k.fy = 424.0;
+    k.cx = 423.5;
+    k.cy = 240.0;
+    return k;
+  }
+  throw std::invalid_argument("D435 depth intrinsics exist for 640x480 and 848x480 only");
+}
+
+double wetness_from_vwc(double vwc, double field_capacity, double wilting_point) {
+  if (!(field_capacity > wilting_point) || !std::isfinite(vwc)) return 0.5;
+  return std::clamp((vwc - wilting_point) / (field_capacity - wilting_point), 0.0, 1.0);
+}
+
+SimRenderer::SimRenderer(Intrinsics intrinsics, NoiseParams noise)
+    : intrinsics_(intrinsics), noise_(noise) {
+  if (intrinsics_.width == 0 || intrinsics_.height == 0 || !(intrinsics_.fx > 0) ||
+      !(intrinsics_.fy > 0)) {
+    throw std::invalid_argument("SimRenderer: bad intrinsics");
+  }
+}
+
+SceneTruth SimRenderer::truth(const SceneParams& s) {
+  std::mt19937_64 rng(0x5eedULL * (static_cast<std::uint64_t>(s.seed) + 1));
+  const PotModel p = make_pot(s, s.pot_center, rng, true);
+  SceneTruth t;
+  double sum = 0.0, zmin = kInf, zmax = -kInf;
+  int n = 0;
+  constexpr int kGrid = 80;
+  for (int i = 0; i <= kGrid; ++i) {
+    for (int j = 0; j <= kGrid; ++j) {
+      const double x = p.soil_r * (2.0 * i / kGrid - 1.0), y = p.soil_r * (2.0 * j / kGrid - 1.0);
+      if (x * x + y * y > p.soil_r * p.soil_r) continue;
+      const double z = p.soil_z + p.relief.height(x, y);
+      sum += z;
+      zmin = std::min(zmin, z);
+      zmax = std::max(zmax, z);
+      ++n;
+    }
+  }
+  const double zmean = sum / std::max(1, n);
+  t.soil_center = V3(p.c.x(), p.c.y(), zmean);
+  t.g_min = V3(p.c.x(), p.c.y() - p.soil_r, zmean);
+  t.soil_radius_m = p.soil_r;
+  t.soil_z_min_m = zmin;
+  t.soil_z_max_m = zmax;
+  t.rim_z_m = p.ztop;
+  t.rim_outer_radius_m = p.rim_r;
+  t.stem_xy = p.plant ? p.stem_xy : V2::Constant(std::numeric_limits<double>::quiet_NaN());
+  t.stem_radius_m = p.plant ? p.stem_r : 0.0;
+  t.wetness = s.wetness;
+  return t;
+}
+
+Frame SimRenderer::render(const SceneParams& scene, const Eigen::Isometry3d& T_base_camera,
+                          std::uint64_t frame_seed) const {
+  const Scene sc = build_scene(scene);
+  const auto W = intrinsics_.width, H = intrinsics_.height;
+  const std::size_t N = static_cast<std::size_t>(W) * H;
+  std::vector<float> depth(N, 0.0f), cosv(N, 1.0f);
+  std::vector<Rgb> rgb(N, Rgb{0, 0, 0});
+  std::mt19937_64 rng(mix_seed(scene.seed, frame_seed));
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const V3 o = T_base_camera.translation();
+  const Eigen::Matrix3d R = T_base_camera.linear();
+  const std::uint64_t tex_seed = mix_seed(scene.seed, 77);
+
+  for (std::uint32_t v = 0; v < H; ++v) {
+    for (std::uint32_t u = 0; u < W; ++u) {
+      const V3 dc((u - intrinsics_.cx) / intrinsics_.fx, (v - intrinsics_.cy) / intrinsics_.fy,
+                  1.0);
+      const V3 d = R * dc;  // t along d is the optical-frame depth z
+      const Hit h = cast(sc, o, d);
+      const std::size_t i = static_cast<std::size_t>(v) * W + u;
+      if (h.m == Material::None) continue;
+      const V3 q = o + h.t * d;
+      const double c = std::abs(h.n.dot(d)) / d.norm();
+      depth[i] = static_cast<float>(h.t);
+      cosv[i] = static_cast<float>(c);
+      V3 col = base_colour(h.m, scene.wetness, q, tex_seed) * (0.6 + 0.4 * c);
+      if (noise_.enabled && noise_.rgb_sigma > 0.0) {
+        for (int k = 0; k < 3; ++k) col[k] += noise_.rgb_sigma * gauss(rng);
+      }
+      for (int k = 0; k < 3; ++k) {
+        rgb[i][k] = static_cast<std::uint8_t>(std::clamp(std::lround(col[k]), 0L, 255L));
+      }
+    }
+  }
+
+  std::vector<float> out = depth;
+  if (noise_.enabled) {
+    const double f = 0.5 * (intrinsics_.fx + intrinsics_.fy);
+    for (std::uint32_t v = 0; v < H; ++v) {
+      for (std::uint32_t u = 0; u < W; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * W + u;
+        const float z = depth[i];
+        if (z <= 0.0f) continue;
+        if (cosv[i] < noise_.grazing_cos_min || u01(rng) < noise_.hole_probability) {
+          out[i] = 0.0f;
+          continue;
+        }
+        // Flying pixel: a depth edge mixes foreground and background along the ray.
+        float znb = z;
+        double best = noise_.edge_threshold_m;
+        const std::size_t nb[4] = {u > 0 ? i - 1 : i, u + 1 < W ? i + 1 : i,
+                                   v > 0 ? i - W : i, v + 1 < H ? i + W : i};
+        for (std::size_t j : nb) {
+          if (depth[j] > 0.0f && std::abs(depth[j] - z) > best) {
+            best = std::abs(depth[j] - z);
+            znb = depth[j];
+          }
+        }
+        double zn = z;
+        if (znb != z && u01(rng) < noise_.flying_pixel_probability) {
+          zn = z + (0.15 + 0.7 * u01(rng)) * (znb - z);
+        }
+        const double sigma = zn * zn * noise_.subpixel / (f * noise_.baseline_m);
+        out[i] = static_cast<float>(zn + sigma * gauss(rng));
+      }
+    }
+  }
+
+  Frame fr;
+  fr.intrinsics = intrinsics_;
+  fr.T_base_camera = T_base_camera;
+  fr.truth = truth(scene);
+  fr.cloud.width = W;
+  fr.cloud.height = H;
+  fr.cloud.xyz.resize(N);
+  fr.cloud.rgb = std::move(rgb);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (std::uint32_t v = 0; v < H; ++v) {
+    for (std::uint32_t u = 0; u < W; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * W + u;
+      const float z = out[i];
+      if (!(z >= intrinsics_.depth_min_m) || z > intrinsics_.depth_max_m) {
+        fr.cloud.xyz[i] = Eigen::Vector3f(nan, nan, nan);
+        continue;
+      }
+      fr.cloud.xyz[i] = Eigen::Vector3f(static_cast<float>((u - intrinsics_.cx) / intrinsics_.fx) * z,
+                                        static_cast<float>((v - intrinsics_.cy) / intrinsics_.fy) * z,
+                                        z);
+    }
+  }
+  return fr;
+}
+
+}  // namespace iwm::camera

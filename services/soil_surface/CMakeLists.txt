@@ -1,0 +1,36 @@
+# iwm_soil_surface_core: the soil-surface pipeline (crop, octree, bins, RANSAC, estimators,
+# target, appearance) and its config view. No DDS. PCL in octree_filter.cpp and
+# plane_fitter.cpp only.
+add_library(iwm_soil_surface_core STATIC
+  src/core/types.cpp
+  src/core/crop_filter.cpp
+  src/core/octree_filter.cpp
+  src/core/bin_segmentation.cpp
+  src/core/plane_fitter.cpp
+  src/core/estimators.cpp
+  src/core/appearance.cpp
+  src/core/pipeline.cpp
+  src/core/soil_surface_config.cpp
+  src/core/detection_json.cpp)
+add_library(iwm::soil_surface_core ALIAS iwm_soil_surface_core)
+target_include_directories(iwm_soil_surface_core PUBLIC include)
+target_link_libraries(iwm_soil_surface_core
+  PUBLIC iwm_common Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE pcl_common pcl_octree pcl_sample_consensus pcl_segmentation opencv_core opencv_imgproc)
+target_include_directories(iwm_soil_surface_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS}
+                                                               ${OpenCV_INCLUDE_DIRS})
+iwm_target_defaults(iwm_soil_surface_core)
+
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp")
+  set(adapter_sources)
+  if(TARGET iwm_dds)
+    set(adapter_sources src/adapter/soil_surface_node.cpp src/adapter/convert.cpp)
+  endif()
+  add_executable(iwm_soil_surface src/main.cpp src/detect_command.cpp ${adapter_sources})
+  target_include_directories(iwm_soil_surface PRIVATE src)
+  target_link_libraries(iwm_soil_surface PRIVATE iwm_soil_surface_core iwm_camera_core)
+  if(TARGET iwm_dds)
+    target_link_libraries(iwm_soil_surface PRIVATE iwm_dds)
+  endif()
+  iwm_target_defaults(iwm_soil_surface)
+endif()

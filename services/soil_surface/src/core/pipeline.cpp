@@ -1,0 +1,162 @@
+#include "iwm/soil_surface/pipeline.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+namespace iwm::soil_surface {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+}  // namespace
+
+bool is_rigid(const Eigen::Matrix4d& T, double tol) {
+  if (!T.allFinite()) return false;
+  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+  if ((R * R.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > tol) return false;
+  if (std::abs(R.determinant() - 1.0) > tol) return false;
+  return std::abs(T(3, 0)) <= tol && std::abs(T(3, 1)) <= tol && std::abs(T(3, 2)) <= tol &&
+         std::abs(T(3, 3) - 1.0) <= tol;
+}
+
+SoilSurfacePipeline::SoilSurfacePipeline(PipelineSettings s) : s_(std::move(s)) {
+  warm_up_colour_conversion();
+}
+
+Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isometry3d& T,
+                                      const PotContext& pot, const RgbView* rgb) const {
+  Detection d;
+  const auto t_start = Clock::now();
+  d.input_points = cloud.points();
+  auto finish = [&](Status st, std::string reason) {
+    d.status = st;
+    d.reason = std::move(reason);
+    d.timings.push_back({"total", ms_since(t_start)});
+    return d;
+  };
+  if (const auto err = cloud.check(); !err.empty()) return finish(Status::BadInput, err);
+  if (!is_rigid(T.matrix())) {
+    return finish(Status::BadInput, "camera pose is not a finite rigid transform");
+  }
+  if (!std::isfinite(pot.table_z) || !(pot.pot_height_m > 0.0) || pot.pot_height_m > 2.0 ||
+      !std::isfinite(pot.pot_top_diameter_m) || pot.pot_top_diameter_m < 0.0) {
+    return finish(Status::BadInput, "pot context (table z, pot height, diameter) out of range");
+  }
+
+  auto t = Clock::now();
+  CropSettings cs = s_.crop;
+  cs.table_z = pot.table_z;
+  cs.pot_height_m = pot.pot_height_m;
+  const CroppedCloud cropped = CropFilter(cs).apply(cloud, T);
+  d.timings.push_back({"transform_crop", ms_since(t)});
+  d.finite_points = cropped.finite_points;
+  d.cropped_points = cropped.points.size();
+  if (cropped.finite_points == 0) return finish(Status::NoPoints, "every point is NaN");
+  if (cropped.points.size() < 3) {
+    return finish(Status::NoPoints, "no points in the reach box and the table-to-pot-top band");
+  }
+
+  t = Clock::now();
+  const FilteredCloud filtered = OctreeFilter(s_.octree).apply(cropped.points);
+  d.timings.push_back({"octree", ms_since(t)});
+  d.filtered_points = filtered.points.size();
+  if (filtered.points.size() < 3) return finish(Status::NoPoints, "octree filter left no points");
+
+  t = Clock::now();
+  BinResult bins = BinSegmentation(s_.bins).apply(filtered.points);
+  d.timings.push_back({"bins", ms_since(t)});
+  d.segmented_points = bins.points.size();
+  d.bins = std::move(bins.history);
+  if (bins.points.size() < 3) return finish(Status::NoPoints, "bin segmentation left no points");
+
+  t = Clock::now();
+  const PlaneFit plane = PlaneFitter(s_.plane).fit(bins.points);
+  d.timings.push_back({"ransac", ms_since(t)});
+  if (!plane.found) return finish(Status::NoPlane, "RANSAC found no plane");
+  d.plane = plane.coeffs;
+  d.inliers = plane.inliers.size();
+  d.residual_m = plane.residual_rms_m;
+  d.tilt_deg = plane.tilt_deg;
+  if (plane.inliers.size() < s_.plane.min_inliers) {
+    std::ostringstream os;
+    os << plane.inliers.size() << " inliers < " << s_.plane.min_inliers;
+    return finish(Status::TooFewInliers, os.str());
+  }
+  if (plane.tilt_deg > s_.plane.max_tilt_deg) {
+    std::ostringstream os;
+    os << "plane tilt " << plane.tilt_deg << " deg > " << s_.plane.max_tilt_deg;
+    return finish(Status::Tilted, os.str());
+  }
+
+  t = Clock::now();
+  Points inliers;
+  inliers.reserve(plane.inliers.size());
+  for (int i : plane.inliers) inliers.push_back(bins.points[static_cast<std::size_t>(i)]);
+  // Full-resolution soil: cropped points on the plane (boundary and appearance).
+  Points soil;
+  std::vector<std::uint32_t> soil_pixels;
+  const double thr = s_.plane.distance_threshold_m;
+  for (std::size_t i = 0; i < cropped.points.size(); ++i) {
+    if (std::abs(plane_distance(plane.coeffs, cropped.points[i].cast<double>())) <= thr) {
+      soil.push_back(cropped.points[i]);
+      soil_pixels.push_back(cropped.pixels[i]);
+    }
+  }
+  // Soil for the disk boundary: octree output (flying and isolated points removed).
+  Points soil_filtered;
+  for (const auto& p : filtered.points) {
+    if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) <= thr) soil_filtered.push_back(p);
+  }
+  d.paper = paper_estimate(inliers);
+  Eigen::Vector2d hint = pot.expected_center;
+  if (!hint.allFinite()) {
+    // Where the optical axis meets the soil plane: the camera is aimed at the container.
+    const Eigen::Vector3d o = T.translation(), a = T.linear().col(2);
+    const double den = plane.coeffs.head<3>().dot(a);
+    if (std::abs(den) > 1e-6) {
+      const double s = -(plane.coeffs.head<3>().dot(o) + plane.coeffs[3]) / den;
+      if (s > 0.0) hint = (o + s * a).head<2>();
+    }
+  }
+  d.improved =
+      RimEstimator(s_.rim).estimate(cropped.points, soil_filtered, plane.coeffs, pot, hint);
+  d.timings.push_back({"estimate", ms_since(t)});
+
+  t = Clock::now();
+  const TargetPlanner planner(s_.target);
+  planner.plan(d.paper, plane.coeffs, cropped.points, soil);
+  if (d.improved.valid) planner.plan(d.improved, plane.coeffs, cropped.points, soil);
+  d.timings.push_back({"target", ms_since(t)});
+
+  const SurfaceEstimate& chosen =
+      (s_.method == "rim" && d.improved.valid) ? d.improved : d.paper;
+  d.method = chosen.method;
+  d.center = chosen.center;
+  d.g_min = chosen.g_min;
+  d.target = chosen.target;
+
+  if (rgb != nullptr) {
+    t = Clock::now();
+    if (rgb->width == cloud.width && rgb->height == cloud.height && rgb->check().empty()) {
+      std::vector<std::uint32_t> px;
+      if (chosen.soil_radius_m > 0.0) {
+        const double r2 = chosen.soil_radius_m * chosen.soil_radius_m;
+        for (std::size_t i = 0; i < soil.size(); ++i) {
+          const double dx = soil[i].x() - chosen.center.x(), dy = soil[i].y() - chosen.center.y();
+          if (dx * dx + dy * dy <= r2) px.push_back(soil_pixels[i]);
+        }
+      } else {
+        px = soil_pixels;
+      }
+      d.appearance = AppearanceExtractor(s_.appearance).compute(*rgb, px);
+    }
+    d.timings.push_back({"appearance", ms_since(t)});
+  }
+  if (!chosen.target_safe) return finish(Status::NoSafeTarget, chosen.target_reason);
+  return finish(Status::Ok, "");
+}
+
+}  // namespace iwm::soil_surface

@@ -1,0 +1,105 @@
+#include "iwm/soil_surface/soil_surface_config.hpp"
+
+namespace iwm::soil_surface {
+
+const common::Schema& soil_surface_schema() {
+  static const common::Schema schema = [] {
+    common::Schema s("soil_surface");
+    s.add_string("method", "rim",
+                 "estimator reported: paper (median of inliers, min y) or rim (pot-rim circle)",
+                 {"paper", "rim"})
+        .add_double("crop.epsilon_m", 0.02, "m", 0.0, 0.5, "Eq. 1: z < z_TT + z_pot + epsilon")
+        .add_double("crop.table_margin_m", 0.005, "m", 0.0, 0.1,
+                    "drop z < z_TT + margin (table points with noise)")
+        .add_double("crop.pot_radius_m", 0.0, "m", 0.0, 2.0,
+                    "keep only points this close to workstation.pot_center; 0: off (paper)")
+        .add_bool("octree.enabled", true, "octree downsampling and outlier removal")
+        .add_double("octree.resolution_m", 0.005, "m", 0.001, 0.1, "voxel size")
+        .add_int("octree.min_points_per_voxel", 2, "", 1, 1000, "sparser voxels are dropped")
+        .add_int("octree.min_neighbours", 4, "", 0, 26,
+                 "voxels with fewer occupied neighbours are dropped (isolated / flying points)")
+        .add_double("bins.initial_dz_m", 0.07, "m", 0.001, 1.0, "first bin height (Eq. 2)")
+        .add_double("bins.shrink", 0.75, "", 0.1, 0.99, "bin height factor per iteration")
+        .add_double("bins.final_dz_m", 0.01, "m", 0.001, 1.0, "stop below this bin height")
+        .add_double("plane.distance_threshold_m", 0.005, "m", 0.0005, 0.1, "RANSAC inlier band")
+        .add_int("plane.max_iterations", 200, "", 1, 100000, "RANSAC iterations")
+        .add_double("plane.probability", 0.99, "", 0.5, 0.99999, "RANSAC success probability")
+        .add_int("plane.min_inliers", 30, "", 3, 1000000, "fewer: too_few_inliers")
+        .add_double("plane.max_tilt_deg", 15.0, "deg", 0.0, 90.0, "steeper: tilted")
+        .add_double("rim.band_below_m", 0.004, "m", 0.0, 0.1, "rim top points below the pot top")
+        .add_double("rim.band_above_m", 0.004, "m", 0.0, 0.1, "rim top points above the pot top")
+        .add_double("rim.expected_diameter_m", 0.20, "m", 0.02, 1.0,
+                    "pot top diameter when the request does not give one")
+        .add_double("rim.diameter_tolerance", 0.2, "", 0.0, 0.9, "relative rim radius tolerance")
+        .add_int("rim.min_sectors", 12, "", 3, 72, "5-degree rim sectors on the circle needed")
+        .add_int("rim.iterations", 300, "", 1, 100000, "circle RANSAC iterations")
+        .add_double("rim.inlier_threshold_m", 0.002, "m", 0.0002, 0.05, "circle inlier band")
+        .add_double("rim.soil_radius_quantile", 0.9, "", 0.0, 1.0,
+                    "upper quantile of the per-sector outermost soil radius")
+        .add_double("target.offset_m", 0.03, "m", 0.0, 0.2, "probe target beyond g_min along +y")
+        .add_double("target.step_m", 0.01, "m", 0.001, 0.1, "further steps when unsafe")
+        .add_double("target.max_offset_m", 0.07, "m", 0.0, 0.3, "give up beyond this")
+        .add_double("target.wall_clearance_m", 0.015, "m", 0.0, 0.1, "from the soil disk edge")
+        .add_double("target.stem_clearance_m", 0.02, "m", 0.0, 0.1, "from low plant points")
+        .add_double("target.obstacle_min_height_m", 0.015, "m", 0.0, 0.5,
+                    "plant points: this high above the plane ...")
+        .add_double("target.obstacle_max_height_m", 0.08, "m", 0.0, 1.0, "... up to this")
+        .add_int("target.obstacle_min_points", 3, "", 1, 1000, "points that make an obstacle")
+        .add_int("appearance.min_pixels", 30, "", 1, 1000000, "fewer soil pixels: no appearance")
+        .add_int("service.max_pending_requests", 256, "", 1, 100000,
+                 "capture requests remembered for matching clouds");
+    return s;
+  }();
+  return schema;
+}
+
+PipelineSettings settings_from(const common::Params& p, const common::Workstation& ws) {
+  PipelineSettings s;
+  s.method = p.get_string("method");
+  s.crop.x_min = ws.reach_x_min;
+  s.crop.x_max = ws.reach_x_max;
+  s.crop.y_max = ws.reach_y_max;
+  s.crop.table_z = ws.table_z;
+  s.crop.pot_center = ws.pot_center;
+  s.crop.epsilon_m = p.get_double("crop.epsilon_m");
+  s.crop.table_margin_m = p.get_double("crop.table_margin_m");
+  s.crop.pot_radius_m = p.get_double("crop.pot_radius_m");
+  s.octree.enabled = p.get_bool("octree.enabled");
+  s.octree.resolution_m = p.get_double("octree.resolution_m");
+  s.octree.min_points_per_voxel = static_cast<int>(p.get_int("octree.min_points_per_voxel"));
+  s.octree.min_neighbours = static_cast<int>(p.get_int("octree.min_neighbours"));
+  s.bins.initial_dz_m = p.get_double("bins.initial_dz_m");
+  s.bins.shrink = p.get_double("bins.shrink");
+  s.bins.final_dz_m = p.get_double("bins.final_dz_m");
+  if (s.bins.final_dz_m > s.bins.initial_dz_m) {
+    throw common::ConfigError("soil_surface.bins.final_dz_m", "must not exceed bins.initial_dz_m");
+  }
+  s.plane.distance_threshold_m = p.get_double("plane.distance_threshold_m");
+  s.plane.max_iterations = static_cast<int>(p.get_int("plane.max_iterations"));
+  s.plane.probability = p.get_double("plane.probability");
+  s.plane.min_inliers = static_cast<std::size_t>(p.get_int("plane.min_inliers"));
+  s.plane.max_tilt_deg = p.get_double("plane.max_tilt_deg");
+  s.rim.band_below_m = p.get_double("rim.band_below_m");
+  s.rim.band_above_m = p.get_double("rim.band_above_m");
+  s.rim.expected_diameter_m = p.get_double("rim.expected_diameter_m");
+  s.rim.diameter_tolerance = p.get_double("rim.diameter_tolerance");
+  s.rim.min_sectors = static_cast<std::size_t>(p.get_int("rim.min_sectors"));
+  s.rim.iterations = static_cast<int>(p.get_int("rim.iterations"));
+  s.rim.inlier_threshold_m = p.get_double("rim.inlier_threshold_m");
+  s.rim.soil_radius_quantile = p.get_double("rim.soil_radius_quantile");
+  s.target.offset_m = p.get_double("target.offset_m");
+  s.target.step_m = p.get_double("target.step_m");
+  s.target.max_offset_m = p.get_double("target.max_offset_m");
+  if (s.target.max_offset_m < s.target.offset_m) {
+    throw common::ConfigError("soil_surface.target.max_offset_m", "must be >= target.offset_m");
+  }
+  s.target.wall_clearance_m = p.get_double("target.wall_clearance_m");
+  s.target.stem_clearance_m = p.get_double("target.stem_clearance_m");
+  s.target.obstacle_min_height_m = p.get_double("target.obstacle_min_height_m");
+  s.target.obstacle_max_height_m = p.get_double("target.obstacle_max_height_m");
+  s.target.obstacle_min_points = static_cast<std::size_t>(p.get_int("target.obstacle_min_points"));
+  s.appearance.min_pixels = static_cast<std::size_t>(p.get_int("appearance.min_pixels"));
+  return s;
+}
+
+}  // namespace iwm::soil_surface

@@ -1,0 +1,5 @@
+add_executable(camera_core_test sim_renderer_test.cpp cloud_io_test.cpp camera_config_test.cpp)
+target_link_libraries(camera_core_test PRIVATE iwm_camera_core GTest::gtest_main)
+target_compile_definitions(camera_core_test PRIVATE IWM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+iwm_target_defaults(camera_core_test)
+gtest_discover_tests(camera_core_test DISCOVERY_TIMEOUT 30)

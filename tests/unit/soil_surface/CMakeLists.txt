@@ -1,0 +1,15 @@
+add_executable(soil_surface_core_test
+  stages_test.cpp
+  pipeline_test.cpp)
+target_link_libraries(soil_surface_core_test PRIVATE iwm_soil_surface_core iwm_camera_core
+                                                     GTest::gtest_main)
+target_compile_definitions(soil_surface_core_test PRIVATE IWM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+iwm_target_defaults(soil_surface_core_test)
+gtest_discover_tests(soil_surface_core_test DISCOVERY_TIMEOUT 30)
+
+if(TARGET iwm_soil_surface)
+  add_test(NAME soil_surface_cli_json
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:iwm_soil_surface>
+                   -DCAMERA=$<TARGET_FILE:iwm_camera> -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_json_test.cmake)
+endif()
