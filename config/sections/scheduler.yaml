@@ -11,8 +11,8 @@ scheduler:
   refill_k_sigma: 0.5
   ugv_speed_m_s: 0.5
   planner:
-    k_sigma: 1.0
-    lead_h: 3.0
+    k_sigma: 1.5
+    lead_h: 9.0
     max_sigma_mm: 6.0
     service_s: 900.0
     min_revisit_h: 6.0

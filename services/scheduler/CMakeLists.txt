@@ -14,6 +14,11 @@ target_link_libraries(iwm_scheduler_core PUBLIC iwm_common iwm_assessment SQLite
                                          PRIVATE nlohmann_json::nlohmann_json)
 iwm_target_defaults(iwm_scheduler_core)
 
+# simulate-season: the same core on the simulated world, without DDS.
+add_library(iwm_season STATIC src/core/season.cpp)
+target_link_libraries(iwm_season PUBLIC iwm_scheduler_core iwm_sim_core)
+iwm_target_defaults(iwm_season)
+
 add_library(iwm_scheduler_adapter STATIC src/adapter/scheduler_node.cpp)
 target_include_directories(iwm_scheduler_adapter PUBLIC include)
 target_link_libraries(iwm_scheduler_adapter PUBLIC iwm_scheduler_core iwm_dds
@@ -21,5 +26,5 @@ target_link_libraries(iwm_scheduler_adapter PUBLIC iwm_scheduler_core iwm_dds
 iwm_target_defaults(iwm_scheduler_adapter)
 
 add_executable(iwm_scheduler src/main.cpp)
-target_link_libraries(iwm_scheduler PRIVATE iwm_scheduler_adapter)
+target_link_libraries(iwm_scheduler PRIVATE iwm_scheduler_adapter iwm_season nlohmann_json::nlohmann_json)
 iwm_target_defaults(iwm_scheduler)

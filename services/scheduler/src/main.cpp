@@ -1,6 +1,7 @@
 // iwm_scheduler: the greenhouse brain. Without a subcommand it runs as a DDS service; the
 // subcommands read its database for people (status, plan, history).
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <fstream>
 #include <iostream>
@@ -10,6 +11,7 @@
 #include "iwm/common/shutdown.hpp"
 #include "iwm/scheduler/report.hpp"
 #include "iwm/scheduler/scheduler_node.hpp"
+#include "iwm/scheduler/season.hpp"
 
 using namespace iwm;
 
@@ -36,6 +38,19 @@ int main(int argc, char** argv) {
   auto* history_cmd = app.add_subcommand("history", "Visits, assessments and irrigations of one container");
   std::string container;
   history_cmd->add_option("--container", container, "Container id")->required();
+  auto* season_cmd = app.add_subcommand(
+      "simulate-season", "The scheduler core on the simulated world, without DDS (one JSON object)");
+  scheduler::SeasonOptions season;
+  bool json = false;
+  season_cmd->add_option("--containers", season.containers, "Containers")
+      ->required()->check(CLI::Range(1, 100000));
+  season_cmd->add_option("--days", season.days, "Simulated days")->required()->check(CLI::Range(0.01, 3650.0));
+  season_cmd->add_option("--seed", season.seed, "Seed of the world and the measurements");
+  season_cmd->add_option("--eto", season.eto_mm_per_day, "Mean reference evapotranspiration, mm/day")
+      ->check(CLI::Range(0.0, 20.0));
+  season_cmd->add_option("--policy", season.policy, "planner, timer or oracle")
+      ->check(CLI::IsMember({"planner", "timer", "oracle"}));
+  season_cmd->add_flag("--json", json, "Print one JSON object (the only output format)");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -45,6 +60,19 @@ int main(int argc, char** argv) {
     const auto gh = common::load_greenhouse(opts.config_file);
     const std::string db = database.empty() ? params->get_string("database") : database;
 
+    if (*season_cmd) {
+      const auto r = scheduler::simulate_season(season, scheduler::scheduler_params_from(*params));
+      nlohmann::json j{{"policy", r.policy},         {"containers", season.containers},
+                       {"days", season.days},         {"seed", season.seed},
+                       {"eto_mm_per_day", season.eto_mm_per_day},
+                       {"water_l", r.water_l},        {"stress_days", r.stress_days},
+                       {"drainage_l", r.drainage_l},  {"ugv_km", r.ugv_km},
+                       {"visits", r.visits},          {"irrigations", r.irrigations},
+                       {"assessment_rmse_pct", r.assessment_rmse_pct},
+                       {"min_available_water_pct", r.min_available_water_pct}};
+      std::cout << j.dump() << "\n";
+      return 0;
+    }
     if (*status_cmd || *plan_cmd || *history_cmd) {
       scheduler::Store store(db);
       scheduler::Scheduler s(gh, scheduler::scheduler_params_from(*params), store);

@@ -139,14 +139,18 @@ double Scheduler::visit_duration_s(const std::string& id) const {
 }
 
 std::optional<std::string> Scheduler::due_now(double now_s) const {
+  // Of the containers due now, the one whose pessimistic forecast reaches RAW first (so a
+  // batch of equally uncertain newcomers is visited driest-first).
   std::optional<std::string> best;
-  double best_due = std::numeric_limits<double>::infinity();
+  double best_reach = std::numeric_limits<double>::infinity();
   for (const auto& c : gh_.containers) {
     const auto& r = rows_.at(c.id);
     if (r.location != "slot") continue;
-    const double due = planner_.due(beliefs_.at(c.id), r.last_visit_s).first;
-    if (due <= now_s && due < best_due) {
-      best_due = due;
+    const auto& b = beliefs_.at(c.id);
+    if (planner_.due(b, r.last_visit_s).first > now_s) continue;
+    const double reach = b.time_reaching_raw_s(params_.planner.k_sigma);
+    if (!best || reach < best_reach) {
+      best_reach = reach;
       best = c.id;
     }
   }

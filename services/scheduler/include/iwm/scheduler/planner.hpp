@@ -15,8 +15,8 @@
 namespace iwm::scheduler {
 
 struct PlannerParams {
-  double k_sigma = 1.0;              ///< pessimism of the forecast
-  double lead_s = 3 * 3600.0;        ///< visit this long before the forecast reaches RAW
+  double k_sigma = 1.5;              ///< pessimism of the forecast
+  double lead_s = 9 * 3600.0;        ///< visit this long before the forecast reaches RAW
   double max_sigma_mm = 6.0;         ///< a belief more uncertain than this is due now
   double service_s = 900.0;          ///< workstation time of one visit (capture..irrigate)
   double min_revisit_s = 6 * 3600.0; ///< never revisit sooner than this
