@@ -1,0 +1,6 @@
+if(NOT "scheduler" IN_LIST IWM_SERVICES OR NOT "sim" IN_LIST IWM_SERVICES)
+  return()
+endif()
+add_executable(iwm_bench_planner planner_bench.cpp)
+target_link_libraries(iwm_bench_planner PRIVATE iwm_scheduler_core benchmark::benchmark)
+iwm_target_defaults(iwm_bench_planner)
