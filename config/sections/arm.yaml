@@ -1,0 +1,64 @@
+arm:
+  control_rate_hz: 1000.0
+  backend: sim
+  tool_length_m: 0.12
+  impedance:
+    mass_kg: [5.0, 5.0, 5.0]
+    damping_n_s_per_m: [2500.0, 2500.0, 2500.0]
+    stiffness_n_per_m: [50000.0, 50000.0, 12500.0]
+  adaptation:
+    k: 1.0
+    b: 0.02
+    m: 0.0001
+    gamma1: 1.0
+    gamma1_star: 0.0
+    p1: 6.0
+    p2: 0.05
+  filter:
+    control_hz: 50.0
+    guard_hz: 300.0
+  sequence:
+    safe_height_m: 0.10
+    approach_velocity_m_s: 0.15
+    descend_velocity_m_s: 0.05
+    surface_uncertainty_m: 0.03
+    contact_force_n: 0.4
+    contact_force_ratio: 0.05
+    settle_band: 0.05
+    settle_window_s: 0.2
+    descend_timeout_s: 20.0
+    tare_s: 0.2
+  safety:
+    force_limit_n: 25.0
+    max_set_force_n: 20.0
+    min_set_force_n: 1.0
+    max_depth_m: 0.15
+    max_hold_s: 60.0
+    max_velocity_m_s: 0.25
+    max_acceleration_m_s2: 2.0
+    stop_acceleration_m_s2: 30.0
+    retract_velocity_m_s: 0.05
+    guard_force_ratio: 1.1
+    guard_stiffness_n_per_m: 100000.0
+    guard_stop_time_s: 0.007
+    rigid_ratio: 8.0
+    rigid_min_stiffness_n_per_m: 10000.0
+    watchdog_s: 0.02
+    max_normal_tilt_rad: 0.6
+    workspace_min_m: [-0.45, 0.15, -0.05]
+    workspace_max_m: [0.45, 0.85, 0.80]
+  sim:
+    servo_bandwidth_hz: 20.0
+    servo_damping: 1.0
+    robot_stiffness_n_per_m: 100000.0
+    force_noise_n: 0.1
+    bias_max_n: 1.0
+    bias_gradient_n_per_m: 1.0
+    bias_velocity_n_s_per_m: 2.0
+    soil_model: linear
+    default_soil_stiffness_n_per_m: 2000.0
+    seed: 1
+  service:
+    state_rate_hz: 200.0
+    feedback_rate_hz: 50.0
+    trace_rate_hz: 100.0

@@ -1,0 +1,25 @@
+# iwm_arm_core: kinematics, the adaptive impedance controller, the sampling sequence and the
+# simulated arm/soil backend. Pure: Eigen + iwm_common (config), no DDS.
+add_library(iwm_arm_core STATIC
+  src/core/kinematics.cpp
+  src/core/impedance.cpp
+  src/core/sampler.cpp
+  src/core/sim_backend.cpp
+  src/core/simulate.cpp
+  src/core/params.cpp
+  src/core/pose.cpp
+  src/core/ledger.cpp)
+add_library(iwm::arm_core ALIAS iwm_arm_core)
+target_include_directories(iwm_arm_core PUBLIC include)
+target_link_libraries(iwm_arm_core PUBLIC iwm_common Eigen3::Eigen)
+iwm_target_defaults(iwm_arm_core)
+
+# The executable: the DDS adapter (ArmNode), the `simulate` subcommand and main.
+add_executable(iwm_arm
+  src/main.cpp
+  src/adapter/arm_node.cpp
+  src/cli/simulate_command.cpp)
+target_include_directories(iwm_arm PRIVATE src)
+target_link_libraries(iwm_arm PRIVATE iwm_arm_core iwm_dds nlohmann_json::nlohmann_json
+                                      Threads::Threads)
+iwm_target_defaults(iwm_arm)

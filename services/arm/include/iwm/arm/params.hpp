@@ -1,0 +1,35 @@
+#pragma once
+// The `arm` configuration section: schema (type, default, unit, bounds) and the typed view.
+// config/sections/arm.yaml carries the same defaults.
+
+#include <string>
+
+#include "iwm/arm/sampler.hpp"
+#include "iwm/arm/sim_backend.hpp"
+#include "iwm/common/config.hpp"
+
+namespace iwm::arm {
+
+struct ServiceConfig {
+  std::string backend = "sim";       ///< only "sim" is built
+  double tool_length_m = 0.12;       ///< probe tip along the flange z axis, m
+  double state_rate_hz = 200.0;      ///< ArmState
+  double feedback_rate_hz = 50.0;    ///< SampleFeedback
+  double trace_rate_hz = 100.0;      ///< SampleResult.trace decimation
+  double default_soil_stiffness_n_per_m = 2000.0;  ///< when no SimTruth is known
+  SoilModel soil_model = SoilModel::Linear;
+};
+
+struct ArmConfig {
+  SamplerConfig sampler;
+  SimArmParams sim;
+  ServiceConfig service;
+};
+
+const iwm::common::Schema& arm_schema();
+/// Typed view; throws ConfigError naming the key for inconsistent values.
+ArmConfig arm_config_from(const iwm::common::Params& p);
+/// Defaults of the schema as a typed config.
+ArmConfig default_arm_config();
+
+}  // namespace iwm::arm

@@ -1,0 +1,447 @@
+#include "arm_node.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include "iwm/arm/pose.hpp"
+#include "iwm/common/clock.hpp"
+#include "iwm/common/log.hpp"
+#include "iwm/common/shutdown.hpp"
+#include "iwm/dds/convert.hpp"
+#include "iwm/dds/topics.hpp"
+
+namespace iwm::arm {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+namespace msg = iwm::msg;
+
+msg::SamplePhase to_msg(Phase p) {
+  switch (p) {
+    case Phase::Idle: return msg::SamplePhase::SAMPLE_PHASE_QUEUED;
+    case Phase::Approach: return msg::SamplePhase::SAMPLE_PHASE_APPROACH;
+    case Phase::Descend: return msg::SamplePhase::SAMPLE_PHASE_DESCEND;
+    case Phase::Hold: return msg::SamplePhase::SAMPLE_PHASE_HOLD;
+    case Phase::Retract: return msg::SamplePhase::SAMPLE_PHASE_RETRACT;
+    case Phase::Done: return msg::SamplePhase::SAMPLE_PHASE_DONE;
+  }
+  return msg::SamplePhase::SAMPLE_PHASE_QUEUED;
+}
+
+SampleRequest from_msg(const msg::SampleRequest& m) {
+  SampleRequest r;
+  r.request_id = m.request_id();
+  r.container_id = m.container_id();
+  r.target = iwm::dds::from_msg(m.target());
+  r.surface_normal = iwm::dds::from_msg(m.surface_normal());
+  r.force_n = m.force_n();
+  r.max_depth_m = m.max_depth_m();
+  r.hold_s = m.hold_s();
+  return r;
+}
+
+Eigen::Matrix3d blend(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, double w) {
+  const Eigen::Quaterniond qa(a), qb(b);
+  return qa.slerp(std::clamp(w, 0.0, 1.0), qb).toRotationMatrix();
+}
+}  // namespace
+
+ArmNode::ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
+                 const iwm::dds::ParticipantOptions& participant)
+    : config_(config), ws_(ws) {
+  observe_flange_ = observation_flange_pose(ws_);
+  home_tip_ = tip_of(observe_flange_, config_.service.tool_length_m);
+  const IkResult ik = kin_.inverse(observe_flange_, seed_towards(observe_flange_.translation()));
+  if (!ik.converged) {
+    IWM_LOG_WARN("observation_pose_ik", "converged=false position_error_m={} orientation_error_rad={}",
+                 ik.position_error, ik.orientation_error);
+  }
+  q_ = ik.q;
+
+  participant_ = std::make_unique<iwm::dds::Participant>(participant);
+  namespace t = iwm::dds::topics;
+  state_writer_ = std::make_unique<iwm::dds::Writer<msg::ArmState>>(*participant_, t::kArmState);
+  feedback_writer_ =
+      std::make_unique<iwm::dds::Writer<msg::SampleFeedback>>(*participant_, t::kSampleFeedback);
+  result_writer_ =
+      std::make_unique<iwm::dds::Writer<msg::SampleResult>>(*participant_, t::kSampleResult);
+  request_reader_ = std::make_unique<iwm::dds::Reader<msg::SampleRequest>>(
+      *participant_, t::kSampleRequest, [this](const msg::SampleRequest& r) {
+        std::lock_guard<std::mutex> lock(inbox_mutex_);
+        inbox_.push_back(r);
+      });
+  truth_reader_ = std::make_unique<iwm::dds::Reader<msg::SimTruth>>(
+      *participant_, t::kSimTruth, [this](const msg::SimTruth& s) {
+        std::lock_guard<std::mutex> lock(truth_mutex_);
+        truth_[s.container_id()] = s;
+      });
+}
+
+ArmNode::~ArmNode() { stop(); }
+
+void ArmNode::run() {
+  running_ = true;
+  control_thread_ = std::thread([this] { control_loop(); });
+  publisher_thread_ = std::thread([this] { publisher_loop(); });
+  IWM_LOG_INFO("ready", "service={}", "arm");
+  while (!iwm::common::shutdown_requested()) {
+    iwm::common::wait_for_shutdown(std::chrono::milliseconds(200));
+  }
+  stop();
+  const LoopStats s = loop_stats();
+  IWM_LOG_INFO("control_loop_stats", "ticks={} period_p50_us={:.1f} period_p99_us={:.1f} max_us={:.1f} overruns={}",
+               s.ticks, s.p50_us, s.p99_us, s.max_us, s.overruns);
+}
+
+void ArmNode::stop() {
+  running_ = false;
+  if (control_thread_.joinable()) control_thread_.join();
+  if (publisher_thread_.joinable()) publisher_thread_.join();
+}
+
+LoopStats ArmNode::loop_stats() const {
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  return stats_;
+}
+
+void ArmNode::control_loop() {
+  const double dt = config_.sampler.dt;
+  SimArm backend(config_.sim, SoilSpec{});
+  backend.reset_to(home_tip_);
+  Sampler sampler(config_.sampler);
+  sampler.set_home(home_tip_);
+  sampler.hold_at(home_tip_);
+  ArmMeasurement m = backend.measure();
+
+  std::vector<double> periods;
+  periods.reserve(1 << 16);
+  const auto period = std::chrono::nanoseconds(static_cast<long>(dt * 1e9));
+  auto next = Clock::now() + period;
+  auto last = Clock::now();
+  long overruns = 0;
+
+  while (running_) {
+    // Requests and cancels: take them if the box is free, never wait for it.
+    if (std::unique_lock<std::mutex> lock(jobs_mutex_, std::try_to_lock); lock.owns_lock()) {
+      if (sampler.busy() && cancels_.count(sampler.request().request_id) > 0) {
+        cancels_.erase(sampler.request().request_id);
+        sampler.cancel();
+      }
+      if (!sampler.busy() && sampler.phase() != Phase::Done && !jobs_.empty()) {
+        Job job = std::move(jobs_.front());
+        jobs_.pop_front();
+        lock.unlock();
+        backend.set_soil(job.soil);
+        std::string reason;
+        if (!sampler.start(job.request, m, &reason)) {
+          SampleResult r;
+          r.request_id = job.request.request_id;
+          r.container_id = job.request.container_id;
+          r.status = "rejected";
+          r.reason = reason;
+          std::lock_guard<std::mutex> out(results_mutex_);
+          results_out_.push_back(std::move(r));
+        }
+      }
+    }
+
+    const Eigen::Vector3d x_c = sampler.step(m);
+    m = backend.exchange(x_c, dt);
+
+    if (sampler.phase() == Phase::Done) {
+      if (std::unique_lock<std::mutex> lock(results_mutex_, std::try_to_lock); lock.owns_lock()) {
+        results_out_.push_back(sampler.result());
+        lock.unlock();
+        sampler.acknowledge();
+      }
+    }
+    if (std::unique_lock<std::mutex> lock(snapshot_mutex_, std::try_to_lock); lock.owns_lock()) {
+      snapshot_.m = m;
+      snapshot_.x_c = x_c;
+      snapshot_.phase = sampler.phase();
+      snapshot_.feedback = sampler.feedback();
+      snapshot_.busy = sampler.busy();
+      if (sampler.busy()) {
+        snapshot_.request_id = sampler.request().request_id;
+        snapshot_.container_id = sampler.request().container_id;
+      }
+    }
+
+    std::this_thread::sleep_until(next);
+    const auto now = Clock::now();
+    periods.push_back(std::chrono::duration<double, std::micro>(now - last).count());
+    last = now;
+    next += period;
+    if (now > next) {  // fell behind by more than a period: do not try to catch up in a burst
+      ++overruns;
+      next = now + period;
+    }
+    if (periods.size() >= 4096) {
+      std::vector<double> s = periods;
+      std::sort(s.begin(), s.end());
+      std::lock_guard<std::mutex> lock(stats_mutex_);
+      stats_.p50_us = s[s.size() / 2];
+      stats_.p99_us = s[s.size() * 99 / 100];
+      stats_.max_us = std::max(stats_.max_us, s.back());
+      stats_.ticks += static_cast<long>(s.size());
+      stats_.overruns = overruns;
+      periods.clear();
+    }
+  }
+}
+
+SoilSpec ArmNode::soil_for(const SampleRequest& r) {
+  SoilSpec soil;
+  soil.model = config_.service.soil_model;
+  std::lock_guard<std::mutex> lock(truth_mutex_);
+  const auto it = truth_.find(r.container_id);
+  if (it == truth_.end()) {
+    soil.stiffness_n_per_m = config_.service.default_soil_stiffness_n_per_m;
+    soil.surface_z = r.target.z();
+    IWM_LOG_WARN("no_sim_truth", "container={} soil_stiffness_n_per_m={} surface=estimate",
+                 r.container_id, soil.stiffness_n_per_m);
+    return soil;
+  }
+  const auto& t = it->second;
+  soil.stiffness_n_per_m = t.soil_stiffness_n_per_m() > 0.0
+                               ? t.soil_stiffness_n_per_m()
+                               : config_.service.default_soil_stiffness_n_per_m;
+  soil.surface_z = ws_.table_z + t.soil_surface_height_m();
+  soil.stone_depth_m = t.stone_depth_m();
+  return soil;
+}
+
+std::optional<std::string> ArmNode::reachable(const SampleRequest& r) const {
+  const Eigen::Matrix3d R = probe_down_rotation();
+  for (const double dz : {config_.sampler.safe_height_m, 0.0, -r.max_depth_m}) {
+    const Eigen::Vector3d tip = r.target + Eigen::Vector3d(0, 0, dz);
+    const Eigen::Isometry3d T = flange_for_tip(tip, R, config_.service.tool_length_m);
+    const IkResult ik = kin_.inverse(T, seed_towards(tip));
+    if (!ik.converged || ik.position_error > 1e-4) {
+      return "probe-down pose at z " + std::to_string(tip.z()) + " m not reachable (IK error " +
+             std::to_string(ik.position_error) + " m)";
+    }
+  }
+  return std::nullopt;
+}
+
+void ArmNode::publish_rejected(const msg::SampleRequest& req, const std::string& status,
+                               const std::string& reason) {
+  SampleResult r;
+  r.request_id = req.request_id();
+  r.container_id = req.container_id();
+  r.status = status;
+  r.reason = reason;
+  r.force_ref_n = req.force_n();
+  IWM_LOG_WARN("sample_refused", "request={} container={} status={} reason=\"{}\"", r.request_id,
+               r.container_id, status, reason);
+  publish_result(r);
+}
+
+void ArmNode::handle_request(const msg::SampleRequest& req) {
+  const std::string& id = req.request_id();
+  switch (ledger_.admit(id, req.cancel())) {
+    case RequestLedger::Action::Cancel: {
+      std::lock_guard<std::mutex> lock(jobs_mutex_);
+      const auto it = std::find_if(jobs_.begin(), jobs_.end(),
+                                   [&](const Job& j) { return j.request.request_id == id; });
+      if (it != jobs_.end()) {
+        jobs_.erase(it);
+        SampleResult r;
+        r.request_id = id;
+        r.container_id = req.container_id();
+        r.status = "cancelled";
+        r.reason = "cancelled before it started";
+        results_pending_.push_back(r);
+      } else {
+        cancels_.insert(id);
+      }
+      IWM_LOG_INFO("sample_cancel_requested", "request={}", id);
+      return;
+    }
+    case RequestLedger::Action::CancelUnknown:
+      IWM_LOG_INFO("sample_cancel_ignored", "request={} reason=\"not running\"", id);
+      return;
+    case RequestLedger::Action::Republish:
+      IWM_LOG_INFO("sample_duplicate", "request={} action=republish", id);
+      result_writer_->write(to_msg_result(*ledger_.stored(id)));
+      return;
+    case RequestLedger::Action::InProgress:
+      IWM_LOG_INFO("sample_duplicate", "request={} action=ignore_in_progress", id);
+      return;
+    case RequestLedger::Action::Execute:
+      break;
+  }
+  const SampleRequest r = from_msg(req);
+  Sampler validator(config_.sampler);
+  if (auto why = validator.validate(r)) {
+    publish_rejected(req, "rejected", *why);
+    return;
+  }
+  if (auto why = reachable(r)) {
+    publish_rejected(req, "rejected", *why);
+    return;
+  }
+  Job job{r, soil_for(r)};
+  IWM_LOG_INFO("sample_accepted",
+               "request={} container={} target=({:.4f},{:.4f},{:.4f}) force_n={} soil_n_per_m={} "
+               "true_surface_z={:.4f} stone_depth_m={}",
+               id, r.container_id, r.target.x(), r.target.y(), r.target.z(), r.force_n,
+               job.soil.stiffness_n_per_m, job.soil.surface_z, job.soil.stone_depth_m);
+  std::lock_guard<std::mutex> lock(jobs_mutex_);
+  jobs_.push_back(std::move(job));
+}
+
+msg::SampleResult ArmNode::to_msg_result(const SampleResult& r) {
+  msg::SampleResult m;
+  m.request_id(r.request_id);
+  m.header(iwm::dds::make_header(iwm::common::WallClock().now(), "base", seq_result_));
+  m.container_id(r.container_id);
+  m.status(r.status);
+  m.reason(r.reason);
+  m.final_force_n(r.final_force_n);
+  m.peak_force_n(r.peak_force_n);
+  m.insertion_depth_m(r.insertion_depth_m);
+  m.settling_time_s(r.settling_time_s);
+  m.compliance_m_per_n(r.kappa_total_m_per_n);
+  m.soil_compliance_m_per_n(r.soil_compliance_m_per_n);
+  m.surface_offset_m(r.surface_offset_m);
+  const double dt = config_.sampler.dt;
+  const std::size_t every = std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::lround(1.0 / (config_.service.trace_rate_hz * dt))));
+  std::vector<msg::SampleTracePoint> trace;
+  trace.reserve(r.trace.size() / every + 1);
+  for (std::size_t i = 0; i < r.trace.size(); i += every) {
+    const auto& p = r.trace[i];
+    msg::SampleTracePoint tp;
+    tp.t(p.t);
+    tp.force_n(p.force_n);
+    tp.force_ref_n(p.force_ref_n);
+    tp.x_c(p.x_c);
+    tp.x_r(p.x_r);
+    tp.compliance_m_per_n(p.kappa);
+    trace.push_back(tp);
+  }
+  m.trace(std::move(trace));
+  return m;
+}
+
+void ArmNode::publish_result(const SampleResult& r) {
+  ledger_.finish(r);
+  if (!result_writer_->write(to_msg_result(r))) {
+    IWM_LOG_ERROR("write_failed", "topic=sample_result request={}", r.request_id);
+  }
+  IWM_LOG_INFO("sample_result",
+               "request={} container={} status={} reason=\"{}\" final_force_n={:.3f} "
+               "peak_force_n={:.3f} depth_m={:.4f} settling_s={:.3f} kappa_m_per_n={:.4g} "
+               "soil_compliance_m_per_n={:.4g} surface_offset_m={:.4f}",
+               r.request_id, r.container_id, r.status, r.reason, r.final_force_n, r.peak_force_n,
+               r.insertion_depth_m, r.settling_time_s, r.kappa_total_m_per_n,
+               r.soil_compliance_m_per_n, r.surface_offset_m);
+}
+void ArmNode::publish_state(const Snapshot& s) {
+  // Orientation: observation pose at home, probe down above the target, blended in between.
+  const Eigen::Vector3d tip = s.m.position;
+  const Eigen::Matrix3d R_obs = observe_flange_.linear();
+  double w = 0.0;
+  if (s.busy) {
+    const double span = std::max(1e-3, (home_tip_ - s.x_c).norm());
+    w = std::clamp((tip - home_tip_).norm() / std::max(span, 0.05), 0.0, 1.0);
+    if (s.phase == Phase::Descend || s.phase == Phase::Hold) w = 1.0;
+  }
+  const Eigen::Matrix3d R = blend(R_obs, probe_down_rotation(), w);
+  const Eigen::Isometry3d T_0_f = (w == 0.0 && (tip - home_tip_).norm() < 1e-4)
+                                      ? observe_flange_
+                                      : flange_for_tip(tip, R, config_.service.tool_length_m);
+  IkOptions opt;
+  opt.max_iterations = 50;
+  const IkResult ik = kin_.inverse(T_0_f, q_, opt);
+  const JointVector dq = (ik.q - q_) * config_.service.state_rate_hz;
+  q_ = ik.q;
+  const Eigen::Isometry3d T_fk = kin_.forward(q_);
+
+  msg::ArmState m;
+  m.arm_id(ws_.arm_id);
+  m.header(iwm::dds::make_header(iwm::common::WallClock().now(), "base", seq_state_));
+  std::array<double, 7> qa{}, dqa{};
+  for (int i = 0; i < 7; ++i) {
+    qa[static_cast<std::size_t>(i)] = q_(i);
+    dqa[static_cast<std::size_t>(i)] = dq(i);
+  }
+  m.q(qa);
+  m.dq(dqa);
+  m.T_base_flange(iwm::dds::to_msg(T_fk));
+  m.force(iwm::dds::to_msg(s.m.force));
+  m.torque(iwm::dds::to_msg(Eigen::Vector3d::Zero()));
+  m.mode(!s.m.valid ? "fault" : s.busy ? (s.phase == Phase::Approach || s.phase == Phase::Retract
+                                              ? "moving"
+                                              : "sampling")
+                                       : "idle");
+  m.active_request_id(s.busy ? s.request_id : "");
+  state_writer_->write(m);
+}
+
+void ArmNode::publish_feedback(const Snapshot& s) {
+  msg::SampleFeedback m;
+  m.header(iwm::dds::make_header(iwm::common::WallClock().now(), "base", seq_feedback_));
+  m.request_id(s.request_id);
+  m.container_id(s.container_id);
+  m.phase(to_msg(s.phase));
+  m.force_n(s.feedback.force_n);
+  m.force_ref_n(s.feedback.force_ref_n);
+  m.x_c(s.feedback.x_c);
+  m.x_r(s.feedback.x_r);
+  m.compliance_m_per_n(s.feedback.compliance_m_per_n);
+  m.depth_m(s.feedback.depth_m);
+  feedback_writer_->write(m);
+}
+
+void ArmNode::publisher_loop() {
+  const auto state_period =
+      std::chrono::nanoseconds(static_cast<long>(1e9 / config_.service.state_rate_hz));
+  const auto feedback_period =
+      std::chrono::nanoseconds(static_cast<long>(1e9 / config_.service.feedback_rate_hz));
+  auto next_state = Clock::now(), next_feedback = Clock::now();
+  bool was_busy = false;
+  while (running_) {
+    std::deque<msg::SampleRequest> requests;
+    {
+      std::lock_guard<std::mutex> lock(inbox_mutex_);
+      requests.swap(inbox_);
+    }
+    for (const auto& r : requests) handle_request(r);
+    while (!results_pending_.empty()) {
+      publish_result(results_pending_.front());
+      results_pending_.pop_front();
+    }
+
+    std::deque<SampleResult> results;
+    {
+      std::lock_guard<std::mutex> lock(results_mutex_);
+      results.swap(results_out_);
+    }
+    Snapshot s;
+    {
+      std::lock_guard<std::mutex> lock(snapshot_mutex_);
+      s = snapshot_;
+    }
+    const auto now = Clock::now();
+    if (now >= next_state) {
+      publish_state(s);
+      next_state += state_period;
+      if (next_state < now) next_state = now + state_period;
+    }
+    if (now >= next_feedback) {
+      if (s.busy || was_busy) publish_feedback(s);
+      was_busy = s.busy;
+      next_feedback += feedback_period;
+      if (next_feedback < now) next_feedback = now + feedback_period;
+    }
+    for (const auto& r : results) publish_result(r);
+    std::this_thread::sleep_until(std::min(next_state, next_feedback));
+  }
+}
+
+}  // namespace iwm::arm

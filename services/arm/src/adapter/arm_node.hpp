@@ -1,0 +1,115 @@
+#pragma once
+// The DDS side of iwm_arm. Threads: the control loop (1 kHz, owns the Sampler and the backend,
+// never touches DDS), the publisher (ArmState, SampleFeedback, SampleResult, request
+// bookkeeping: dedupe by id, validation, the container's soil from SimTruth) and the DDS
+// listener threads (only hand samples over). They meet in mutex-guarded boxes that are held
+// for a copy at most; the control loop only ever try_locks.
+
+#include <atomic>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+
+#include "arm.h"
+#include "greenhouse.h"
+#include "iwm/arm/kinematics.hpp"
+#include "iwm/arm/ledger.hpp"
+#include "iwm/arm/params.hpp"
+#include "iwm/arm/sampler.hpp"
+#include "iwm/arm/sim_backend.hpp"
+#include "iwm/common/workstation.hpp"
+#include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/participant.hpp"
+
+namespace iwm::arm {
+
+/// Period statistics of the control loop, microseconds.
+struct LoopStats {
+  double p50_us = 0.0, p99_us = 0.0, max_us = 0.0;
+  long ticks = 0, overruns = 0;
+};
+
+class ArmNode {
+ public:
+  ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
+          const iwm::dds::ParticipantOptions& participant);
+  ~ArmNode();
+  ArmNode(const ArmNode&) = delete;
+  ArmNode& operator=(const ArmNode&) = delete;
+
+  /// Blocks until shutdown is requested, then stops the threads.
+  void run();
+  void stop();
+  LoopStats loop_stats() const;
+
+ private:
+  struct Job {
+    SampleRequest request;
+    SoilSpec soil;
+  };
+  struct Snapshot {
+    ArmMeasurement m;
+    Eigen::Vector3d x_c = Eigen::Vector3d::Zero();
+    Phase phase = Phase::Idle;
+    SampleFeedback feedback;
+    std::string request_id, container_id;
+    bool busy = false;
+  };
+
+  void control_loop();
+  void publisher_loop();
+  void handle_request(const iwm::msg::SampleRequest& req);
+  void publish_result(const SampleResult& r);
+  iwm::msg::SampleResult to_msg_result(const SampleResult& r);
+  void publish_rejected(const iwm::msg::SampleRequest& req, const std::string& status,
+                        const std::string& reason);
+  void publish_state(const Snapshot& s);
+  void publish_feedback(const Snapshot& s);
+  std::optional<std::string> reachable(const SampleRequest& r) const;
+  SoilSpec soil_for(const SampleRequest& r);
+
+  ArmConfig config_;
+  iwm::common::Workstation ws_;
+  PandaKinematics kin_;
+  Eigen::Isometry3d observe_flange_;
+  Eigen::Vector3d home_tip_;
+  JointVector q_ = JointVector::Zero();
+
+  std::unique_ptr<iwm::dds::Participant> participant_;
+  std::unique_ptr<iwm::dds::Writer<iwm::msg::ArmState>> state_writer_;
+  std::unique_ptr<iwm::dds::Writer<iwm::msg::SampleFeedback>> feedback_writer_;
+  std::unique_ptr<iwm::dds::Writer<iwm::msg::SampleResult>> result_writer_;
+  std::unique_ptr<iwm::dds::Reader<iwm::msg::SampleRequest>> request_reader_;
+  std::unique_ptr<iwm::dds::Reader<iwm::msg::SimTruth>> truth_reader_;
+
+  // listener -> publisher
+  std::mutex inbox_mutex_;
+  std::deque<iwm::msg::SampleRequest> inbox_;
+  std::mutex truth_mutex_;
+  std::map<std::string, iwm::msg::SimTruth> truth_;
+  // publisher -> control
+  std::mutex jobs_mutex_;
+  std::deque<Job> jobs_;
+  std::set<std::string> cancels_;
+  // control -> publisher
+  std::mutex snapshot_mutex_;
+  Snapshot snapshot_;
+  std::mutex results_mutex_;
+  std::deque<SampleResult> results_out_;
+  // publisher-only bookkeeping
+  RequestLedger ledger_;
+  std::deque<SampleResult> results_pending_;  // publisher thread only
+  std::uint64_t seq_state_ = 0, seq_feedback_ = 0, seq_result_ = 0;
+
+  mutable std::mutex stats_mutex_;
+  LoopStats stats_;
+  std::atomic<bool> running_{false};
+  std::thread control_thread_, publisher_thread_;
+};
+
+}  // namespace iwm::arm

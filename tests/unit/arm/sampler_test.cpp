@@ -1,0 +1,296 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <tuple>
+
+#include "iwm/arm/ledger.hpp"
+#include "iwm/arm/sampler.hpp"
+#include "iwm/arm/sim_backend.hpp"
+#include "iwm/arm/simulate.hpp"
+
+namespace iwm::arm {
+namespace {
+
+SimOutcome run(const Scenario& s, const SamplerConfig& c = {}, const SimArmParams& a = {}) {
+  return run_scenario(s, c, a);
+}
+
+Scenario stiffness(double k, double err = 0.0, unsigned seed = 1) {
+  Scenario s;
+  s.soil_stiffness_n_per_m = k;
+  s.surface_error_m = err;
+  s.seed = seed;
+  return s;
+}
+
+// One gain set (the defaults) over three decades of stiffness.
+class StiffnessSweep : public ::testing::TestWithParam<double> {};
+
+TEST_P(StiffnessSweep, ReachesTheSetForceAndEstimatesTheCompliance) {
+  const double k = GetParam();
+  const SimOutcome o = run(stiffness(k));
+  const SampleResult& r = o.result;
+  ASSERT_EQ(r.status, "ok") << r.reason;
+  const double Fr = 10.0;
+  EXPECT_LE(r.steady_state_error_n, 0.02 * Fr);
+  EXPECT_NEAR(r.final_force_n, Fr, 0.02 * Fr);
+  EXPECT_NEAR(o.true_final_force_n, Fr, 0.05 * Fr);  // the estimate's residual bias is small
+  EXPECT_NEAR(r.soil_compliance_m_per_n, o.true_compliance_m_per_n,
+              0.10 * o.true_compliance_m_per_n);
+  EXPECT_NEAR(o.true_compliance_m_per_n, 1.0 / k + 1e-5, 1e-3 / k);
+  EXPECT_LE(o.true_peak_force_n, 1.2 * Fr);
+  EXPECT_GE(r.settling_time_s, 0.0);
+  if (k >= 2000.0) {
+    EXPECT_LE(r.settling_time_s, 2.0);
+  }
+  EXPECT_NEAR(r.surface_offset_m, 0.0, 0.002);
+  // The trace covers the descent and the hold with the documented fields.
+  ASSERT_FALSE(r.trace.empty());
+  EXPECT_EQ(r.trace.front().kappa, 0.0);
+  EXPECT_GE(r.trace.back().t, 2.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(OneGainSet, StiffnessSweep,
+                         ::testing::Values(200.0, 2000.0, 20000.0, 200000.0));
+
+// Surface estimate off by +-2 cm: the force limit is never exceeded and the first-contact
+// detection keeps the soil's compliance apart from the offset.
+class SurfaceError : public ::testing::TestWithParam<std::tuple<double, double, double>> {};
+
+TEST_P(SurfaceError, SafeAndSeparatesOffsetFromCompliance) {
+  const auto [k, err, stone] = GetParam();
+  Scenario s = stiffness(k, err, 3);
+  s.stone_depth_m = stone;
+  const SamplerConfig c;
+  const SimOutcome o = run(s, c);
+  const SampleResult& r = o.result;
+  EXPECT_TRUE(r.status == "ok" || r.status == "rigid_obstacle") << r.status << ": " << r.reason;
+  EXPECT_LT(o.true_peak_force_n, c.force_limit_n);
+  EXPECT_LE(o.true_peak_force_n, 1.2 * s.force_n);
+  EXPECT_LE(r.peak_force_n, 1.2 * s.force_n);
+  EXPECT_NEAR(r.surface_offset_m, -err, 0.002 + 0.002 * (stone > 0 ? 1 : 0));
+  if (stone <= 0.0) {
+    EXPECT_NEAR(r.soil_compliance_m_per_n, o.true_compliance_m_per_n,
+                0.10 * o.true_compliance_m_per_n);
+    // The paper's kappa absorbs the offset.
+    EXPECT_NEAR(r.kappa_total_m_per_n, o.true_compliance_m_per_n + err / s.force_n,
+                0.1 * o.true_compliance_m_per_n + 0.001 / s.force_n);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    PlusMinusTwoCentimetres, SurfaceError,
+    ::testing::Combine(::testing::Values(200.0, 2000.0, 200000.0),
+                       ::testing::Values(-0.02, 0.02), ::testing::Values(0.0, 0.004)));
+
+class Stone : public ::testing::TestWithParam<double> {};
+
+TEST_P(Stone, EndsAtTheSetForceWithoutPushingOn) {
+  Scenario s = scenario_preset("rock");
+  s.stone_depth_m = GetParam();
+  const SimOutcome o = run(s);
+  const SampleResult& r = o.result;
+  EXPECT_TRUE(r.status == "rigid_obstacle" || r.status == "ok") << r.reason;
+  EXPECT_LE(r.peak_force_n, 1.2 * s.force_n);
+  EXPECT_LE(o.true_peak_force_n, 1.2 * s.force_n);
+  EXPECT_LE(r.steady_state_error_n, 0.02 * s.force_n);
+  // Never deeper than the stone plus the robot's own deflection at F_r.
+  EXPECT_LT(r.insertion_depth_m, s.stone_depth_m + 0.0015);
+}
+
+INSTANTIATE_TEST_SUITE_P(Depths, Stone, ::testing::Values(0.002, 0.005, 0.008));
+
+TEST(Stone, DetectedAsRigidObstacleInTheRockScenario) {
+  const SimOutcome o = run(scenario_preset("rock"));
+  EXPECT_EQ(o.result.status, "rigid_obstacle");
+  EXPECT_TRUE(o.result.rigid_obstacle);
+  // The soil above the stone keeps its own compliance (1/1000 + robot).
+  EXPECT_NEAR(o.result.soil_compliance_m_per_n, 1.01e-3, 0.25e-3);
+}
+
+class SoilModels : public ::testing::TestWithParam<SoilModel> {};
+
+TEST_P(SoilModels, ReachTheSetForce) {
+  Scenario s = stiffness(2000.0);
+  s.model = GetParam();
+  const SimOutcome o = run(s);
+  EXPECT_EQ(o.result.status, "ok") << o.result.reason;
+  EXPECT_LE(o.result.steady_state_error_n, 0.02 * s.force_n);
+  EXPECT_LE(o.true_peak_force_n, 1.2 * s.force_n);
+  EXPECT_NEAR(o.result.soil_compliance_m_per_n, o.true_compliance_m_per_n,
+              0.10 * o.true_compliance_m_per_n);
+}
+
+INSTANTIATE_TEST_SUITE_P(All, SoilModels,
+                         ::testing::Values(SoilModel::Linear, SoilModel::DepthHardening,
+                                           SoilModel::Plastic));
+
+TEST(Sampler, ForceLimitAbortsAndRetracts) {
+  SamplerConfig c;
+  c.force_limit_n = 11.0;
+  c.max_set_force_n = 10.5;
+  c.guard_force_ratio = 3.0;  // a deliberately unsafe guard so the limit has to act
+  c.guard_stop_time_s = 0.001;
+  Scenario s = scenario_preset("rock");
+  s.stone_depth_m = 0.002;
+  const SimOutcome o = run(s, c);
+  EXPECT_EQ(o.result.status, "force_limit") << o.result.reason;
+}
+
+TEST(Sampler, WatchdogStopsOnStaleForce) {
+  SoilSpec soil;
+  soil.surface_z = 0.15;
+  SimArm sim(SimArmParams{}, soil);
+  const Eigen::Vector3d home(0.0, 0.43, 0.35);
+  sim.reset_to(home);
+  Sampler sampler(SamplerConfig{});
+  sampler.set_home(home);
+  sampler.hold_at(home);
+  SampleRequest req;
+  req.request_id = "w";
+  req.target = {0.0, 0.48, 0.15};
+  std::string why;
+  ASSERT_TRUE(sampler.start(req, sim.measure(), &why)) << why;
+  ArmMeasurement m = sim.measure();
+  for (int i = 0; i < 20000 && sampler.phase() != Phase::Descend; ++i) {
+    m = sim.exchange(sampler.step(m), 1e-3);
+  }
+  ASSERT_EQ(sampler.phase(), Phase::Descend);
+  sim.set_force_stale(true);
+  for (int i = 0; i < 200 && sampler.result().status.empty(); ++i) {
+    m = sim.exchange(sampler.step(m), 1e-3);
+  }
+  EXPECT_EQ(sampler.result().status, "watchdog");
+  EXPECT_EQ(sampler.phase(), Phase::Retract);
+}
+
+TEST(Sampler, CancelRetractsWithStatusCancelled) {
+  SoilSpec soil;
+  soil.surface_z = 0.15;
+  SimArm sim(SimArmParams{}, soil);
+  const Eigen::Vector3d home(0.0, 0.43, 0.35);
+  sim.reset_to(home);
+  Sampler sampler(SamplerConfig{});
+  sampler.set_home(home);
+  sampler.hold_at(home);
+  SampleRequest req;
+  req.request_id = "c";
+  req.target = {0.0, 0.48, 0.15};
+  ASSERT_TRUE(sampler.start(req, sim.measure(), nullptr));
+  ArmMeasurement m = sim.measure();
+  for (int i = 0; i < 500; ++i) m = sim.exchange(sampler.step(m), 1e-3);
+  sampler.cancel();
+  for (int i = 0; i < 60000 && sampler.phase() != Phase::Done; ++i) {
+    m = sim.exchange(sampler.step(m), 1e-3);
+  }
+  EXPECT_EQ(sampler.phase(), Phase::Done);
+  EXPECT_EQ(sampler.result().status, "cancelled");
+  EXPECT_LT((sim.motor_position() - home).norm(), 1e-3);
+}
+
+TEST(Sampler, RefusesBadRequestsWithAReason) {
+  Sampler s(SamplerConfig{});
+  SampleRequest ok;
+  ok.request_id = "r";
+  ok.target = {0.0, 0.48, 0.15};
+  EXPECT_FALSE(s.validate(ok).has_value());
+
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto expect_refused = [&](SampleRequest r, const std::string& word) {
+    const auto why = s.validate(r);
+    ASSERT_TRUE(why.has_value()) << word;
+    EXPECT_NE(why->find(word), std::string::npos) << *why;
+    std::string reason;
+    Sampler fresh(SamplerConfig{});
+    EXPECT_FALSE(fresh.start(r, ArmMeasurement{}, &reason));
+    EXPECT_EQ(reason, *why);
+  };
+  SampleRequest r = ok;
+  r.target.x() = nan;
+  expect_refused(r, "not finite");
+  r = ok;
+  r.force_n = nan;
+  expect_refused(r, "not finite");
+  r = ok;
+  r.force_n = 30.0;
+  expect_refused(r, "force_n");
+  r = ok;
+  r.force_n = 0.0;
+  expect_refused(r, "force_n");
+  r = ok;
+  r.target = {2.0, 0.48, 0.15};
+  expect_refused(r, "workspace");
+  r = ok;
+  r.target = {0.0, 0.48, 0.75};  // the safe point above would leave the box
+  expect_refused(r, "workspace");
+  r = ok;
+  r.max_depth_m = 0.5;
+  expect_refused(r, "max_depth_m");
+  r = ok;
+  r.hold_s = -1.0;
+  expect_refused(r, "hold_s");
+  r = ok;
+  r.surface_normal = {1.0, 0.0, 0.2};
+  expect_refused(r, "surface_normal");
+  r = ok;
+  r.request_id.clear();
+  expect_refused(r, "request_id");
+}
+
+TEST(Sampler, NoContactWithinMaxDepthEndsInWorkspaceStatus) {
+  Scenario s = stiffness(2000.0, 0.05);  // estimate 5 cm above the soil
+  s.max_depth_m = 0.03;
+  const SimOutcome o = run(s);
+  EXPECT_EQ(o.result.status, "workspace");
+  EXPECT_NE(o.result.reason.find("no contact"), std::string::npos) << o.result.reason;
+}
+
+TEST(RequestLedger, RepeatedIdIsNotExecutedTwice) {
+  RequestLedger l;
+  EXPECT_EQ(l.admit("a", false), RequestLedger::Action::Execute);
+  EXPECT_EQ(l.admit("a", false), RequestLedger::Action::InProgress);
+  EXPECT_EQ(l.admit("a", true), RequestLedger::Action::Cancel);
+  SampleResult r;
+  r.request_id = "a";
+  r.status = "ok";
+  l.finish(r);
+  EXPECT_EQ(l.admit("a", false), RequestLedger::Action::Republish);
+  ASSERT_NE(l.stored("a"), nullptr);
+  EXPECT_EQ(l.stored("a")->status, "ok");
+  EXPECT_EQ(l.admit("a", true), RequestLedger::Action::CancelUnknown);
+  EXPECT_EQ(l.admit("b", false), RequestLedger::Action::Execute);
+}
+
+TEST(SimArm, WetterSoilIsSofter) {
+  const double dry = soil_stiffness_from_moisture(0.10, 0.10, 0.35);
+  const double mid = soil_stiffness_from_moisture(0.22, 0.10, 0.35);
+  const double wet = soil_stiffness_from_moisture(0.35, 0.10, 0.35);
+  EXPECT_NEAR(dry, 20000.0, 1e-6);
+  EXPECT_NEAR(wet, 800.0, 1e-6);
+  EXPECT_GT(dry, mid);
+  EXPECT_GT(mid, wet);
+}
+
+TEST(SimArm, PlasticSoilDoesNotSpringBack) {
+  SoilSpec soil;
+  soil.model = SoilModel::Plastic;
+  soil.stiffness_n_per_m = 1000.0;
+  soil.surface_z = 0.1;
+  SimArmParams p;
+  p.force_noise_n = 0.0;
+  SimArm sim(p, soil);
+  sim.reset_to({0.0, 0.5, 0.1});
+  for (int i = 0; i < 3000; ++i) sim.exchange({0.0, 0.5, 0.09}, 1e-3);
+  EXPECT_NEAR(sim.true_force_z(), 10.0, 0.2);
+  for (int i = 0; i < 3000; ++i) sim.exchange({0.0, 0.5, 0.095}, 1e-3);
+  EXPECT_LT(sim.true_force_z(), 0.01);  // backed off half way: the crater stays
+  soil.model = SoilModel::Linear;
+  SimArm elastic(p, soil);
+  elastic.reset_to({0.0, 0.5, 0.1});
+  for (int i = 0; i < 3000; ++i) elastic.exchange({0.0, 0.5, 0.095}, 1e-3);
+  EXPECT_NEAR(elastic.true_force_z(), 5.0, 0.2);
+}
+
+}  // namespace
+}  // namespace iwm::arm
