@@ -8,6 +8,10 @@ probe:
     reference_v: 3.3
     divider_ohm: 10000.0
   pads:
+    # contact: the simulated arm is a force-controlled spring contact (5 N -> 0.1-5 mm), so its
+    # depth only says "touched"; depth: a real arm pushing the pads in (fraction = depth/length).
+    insertion_model: contact
+    min_contact_depth_m: 0.0
     length_m: 0.025
     insertion_tolerance: 0.8
     uses_at_start: 0

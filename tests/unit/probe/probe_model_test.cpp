@@ -165,7 +165,9 @@ TEST(ProbeReader, ReadsKnownWaterContent) {
 TEST(ProbeReader, PadsNotFullyInsertedReadDrierAndAreFlagged) {
   SimProbeParams sp;
   sp.contact_sigma = 0.0;
-  Rig rig(sp);
+  ReaderParams rp;
+  rp.insertion_model = InsertionModel::kDepth;
+  Rig rig(sp, rp);
   rig.backend.set_truth("c1", {Texture::Medium, 0.25, 22.0});
   const ProbeReading full = rig.reader.read("c1", Texture::Medium, 0.03, 1.0);
   const ProbeReading half = rig.reader.read("c1", Texture::Medium, 0.0125, 1.0);
@@ -176,6 +178,21 @@ TEST(ProbeReader, PadsNotFullyInsertedReadDrierAndAreFlagged) {
   EXPECT_LT(half.vwc, full.vwc - 0.05);
   const ProbeReading out = rig.reader.read("c1", Texture::Medium, 0.0, 1.0);
   EXPECT_EQ(out.quality, ProbeQuality::NotInserted);
+}
+
+TEST(ProbeReader, ContactModelNeedsOnlyContact) {
+  SimProbeParams sp;
+  sp.contact_sigma = 0.0;
+  Rig rig(sp);  // ReaderParams default: kContact
+  rig.backend.set_truth("c1", {Texture::Medium, 0.25, 22.0});
+  const ProbeReading shallow = rig.reader.read("c1", Texture::Medium, 0.0008, 1.0);
+  EXPECT_EQ(shallow.quality, ProbeQuality::Ok) << shallow.reason;
+  EXPECT_NEAR(shallow.vwc, 0.25, 0.012);
+  const ProbeReading none = rig.reader.read("c1", Texture::Medium, 0.0, 1.0);
+  EXPECT_EQ(none.quality, ProbeQuality::NotInserted);
+  EXPECT_NE(none.reason.find("no soil contact"), std::string::npos);
+  // Open circuit: the divider reads the top rail, which the VWC reflects.
+  EXPECT_GT(none.raw, 4080.0);
 }
 
 TEST(ProbeReader, CorrosionDriftsAndIsFlagged) {

@@ -76,7 +76,7 @@ TEST(ProbeNode, ReadsRejectsAndDeduplicatesOverDds) {
   EXPECT_DOUBLE_EQ(again->raw(), r1->raw());
   EXPECT_EQ(again->header().seq(), r1->header().seq());
 
-  ASSERT_TRUE(requests.write(request("r2", "c7", 0.005)));
+  ASSERT_TRUE(requests.write(request("r2", "c7", 0.0)));  // arm never touched the soil
   auto r2 = wait_for(readings, "r2");
   ASSERT_TRUE(r2);
   EXPECT_EQ(r2->quality(), "not_inserted");

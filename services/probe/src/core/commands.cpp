@@ -134,7 +134,7 @@ int calibrate_command(const CalibrateArgs& args, const ProbeConfig& config, std:
       const double vwc = args.vwc_lo * std::pow(args.vwc_hi / args.vwc_lo, s) * (1.0 + jitter(rng));
       sim.set_truth("lab", {texture, vwc, config.reader.calibration_temperature_c});
       std::string reason;
-      sim.begin({"lab", 1.0, config.reader.pad_length_m, 0}, reason);
+      sim.begin({"lab", config.reader.pad_length_m, 1.0, 0}, reason);
       double sum = 0.0;
       for (int k = 0; k < n_conv; ++k) sum += sim.sample_raw();
       points.push_back({sum / n_conv, vwc});

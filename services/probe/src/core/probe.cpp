@@ -60,9 +60,7 @@ bool SimProbeBackend::begin(const ProbeContext& ctx, std::string& reason) {
     reason = "no simulated truth for container '" + ctx.container_id + "'";
     return false;
   }
-  const double fraction =
-      ctx.pad_length_m > 0.0 ? std::clamp(ctx.insertion_depth_m / ctx.pad_length_m, 0.0, 1.0)
-                             : 1.0;
+  const double fraction = std::clamp(ctx.insertion_fraction, 0.0, 1.0);
   if (fraction <= 1e-3) {
     resistance_ohm_ = kResistanceOpenOhm;
     return true;
@@ -294,7 +292,14 @@ ProbeReading ProbeReader::read(const std::string& container_id, Texture texture,
     r.reason = std::string("no calibration for texture ") + common::texture_name(texture);
     return r;
   }
-  ProbeContext ctx{container_id, insertion_depth_m, params_.pad_length_m, pad_uses_};
+  const bool contact_model = params_.insertion_model == InsertionModel::kContact;
+  double fraction = 1.0;
+  if (contact_model) {
+    fraction = insertion_depth_m > params_.min_contact_depth_m ? 1.0 : 0.0;
+  } else if (params_.pad_length_m > 0.0) {
+    fraction = std::clamp(insertion_depth_m / params_.pad_length_m, 0.0, 1.0);
+  }
+  ProbeContext ctx{container_id, insertion_depth_m, fraction, pad_uses_};
   std::string reason;
   if (!backend_.begin(ctx, reason)) {
     r.reason = reason;
@@ -328,7 +333,13 @@ ProbeReading ProbeReader::read(const std::string& container_id, Texture texture,
 
   const double fs = static_cast<double>(fe.full_scale());
   char buf[160];
-  if (insertion_depth_m < params_.insertion_tolerance * params_.pad_length_m) {
+  if (contact_model && fraction < 1.0) {
+    r.quality = ProbeQuality::NotInserted;
+    std::snprintf(buf, sizeof buf, "no soil contact (insertion depth %.5f m <= %.5f m)",
+                  insertion_depth_m, params_.min_contact_depth_m);
+    r.reason = buf;
+  } else if (!contact_model &&
+             insertion_depth_m < params_.insertion_tolerance * params_.pad_length_m) {
     r.quality = ProbeQuality::NotInserted;
     std::snprintf(buf, sizeof buf, "pads inserted %.4f m of %.4f m (need %.0f %%)",
                   insertion_depth_m, params_.pad_length_m, 100.0 * params_.insertion_tolerance);

@@ -40,6 +40,13 @@ const common::Schema& probe_schema() {
         .add_double("adc.reference_v", 3.3, "V", 0.5, 12.0, "ADC reference = divider supply")
         .add_double("adc.divider_ohm", 10000.0, "ohm", 10.0, 1e7,
                     "series divider resistor (soil on the low side)")
+        .add_string("pads.insertion_model", "contact",
+                    "depth: the arm's insertion depth / pad length is the wetted fraction "
+                    "(not_inserted below insertion_tolerance); contact: the depth only says the "
+                    "arm touched the soil (the simulated arm's spring contact gives mm depths)",
+                    {"contact", "depth"})
+        .add_double("pads.min_contact_depth_m", 0.0, "m", 0.0, 0.1,
+                    "contact model: deeper than this counts as in the soil")
         .add_double("pads.length_m", 0.025, "m", 0.001, 0.2, "exposed pad length")
         .add_double("pads.insertion_tolerance", 0.8, "", 0.1, 1.0,
                     "pads count as inserted from this fraction of their length")
@@ -95,6 +102,9 @@ ProbeConfig probe_config_from(const common::Params& p) {
   r.front_end.divider_ohm = p.get_double("adc.divider_ohm");
   r.sample_rate_hz = p.get_double("sampling.rate_hz");
   r.pad_length_m = p.get_double("pads.length_m");
+  r.insertion_model = p.get_string("pads.insertion_model") == "depth" ? InsertionModel::kDepth
+                                                                      : InsertionModel::kContact;
+  r.min_contact_depth_m = p.get_double("pads.min_contact_depth_m");
   r.insertion_tolerance = p.get_double("pads.insertion_tolerance");
   r.rail_margin_counts = static_cast<int>(p.get_int("quality.rail_margin_counts"));
   r.temperature_c = p.get_double("compensation.temperature_c");

@@ -42,7 +42,7 @@ struct AdcFrontEnd {
 struct ProbeContext {
   std::string container_id;
   double insertion_depth_m = 0.0;  ///< depth of the pads below the soil surface, m
-  double pad_length_m = 0.025;     ///< exposed pad length, m
+  double insertion_fraction = 1.0; ///< fraction of the pad length in the soil, 0..1
   std::uint64_t pad_uses = 0;      ///< readings done with these pads before this one
 };
 
@@ -166,8 +166,18 @@ struct ProbeReading {
   std::uint64_t pad_uses = 0;    ///< readings done with these pads, this one included
 };
 
+/// How the reader decides the pads are in the soil.
+///  kDepth: the arm's insertion depth over the pad length is the wetted fraction f (R / f);
+///          flagged not_inserted below insertion_tolerance * pad_length_m.
+///  kContact: the arm's depth only says whether it touched the soil (the simulated arm is a
+///          force-controlled spring contact, 5 N / 1-40 kN/m = 0.1-5 mm, not a penetration
+///          model); pads count as fully in above min_contact_depth_m, else not_inserted.
+enum class InsertionModel { kDepth, kContact };
+
 struct ReaderParams {
   AdcFrontEnd front_end;
+  InsertionModel insertion_model = InsertionModel::kContact;
+  double min_contact_depth_m = 0.0;    ///< kContact: deeper than this counts as in the soil
   double sample_rate_hz = 50.0;        ///< conversions per second of window
   double pad_length_m = 0.025;
   double insertion_tolerance = 0.8;    ///< pads count as inserted from this fraction of length
