@@ -1,7 +1,6 @@
 // iwm_sim: the simulated greenhouse world as a DDS service, or `run-world` without DDS.
-#include <nlohmann/json.hpp>
-
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include "iwm/common/cli.hpp"
 #include "iwm/common/log.hpp"

@@ -1,10 +1,11 @@
+#include "iwm/sim/world.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <set>
 
 #include "iwm/sim/config.hpp"
-#include "iwm/sim/world.hpp"
 
 namespace {
 
@@ -104,7 +105,8 @@ TEST(World, NoStressWhenIrrigatedToFieldCapacity) {
   EXPECT_GT(r.totals.water_applied_l, 0.0);
   // Water balance: what went in left as ET (plus the change of storage).
   double storage_l = 0.0;
-  for (const auto& t : w.truths()) storage_l += gh.find(t.container_id)->litres_for_mm(t.depletion_mm);
+  for (const auto& t : w.truths())
+    storage_l += gh.find(t.container_id)->litres_for_mm(t.depletion_mm);
   World fresh(gh, WorldParams{}, 3);
   double storage0_l = 0.0;
   for (const auto& t : fresh.truths()) {
@@ -204,8 +206,8 @@ TEST(SoilStiffness, FallsMonotonicallyWithMoisture) {
   EXPECT_NEAR(iwm::sim::soil_stiffness(s, 0.30, 0.30, 0.15), 800.0, 1e-9);
   EXPECT_NEAR(iwm::sim::soil_stiffness(s, 0.225, 0.30, 0.15), std::sqrt(10000.0 * 800.0), 1e-6);
 
-  for (auto model : {WorldParams::StiffnessModel::ProbeSoilModels,
-                     WorldParams::StiffnessModel::Table}) {
+  for (auto model :
+       {WorldParams::StiffnessModel::ProbeSoilModels, WorldParams::StiffnessModel::Table}) {
     WorldParams p = steady();
     p.stiffness_model = model;
     World w(one_container(-70.0, Texture::Fine), p, 1);

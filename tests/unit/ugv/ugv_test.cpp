@@ -1,8 +1,8 @@
+#include "iwm/ugv/ugv.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
-
-#include "iwm/ugv/ugv.hpp"
 
 namespace {
 
@@ -32,8 +32,8 @@ UgvParams params() {
 }
 
 UgvCore make_core(UgvParams p = params(), Greenhouse gh = layout()) {
-  auto backend = std::make_unique<SimulatedBackend>(gh.layout.ugv_home, p.path, p.speed_m_per_s,
-                                                    p.failures);
+  auto backend =
+      std::make_unique<SimulatedBackend>(gh.layout.ugv_home, p.path, p.speed_m_per_s, p.failures);
   return UgvCore(gh, p, std::move(backend));
 }
 

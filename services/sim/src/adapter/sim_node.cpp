@@ -143,8 +143,8 @@ struct SimNode::Impl {
         continue;
       }
       if (!std::isfinite(e.volume_l()) || e.volume_l() < 0.0) {
-        IWM_LOG_WARN("irrigation_ignored", "command={} reason=invalid volume {}",
-                     e.command_id(), e.volume_l());
+        IWM_LOG_WARN("irrigation_ignored", "command={} reason=invalid volume {}", e.command_id(),
+                     e.volume_l());
         continue;
       }
       const IrrigationResult r = world.apply_irrigation(e.container_id(), e.volume_l());

@@ -61,8 +61,7 @@ const common::Schema& sim_schema() {
                     "chance of a stone in each container not listed in `stones`")
         .add_double_list("stone_depth_range_m", {0.03, 0.08}, "m", 2, 0.001, 1.0,
                          "depth range of random stones")
-        .add_double("max_substep_s", 300.0, "s", 1.0, 86400.0,
-                    "longest internal integration step");
+        .add_double("max_substep_s", 300.0, "s", 1.0, 86400.0, "longest internal integration step");
     return s;
   }();
   return schema;
@@ -95,8 +94,8 @@ WorldParams world_params_from(const common::Params& p) {
   w.settle_per_day_m = p.get_double("soil.settle_per_day_m");
   w.max_settling_m = p.get_double("soil.max_settling_m");
   w.stiffness_model = p.get_string("soil.stiffness_model") == "table"
-                         ? WorldParams::StiffnessModel::Table
-                         : WorldParams::StiffnessModel::ProbeSoilModels;
+                          ? WorldParams::StiffnessModel::Table
+                          : WorldParams::StiffnessModel::ProbeSoilModels;
   for (const char* key : kTextureKeys) {
     const auto& v = p.get_double_list(std::string("soil.stiffness.") + key);
     w.stiffness[common::texture_from_name(key)] = {v.at(0), v.at(1)};
@@ -144,8 +143,8 @@ common::Greenhouse greenhouse_or_default(const std::string& config_file) {
   return common::greenhouse_from(common::greenhouse_schema().defaults());
 }
 
-RunSummary run_world(World& world, double days, const std::string& policy,
-                     double refill_trigger, double check_interval_s) {
+RunSummary run_world(World& world, double days, const std::string& policy, double refill_trigger,
+                     double check_interval_s) {
   if (policy != "none" && policy != "refill") {
     throw std::invalid_argument("run_world: unknown policy '" + policy + "' (none, refill)");
   }

@@ -66,8 +66,7 @@ void validate(const WorldParams& p) {
           "need 0 <= initial_depletion_raw_min <= initial_depletion_raw_max");
   require(p.initial_freeboard_m >= 0.0 && p.surface_jitter_m >= 0.0,
           "freeboard and jitter must be >= 0");
-  require(p.settle_per_irrigation_m >= 0.0 && p.settle_per_day_m >= 0.0 &&
-              p.max_settling_m >= 0.0,
+  require(p.settle_per_irrigation_m >= 0.0 && p.settle_per_day_m >= 0.0 && p.max_settling_m >= 0.0,
           "settling parameters must be >= 0");
   require(p.stone_probability >= 0.0 && p.stone_probability <= 1.0,
           "stone_probability must be in [0, 1]");
@@ -136,9 +135,9 @@ World::World(const common::Greenhouse& gh, WorldParams params, std::uint64_t see
     State s;
     s.spec_index = states_.size();
     const double u = uniform(key, 1);
-    s.depletion_mm = spec.raw_mm() * (params_.initial_depletion_raw_min +
-                                      u * (params_.initial_depletion_raw_max -
-                                           params_.initial_depletion_raw_min));
+    s.depletion_mm = spec.raw_mm() *
+                     (params_.initial_depletion_raw_min +
+                      u * (params_.initial_depletion_raw_max - params_.initial_depletion_raw_min));
     const double jitter = (2.0 * uniform(key, 2) - 1.0) * params_.surface_jitter_m;
     s.surface0_m = std::clamp(spec.pot_height_m - params_.initial_freeboard_m + jitter,
                               0.3 * spec.pot_height_m, spec.pot_height_m);
@@ -258,7 +257,8 @@ IrrigationResult World::apply_irrigation(const std::string& id, double litres) {
   r.applied_l = litres;
   r.depletion_before_mm = s.depletion_mm;
   const double mm = litres / spec_of(s).soil_area_m2();  // 1 L over 1 m2 = 1 mm
-  const double excess_mm = std::max(0.0, mm - s.depletion_mm);
+  double excess_mm = std::max(0.0, mm - s.depletion_mm);
+  if (excess_mm < 1e-9) excess_mm = 0.0;  // refilling exactly to FC is not drainage
   s.depletion_mm = std::max(0.0, s.depletion_mm - mm);
   r.drained_l = spec_of(s).litres_for_mm(excess_mm);
   r.depletion_after_mm = s.depletion_mm;
@@ -287,14 +287,12 @@ ContainerTruth World::make_truth(const State& s) const {
   t.available_water_pct = t.taw_mm > 0.0 ? 100.0 * (1.0 - s.depletion_mm / t.taw_mm) : 0.0;
   t.kc = crop_coefficient(params_.crop, day() - spec.planted_day);
   t.ks = water_stress_coefficient(s.depletion_mm, t.taw_mm, t.raw_mm);
-  t.soil_stiffness_n_per_m =
-      soil_stiffness(params_.stiffness.at(spec.texture), t.vwc, spec.field_capacity,
-                     spec.wilting_point);
+  t.soil_stiffness_n_per_m = soil_stiffness(params_.stiffness.at(spec.texture), t.vwc,
+                                            spec.field_capacity, spec.wilting_point);
 #ifdef IWM_SIM_HAVE_PROBE_SOIL_MODELS
   if (params_.stiffness_model == WorldParams::StiffnessModel::ProbeSoilModels) {
     t.soil_stiffness_n_per_m = probe::expected_stiffness_n_per_m(
-        spec.texture,
-        probe::available_water_frac(t.vwc, spec.field_capacity, spec.wilting_point));
+        spec.texture, probe::available_water_frac(t.vwc, spec.field_capacity, spec.wilting_point));
   }
 #endif
   t.soil_surface_height_m = s.surface0_m - s.settling_m;

@@ -18,27 +18,38 @@ namespace {
 
 MissionType from_msg(msg::MissionType t) {
   switch (t) {
-    case msg::MissionType::MISSION_RETURN: return MissionType::Return;
-    case msg::MissionType::MISSION_IRRIGATE: return MissionType::Irrigate;
-    default: return MissionType::Fetch;
+    case msg::MissionType::MISSION_RETURN:
+      return MissionType::Return;
+    case msg::MissionType::MISSION_IRRIGATE:
+      return MissionType::Irrigate;
+    default:
+      return MissionType::Fetch;
   }
 }
 
 msg::MissionType to_msg(MissionType t) {
   switch (t) {
-    case MissionType::Return: return msg::MissionType::MISSION_RETURN;
-    case MissionType::Irrigate: return msg::MissionType::MISSION_IRRIGATE;
-    default: return msg::MissionType::MISSION_FETCH;
+    case MissionType::Return:
+      return msg::MissionType::MISSION_RETURN;
+    case MissionType::Irrigate:
+      return msg::MissionType::MISSION_IRRIGATE;
+    default:
+      return msg::MissionType::MISSION_FETCH;
   }
 }
 
 msg::MissionState to_msg(MissionState s) {
   switch (s) {
-    case MissionState::Accepted: return msg::MissionState::MISSION_ACCEPTED;
-    case MissionState::Active: return msg::MissionState::MISSION_ACTIVE;
-    case MissionState::Succeeded: return msg::MissionState::MISSION_SUCCEEDED;
-    case MissionState::Failed: return msg::MissionState::MISSION_FAILED;
-    default: return msg::MissionState::MISSION_REJECTED;
+    case MissionState::Accepted:
+      return msg::MissionState::MISSION_ACCEPTED;
+    case MissionState::Active:
+      return msg::MissionState::MISSION_ACTIVE;
+    case MissionState::Succeeded:
+      return msg::MissionState::MISSION_SUCCEEDED;
+    case MissionState::Failed:
+      return msg::MissionState::MISSION_FAILED;
+    default:
+      return msg::MissionState::MISSION_REJECTED;
   }
 }
 
@@ -136,7 +147,8 @@ struct UgvNode::Impl {
       core->step(wall_dt * options.service.time_scale);
       const auto changes = core->take_status_changes();
       for (const auto& s : changes) {
-        IWM_LOG_INFO("mission_state", "mission={} type={} state={} location={} carrying={} "
+        IWM_LOG_INFO("mission_state",
+                     "mission={} type={} state={} location={} carrying={} "
                      "odometry_m={:.1f} reason={}",
                      s.mission_id, mission_type_name(s.mission_type),
                      mission_state_name(s.mission_state), s.location, s.carrying, s.odometry_m,
@@ -173,8 +185,8 @@ struct UgvNode::Impl {
 UgvNode::UgvNode(std::unique_ptr<UgvCore> core, UgvNodeOptions options)
     : impl_(std::make_unique<Impl>(std::move(core), std::move(options))) {
   impl_->publish(impl_->core->status());
-  IWM_LOG_INFO("ready", "service={} ugv_id={} time_scale={}", "ugv",
-               impl_->core->params().ugv_id, impl_->options.service.time_scale);
+  IWM_LOG_INFO("ready", "service={} ugv_id={} time_scale={}", "ugv", impl_->core->params().ugv_id,
+               impl_->options.service.time_scale);
 }
 
 UgvNode::~UgvNode() { stop(); }

@@ -9,20 +9,28 @@ namespace iwm::ugv {
 
 const char* mission_type_name(MissionType t) {
   switch (t) {
-    case MissionType::Fetch: return "FETCH";
-    case MissionType::Return: return "RETURN";
-    case MissionType::Irrigate: return "IRRIGATE";
+    case MissionType::Fetch:
+      return "FETCH";
+    case MissionType::Return:
+      return "RETURN";
+    case MissionType::Irrigate:
+      return "IRRIGATE";
   }
   return "?";
 }
 
 const char* mission_state_name(MissionState s) {
   switch (s) {
-    case MissionState::Accepted: return "ACCEPTED";
-    case MissionState::Active: return "ACTIVE";
-    case MissionState::Succeeded: return "SUCCEEDED";
-    case MissionState::Failed: return "FAILED";
-    case MissionState::Rejected: return "REJECTED";
+    case MissionState::Accepted:
+      return "ACCEPTED";
+    case MissionState::Active:
+      return "ACTIVE";
+    case MissionState::Succeeded:
+      return "SUCCEEDED";
+    case MissionState::Failed:
+      return "FAILED";
+    case MissionState::Rejected:
+      return "REJECTED";
   }
   return "?";
 }
@@ -55,9 +63,7 @@ SimulatedBackend::SimulatedBackend(Eigen::Vector2d start, PathMetric metric, dou
   if (!(speed_ > 0.0)) throw std::invalid_argument("SimulatedBackend: speed must be > 0");
 }
 
-double SimulatedBackend::draw() {
-  return static_cast<double>(rng_() >> 11) * 0x1.0p-53;
-}
+double SimulatedBackend::draw() { return static_cast<double>(rng_() >> 11) * 0x1.0p-53; }
 
 void SimulatedBackend::start(const std::string& mission_id, const std::vector<Segment>& segments,
                              const std::string& target_slot) {
@@ -253,9 +259,7 @@ std::vector<Segment> UgvCore::plan(const Mission& m, std::string* target_slot) c
     }
     pos = to;
   };
-  auto handle = [&] {
-    segs.push_back({Segment::Kind::Handle, pos, pos, params_.handling_s});
-  };
+  auto handle = [&] { segs.push_back({Segment::Kind::Handle, pos, pos, params_.handling_s}); };
   switch (m.type) {
     case MissionType::Fetch: {
       const std::string slot = m.slot.empty() ? container_location(m.container_id) : m.slot;
@@ -443,7 +447,7 @@ void UgvCore::finish(MissionState state, const std::string& reason) {
   aborting_ = false;
   record(job.key(), state, reason, state == MissionState::Succeeded ? 1.0 : 0.0);
   if (m.type == MissionType::Irrigate) {
-    const char* st = state == MissionState::Succeeded ? "applied"
+    const char* st = state == MissionState::Succeeded  ? "applied"
                      : state == MissionState::Rejected ? "rejected"
                                                        : "failed";
     IrrigationEvent e{m.id, m.container_id, st, reason,

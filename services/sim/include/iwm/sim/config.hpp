@@ -21,10 +21,10 @@ WorldParams world_params_from(const common::Params& p);
 /// Service timing from the `sim` section.
 struct SimServiceParams {
   std::uint64_t seed = 1;
-  double speedup = 600.0;        ///< simulated seconds per wall second
-  double wall_period_s = 0.05;   ///< the world thread advances every this many wall seconds
-  double clock_rate_hz = 10.0;   ///< SimClock publishing rate (wall)
-  double truth_rate_hz = 1.0;    ///< SimTruth republishing rate (wall), besides on change
+  double speedup = 600.0;       ///< simulated seconds per wall second
+  double wall_period_s = 0.05;  ///< the world thread advances every this many wall seconds
+  double clock_rate_hz = 10.0;  ///< SimClock publishing rate (wall)
+  double truth_rate_hz = 1.0;   ///< SimTruth republishing rate (wall), besides on change
 };
 SimServiceParams service_params_from(const common::Params& p);
 

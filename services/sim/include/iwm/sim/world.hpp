@@ -37,20 +37,20 @@ struct StiffnessParams {
 
 struct WorldParams {
   // weather
-  double eto_mm_per_day = 4.0;     ///< mean daily reference evapotranspiration ET0, mm/day
-  double eto_variation = 0.15;     ///< relative 1-sigma of the day-to-day ET0 (0: constant)
-  double sunrise_h = 6.0;          ///< ET0 follows a half-sine between sunrise and sunset
+  double eto_mm_per_day = 4.0;  ///< mean daily reference evapotranspiration ET0, mm/day
+  double eto_variation = 0.15;  ///< relative 1-sigma of the day-to-day ET0 (0: constant)
+  double sunrise_h = 6.0;       ///< ET0 follows a half-sine between sunrise and sunset
   double sunset_h = 20.0;
-  double start_time_s = 0.0;       ///< simulated time at construction, s since day 0 00:00
+  double start_time_s = 0.0;  ///< simulated time at construction, s since day 0 00:00
   CropParams crop;
   // soil
   double initial_depletion_raw_min = 0.2;  ///< initial D_r drawn in [min, max] x RAW
   double initial_depletion_raw_max = 0.8;
-  double initial_freeboard_m = 0.02;  ///< pot rim above the initial soil surface, m
-  double surface_jitter_m = 0.003;    ///< +- uniform jitter of the initial surface height, m
+  double initial_freeboard_m = 0.02;       ///< pot rim above the initial soil surface, m
+  double surface_jitter_m = 0.003;         ///< +- uniform jitter of the initial surface height, m
   double settle_per_irrigation_m = 0.001;  ///< settling per irrigation, m (before the bound)
   double settle_per_day_m = 0.0005;        ///< settling per day, m (before the bound)
-  double max_settling_m = 0.02;  ///< settling approaches this bound exponentially, m
+  double max_settling_m = 0.02;            ///< settling approaches this bound exponentially, m
   /// Where the soil stiffness comes from: the probe helper's forward soil physics
   /// (iwm/probe/soil_models.hpp, expected_stiffness_n_per_m: the same truth the assessment
   /// inverts) or this world's own per-texture [dry, wet] table below. When the build has no
@@ -61,7 +61,7 @@ struct WorldParams {
   std::map<common::Texture, StiffnessParams> stiffness;
   /// Stones: container id -> depth below the surface, m.
   std::map<std::string, double> stones;
-  double stone_probability = 0.0;         ///< other containers get a stone with this chance
+  double stone_probability = 0.0;  ///< other containers get a stone with this chance
   double stone_depth_min_m = 0.03;
   double stone_depth_max_m = 0.08;
   double max_substep_s = 300.0;  ///< Ks is re-evaluated at least this often, s
@@ -86,34 +86,34 @@ double soil_stiffness(const StiffnessParams& s, double vwc, double theta_fc, dou
 /// topic), plus the balance terms.
 struct ContainerTruth {
   std::string container_id;
-  std::string texture;              ///< common::texture_name
-  double vwc = 0.0;                 ///< root-zone volumetric water content, m3/m3
-  double field_capacity = 0.0;      ///< m3/m3
-  double wilting_point = 0.0;       ///< m3/m3
-  double depletion_mm = 0.0;        ///< root-zone depletion D_r, mm
+  std::string texture;          ///< common::texture_name
+  double vwc = 0.0;             ///< root-zone volumetric water content, m3/m3
+  double field_capacity = 0.0;  ///< m3/m3
+  double wilting_point = 0.0;   ///< m3/m3
+  double depletion_mm = 0.0;    ///< root-zone depletion D_r, mm
   double taw_mm = 0.0;
   double raw_mm = 0.0;
-  double available_water_pct = 0.0; ///< 100 (1 - D_r / TAW)
-  double kc = 0.0;                  ///< crop coefficient now
-  double ks = 1.0;                  ///< water stress coefficient now
+  double available_water_pct = 0.0;  ///< 100 (1 - D_r / TAW)
+  double kc = 0.0;                   ///< crop coefficient now
+  double ks = 1.0;                   ///< water stress coefficient now
   double soil_stiffness_n_per_m = 0.0;
   double soil_surface_height_m = 0.0;  ///< above the pot bottom, m
   double pot_height_m = 0.0;
   double pot_top_diameter_m = 0.0;
   double pot_bottom_diameter_m = 0.0;
-  double stone_depth_m = 0.0;       ///< below the surface; <= 0: no stone
+  double stone_depth_m = 0.0;  ///< below the surface; <= 0: no stone
   bool at_workstation = false;
-  std::uint32_t seed = 0;           ///< per-container scene seed (plant shape, soil relief)
-  double applied_l = 0.0;           ///< irrigation applied so far, litres
-  double drained_l = 0.0;           ///< drained so far, litres
-  double et_actual_mm = 0.0;        ///< Ks Kc ET0 integrated so far, mm
-  double stress_days = 0.0;         ///< time with D_r > RAW so far, days
+  std::uint32_t seed = 0;     ///< per-container scene seed (plant shape, soil relief)
+  double applied_l = 0.0;     ///< irrigation applied so far, litres
+  double drained_l = 0.0;     ///< drained so far, litres
+  double et_actual_mm = 0.0;  ///< Ks Kc ET0 integrated so far, mm
+  double stress_days = 0.0;   ///< time with D_r > RAW so far, days
   int irrigations = 0;
 };
 
 struct IrrigationResult {
-  double applied_l = 0.0;           ///< what reached the pot (all of the request)
-  double drained_l = 0.0;           ///< the part beyond field capacity that drained
+  double applied_l = 0.0;  ///< what reached the pot (all of the request)
+  double drained_l = 0.0;  ///< the part beyond field capacity that drained
   double depletion_before_mm = 0.0;
   double depletion_after_mm = 0.0;
 };
@@ -126,9 +126,9 @@ struct WorldTotals {
   /// Container-calendar-days with D_r > RAW at any moment of that day.
   int stress_day_count = 0;
   double et_actual_l = 0.0;
-  double et_potential_l = 0.0;      ///< Kc ET0 (no stress), litres
+  double et_potential_l = 0.0;  ///< Kc ET0 (no stress), litres
   int irrigations = 0;
-  double sim_days = 0.0;            ///< simulated time since construction, days
+  double sim_days = 0.0;  ///< simulated time since construction, days
 };
 
 /// The world. Not thread-safe: the DDS adapter serialises access.

@@ -7,7 +7,6 @@
 // Pure: no DDS. Time: simulated seconds passed to step().
 
 #include <Eigen/Core>
-
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -43,10 +42,10 @@ struct Status {
   std::string mission_id;  ///< "" before the first mission
   MissionType mission_type = MissionType::Fetch;
   MissionState mission_state = MissionState::Succeeded;
-  std::string reason;      ///< why it was rejected or failed
-  std::string location;    ///< "home", "workstation", a slot name, or "in_transit"
-  std::string carrying;    ///< container ids, comma-separated, or ""
-  double progress = 0.0;   ///< 0-1 of the current mission
+  std::string reason;     ///< why it was rejected or failed
+  std::string location;   ///< "home", "workstation", a slot name, or "in_transit"
+  std::string carrying;   ///< container ids, comma-separated, or ""
+  double progress = 0.0;  ///< 0-1 of the current mission
   double odometry_m = 0.0;
 };
 
@@ -61,9 +60,9 @@ struct IrrigationEvent {
 
 struct FailureParams {
   std::uint64_t seed = 1;
-  double blocked_probability = 0.0;  ///< chance that a FETCH/RETURN finds its path blocked
+  double blocked_probability = 0.0;     ///< chance that a FETCH/RETURN finds its path blocked
   std::set<std::string> blocked_slots;  ///< paths to these slots are always blocked
-  double stall_probability = 0.0;    ///< chance that a mission stalls until it times out
+  double stall_probability = 0.0;       ///< chance that a mission stalls until it times out
 };
 
 enum class PathMetric { Manhattan, Euclidean };
@@ -76,7 +75,7 @@ enum class IrrigationMode {
 struct UgvParams {
   std::string ugv_id = "ugv1";
   double speed_m_per_s = 0.5;
-  double handling_s = 15.0;          ///< to pick up or put down a container
+  double handling_s = 15.0;  ///< to pick up or put down a container
   PathMetric path = PathMetric::Manhattan;
   int capacity = 1;                  ///< containers carried at once
   double mission_timeout_s = 900.0;  ///< a mission still running after this fails
@@ -92,7 +91,7 @@ const common::Schema& ugv_schema();
 UgvParams ugv_params_from(const common::Params& p);
 /// Adapter timing from the same section.
 struct UgvServiceParams {
-  double time_scale = 10.0;     ///< simulated seconds per wall second for mission execution
+  double time_scale = 10.0;  ///< simulated seconds per wall second for mission execution
   double wall_period_s = 0.02;
   double status_rate_hz = 4.0;  ///< periodic UgvStatus besides every change
 };
@@ -255,9 +254,9 @@ class UgvCore {
   double active_elapsed_s_ = 0.0;
   std::string last_key_;
   std::vector<std::string> carrying_;
-  std::map<std::string, std::string> location_;     ///< container -> slot or "ugv"
-  std::map<std::string, std::string> fetched_from_; ///< container -> slot it was fetched from
-  std::string place_;  ///< "home", "workstation", a slot name
+  std::map<std::string, std::string> location_;      ///< container -> slot or "ugv"
+  std::map<std::string, std::string> fetched_from_;  ///< container -> slot it was fetched from
+  std::string place_;                                ///< "home", "workstation", a slot name
   std::vector<Status> changes_;
   std::vector<IrrigationEvent> events_;
   std::map<std::string, IrrigationEvent> command_events_;
