@@ -300,6 +300,29 @@ TEST(UgvCore, WorkstationModeNeedsTheContainerAtTheWorkstation) {
   EXPECT_EQ(ws.take_irrigation_events().back().status, "applied");
 }
 
+TEST(UgvCore, ReportsProgressAndOdometryWhileDrivingAndBoundsItsQueue) {
+  UgvParams p = params();
+  p.queue_limit = 2;
+  UgvCore core = make_core(p);
+  core.submit(fetch("m1", "c1"));
+  core.step(10.0);  // 5 m of the 15 m drive (+10 s handling) done
+  const Status s = core.status();
+  EXPECT_EQ(s.mission_state, MissionState::Active);
+  EXPECT_EQ(s.location, "in_transit");
+  EXPECT_NEAR(s.progress, 10.0 / 40.0, 1e-9);
+  EXPECT_NEAR(s.odometry_m, 5.0, 1e-9);
+  core.submit(ret("m2", "c1"));
+  core.submit(fetch("m3", "c2"));
+  const auto full = core.submit(fetch("m4", "c2"));
+  EXPECT_EQ(full.status.mission_state, MissionState::Rejected);
+  EXPECT_NE(full.status.reason.find("queue full"), std::string::npos);
+  run_until_idle(core);
+  EXPECT_EQ(core.mission_status("m2")->mission_state, MissionState::Succeeded);
+  EXPECT_EQ(core.mission_status("m3")->mission_state, MissionState::Succeeded);
+  EXPECT_EQ(core.carrying(), std::vector<std::string>{"c2"});
+  EXPECT_THROW(core.step(-1.0), std::invalid_argument);
+}
+
 TEST(UgvConfig, ShippedSectionEqualsTheSchemaDefaults) {
   const auto& schema = ugv_schema();
   const auto file = schema.load_file(std::string(IWM_TEST_CONFIG_DIR) + "/sections/ugv.yaml");
