@@ -14,12 +14,16 @@ target_include_directories(iwm_arm_core PUBLIC include)
 target_link_libraries(iwm_arm_core PUBLIC iwm_common Eigen3::Eigen)
 iwm_target_defaults(iwm_arm_core)
 
-# The executable: the DDS adapter (ArmNode), the `simulate` subcommand and main.
+# The DDS adapter (ArmNode): the only place that converts messages <-> domain types.
+add_library(iwm_arm_adapter STATIC src/adapter/arm_node.cpp)
+target_include_directories(iwm_arm_adapter PUBLIC src/adapter)
+target_link_libraries(iwm_arm_adapter PUBLIC iwm_arm_core iwm_dds Threads::Threads)
+iwm_target_defaults(iwm_arm_adapter)
+
+# The executable: the `simulate` subcommand and main.
 add_executable(iwm_arm
   src/main.cpp
-  src/adapter/arm_node.cpp
   src/cli/simulate_command.cpp)
 target_include_directories(iwm_arm PRIVATE src)
-target_link_libraries(iwm_arm PRIVATE iwm_arm_core iwm_dds nlohmann_json::nlohmann_json
-                                      Threads::Threads)
+target_link_libraries(iwm_arm PRIVATE iwm_arm_adapter nlohmann_json::nlohmann_json)
 iwm_target_defaults(iwm_arm)

@@ -5,7 +5,7 @@
 #include <exception>
 #include <iostream>
 
-#include "adapter/arm_node.hpp"
+#include "arm_node.hpp"
 #include "cli/simulate_command.hpp"
 #include "iwm/arm/params.hpp"
 #include "iwm/common/cli.hpp"

@@ -81,11 +81,16 @@ ArmNode::ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
 
 ArmNode::~ArmNode() { stop(); }
 
-void ArmNode::run() {
+void ArmNode::start() {
+  if (running_) return;
   running_ = true;
   control_thread_ = std::thread([this] { control_loop(); });
   publisher_thread_ = std::thread([this] { publisher_loop(); });
   IWM_LOG_INFO("ready", "service={}", "arm");
+}
+
+void ArmNode::run() {
+  start();
   while (!iwm::common::shutdown_requested()) {
     iwm::common::wait_for_shutdown(std::chrono::milliseconds(200));
   }
@@ -178,18 +183,22 @@ void ArmNode::control_loop() {
       ++overruns;
       next = now + period;
     }
-    if (periods.size() >= 4096) {
-      std::vector<double> s = periods;
-      std::sort(s.begin(), s.end());
-      std::lock_guard<std::mutex> lock(stats_mutex_);
-      stats_.p50_us = s[s.size() / 2];
-      stats_.p99_us = s[s.size() * 99 / 100];
-      stats_.max_us = std::max(stats_.max_us, s.back());
-      stats_.ticks += static_cast<long>(s.size());
-      stats_.overruns = overruns;
-      periods.clear();
-    }
+    if (periods.size() >= 4096) flush_stats(periods, overruns);
   }
+  if (!periods.empty()) flush_stats(periods, overruns);
+}
+
+void ArmNode::flush_stats(std::vector<double>& periods, long overruns) {
+  std::vector<double> s = periods;
+  std::sort(s.begin(), s.end());
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  // Percentiles of the latest window (at most 4096 periods), the max over the whole run.
+  stats_.p50_us = s[s.size() / 2];
+  stats_.p99_us = s[s.size() * 99 / 100];
+  stats_.max_us = std::max(stats_.max_us, s.back());
+  stats_.ticks += static_cast<long>(s.size());
+  stats_.overruns = overruns;
+  periods.clear();
 }
 
 SoilSpec ArmNode::soil_for(const SampleRequest& r) {

@@ -14,6 +14,7 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "arm.h"
 #include "greenhouse.h"
@@ -42,7 +43,9 @@ class ArmNode {
   ArmNode(const ArmNode&) = delete;
   ArmNode& operator=(const ArmNode&) = delete;
 
-  /// Blocks until shutdown is requested, then stops the threads.
+  /// Starts the control and publisher threads and logs `ready`.
+  void start();
+  /// start(), then blocks until shutdown is requested, then stop().
   void run();
   void stop();
   LoopStats loop_stats() const;
@@ -62,6 +65,7 @@ class ArmNode {
   };
 
   void control_loop();
+  void flush_stats(std::vector<double>& periods, long overruns);
   void publisher_loop();
   void handle_request(const iwm::msg::SampleRequest& req);
   void publish_result(const SampleResult& r);

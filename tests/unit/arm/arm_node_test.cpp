@@ -1,0 +1,181 @@
+// The arm adapter over real Fast DDS on loopback (domain 167, see docs/testing.md): a sampling
+// request runs through approach/descend/hold/retract on the container's simulated soil, state
+// and feedback come at their rates, a repeated id is answered from the stored result, bad
+// requests are refused, a cancel retracts.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "arm_node.hpp"
+#include "iwm/arm/params.hpp"
+#include "iwm/dds/convert.hpp"
+#include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/topics.hpp"
+
+namespace iwm::arm {
+namespace {
+
+using namespace std::chrono_literals;
+namespace msg = iwm::msg;
+namespace t = iwm::dds::topics;
+
+constexpr int kDomain = 167;
+
+struct Peer {
+  Peer()
+      : participant([] {
+          iwm::dds::ParticipantOptions o;
+          o.domain = kDomain;
+          o.name = "arm_test_peer";
+          return o;
+        }()),
+        requests(participant, t::kSampleRequest),
+        truth(participant, t::kSimTruth),
+        results(participant, t::kSampleResult,
+                [this](const msg::SampleResult& r) {
+                  std::lock_guard<std::mutex> l(mutex);
+                  got.push_back(r);
+                }),
+        feedback(participant, t::kSampleFeedback,
+                 [this](const msg::SampleFeedback& f) {
+                   feedback_count++;
+                   if (f.phase() == msg::SamplePhase::SAMPLE_PHASE_HOLD) saw_hold = true;
+                 }),
+        state(participant, t::kArmState, [this](const msg::ArmState& s) {
+          state_count++;
+          std::lock_guard<std::mutex> l(mutex);
+          last_state = s;
+        }) {}
+
+  std::optional<msg::SampleResult> wait_result(const std::string& id, std::size_t nth,
+                                               std::chrono::milliseconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      {
+        std::lock_guard<std::mutex> l(mutex);
+        std::size_t n = 0;
+        for (const auto& r : got) {
+          if (r.request_id() == id && ++n == nth) return r;
+        }
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+    return std::nullopt;
+  }
+
+  iwm::dds::Participant participant;
+  iwm::dds::Writer<msg::SampleRequest> requests;
+  iwm::dds::Writer<msg::SimTruth> truth;
+  std::mutex mutex;
+  std::vector<msg::SampleResult> got;
+  msg::ArmState last_state;
+  std::atomic<int> feedback_count{0}, state_count{0};
+  std::atomic<bool> saw_hold{false};
+  iwm::dds::Reader<msg::SampleResult> results;
+  iwm::dds::Reader<msg::SampleFeedback> feedback;
+  iwm::dds::Reader<msg::ArmState> state;
+};
+
+msg::SampleRequest request(const std::string& id, double z) {
+  msg::SampleRequest r;
+  r.request_id(id);
+  r.container_id("c1");
+  r.target(iwm::dds::to_msg(Eigen::Vector3d(0.0, 0.48, z)));
+  r.surface_normal(iwm::dds::to_msg(Eigen::Vector3d::UnitZ()));
+  r.force_n(10.0);
+  r.max_depth_m(0.08);
+  r.hold_s(0.5);
+  r.cancel(false);
+  return r;
+}
+
+TEST(ArmNode, SamplesDedupesRefusesAndCancelsOverDds) {
+  const iwm::common::Workstation ws;
+  ArmConfig config = default_arm_config();
+  config.sampler.approach_velocity_m_s = 0.5;  // keep the test short; the control is unchanged
+  config.sampler.retract_velocity_m_s = 0.15;
+  config.sampler.max_acceleration_m_s2 = 4.0;
+  ArmNode node(config, ws, {kDomain, "iwm_arm_test", ""});
+  node.start();
+  Peer peer;
+  ASSERT_TRUE(peer.requests.wait_for_matched(1, 5s));
+  ASSERT_TRUE(peer.truth.wait_for_matched(1, 5s));
+
+  // The container's true soil: 3,000 N/m, surface 0.12 m above the table; the estimate in the
+  // request is 5 mm too high.
+  msg::SimTruth truth;
+  truth.container_id("c1");
+  truth.soil_stiffness_n_per_m(3000.0);
+  truth.soil_surface_height_m(0.12);
+  truth.stone_depth_m(0.0);
+  peer.truth.write(truth);
+  std::this_thread::sleep_for(300ms);
+
+  const int states_before = peer.state_count.load();
+  const auto t0 = std::chrono::steady_clock::now();
+  peer.requests.write(request("s1", ws.table_z + 0.125));
+  const auto r1 = peer.wait_result("s1", 1, 30s);
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(r1.has_value());
+  EXPECT_EQ(r1->status(), "ok") << r1->reason();
+  EXPECT_NEAR(r1->final_force_n(), 10.0, 0.2);
+  EXPECT_LE(r1->peak_force_n(), 12.0);
+  EXPECT_NEAR(r1->soil_compliance_m_per_n(), 1.0 / 3000.0 + 1e-5, 0.1 / 3000.0);
+  EXPECT_NEAR(r1->surface_offset_m(), -0.005, 0.002);
+  EXPECT_GT(r1->trace().size(), 100u);
+  EXPECT_TRUE(peer.saw_hold.load());
+  // Rates (generous floors: this is a shared 2-core machine).
+  EXPECT_GE((peer.state_count.load() - states_before) / elapsed, 100.0 * 0.8);
+  EXPECT_GE(peer.feedback_count.load() / elapsed, 50.0 * 0.8);
+  {
+    std::lock_guard<std::mutex> l(peer.mutex);
+    EXPECT_TRUE(iwm::dds::is_rigid(peer.last_state.T_base_flange(), 1e-6));
+    EXPECT_EQ(peer.last_state.mode(), "idle");
+  }
+
+  // The same id again: answered from the stored result at once, not executed again.
+  const auto t1 = std::chrono::steady_clock::now();
+  peer.requests.write(request("s1", ws.table_z + 0.125));
+  const auto r1b = peer.wait_result("s1", 2, 3s);
+  ASSERT_TRUE(r1b.has_value());
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count(), 1.5);
+  EXPECT_EQ(r1b->final_force_n(), r1->final_force_n());
+
+  // Refused: NaN target, force above the limit.
+  auto bad = request("s2", std::numeric_limits<double>::quiet_NaN());
+  peer.requests.write(bad);
+  const auto r2 = peer.wait_result("s2", 1, 3s);
+  ASSERT_TRUE(r2.has_value());
+  EXPECT_EQ(r2->status(), "rejected");
+  EXPECT_NE(r2->reason().find("finite"), std::string::npos) << r2->reason();
+  auto strong = request("s3", ws.table_z + 0.12);
+  strong.force_n(40.0);
+  peer.requests.write(strong);
+  const auto r3 = peer.wait_result("s3", 1, 3s);
+  ASSERT_TRUE(r3.has_value());
+  EXPECT_EQ(r3->status(), "rejected");
+
+  // Cancel during the approach.
+  peer.requests.write(request("s4", ws.table_z + 0.12));
+  std::this_thread::sleep_for(400ms);
+  auto cancel = request("s4", ws.table_z + 0.12);
+  cancel.cancel(true);
+  peer.requests.write(cancel);
+  const auto r4 = peer.wait_result("s4", 1, 15s);
+  ASSERT_TRUE(r4.has_value());
+  EXPECT_EQ(r4->status(), "cancelled");
+
+  node.stop();
+  const LoopStats s = node.loop_stats();
+  EXPECT_GT(s.ticks, 1000);
+}
+
+}  // namespace
+}  // namespace iwm::arm
