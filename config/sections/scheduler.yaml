@@ -4,7 +4,7 @@ scheduler:
   clock: sim                       # sim: follow iwm_sim's clock; wall: real time
   database: iwm.db
   eto_mm_per_day: 4.0              # the weather the water balance forecasts with
-  process_noise_mm2_per_day: 1.0
+  process_noise_mm2_per_day: 3.0
   initial_depletion_raw_frac: 0.5  # a new container is believed half way to RAW...
   initial_sigma_raw_frac: 0.8      # ...with this much doubt, so it is visited first
   irrigate_above_raw_frac: 0.3

@@ -26,7 +26,7 @@ struct CropCurve {
 
 struct WaterBalanceParams {
   double eto_mm_per_day = 4.0;        ///< the weather forecast the scheduler plans with
-  double process_noise_mm2_per_day = 1.0;  ///< growth of the depletion variance per day
+  double process_noise_mm2_per_day = 3.0;  ///< growth of the depletion variance per day
   double initial_sigma_mm = 5.0;
   CropCurve crop;
 };
