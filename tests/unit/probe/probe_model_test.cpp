@@ -42,6 +42,28 @@ TEST(SoilModels, StiffnessAndLightnessFallWithWater) {
   }
 }
 
+double srgb8_to_lightness(const std::array<std::uint8_t, 3>& rgb) {
+  auto lin = [](std::uint8_t v) {
+    const double c = v / 255.0;
+    return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+  };
+  const double y = 0.2126729 * lin(rgb[0]) + 0.7151522 * lin(rgb[1]) + 0.0721750 * lin(rgb[2]);
+  return y > 0.008856 ? 116.0 * std::cbrt(y) - 16.0 : 903.3 * y;
+}
+
+TEST(SoilModels, SrgbColourHasTheExpectedLightness) {
+  for (Texture t : kTextures) {
+    for (double a : {0.0, 0.5, 1.0}) {
+      const auto rgb = expected_soil_srgb(t, a);
+      EXPECT_NEAR(srgb8_to_lightness(rgb), expected_lightness(t, a), 0.6);
+      EXPECT_GT(rgb[0], rgb[2]);  // brown: more red than blue
+    }
+  }
+  const auto white = lab_to_srgb8(100.0, 0.0, 0.0);
+  EXPECT_EQ(white[0], 255);
+  EXPECT_EQ(white[2], 255);
+}
+
 TEST(AdcFrontEnd, QuantisesAndInverts) {
   AdcFrontEnd fe;  // 12 bit, 3.3 V, 10 kOhm
   EXPECT_EQ(fe.full_scale(), 4095);

@@ -8,7 +8,9 @@
 // 1 at field capacity (values outside 0..1 are allowed: drier than WP, wetter than FC).
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 
 #include "iwm/common/greenhouse.hpp"
 
@@ -80,6 +82,47 @@ inline double expected_chroma(Texture t, double available_water_frac) {
   const SoilPhysics p = soil_physics(t);
   const double a = std::clamp(available_water_frac, 0.0, 1.0);
   return p.chroma_dry + p.chroma_gain_fc * a;
+}
+
+/// CIELAB hue angle h_ab of the soil, degrees (sands yellower, clays redder).
+inline double soil_hue_deg(Texture t) {
+  switch (t) {
+    case Texture::Coarse: return 75.0;
+    case Texture::ModeratelyCoarse: return 70.0;
+    case Texture::Medium: return 65.0;
+    case Texture::Fine: return 55.0;
+  }
+  return 65.0;
+}
+
+/// CIELAB (D65) -> 8-bit sRGB, clamped to the gamut. For renderers that want a colour of a
+/// given L*, C*ab, h_ab (OpenCV's cvtColor(COLOR_BGR2Lab) of the result gives back L* within
+/// about 0.5).
+inline std::array<std::uint8_t, 3> lab_to_srgb8(double l, double a, double b) {
+  const double fy = (l + 16.0) / 116.0, fx = fy + a / 500.0, fz = fy - b / 200.0;
+  auto finv = [](double f) {
+    return f > 6.0 / 29.0 ? f * f * f : 3.0 * (6.0 / 29.0) * (6.0 / 29.0) * (f - 4.0 / 29.0);
+  };
+  const double x = 0.95047 * finv(fx), y = finv(fy), z = 1.08883 * finv(fz);
+  const double lin[3] = {3.2404542 * x - 1.5371385 * y - 0.4985314 * z,
+                         -0.9692660 * x + 1.8760108 * y + 0.0415560 * z,
+                         0.0556434 * x - 0.2040259 * y + 1.0572252 * z};
+  std::array<std::uint8_t, 3> out{};
+  for (int i = 0; i < 3; ++i) {
+    const double c = std::clamp(lin[i], 0.0, 1.0);
+    const double g = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
+    out[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(std::lround(255.0 * g));
+  }
+  return out;
+}
+
+/// The soil's expected colour as 8-bit sRGB {R, G, B} under the reference illumination:
+/// L* = expected_lightness, C* = expected_chroma, h = soil_hue_deg.
+inline std::array<std::uint8_t, 3> expected_soil_srgb(Texture t, double available_water_frac) {
+  const double l = expected_lightness(t, available_water_frac);
+  const double c = expected_chroma(t, available_water_frac);
+  const double h = soil_hue_deg(t) * 3.14159265358979323846 / 180.0;
+  return lab_to_srgb8(l, c * std::cos(h), c * std::sin(h));
 }
 
 /// Two-pad resistance of a fully inserted, clean probe, ohm, for VWC `vwc` (m3/m3) at soil
