@@ -15,9 +15,10 @@ iwm_target_defaults(iwm_camera_core)
 if(TARGET iwm_dds AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp")
   add_executable(iwm_camera
     src/main.cpp
+    src/render_command.cpp
     src/adapter/camera_node.cpp
     src/adapter/convert.cpp)
   target_include_directories(iwm_camera PRIVATE src)
-  target_link_libraries(iwm_camera PRIVATE iwm_camera_core iwm_dds)
+  target_link_libraries(iwm_camera PRIVATE iwm_camera_core iwm_dds nlohmann_json::nlohmann_json)
   iwm_target_defaults(iwm_camera)
 endif()

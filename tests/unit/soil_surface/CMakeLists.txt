@@ -7,7 +7,7 @@ target_compile_definitions(soil_surface_core_test PRIVATE IWM_SOURCE_DIR="${PROJ
 iwm_target_defaults(soil_surface_core_test)
 gtest_discover_tests(soil_surface_core_test DISCOVERY_TIMEOUT 30)
 
-if(TARGET iwm_soil_surface)
+if(TARGET iwm_soil_surface AND TARGET iwm_camera)
   add_test(NAME soil_surface_cli_json
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:iwm_soil_surface>
                    -DCAMERA=$<TARGET_FILE:iwm_camera> -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}

@@ -176,7 +176,8 @@ void Sampler::record() {
   tp.force_ref_n = request_.force_n;
   tp.x_c = request_.target.z() - p_c_;
   tp.x_r = request_.target.z() - p_r_;
-  tp.kappa = adaptation_.kappa();
+  tp.kappa = cfg_.adaptive || !contact_ ? adaptation_.kappa()
+                                         : 1.0 / cfg_.nominal_stiffness_n_per_m;
   result_.trace.push_back(tp);
   trace_phase_.push_back(static_cast<std::uint8_t>(phase_));
 }
@@ -226,7 +227,8 @@ void Sampler::compute_metrics() {
     }
     r.settling_time_s = last_out - (t_contact_ - t_descend0_);
   }
-  const double kappa = adaptation_.kappa();
+  const double kappa =
+      cfg_.adaptive ? adaptation_.kappa() : 1.0 / cfg_.nominal_stiffness_n_per_m;
   r.soil_compliance_m_per_n = !contact_ ? 0.0 : (rigid_ ? layer_compliance_ : kappa);
   r.kappa_total_m_per_n = p_r_ / Fr;
   r.surface_offset_m = contact_ ? -(first_p0_ - r.soil_compliance_m_per_n * first_f0_) : 0.0;
@@ -398,10 +400,12 @@ void Sampler::step_descend(const ArmMeasurement& m) {
   if (sub_ == Sub::Contact) {
     const double e = (f_now_ - Fr) / Fr;
     const double e_dot = f_ctrl_.derivative() / Fr;
-    const double kappa = adaptation_.propose(e, e_dot);
+    const double kappa =
+        cfg_.adaptive ? adaptation_.propose(e, e_dot) : 1.0 / cfg_.nominal_stiffness_n_per_m;
     Eigen::Vector3d E(-(m.force.x() - tare_.x()), -(m.force.y() - tare_.y()), Fr - f_now_);
     const Eigen::Vector3d delta = impedance_.step(E);
-    const double p_r = p0_ + kappa * (Fr - f0_);
+    // Non-adaptive baseline: the reference stays anchored at the estimate x_e (p = 0).
+    const double p_r = cfg_.adaptive ? p0_ + kappa * (Fr - f0_) : kappa * Fr;
     p_des = p_r + delta.z();
 
     // Rigid-obstacle detector: local stiffness over the history window vs the secant since
@@ -410,7 +414,7 @@ void Sampler::step_descend(const ArmMeasurement& m) {
     hist_f_[hist_i_] = f_fast_;
     hist_i_ = (hist_i_ + 1) % kHist;
     hist_n_ = std::min(hist_n_ + 1, kHist);
-    if (!rigid_ && hist_n_ == kHist) {
+    if (cfg_.adaptive && !rigid_ && hist_n_ == kHist) {
       const int oldest = hist_i_;
       const double dp = p_fast_ - hist_p_[oldest];
       const double df = f_fast_ - hist_f_[oldest];
@@ -445,7 +449,9 @@ void Sampler::step_descend(const ArmMeasurement& m) {
     v = std::clamp(v, v_p_ - dv_max, v_p_ + dv_max);
     double p_new = p_c_ + v * dt;
     if (p_new > request_.max_depth_m) p_new = request_.max_depth_m;
-    if (std::abs(p_new - p_des) > 1e-12) {
+    if (!cfg_.adaptive) {
+      if (std::abs(p_new - p_des) > 1e-12) impedance_.reset_axis(2, p_new - p_r, v);
+    } else if (std::abs(p_new - p_des) > 1e-12) {
       // Anti-windup by back-calculation: the reference follows what was actually commanded,
       // the impedance state stays driven by the force error alone.
       const double k_back = (p_new - delta.z() - p0_) / (Fr - f0_);
@@ -460,7 +466,7 @@ void Sampler::step_descend(const ArmMeasurement& m) {
     }
     v_p_ = (p_new - p_c_) / dt;
     p_c_ = p_new;
-    p_r_ = p0_ + adaptation_.kappa() * (Fr - f0_);
+    p_r_ = cfg_.adaptive ? p0_ + adaptation_.kappa() * (Fr - f0_) : p_r;
     const Eigen::Vector2d lateral = delta.head<2>().cwiseMax(-0.005).cwiseMin(0.005);
     x_c_ = Eigen::Vector3d(request_.target.x() + lateral.x(), request_.target.y() + lateral.y(),
                            request_.target.z() - p_c_);

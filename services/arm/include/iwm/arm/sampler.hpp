@@ -98,6 +98,9 @@ struct SamplerConfig {
   double dt = 1e-3;  ///< control period, s
   ImpedanceFilter::Gains impedance;  ///< axes x, y, and the insertion axis (index 2)
   ComplianceAdaptation::Gains adaptation;
+  /// false: the non-adaptive baseline x_r = x_e + F_r / nominal_stiffness (benchmarks).
+  bool adaptive = true;
+  double nominal_stiffness_n_per_m = 2000.0;
   double control_filter_hz = 50.0;  ///< force/position filter of the adaptation and metrics
   double guard_filter_hz = 300.0;   ///< force filter of the safety guard and limits
   // sequence
