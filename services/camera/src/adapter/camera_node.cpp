@@ -1,0 +1,201 @@
+#include "camera_node.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+
+#include "convert.hpp"
+#include "iwm/common/clock.hpp"
+#include "iwm/common/log.hpp"
+#include "iwm/dds/convert.hpp"
+
+namespace iwm::camera {
+
+CameraNode::CameraNode(dds::Participant& participant, CameraConfig config,
+                       common::Workstation ws, std::unique_ptr<CameraBackend> backend)
+    : cfg_(std::move(config)),
+      ws_(std::move(ws)),
+      backend_(std::move(backend)),
+      info_writer_(participant, dds::topics::kCameraInfo),
+      cloud_writer_(participant, dds::topics::kPointCloud),
+      image_writer_(participant, dds::topics::kImage) {
+  static const common::WallClock clock;
+  msg::CameraInfo info = to_info_msg(backend_->intrinsics(), ws_.T_flange_camera, ws_.camera_id);
+  info.header(dds::make_header(clock.now(), cfg_.frame_id, seq_));
+  if (!info_writer_.write(info)) throw std::runtime_error("cannot publish CameraInfo");
+  thread_ = std::thread([this] { worker(); });
+  arm_reader_ = std::make_unique<dds::Reader<msg::ArmState>>(
+      participant, dds::topics::kArmState, [this](const msg::ArmState& a) { on_arm(a); });
+  truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
+      participant, dds::topics::kSimTruth, [this](const msg::SimTruth& t) { on_truth(t); });
+  request_reader_ = std::make_unique<dds::Reader<msg::CaptureRequest>>(
+      participant, dds::topics::kCaptureRequest,
+      [this](const msg::CaptureRequest& r) { on_request(r); });
+}
+
+CameraNode::~CameraNode() { stop(); }
+
+void CameraNode::stop() {
+  request_reader_.reset();
+  truth_reader_.reset();
+  arm_reader_.reset();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+std::size_t CameraNode::frames_published() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return published_;
+}
+
+void CameraNode::on_arm(const msg::ArmState& a) {
+  if (!dds::is_rigid(a.T_base_flange(), 1e-4)) return;
+  ArmPose p{dds::from_msg(a.T_base_flange()), std::vector<double>(a.q().begin(), a.q().end())};
+  std::lock_guard<std::mutex> lock(mutex_);
+  const bool first = !arm_.has_value();
+  arm_ = std::move(p);
+  if (first) cv_.notify_all();
+}
+
+void CameraNode::on_truth(const msg::SimTruth& t) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  truth_[t.container_id()] = t;
+  cv_.notify_all();
+}
+
+void CameraNode::on_request(const msg::CaptureRequest& r) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  queue_.push_back(r);
+  cv_.notify_all();
+}
+
+void CameraNode::worker() {
+  using namespace std::chrono;
+  const bool streaming = cfg_.stream_rate_hz > 0.0;
+  const auto period = streaming ? duration_cast<steady_clock::duration>(
+                                      duration<double>(1.0 / cfg_.stream_rate_hz))
+                                : steady_clock::duration::max();
+  auto next = steady_clock::now() + (streaming ? period : hours(1));
+  for (;;) {
+    std::optional<msg::CaptureRequest> req;
+    std::optional<ArmPose> arm;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      if (streaming) {
+        cv_.wait_until(lock, next, [this] { return stop_ || !queue_.empty(); });
+      } else {
+        cv_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+      }
+      if (stop_) return;
+      if (!queue_.empty()) {
+        req = std::move(queue_.front());
+        queue_.pop_front();
+      } else {
+        arm = arm_;
+      }
+    }
+    if (req) {
+      handle(*req);
+      continue;
+    }
+    next += period;
+    if (steady_clock::now() > next) next = steady_clock::now() + period;
+    if (arm) {
+      CaptureContext ctx;
+      ctx.frame_seed = ++frame_counter_;
+      capture_and_publish("", "", ctx, *arm);
+    }
+  }
+}
+
+void CameraNode::handle(const msg::CaptureRequest& r) {
+  const std::string& id = r.request_id();
+  auto refuse = [&](const std::string& reason) {
+    IWM_LOG_WARN("capture_refused", "request={} container={} reason={}", id, r.container_id(),
+                 reason);
+  };
+  if (id.empty()) return refuse("empty request_id");
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!seen_.insert(id).second) {
+      IWM_LOG_INFO("capture_request_repeated", "request={} (not captured again)", id);
+      return;
+    }
+  }
+  if (r.frames() == 0 || r.frames() > 30) return refuse("frames must be 1..30");
+  if (r.container_id().empty()) return refuse("empty container_id");
+  // Wait for the arm pose (and, in simulation, the container's truth) a bounded time.
+  std::optional<ArmPose> arm;
+  std::optional<msg::SimTruth> truth;
+  const bool sim = backend_->name() == "sim";
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    const auto until = std::chrono::steady_clock::now() +
+                       std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                           std::chrono::duration<double>(cfg_.arm_state_timeout_s));
+    cv_.wait_until(lock, until, [&] {
+      return stop_ || (arm_.has_value() && (!sim || truth_.count(r.container_id()) > 0));
+    });
+    arm = arm_;
+    if (auto it = truth_.find(r.container_id()); it != truth_.end()) truth = it->second;
+  }
+  if (!arm) return refuse("no ArmState received: camera pose unknown");
+  CaptureContext ctx;
+  if (sim) {
+    if (!truth) return refuse("unknown container (no SimTruth for it)");
+    SceneParams scene = cfg_.scene;
+    if (const auto err = scene_from_truth(*truth, scene); !err.empty()) {
+      return refuse("SimTruth unusable: " + err);
+    }
+    ctx.scene = scene;
+  }
+  IWM_LOG_INFO("capture", "request={} container={} frames={}", id, r.container_id(), r.frames());
+  const std::uint64_t base_seed = std::hash<std::string>{}(id);
+  for (std::uint32_t k = 0; k < r.frames(); ++k) {
+    ctx.frame_seed = base_seed + k;
+    if (!capture_and_publish(id, r.container_id(), ctx, *arm)) break;
+  }
+}
+
+bool CameraNode::capture_and_publish(const std::string& request_id,
+                                     const std::string& container_id, const CaptureContext& ctx,
+                                     const ArmPose& arm) {
+  static const common::WallClock clock;
+  const Eigen::Isometry3d T = arm.T_base_flange * ws_.T_flange_camera;
+  Frame f;
+  try {
+    f = backend_->capture(T, ctx);
+  } catch (const std::exception& e) {
+    IWM_LOG_ERROR("capture_failed", "request={} error={}", request_id, e.what());
+    return false;
+  }
+  msg::PointCloud cloud = to_cloud_msg(f);
+  msg::Image image = to_image_msg(f);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto now = clock.now();
+    cloud.header(dds::make_header(now, cfg_.frame_id, seq_));
+    image.header(cloud.header());
+  }
+  for (auto* ids : {&cloud.camera_id(), &image.camera_id()}) *ids = ws_.camera_id;
+  cloud.request_id(request_id);
+  cloud.container_id(container_id);
+  cloud.joint_positions(arm.q);
+  image.request_id(request_id);
+  image.container_id(container_id);
+  // Image first: the soil-surface service pairs the cloud with it.
+  const bool ok = image_writer_.write(image) && cloud_writer_.write(cloud);
+  if (!ok) {
+    IWM_LOG_ERROR("write_failed", "request={} topic=camera", request_id);
+    return false;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++published_;
+  return true;
+}
+
+}  // namespace iwm::camera

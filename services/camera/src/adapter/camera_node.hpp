@@ -1,0 +1,67 @@
+#pragma once
+// The camera DDS node: publishes CameraInfo (transient local); on each CaptureRequest captures
+// `frames` frames from the arm's current pose (T_0^c = ArmState.T_base_flange * T_f^c) and
+// publishes PointCloud + Image tagged with request_id and container_id. Optionally streams.
+
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <thread>
+
+#include "iwm/camera/backend.hpp"
+#include "iwm/camera/camera_config.hpp"
+#include "iwm/dds/endpoint.hpp"
+
+namespace iwm::camera {
+
+class CameraNode {
+ public:
+  CameraNode(dds::Participant& participant, CameraConfig config, common::Workstation ws,
+             std::unique_ptr<CameraBackend> backend);
+  ~CameraNode();
+  CameraNode(const CameraNode&) = delete;
+  CameraNode& operator=(const CameraNode&) = delete;
+  void stop();
+  std::size_t frames_published() const;
+
+ private:
+  struct ArmPose {
+    Eigen::Isometry3d T_base_flange;
+    std::vector<double> q;
+  };
+  void on_request(const msg::CaptureRequest& r);
+  void on_arm(const msg::ArmState& a);
+  void on_truth(const msg::SimTruth& t);
+  void worker();
+  void handle(const msg::CaptureRequest& r);
+  bool capture_and_publish(const std::string& request_id, const std::string& container_id,
+                           const CaptureContext& ctx, const ArmPose& arm);
+
+  CameraConfig cfg_;
+  common::Workstation ws_;
+  std::unique_ptr<CameraBackend> backend_;
+  dds::Writer<msg::CameraInfo> info_writer_;
+  dds::Writer<msg::PointCloud> cloud_writer_;
+  dds::Writer<msg::Image> image_writer_;
+  std::unique_ptr<dds::Reader<msg::ArmState>> arm_reader_;
+  std::unique_ptr<dds::Reader<msg::SimTruth>> truth_reader_;
+  std::unique_ptr<dds::Reader<msg::CaptureRequest>> request_reader_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  std::optional<ArmPose> arm_;
+  std::map<std::string, msg::SimTruth> truth_;
+  std::deque<msg::CaptureRequest> queue_;
+  std::set<std::string> seen_;
+  std::uint64_t seq_ = 0;
+  std::uint64_t frame_counter_ = 0;
+  std::size_t published_ = 0;
+  bool stop_ = false;
+  std::thread thread_;
+};
+
+}  // namespace iwm::camera

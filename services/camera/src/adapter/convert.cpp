@@ -1,0 +1,96 @@
+#include "convert.hpp"
+
+#include <cmath>
+#include <cstring>
+
+#include "iwm/dds/convert.hpp"
+
+namespace iwm::camera {
+
+namespace {
+msg::PointField field(const char* name, std::uint32_t offset) {
+  msg::PointField f;
+  f.name(name);
+  f.offset(offset);
+  f.datatype(msg::POINT_FIELD_FLOAT32);
+  f.count(1);
+  return f;
+}
+}  // namespace
+
+msg::PointCloud to_cloud_msg(const Frame& f) {
+  msg::PointCloud m;
+  const auto& c = f.cloud;
+  m.width(c.width);
+  m.height(c.height);
+  m.fields({field("x", 0), field("y", 4), field("z", 8), field("rgb", 12)});
+  m.is_bigendian(false);
+  constexpr std::uint32_t kStep = 16;
+  m.point_step(kStep);
+  m.row_step(kStep * c.width);
+  auto& data = m.data();
+  data.resize(static_cast<std::size_t>(kStep) * c.size());
+  bool dense = true;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    std::uint8_t* p = data.data() + i * kStep;
+    std::memcpy(p, c.xyz[i].data(), 12);
+    dense = dense && std::isfinite(c.xyz[i].z());
+    const std::uint32_t rgb =
+        c.has_rgb() ? (static_cast<std::uint32_t>(c.rgb[i][0]) << 16) |
+                          (static_cast<std::uint32_t>(c.rgb[i][1]) << 8) | c.rgb[i][2]
+                    : 0u;
+    std::memcpy(p + 12, &rgb, 4);
+  }
+  m.is_dense(dense);
+  m.T_base_camera(dds::to_msg(f.T_base_camera));
+  return m;
+}
+
+msg::Image to_image_msg(const Frame& f) {
+  msg::Image m;
+  const auto& c = f.cloud;
+  m.width(c.width);
+  m.height(c.height);
+  m.encoding("rgb8");
+  m.is_bigendian(false);
+  m.step(3 * c.width);
+  auto& data = m.data();
+  data.assign(static_cast<std::size_t>(3) * c.size(), 0);
+  if (c.has_rgb()) std::memcpy(data.data(), c.rgb.data(), data.size());
+  return m;
+}
+
+msg::CameraInfo to_info_msg(const Intrinsics& k, const Eigen::Isometry3d& T_flange_camera,
+                            const std::string& camera_id) {
+  msg::CameraInfo m;
+  m.camera_id(camera_id);
+  m.width(k.width);
+  m.height(k.height);
+  m.fx(k.fx);
+  m.fy(k.fy);
+  m.cx(k.cx);
+  m.cy(k.cy);
+  m.distortion_model("none");
+  m.T_flange_camera(dds::to_msg(T_flange_camera));
+  m.depth_min_m(k.depth_min_m);
+  m.depth_max_m(k.depth_max_m);
+  return m;
+}
+
+std::string scene_from_truth(const msg::SimTruth& t, SceneParams& s) {
+  const double h = t.pot_height_m(), top = t.pot_top_diameter_m(),
+               bottom = t.pot_bottom_diameter_m(), soil = t.soil_surface_height_m();
+  if (!std::isfinite(h) || !(h > 0.02) || h > 1.0) return "pot_height_m out of range";
+  if (!std::isfinite(top) || !(top > 0.02) || top > 1.0) return "pot_top_diameter_m out of range";
+  if (!std::isfinite(soil) || soil < 0.0 || soil >= h) return "soil_surface_height_m out of range";
+  s.pot.height_m = h;
+  s.pot.top_diameter_m = top;
+  s.pot.bottom_diameter_m =
+      std::isfinite(bottom) && bottom > 0.02 && bottom <= top ? bottom : 0.75 * top;
+  s.soil_surface_height_m = soil;
+  s.wetness = wetness_from_vwc(t.vwc(), t.field_capacity(), t.wilting_point());
+  s.seed = t.seed();
+  return {};
+}
+
+}  // namespace iwm::camera
