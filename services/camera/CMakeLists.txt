@@ -12,13 +12,14 @@ target_include_directories(iwm_camera_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(iwm_camera_core PRIVATE pcl_common pcl_io)
 iwm_target_defaults(iwm_camera_core)
 
-if(TARGET iwm_dds AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp")
-  add_executable(iwm_camera
-    src/main.cpp
-    src/render_command.cpp
-    src/adapter/camera_node.cpp
-    src/adapter/convert.cpp)
-  target_include_directories(iwm_camera PRIVATE src)
-  target_link_libraries(iwm_camera PRIVATE iwm_camera_core iwm_dds nlohmann_json::nlohmann_json)
+if(TARGET iwm_dds)
+  # The DDS adapter (msg <-> domain conversions, readers/writers) as a library for the tests.
+  add_library(iwm_camera_adapter STATIC src/adapter/camera_node.cpp src/adapter/convert.cpp)
+  target_include_directories(iwm_camera_adapter PUBLIC src)
+  target_link_libraries(iwm_camera_adapter PUBLIC iwm_camera_core iwm_dds)
+  iwm_target_defaults(iwm_camera_adapter)
+
+  add_executable(iwm_camera src/main.cpp src/render_command.cpp)
+  target_link_libraries(iwm_camera PRIVATE iwm_camera_adapter nlohmann_json::nlohmann_json)
   iwm_target_defaults(iwm_camera)
 endif()

@@ -7,6 +7,15 @@ target_compile_definitions(soil_surface_core_test PRIVATE IWM_SOURCE_DIR="${PROJ
 iwm_target_defaults(soil_surface_core_test)
 gtest_discover_tests(soil_surface_core_test DISCOVERY_TIMEOUT 30)
 
+if(TARGET iwm_soil_surface_adapter AND TARGET iwm_camera_adapter)
+  # Both perception nodes over real Fast DDS on loopback, domain 162.
+  add_executable(perception_nodes_test perception_nodes_test.cpp)
+  target_link_libraries(perception_nodes_test PRIVATE iwm_soil_surface_adapter iwm_camera_adapter
+                                                      GTest::gtest_main)
+  iwm_target_defaults(perception_nodes_test)
+  gtest_discover_tests(perception_nodes_test DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+endif()
+
 if(TARGET iwm_soil_surface AND TARGET iwm_camera)
   add_test(NAME soil_surface_cli_json
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:iwm_soil_surface>

@@ -1,0 +1,142 @@
+// The camera and soil-surface nodes over real Fast DDS on loopback (domain 162): a capture
+// request from the arm's pose ends in a SoilSurface near the truth; a malformed cloud ends in
+// bad_input.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "adapter/camera_node.hpp"
+#include "adapter/soil_surface_node.hpp"
+#include "iwm/camera/sim_renderer.hpp"
+#include "iwm/dds/convert.hpp"
+#include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/participant.hpp"
+
+namespace iwm {
+namespace {
+
+using namespace std::chrono_literals;
+constexpr int kDomain = 162;
+
+std::optional<msg::SoilSurface> wait_for(dds::Reader<msg::SoilSurface>& r, const std::string& id,
+                                         std::chrono::seconds timeout = 20s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto s = r.take_one(200ms);
+    if (s && s->request_id() == id) return s;
+  }
+  return std::nullopt;
+}
+
+TEST(PerceptionNodes, CaptureToSoilSurfaceAndBadInput) {
+  dds::ParticipantOptions po;
+  po.domain = kDomain;
+  po.name = "perception_nodes_test";
+  dds::Participant p(po);
+
+  common::Workstation ws;  // T_f^c identity: the flange pose is the camera pose
+  camera::CameraConfig cc;
+  cc.arm_state_timeout_s = 5.0;
+  cc.scene.table_z = ws.table_z;
+  cc.scene.pot_center = ws.pot_center;
+  camera::CameraNode cam(p, cc, ws,
+                         std::make_unique<camera::SimBackend>(cc.intrinsics, cc.noise, cc.scene));
+  soil_surface::NodeOptions so;
+  so.workstation = ws;
+  soil_surface::SoilSurfaceNode soil(p, so);
+
+  po.name = "perception_nodes_test_peer";
+  dds::Participant peer(po);
+  dds::Writer<msg::ArmState> arm(peer, dds::topics::kArmState);
+  dds::Writer<msg::SimTruth> truth(peer, dds::topics::kSimTruth);
+  dds::Writer<msg::CaptureRequest> requests(peer, dds::topics::kCaptureRequest);
+  dds::Writer<msg::PointCloud> clouds(peer, dds::topics::kPointCloud);
+  dds::Reader<msg::SoilSurface> surfaces(peer, dds::topics::kSoilSurface);
+  dds::Reader<msg::CameraInfo> info(peer, dds::topics::kCameraInfo);
+  ASSERT_TRUE(requests.wait_for_matched(2, 10s));
+  ASSERT_TRUE(surfaces.wait_for_matched(1, 10s));
+  ASSERT_TRUE(arm.wait_for_matched(1, 10s));
+  auto ci = info.take_one(5s);  // transient local
+  ASSERT_TRUE(ci);
+  EXPECT_EQ(ci->width(), 640u);
+  EXPECT_DOUBLE_EQ(ci->fx(), 384.0);
+
+  msg::SimTruth t;
+  t.container_id("c1");
+  t.vwc(0.25);
+  t.field_capacity(0.30);
+  t.wilting_point(0.10);
+  t.soil_surface_height_m(0.13);
+  t.pot_height_m(0.18);
+  t.pot_top_diameter_m(0.20);
+  t.pot_bottom_diameter_m(0.15);
+  t.seed(9);
+  ASSERT_TRUE(truth.write(t));
+  msg::ArmState a;
+  a.arm_id("panda");
+  a.T_base_flange(dds::to_msg(common::look_at(ws.observe_camera_position, ws.observe_look_at)));
+  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(arm.write(a));
+  std::this_thread::sleep_for(300ms);
+
+  msg::CaptureRequest q;
+  q.request_id("cap-1");
+  q.container_id("c1");
+  q.frames(1);
+  q.pot_height_m(0.18);
+  q.pot_top_diameter_m(0.20);
+  ASSERT_TRUE(requests.write(q));
+  auto s = wait_for(surfaces, "cap-1");
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->container_id(), "c1");
+  EXPECT_EQ(s->status(), "ok") << s->reason();
+  EXPECT_NEAR(s->center().x(), ws.pot_center.x(), 0.004);
+  EXPECT_NEAR(s->center().y(), ws.pot_center.y(), 0.004);
+  EXPECT_NEAR(s->center().z(), ws.table_z + 0.13, 0.003);
+  EXPECT_GT(s->inliers(), 100u);
+  EXPECT_GT(s->soil_pixels(), 1000u);
+  EXPECT_GT(s->soil_lightness(), 10.0);
+  EXPECT_FALSE(s->timings().empty());
+
+  // A malformed cloud for a known request: data shorter than width*height*point_step.
+  msg::CaptureRequest q2 = q;
+  q2.request_id("cap-2");
+  ASSERT_TRUE(requests.write(q2));
+  auto first = wait_for(surfaces, "cap-2");  // the camera answers cap-2 as well
+  ASSERT_TRUE(first);
+  msg::CaptureRequest q3 = q;
+  q3.request_id("cap-bad");
+  q3.container_id("");  // the camera refuses it; only our malformed cloud answers
+  ASSERT_TRUE(requests.write(q3));
+  msg::PointCloud bad;
+  bad.request_id("cap-bad");
+  bad.container_id("c1");
+  bad.width(640);
+  bad.height(480);
+  bad.point_step(16);
+  bad.row_step(16 * 640);
+  msg::PointField fx, fy, fz;
+  fx.name("x");
+  fx.offset(0);
+  fx.datatype(msg::POINT_FIELD_FLOAT32);
+  fx.count(1);
+  fy = fx;
+  fy.name("y");
+  fy.offset(4);
+  fz = fx;
+  fz.name("z");
+  fz.offset(8);
+  bad.fields({fx, fy, fz});
+  bad.data(std::vector<std::uint8_t>(1000, 0));
+  bad.T_base_camera(dds::to_msg(Eigen::Isometry3d::Identity()));
+  ASSERT_TRUE(clouds.write(bad));
+  auto b = wait_for(surfaces, "cap-bad");
+  ASSERT_TRUE(b);
+  EXPECT_EQ(b->status(), "bad_input");
+  EXPECT_NE(b->reason().find("data size"), std::string::npos) << b->reason();
+}
+
+}  // namespace
+}  // namespace iwm
