@@ -403,6 +403,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
 
   std::unique_ptr<Visit> visit;
   double last_status = 0;
+  double last_water_log = -1e18;
   int visit_serial = static_cast<int>(m.store->visits().size());
   while (!common::shutdown_requested()) {
     const double now = m.now_s();
@@ -501,6 +502,14 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
         m.publish_plan(t_end);
         visit.reset();
       }
+    }
+    if (now - last_water_log >= 1800.0) {
+      // The belief every half simulated hour, for the report's plots.
+      for (const auto& c : m.scheduler->greenhouse().containers) {
+        const auto& b = m.scheduler->belief(c.id);
+        m.store->add_water_sample(c.id, {now, b.state().depletion_mm, b.sigma_mm()});
+      }
+      last_water_log = now;
     }
     if (wall_s() - last_status > 5.0) {
       for (const auto& c : m.scheduler->greenhouse().containers) m.publish_status(c.id);

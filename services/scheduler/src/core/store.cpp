@@ -80,6 +80,9 @@ CREATE TABLE IF NOT EXISTS missions(
 CREATE TABLE IF NOT EXISTS irrigations(
   command_id TEXT PRIMARY KEY, visit_id TEXT NOT NULL, container_id TEXT NOT NULL,
   volume_l REAL NOT NULL, status TEXT NOT NULL, reason TEXT NOT NULL, time_s REAL NOT NULL);
+CREATE TABLE IF NOT EXISTS water_log(
+  container_id TEXT NOT NULL, time_s REAL NOT NULL, depletion_mm REAL NOT NULL,
+  sigma_mm REAL NOT NULL, PRIMARY KEY(container_id, time_s));
 CREATE INDEX IF NOT EXISTS visits_container ON visits(container_id);
 CREATE INDEX IF NOT EXISTS assessments_container ON assessments(container_id);
 )SQL";
@@ -324,6 +327,22 @@ std::vector<IrrigationRow> Store::irrigations(const std::string& container_id) c
 double Store::applied_litres() const {
   Stmt s(db_, "SELECT COALESCE(SUM(volume_l), 0) FROM irrigations WHERE status='applied'");
   return s.step() ? s.real(0) : 0.0;
+}
+
+void Store::add_water_sample(const std::string& container_id, const WaterSample& w) {
+  Stmt s(db_, "INSERT OR REPLACE INTO water_log(container_id, time_s, depletion_mm, sigma_mm) "
+              "VALUES(?,?,?,?)");
+  s.bind(1, container_id).bind(2, w.time_s).bind(3, w.depletion_mm).bind(4, w.sigma_mm);
+  s.run();
+}
+
+std::vector<Store::WaterSample> Store::water_samples(const std::string& container_id) const {
+  Stmt s(db_, "SELECT time_s, depletion_mm, sigma_mm FROM water_log WHERE container_id=? "
+              "ORDER BY time_s");
+  s.bind(1, container_id);
+  std::vector<WaterSample> out;
+  while (s.step()) out.push_back({s.real(0), s.real(1), s.real(2)});
+  return out;
 }
 
 }  // namespace iwm::scheduler

@@ -107,6 +107,15 @@ class Store {
   /// Sum of applied litres.
   double applied_litres() const;
 
+  /// The belief over time, for the report's plots.
+  struct WaterSample {
+    double time_s;
+    double depletion_mm;
+    double sigma_mm;
+  };
+  void add_water_sample(const std::string& container_id, const WaterSample& w);
+  std::vector<WaterSample> water_samples(const std::string& container_id) const;
+
  private:
   void exec(const std::string& sql) const;
   void migrate();
