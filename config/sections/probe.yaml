@@ -3,6 +3,8 @@
 # front end, VWC m3/m3] per NRCS texture group, from `iwm_probe calibrate`.
 probe:
   backend: sim
+  iio:
+    raw_path: /sys/bus/iio/devices/iio:device0/in_voltage0_raw
   adc:
     bits: 12
     reference_v: 3.3

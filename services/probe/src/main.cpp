@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "iwm/common/cli.hpp"
+#include "iwm/common/greenhouse.hpp"
 #include "iwm/common/log.hpp"
 #include "iwm/common/shutdown.hpp"
 #include "iwm/probe/commands.hpp"
@@ -69,7 +70,17 @@ int main(int argc, char** argv) {
   try {
     common::install_shutdown_handlers();
     iwm::dds::Participant participant({opts.domain, "iwm_probe", opts.profile_file});
-    probe::ProbeNode node(participant, *config);
+    std::map<std::string, probe::Texture> registry;
+    if (!opts.config_file.empty()) {
+      try {
+        for (const auto& c : common::load_greenhouse(opts.config_file).containers) {
+          registry[c.id] = c.texture;
+        }
+      } catch (const std::exception& e) {
+        IWM_LOG_DEBUG("no_registry", "reason={}", e.what());
+      }
+    }
+    probe::ProbeNode node(participant, *config, registry);
     IWM_LOG_INFO("ready", "service={}", "probe");
     while (!common::wait_for_shutdown(std::chrono::milliseconds(200))) {
     }

@@ -149,6 +149,21 @@ TEST(Assessment, InconsistentSourceIsDropped) {
   EXPECT_NEAR(r.available_water_pct, 30.0, 5.0);
 }
 
+TEST(Assessment, SourcesAgreeingOnDryAreNotInconsistent) {
+  VisitFeatures f = base(Texture::Fine);  // WP 0.22
+  f.probe = ProbeFeature{0.12};           // far below the wilting point
+  f.feel = FeelFeature{3e-5};
+  AppearanceFeature ap;
+  ap.lightness = 40.0;
+  f.appearance = ap;
+  const Assessment a = assess(f);
+  EXPECT_TRUE(a.modalities[0].valid) << a.modalities[0].note;
+  EXPECT_LT(a.modalities[0].raw_pct, -50.0);
+  EXPECT_DOUBLE_EQ(a.available_water_pct, 0.0);
+  EXPECT_EQ(a.band, "0-25");
+  EXPECT_EQ(a.note, "all modalities used");
+}
+
 TEST(Assessment, PriorCombinesAsBayesianProduct) {
   VisitFeatures f = base(Texture::Medium);
   f.probe = ProbeFeature{vwc_from_available_water(0.4, f.field_capacity, f.wilting_point)};

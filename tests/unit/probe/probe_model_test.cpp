@@ -248,6 +248,29 @@ TEST(ProbeReader, DrySoilIsOutOfRangeAndUnknownContainerRejected) {
   EXPECT_STREQ(quality_name(ProbeQuality::DriftSuspected), "drift_suspected");
 }
 
+TEST(IioAdcBackend, ReadsCountsFromAFileAndRejectsWhenAbsent) {
+  const std::string path = ::testing::TempDir() + "/in_voltage0_raw";
+  AdcFrontEnd fe;
+  const double counts = std::round(fe.counts(probe_resistance_ohm(Texture::Medium, 0.2, 25.0)));
+  {
+    std::ofstream f(path);
+    f << static_cast<int>(counts) << "\n";
+  }
+  IioAdcBackend adc(path, fe.full_scale());
+  ReaderParams rp;
+  rp.temperature_c = 25.0;
+  ProbeReader reader(adc, fit_calibrations(probe_config_from(probe_schema().defaults())), rp);
+  const ProbeReading r = reader.read("any", Texture::Medium, 0.01, 0.1);
+  EXPECT_EQ(r.quality, ProbeQuality::Ok) << r.reason;
+  EXPECT_DOUBLE_EQ(r.raw, counts);
+  EXPECT_NEAR(r.vwc, 0.2, 0.01);
+  IioAdcBackend missing("/nonexistent/in_voltage0_raw", 4095);
+  ProbeReader r2(missing, fit_calibrations(probe_config_from(probe_schema().defaults())), rp);
+  const ProbeReading bad = r2.read("any", Texture::Medium, 0.01, 0.1);
+  EXPECT_EQ(bad.quality, ProbeQuality::Rejected);
+  EXPECT_NE(bad.reason.find("/nonexistent"), std::string::npos);
+}
+
 TEST(ProbeConfig, SectionFileEqualsSchemaDefaults) {
   const auto file = probe_schema().load_file(IWM_PROBE_SECTION);
   const auto def = probe_schema().defaults();

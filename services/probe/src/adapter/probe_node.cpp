@@ -10,10 +10,22 @@
 
 namespace iwm::probe {
 
-ProbeNode::ProbeNode(dds::Participant& participant, ProbeConfig config)
+namespace {
+std::unique_ptr<ProbeBackend> make_backend(const ProbeConfig& c) {
+  if (c.backend == "iio") {
+    return std::make_unique<IioAdcBackend>(c.iio_raw_path, c.reader.front_end.full_scale());
+  }
+  return std::make_unique<SimProbeBackend>(c.reader.front_end, c.sim);
+}
+}  // namespace
+
+ProbeNode::ProbeNode(dds::Participant& participant, ProbeConfig config,
+                     std::map<std::string, Texture> registry)
     : config_(std::move(config)),
-      backend_(config_.reader.front_end, config_.sim),
-      reader_(backend_, fit_calibrations(config_), config_.reader),
+      backend_(make_backend(config_)),
+      sim_(dynamic_cast<SimProbeBackend*>(backend_.get())),
+      reader_(*backend_, fit_calibrations(config_), config_.reader),
+      registry_(std::move(registry)),
       writer_(participant, dds::topics::kProbeReading) {
   thread_ = std::thread([this] { worker(); });
   truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
@@ -49,7 +61,9 @@ void ProbeNode::on_truth(const msg::SimTruth& t) {
     IWM_LOG_WARN("bad_truth", "container={} texture={}", t.container_id(), t.texture());
     return;
   }
-  backend_.set_truth(t.container_id(), {texture, t.vwc(), config_.sim_soil_temperature_c});
+  if (sim_ != nullptr) {
+    sim_->set_truth(t.container_id(), {texture, t.vwc(), config_.sim_soil_temperature_c});
+  }
   std::lock_guard<std::mutex> lock(mutex_);
   textures_[t.container_id()] = texture;
 }
@@ -87,8 +101,16 @@ msg::ProbeReading ProbeNode::handle(const msg::ProbeRequest& r) {
     auto it = textures_.find(r.container_id());
     if (it != textures_.end()) texture = it->second;
   }
-  if (!texture) {
+  if (!texture && sim_ != nullptr) {
     return rejected(r, "unknown container '" + r.container_id() + "' (no SimTruth for it)");
+  }
+  if (!texture) {
+    auto it = registry_.find(r.container_id());
+    if (it == registry_.end()) {
+      return rejected(r, "unknown container '" + r.container_id() +
+                             "' (not in the greenhouse registry)");
+    }
+    texture = it->second;
   }
   const double window = r.window_s() > 0.0 ? r.window_s() : config_.default_window_s;
   const auto start = std::chrono::steady_clock::now();

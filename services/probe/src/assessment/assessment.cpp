@@ -51,20 +51,29 @@ std::string fmt(double v, int prec = 3) {
 
 struct Source {
   std::size_t index;  // into Assessment::modalities
-  double mu;
+  double mu;          // unclipped, %
+  double mu_clipped;  // clipped to 0..100, %
   double sigma;
 };
 
-void combine(const std::vector<Source>& s, double& mu, double& sigma, double& chi2) {
+/// Precision-weighted mean and sigma; chi2 of the sources about it. `clipped`: use the values
+/// clipped to 0..100, so that two sources both saying "drier than the wilting point" (one far
+/// below 0, one just below) do not count as disagreeing: the decision domain is 0..100.
+void combine(const std::vector<Source>& s, bool clipped, double& mu, double& sigma,
+             double& chi2) {
   double w = 0.0, wm = 0.0;
   for (const auto& x : s) {
+    const double v = clipped ? x.mu_clipped : x.mu;
     w += 1.0 / (x.sigma * x.sigma);
-    wm += x.mu / (x.sigma * x.sigma);
+    wm += v / (x.sigma * x.sigma);
   }
   mu = wm / w;
   sigma = 1.0 / std::sqrt(w);
   chi2 = 0.0;
-  for (const auto& x : s) chi2 += (x.mu - mu) * (x.mu - mu) / (x.sigma * x.sigma);
+  for (const auto& x : s) {
+    const double v = clipped ? x.mu_clipped : x.mu;
+    chi2 += (v - mu) * (v - mu) / (x.sigma * x.sigma);
+  }
 }
 
 }  // namespace
@@ -279,7 +288,7 @@ Assessment assess(const VisitFeatures& f, const AssessmentParams& p) {
   std::vector<Source> used;
   for (std::size_t i = 0; i < a.modalities.size(); ++i) {
     const auto& m = a.modalities[i];
-    if (m.valid) used.push_back({i, m.raw_pct, m.sigma_pct});
+    if (m.valid) used.push_back({i, m.raw_pct, m.available_water_pct, m.sigma_pct});
   }
   // Drop the worst inconsistent source while at least three remain to outvote it.
   while (used.size() >= 3) {
@@ -291,8 +300,8 @@ Assessment assess(const VisitFeatures& f, const AssessmentParams& p) {
         if (j != i) others.push_back(used[j]);
       }
       double mu_o, sigma_o, chi_o;
-      combine(others, mu_o, sigma_o, chi_o);
-      const double z = std::abs(used[i].mu - mu_o) / std::hypot(used[i].sigma, sigma_o);
+      combine(others, true, mu_o, sigma_o, chi_o);
+      const double z = std::abs(used[i].mu_clipped - mu_o) / std::hypot(used[i].sigma, sigma_o);
       if (z > worst_z) {
         worst_z = z;
         worst = i;
@@ -320,8 +329,9 @@ Assessment assess(const VisitFeatures& f, const AssessmentParams& p) {
     a.confidence = 0.0;
     a.note = "no usable modality; " + dropped;
   } else {
-    double mu, sigma, chi2;
-    combine(used, mu, sigma, chi2);
+    double mu, sigma, chi2, mu_c, sigma_c;
+    combine(used, false, mu, sigma, chi2);
+    combine(used, true, mu_c, sigma_c, chi2);
     a.valid = true;
     a.available_water_pct = std::clamp(mu, 0.0, 100.0);
     a.sigma_pct = sigma;

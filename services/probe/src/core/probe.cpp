@@ -78,6 +78,28 @@ int SimProbeBackend::sample_raw() {
   return fe_.quantise(fe_.voltage(resistance_ohm_) + noise(rng_));
 }
 
+// ---------------------------------------------------------------- IIO backend
+
+IioAdcBackend::IioAdcBackend(std::string raw_path, int full_scale)
+    : path_(std::move(raw_path)), full_scale_(full_scale) {}
+
+bool IioAdcBackend::begin(const ProbeContext&, std::string& reason) {
+  std::ifstream in(path_);
+  int v = 0;
+  if (!in || !(in >> v)) {
+    reason = "cannot read ADC counts from " + path_;
+    return false;
+  }
+  return true;
+}
+
+int IioAdcBackend::sample_raw() {
+  std::ifstream in(path_);  // sysfs attributes are read afresh per conversion
+  long v = 0;
+  if (!in || !(in >> v) || v < 0) return -1;
+  return static_cast<int>(std::min<long>(v, full_scale_));
+}
+
 // ---------------------------------------------------------------- calibration
 
 namespace {
@@ -314,7 +336,12 @@ ProbeReading ProbeReader::read(const std::string& container_id, Texture texture,
       std::max(1.0, std::round(window_s * params_.sample_rate_hz)));
   std::vector<double> raw(n), vwc(n);
   for (std::size_t i = 0; i < n; ++i) {
-    raw[i] = backend_.sample_raw();
+    const int c = backend_.sample_raw();
+    if (c < 0) {
+      r.reason = std::string("ADC conversion failed (") + backend_.name() + " backend)";
+      return r;
+    }
+    raw[i] = c;
     vwc[i] = cal->second.vwc(fe.resistance(raw[i]) * temp_factor).vwc;
   }
   auto mean_std = [](const std::vector<double>& v, double& m, double& s) {

@@ -35,7 +35,12 @@ std::map<Texture, std::vector<CalibrationPoint>> default_calibration_points() {
 const common::Schema& probe_schema() {
   static const common::Schema schema = [] {
     common::Schema s("probe");
-    s.add_string("backend", "sim", "where raw counts come from", {"sim"})
+    s.add_string("backend", "sim",
+                 "where raw counts come from: sim (SimTruth through the soil models) or iio "
+                 "(a real ADC via Linux IIO sysfs)",
+                 {"sim", "iio"})
+        .add_string("iio.raw_path", "/sys/bus/iio/devices/iio:device0/in_voltage0_raw",
+                    "iio backend: file with the raw ADC counts of the divider")
         .add_int("adc.bits", 12, "bit", 8, 24, "ADC resolution")
         .add_double("adc.reference_v", 3.3, "V", 0.5, 12.0, "ADC reference = divider supply")
         .add_double("adc.divider_ohm", 10000.0, "ohm", 10.0, 1e7,
@@ -96,6 +101,7 @@ const common::Schema& probe_schema() {
 ProbeConfig probe_config_from(const common::Params& p) {
   ProbeConfig c;
   c.backend = p.get_string("backend");
+  c.iio_raw_path = p.get_string("iio.raw_path");
   ReaderParams& r = c.reader;
   r.front_end.bits = static_cast<int>(p.get_int("adc.bits"));
   r.front_end.reference_v = p.get_double("adc.reference_v");

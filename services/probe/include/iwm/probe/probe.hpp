@@ -53,7 +53,8 @@ class ProbeBackend {
   /// Starts one reading (one insertion). Returns false and sets `reason` when this backend
   /// cannot read the container (the sim has no truth for it, the hardware is absent).
   virtual bool begin(const ProbeContext& ctx, std::string& reason) = 0;
-  /// One ADC conversion of the current reading, counts in [0, full_scale].
+  /// One ADC conversion of the current reading, counts in [0, full_scale]; negative when the
+  /// conversion failed (the reading is then rejected).
   virtual int sample_raw() = 0;
   virtual const char* name() const = 0;
 };
@@ -94,6 +95,21 @@ class SimProbeBackend final : public ProbeBackend {
   std::map<std::string, SoilTruth> truth_;
   std::mt19937 rng_;
   double resistance_ohm_ = 0.0;
+};
+
+/// A real ADC through the Linux IIO sysfs interface: each conversion reads the integer in
+/// `raw_path` (e.g. /sys/bus/iio/devices/iio:device0/in_voltage0_raw). The pads are wired as in
+/// AdcFrontEnd; the container id is not needed (the pads are wherever the arm put them).
+class IioAdcBackend final : public ProbeBackend {
+ public:
+  IioAdcBackend(std::string raw_path, int full_scale);
+  bool begin(const ProbeContext& ctx, std::string& reason) override;
+  int sample_raw() override;
+  const char* name() const override { return "iio"; }
+
+ private:
+  std::string path_;
+  int full_scale_;
 };
 
 /// One calibration sample: mean raw counts of a reading in soil of known VWC.
@@ -220,7 +236,8 @@ const common::Schema& probe_schema();
 std::map<Texture, std::vector<CalibrationPoint>> default_calibration_points();
 
 struct ProbeConfig {
-  std::string backend = "sim";
+  std::string backend = "sim";          ///< "sim" or "iio"
+  std::string iio_raw_path;             ///< iio backend: sysfs file of raw counts
   ReaderParams reader;
   SimProbeParams sim;
   double sim_soil_temperature_c = 22.0;

@@ -19,8 +19,11 @@ namespace iwm::probe {
 
 class ProbeNode {
  public:
-  /// Creates the entities (throws DdsError) and starts the worker.
-  ProbeNode(dds::Participant& participant, ProbeConfig config);
+  /// Creates the entities (throws DdsError) and starts the worker. `registry` gives the texture
+  /// of containers the greenhouse config knows (the iio backend needs it; with the sim backend
+  /// SimTruth's texture wins and a container without SimTruth is rejected).
+  ProbeNode(dds::Participant& participant, ProbeConfig config,
+            std::map<std::string, Texture> registry = {});
   ~ProbeNode();
   ProbeNode(const ProbeNode&) = delete;
   ProbeNode& operator=(const ProbeNode&) = delete;
@@ -36,8 +39,10 @@ class ProbeNode {
   msg::ProbeReading rejected(const msg::ProbeRequest& r, const std::string& reason);
 
   ProbeConfig config_;
-  SimProbeBackend backend_;
+  std::unique_ptr<ProbeBackend> backend_;
+  SimProbeBackend* sim_ = nullptr;  // backend_ when it is the simulation
   ProbeReader reader_;
+  std::map<std::string, Texture> registry_;
   std::uint64_t seq_ = 0;
 
   mutable std::mutex mutex_;
