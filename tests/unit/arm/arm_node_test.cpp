@@ -134,11 +134,15 @@ TEST(ArmNode, SamplesDedupesRefusesAndCancelsOverDds) {
   // Rates (generous floors: this is a shared 2-core machine).
   EXPECT_GE((peer.state_count.load() - states_before) / elapsed, 100.0 * 0.8);
   EXPECT_GE(peer.feedback_count.load() / elapsed, 50.0 * 0.8);
-  {
+  // Back at the observation pose: the state turns idle within a few state periods.
+  std::string mode;
+  for (int i = 0; i < 100 && mode != "idle"; ++i) {
+    std::this_thread::sleep_for(10ms);
     std::lock_guard<std::mutex> l(peer.mutex);
+    mode = peer.last_state.mode();
     EXPECT_TRUE(iwm::dds::is_rigid(peer.last_state.T_base_flange(), 1e-6));
-    EXPECT_EQ(peer.last_state.mode(), "idle");
   }
+  EXPECT_EQ(mode, "idle");
 
   // The same id again: answered from the stored result at once, not executed again.
   const auto t1 = std::chrono::steady_clock::now();
