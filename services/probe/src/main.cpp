@@ -1,6 +1,5 @@
 // iwm_probe: the probe service (no subcommand), or `assess` / `calibrate` on the command line.
 #include <CLI/CLI.hpp>
-
 #include <iostream>
 
 #include "iwm/common/cli.hpp"
@@ -12,7 +11,8 @@
 
 int main(int argc, char** argv) {
   using namespace iwm;
-  CLI::App app{"iwm_probe: resistive soil-moisture probe service and feel-and-appearance assessment"};
+  CLI::App app{
+      "iwm_probe: resistive soil-moisture probe service and feel-and-appearance assessment"};
   common::ServiceOptions opts;
   const common::Schema& schema = probe::probe_schema();
   common::add_service_options(app, opts, schema);

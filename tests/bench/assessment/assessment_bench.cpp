@@ -4,15 +4,14 @@
 // Prints a Markdown report (stdout or --md FILE) and optionally a PNG scatter (--png FILE).
 
 #include <CLI/CLI.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -35,7 +34,7 @@ struct Stats {
 
 struct Run {
   Stats fused;
-  std::array<Stats, 3> single;  // probe, feel, appearance
+  std::array<Stats, 3> single;                    // probe, feel, appearance
   std::array<std::array<int, 4>, 4> confusion{};  // [true band][estimated band]
   std::array<Stats, 4> fused_by_texture;
   std::vector<std::pair<double, double>> scatter;  // true, estimated (fused)
@@ -127,13 +126,13 @@ void draw_scatter(const Run& r, const std::string& path) {
                                  cv::Scalar(200, 80, 0), cv::Scalar(60, 0, 180)};
   const char* names[4] = {"coarse", "moderately coarse", "medium", "fine"};
   for (std::size_t i = 0; i < r.scatter.size(); ++i) {
-    cv::circle(img, px(r.scatter[i].first, r.scatter[i].second), 2,
-               colours[r.scatter_texture[i]], cv::FILLED);
+    cv::circle(img, px(r.scatter[i].first, r.scatter[i].second), 2, colours[r.scatter_texture[i]],
+               cv::FILLED);
   }
   for (int t = 0; t < 4; ++t) {
     cv::circle(img, cv::Point(m + 10, m + 10 + 18 * t), 4, colours[t], cv::FILLED);
-    cv::putText(img, names[t], cv::Point(m + 20, m + 15 + 18 * t), cv::FONT_HERSHEY_SIMPLEX,
-                0.45, cv::Scalar(0, 0, 0), 1);
+    cv::putText(img, names[t], cv::Point(m + 20, m + 15 + 18 * t), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(0, 0, 0), 1);
   }
   cv::putText(img, "true available water, %", cv::Point(w / 2 - 90, h - 15),
               cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1);
@@ -173,11 +172,11 @@ int main(int argc, char** argv) {
     double best = 1e9;
     for (const auto& s1 : nominal.single) best = std::min(best, s1.rmse);
     md << "Issue 5 targets: fused RMSE <= 5 pp: " << (nominal.fused.rmse <= 5.0 ? "met" : "NOT met")
-       << " (" << f2(nominal.fused.rmse) << "); better than the best single modality ("
-       << f2(best) << "): " << (nominal.fused.rmse < best ? "met" : "NOT met")
+       << " (" << f2(nominal.fused.rmse) << "); better than the best single modality (" << f2(best)
+       << "): " << (nominal.fused.rmse < best ? "met" : "NOT met")
        << "; right NRCS band in >= 90 % of visits: "
-       << (nominal.fused.band_acc >= 0.9 ? "met" : "NOT met") << " ("
-       << pct(nominal.fused.band_acc) << ").\n\n";
+       << (nominal.fused.band_acc >= 0.9 ? "met" : "NOT met") << " (" << pct(nominal.fused.band_acc)
+       << ").\n\n";
   }
   md << "## Nominal visits (" << n << ", seed " << seed << ", textures cycling)\n\n";
   md << "All three modalities present, white patch seen, fresh pads, soil 22 +/- 2 degC, no "
@@ -191,9 +190,9 @@ int main(int argc, char** argv) {
     md << "| " << names[m] << " | " << f2(s.rmse) << " | " << f2(s.bias) << " | " << f2(s.sigma)
        << " | " << pct(s.band_acc) << " | " << f2(s.confidence) << " |\n";
   }
-  md << "| **fused** | **" << f2(nominal.fused.rmse) << "** | " << f2(nominal.fused.bias)
-     << " | " << f2(nominal.fused.sigma) << " | **" << pct(nominal.fused.band_acc) << "** | " << f2(nominal.fused.confidence)
-     << " |\n\n";
+  md << "| **fused** | **" << f2(nominal.fused.rmse) << "** | " << f2(nominal.fused.bias) << " | "
+     << f2(nominal.fused.sigma) << " | **" << pct(nominal.fused.band_acc) << "** | "
+     << f2(nominal.fused.confidence) << " |\n\n";
 
   md << "Fused RMSE per texture (pp): ";
   const char* tex[4] = {"coarse", "moderately_coarse", "medium", "fine"};

@@ -1,11 +1,11 @@
+#include "iwm/probe/assessment.hpp"
+
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "iwm/probe/assessment.hpp"
 #include "iwm/probe/commands.hpp"
 #include "iwm/probe/soil_models.hpp"
 #include "iwm/probe/synthetic.hpp"
@@ -209,7 +209,8 @@ TEST(Assessment, ParamsRoundTripThroughConfig) {
   const AssessmentParams p = assessment_params_from(s.defaults());
   EXPECT_DOUBLE_EQ(p.probe_sigma_vwc, d.probe_sigma_vwc);
   EXPECT_DOUBLE_EQ(p.texture[2].stiffness_dry_n_per_m, d.texture[2].stiffness_dry_n_per_m);
-  const auto bad = s.load_string("scheduler:\n  assessment:\n    texture:\n      fine: [100, 200, 40, 10]\n");
+  const auto bad =
+      s.load_string("scheduler:\n  assessment:\n    texture:\n      fine: [100, 200, 40, 10]\n");
   EXPECT_THROW(assessment_params_from(bad), common::ConfigError);
 }
 

@@ -302,15 +302,16 @@ TEST(ProbeConfig, SectionFileEqualsSchemaDefaults) {
 }
 
 TEST(ProbeConfig, BadCalibrationNamesTheKey) {
-  const auto p = probe_schema().load_string(
-      "probe:\n  calibration:\n    medium: [[1000, 0.2], [500, 1.5]]\n");
+  const auto p =
+      probe_schema().load_string("probe:\n  calibration:\n    medium: [[1000, 0.2], [500, 1.5]]\n");
   try {
     probe_config_from(p);
     FAIL() << "expected ConfigError";
   } catch (const common::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("calibration.medium[1]"), std::string::npos) << e.what();
   }
-  const auto q = probe_schema().load_string("probe:\n  calibration:\n    loam: [[1, 0.2], [2, 0.1]]\n");
+  const auto q =
+      probe_schema().load_string("probe:\n  calibration:\n    loam: [[1, 0.2], [2, 0.1]]\n");
   EXPECT_THROW(probe_config_from(q), common::ConfigError);
   // One texture given: the others keep their built-in points. Rising VWC with R is refused.
   const auto one =
@@ -319,8 +320,9 @@ TEST(ProbeConfig, BadCalibrationNamesTheKey) {
   const auto rising =
       probe_schema().load_string("probe:\n  calibration:\n    medium: [[1000, 0.2], [500, 0.1]]\n");
   EXPECT_THROW(fit_calibrations(probe_config_from(rising)), common::ConfigError);
-  EXPECT_THROW(probe_config_from(probe_schema().load_string("probe:\n  calibration:\n    fine: 3\n")),
-               common::ConfigError);
+  EXPECT_THROW(
+      probe_config_from(probe_schema().load_string("probe:\n  calibration:\n    fine: 3\n")),
+      common::ConfigError);
   EXPECT_THROW(probe_schema().load_string("probe:\n  adc:\n    bits: 40\n"), common::ConfigError);
 }
 

@@ -1,4 +1,6 @@
 // The probe adapter over real Fast DDS on loopback (domain 164, see docs/testing.md).
+#include "iwm/probe/probe_node.hpp"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -8,7 +10,6 @@
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/dds/topics.hpp"
-#include "iwm/probe/probe_node.hpp"
 
 namespace iwm::probe {
 namespace {

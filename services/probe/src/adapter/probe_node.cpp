@@ -107,8 +107,8 @@ msg::ProbeReading ProbeNode::handle(const msg::ProbeRequest& r) {
   if (!texture) {
     auto it = registry_.find(r.container_id());
     if (it == registry_.end()) {
-      return rejected(r, "unknown container '" + r.container_id() +
-                             "' (not in the greenhouse registry)");
+      return rejected(
+          r, "unknown container '" + r.container_id() + "' (not in the greenhouse registry)");
     }
     texture = it->second;
   }
@@ -117,12 +117,12 @@ msg::ProbeReading ProbeNode::handle(const msg::ProbeRequest& r) {
   const ProbeReading pr = reader_.read(r.container_id(), *texture, r.insertion_depth_m(), window);
   if (config_.pace_realtime && pr.quality != ProbeQuality::Rejected) {
     const auto until = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                       std::chrono::duration<double>(window));
+                                   std::chrono::duration<double>(window));
     while (std::chrono::steady_clock::now() < until && !common::shutdown_requested()) {
       std::unique_lock<std::mutex> lock(mutex_);
       if (stop_) break;
-      cv_.wait_until(lock, std::min(until, std::chrono::steady_clock::now() +
-                                               std::chrono::milliseconds(50)));
+      cv_.wait_until(
+          lock, std::min(until, std::chrono::steady_clock::now() + std::chrono::milliseconds(50)));
     }
   }
   msg::ProbeReading out;

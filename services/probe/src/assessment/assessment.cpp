@@ -59,8 +59,7 @@ struct Source {
 /// Precision-weighted mean and sigma; chi2 of the sources about it. `clipped`: use the values
 /// clipped to 0..100, so that two sources both saying "drier than the wilting point" (one far
 /// below 0, one just below) do not count as disagreeing: the decision domain is 0..100.
-void combine(const std::vector<Source>& s, bool clipped, double& mu, double& sigma,
-             double& chi2) {
+void combine(const std::vector<Source>& s, bool clipped, double& mu, double& sigma, double& chi2) {
   double w = 0.0, wm = 0.0;
   for (const auto& x : s) {
     const double v = clipped ? x.mu_clipped : x.mu;
@@ -91,12 +90,12 @@ void add_assessment_keys(common::Schema& schema, const std::string& prefix) {
   const AssessmentParams d;
   for (Texture t : {Texture::Coarse, Texture::ModeratelyCoarse, Texture::Medium, Texture::Fine}) {
     const TextureModel& m = d.texture[texture_index(t)];
-    schema.add_double_list(prefix + ".texture." + common::texture_name(t),
-                           {m.stiffness_dry_n_per_m, m.stiffness_fc_n_per_m, m.lightness_dry,
-                            m.lightness_drop_fc},
-                           "N/m, N/m, L*, L*", 4, 0.0, 1e7,
-                           "inverse models: [stiffness at WP, stiffness at FC, L* dry, L* drop "
-                           "dry->FC]");
+    schema.add_double_list(
+        prefix + ".texture." + common::texture_name(t),
+        {m.stiffness_dry_n_per_m, m.stiffness_fc_n_per_m, m.lightness_dry, m.lightness_drop_fc},
+        "N/m, N/m, L*, L*", 4, 0.0, 1e7,
+        "inverse models: [stiffness at WP, stiffness at FC, L* dry, L* drop "
+        "dry->FC]");
   }
   schema
       .add_double(prefix + ".probe_sigma_vwc", d.probe_sigma_vwc, "m3/m3", 1e-4, 0.2,
@@ -115,8 +114,8 @@ void add_assessment_keys(common::Schema& schema, const std::string& prefix) {
                   "L* of the white patch under the reference illumination")
       .add_double(prefix + ".min_lightness", d.min_lightness, "L*", 0.0, 100.0,
                   "darker soil images are too dark to use")
-      .add_int(prefix + ".min_soil_pixels", static_cast<std::int64_t>(d.min_soil_pixels), "px",
-               0, 1e8, "fewer soil pixels: appearance unusable")
+      .add_int(prefix + ".min_soil_pixels", static_cast<std::int64_t>(d.min_soil_pixels), "px", 0,
+               1e8, "fewer soil pixels: appearance unusable")
       .add_double(prefix + ".outlier_sigma", d.outlier_sigma, "sigma", 1.0, 100.0,
                   "a source this many sigmas from the others is dropped (>= 3 sources)")
       .add_double(prefix + ".min_sigma_pct", d.min_sigma_pct, "%", 0.01, 50.0,
@@ -267,8 +266,8 @@ ModalityEstimate estimate_prior(const VisitFeatures& f, const AssessmentParams& 
       f.prior->sigma_pct <= 0.0) {
     return invalid(kName, "prior is not finite or has no positive sigma");
   }
-  ModalityEstimate e = make(kName, f.prior->available_water_pct / 100.0,
-                            f.prior->sigma_pct / 100.0, p);
+  ModalityEstimate e =
+      make(kName, f.prior->available_water_pct / 100.0, f.prior->sigma_pct / 100.0, p);
   e.note.clear();
   return e;
 }

@@ -1,9 +1,8 @@
 #include "iwm/probe/commands.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <iomanip>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <stdexcept>
 
@@ -13,8 +12,8 @@ namespace {
 bool check_range(std::ostream& err, const char* name, double v, double lo, double hi,
                  const char* unit) {
   if (std::isfinite(v) && v >= lo && v <= hi) return true;
-  err << "error: " << name << " = " << v << " is out of range [" << lo << ", " << hi << "] "
-      << unit << "\n";
+  err << "error: " << name << " = " << v << " is out of range [" << lo << ", " << hi << "] " << unit
+      << "\n";
   return false;
 }
 
@@ -90,8 +89,8 @@ int assess_command(const AssessArgs& args, const AssessmentParams& params, std::
     return 0;
   }
   out << std::fixed << std::setprecision(1);
-  out << "available water: " << a.available_water_pct << " % (+/- " << a.sigma_pct
-      << ")  band " << a.band << "  confidence " << std::setprecision(2) << a.confidence << "\n";
+  out << "available water: " << a.available_water_pct << " % (+/- " << a.sigma_pct << ")  band "
+      << a.band << "  confidence " << std::setprecision(2) << a.confidence << "\n";
   out << a.band_description << "\n";
   for (const auto& m : a.modalities) {
     out << "  " << std::left << std::setw(11) << m.modality << std::right;
@@ -163,8 +162,9 @@ int calibrate_command(const CalibrateArgs& args, const ProbeConfig& config, std:
     for (const auto& p : points) err << "#   " << p.raw << "," << p.vwc << "\n";
   }
   err << "calibration " << args.texture << ": " << points.size() << " samples, " << knots.size()
-      << " monotone knots, fit RMSE " << cal.fit_rmse() << " m3/m3; power law R(0.25) = "
-      << cal.power_law_r_ref_ohm() << " ohm, n = " << cal.power_law_exponent() << "\n";
+      << " monotone knots, fit RMSE " << cal.fit_rmse()
+      << " m3/m3; power law R(0.25) = " << cal.power_law_r_ref_ohm()
+      << " ohm, n = " << cal.power_law_exponent() << "\n";
   out << calibration_yaml(texture, knots);
   return 0;
 }

@@ -161,8 +161,10 @@ Calibration Calibration::fit(const std::vector<CalibrationPoint>& points, const 
     i = j;
   }
   if (c.log_r_.size() < 2) {
-    throw std::invalid_argument("calibration needs at least 2 distinct usable (raw, vwc) points, "
-                                "got " + std::to_string(c.log_r_.size()));
+    throw std::invalid_argument(
+        "calibration needs at least 2 distinct usable (raw, vwc) points, "
+        "got " +
+        std::to_string(c.log_r_.size()));
   }
   // Diagnostic power law: ln vwc = c0 + c1 ln R.
   const double n = static_cast<double>(x.size());
@@ -332,8 +334,8 @@ ProbeReading ProbeReader::read(const std::string& container_id, Texture texture,
   const AdcFrontEnd& fe = params_.front_end;
   const double temp_factor =
       1.0 + kResistanceTempCoeffPerC * (params_.temperature_c - params_.calibration_temperature_c);
-  const auto n = static_cast<std::size_t>(
-      std::max(1.0, std::round(window_s * params_.sample_rate_hz)));
+  const auto n =
+      static_cast<std::size_t>(std::max(1.0, std::round(window_s * params_.sample_rate_hz)));
   std::vector<double> raw(n), vwc(n);
   for (std::size_t i = 0; i < n; ++i) {
     const int c = backend_.sample_raw();

@@ -18,9 +18,9 @@ namespace iwm::probe {
 using common::Texture;
 
 struct ProbeFeature {
-  double vwc = 0.0;              ///< m3/m3
-  std::string quality = "ok";    ///< ProbeReading.quality
-  double vwc_std = 0.0;          ///< spread over the window, m3/m3 (adds to the sigma)
+  double vwc = 0.0;            ///< m3/m3
+  std::string quality = "ok";  ///< ProbeReading.quality
+  double vwc_std = 0.0;        ///< spread over the window, m3/m3 (adds to the sigma)
 };
 
 struct FeelFeature {
@@ -29,10 +29,10 @@ struct FeelFeature {
 };
 
 struct AppearanceFeature {
-  double lightness = 0.0;            ///< CIELAB L* of the soil region, 0-100
-  double chroma = 0.0;               ///< C*ab (reported, not used by the model)
-  double reference_lightness = 0.0;  ///< L* of the white patch, 0 when none was seen
-  std::size_t soil_pixels = 1000000; ///< pixels the lightness is the median of
+  double lightness = 0.0;             ///< CIELAB L* of the soil region, 0-100
+  double chroma = 0.0;                ///< C*ab (reported, not used by the model)
+  double reference_lightness = 0.0;   ///< L* of the white patch, 0 when none was seen
+  std::size_t soil_pixels = 1000000;  ///< pixels the lightness is the median of
 };
 
 struct PriorFeature {
@@ -58,7 +58,7 @@ struct ModalityEstimate {
   double available_water_pct = 0.0;  ///< clipped to 0..100 for display; the fusion uses raw
   double raw_pct = 0.0;              ///< unclipped inverse-model value, %
   double sigma_pct = 0.0;
-  std::string note;                  ///< why invalid / what was adjusted
+  std::string note;  ///< why invalid / what was adjusted
 };
 
 struct Assessment {
@@ -70,7 +70,7 @@ struct Assessment {
   double confidence = 0.0;            ///< 0-1 (see docs/assessment.md)
   double chi2 = 0.0;                  ///< sum of squared normalised residuals of the used sources
   std::vector<ModalityEstimate> modalities;  ///< probe, feel, appearance, prior (in that order)
-  std::string note;                   ///< summary of dropped modalities
+  std::string note;                          ///< summary of dropped modalities
 };
 
 /// Inverse-model coefficients of one texture (as calibrated; not the world's truth).
@@ -82,18 +82,18 @@ struct TextureModel {
 };
 
 struct AssessmentParams {
-  std::array<TextureModel, 4> texture{};  ///< indexed by Texture
-  double probe_sigma_vwc = 0.008;         ///< calibration error of the probe, m3/m3
-  double drift_sigma_factor = 2.0;        ///< probe sigma multiplier when drift_suspected
-  double feel_sigma_log = 0.25;           ///< sigma of ln(stiffness) about the model
-  double robot_compliance_m_per_n = 0.0;  ///< subtracted from the arm's estimate
+  std::array<TextureModel, 4> texture{};      ///< indexed by Texture
+  double probe_sigma_vwc = 0.008;             ///< calibration error of the probe, m3/m3
+  double drift_sigma_factor = 2.0;            ///< probe sigma multiplier when drift_suspected
+  double feel_sigma_log = 0.25;               ///< sigma of ln(stiffness) about the model
+  double robot_compliance_m_per_n = 0.0;      ///< subtracted from the arm's estimate
   double min_soil_compliance_m_per_n = 2e-6;  ///< below: rigid (a stone), not soil
-  double appearance_sigma_l = 2.5;        ///< sigma of L* about the model
-  double reference_white_l = 95.0;        ///< L* the white patch has under reference light
-  double min_lightness = 8.0;             ///< darker: image too dark to use
+  double appearance_sigma_l = 2.5;            ///< sigma of L* about the model
+  double reference_white_l = 95.0;            ///< L* the white patch has under reference light
+  double min_lightness = 8.0;                 ///< darker: image too dark to use
   std::size_t min_soil_pixels = 200;
-  double outlier_sigma = 3.5;             ///< a source this far from the others is dropped
-  double min_sigma_pct = 1.0;             ///< floor of any likelihood's sigma
+  double outlier_sigma = 3.5;  ///< a source this far from the others is dropped
+  double min_sigma_pct = 1.0;  ///< floor of any likelihood's sigma
   AssessmentParams();
 };
 

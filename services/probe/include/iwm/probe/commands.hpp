@@ -15,12 +15,12 @@
 namespace iwm::probe {
 
 struct AssessArgs {
-  double vwc = 0.0;                       ///< m3/m3
-  std::string texture;                    ///< NRCS group name
-  std::optional<double> compliance;       ///< m/N
-  std::optional<double> lightness;        ///< CIELAB L*
+  double vwc = 0.0;                  ///< m3/m3
+  std::string texture;               ///< NRCS group name
+  std::optional<double> compliance;  ///< m/N
+  std::optional<double> lightness;   ///< CIELAB L*
   std::optional<double> reference_lightness;
-  std::optional<double> field_capacity;   ///< default: typical for the texture
+  std::optional<double> field_capacity;  ///< default: typical for the texture
   std::optional<double> wilting_point;
   std::optional<double> prior_pct;
   std::optional<double> prior_sigma_pct;
@@ -39,10 +39,10 @@ std::string assessment_json(const Assessment& a, int indent = -1);
 
 struct CalibrateArgs {
   std::string texture;
-  std::string samples_file;   ///< "raw,vwc" lines
-  int synthesize = 0;         ///< > 0: make this many simulated lab samples instead
+  std::string samples_file;  ///< "raw,vwc" lines
+  int synthesize = 0;        ///< > 0: make this many simulated lab samples instead
   unsigned seed = 7;
-  double vwc_lo = 0.03;       ///< range of the synthesized samples, m3/m3
+  double vwc_lo = 0.03;  ///< range of the synthesized samples, m3/m3
   double vwc_hi = 0.50;
 };
 

@@ -41,9 +41,9 @@ struct AdcFrontEnd {
 /// One insertion of the pads, as the reader tells the backend.
 struct ProbeContext {
   std::string container_id;
-  double insertion_depth_m = 0.0;  ///< depth of the pads below the soil surface, m
-  double insertion_fraction = 1.0; ///< fraction of the pad length in the soil, 0..1
-  std::uint64_t pad_uses = 0;      ///< readings done with these pads before this one
+  double insertion_depth_m = 0.0;   ///< depth of the pads below the soil surface, m
+  double insertion_fraction = 1.0;  ///< fraction of the pad length in the soil, 0..1
+  std::uint64_t pad_uses = 0;       ///< readings done with these pads before this one
 };
 
 /// Where raw ADC counts come from.
@@ -67,9 +67,9 @@ struct SoilTruth {
 };
 
 struct SimProbeParams {
-  double noise_v = 0.002;             ///< white noise on the divider voltage, V (1 sigma)
-  double contact_sigma = 0.04;        ///< per-insertion lognormal spread of pad contact
-  double drift_per_use = 0.0005;      ///< corrosion: resistance grows by this fraction per use
+  double noise_v = 0.002;         ///< white noise on the divider voltage, V (1 sigma)
+  double contact_sigma = 0.04;    ///< per-insertion lognormal spread of pad contact
+  double drift_per_use = 0.0005;  ///< corrosion: resistance grows by this fraction per use
   std::uint32_t seed = 1;
 };
 
@@ -152,8 +152,8 @@ class Calibration {
 
  private:
   Model model_ = Model::kPowerLaw;
-  std::vector<double> log_r_;      // ascending
-  std::vector<double> log_vwc_;    // non-increasing
+  std::vector<double> log_r_;    // ascending
+  std::vector<double> log_vwc_;  // non-increasing
   double power_r_ref_ = 0.0;
   double power_n_ = 0.0;
   double rmse_ = 0.0;
@@ -171,15 +171,15 @@ const char* quality_name(ProbeQuality q);
 
 struct ProbeReading {
   ProbeQuality quality = ProbeQuality::Rejected;
-  std::string reason;            ///< empty when ok
-  double raw = 0.0;              ///< mean counts over the window
-  double raw_std = 0.0;          ///< counts
-  double resistance_ohm = 0.0;   ///< from the mean counts, before temperature compensation
-  double vwc = 0.0;              ///< m3/m3
-  double vwc_std = 0.0;          ///< spread of the per-sample VWC, m3/m3
+  std::string reason;           ///< empty when ok
+  double raw = 0.0;             ///< mean counts over the window
+  double raw_std = 0.0;         ///< counts
+  double resistance_ohm = 0.0;  ///< from the mean counts, before temperature compensation
+  double vwc = 0.0;             ///< m3/m3
+  double vwc_std = 0.0;         ///< spread of the per-sample VWC, m3/m3
   std::size_t samples = 0;
   Texture texture = Texture::Medium;  ///< calibration used
-  std::uint64_t pad_uses = 0;    ///< readings done with these pads, this one included
+  std::uint64_t pad_uses = 0;         ///< readings done with these pads, this one included
 };
 
 /// How the reader decides the pads are in the soil.
@@ -193,16 +193,16 @@ enum class InsertionModel { kDepth, kContact };
 struct ReaderParams {
   AdcFrontEnd front_end;
   InsertionModel insertion_model = InsertionModel::kContact;
-  double min_contact_depth_m = 0.0;    ///< kContact: deeper than this counts as in the soil
-  double sample_rate_hz = 50.0;        ///< conversions per second of window
+  double min_contact_depth_m = 0.0;  ///< kContact: deeper than this counts as in the soil
+  double sample_rate_hz = 50.0;      ///< conversions per second of window
   double pad_length_m = 0.025;
-  double insertion_tolerance = 0.8;    ///< pads count as inserted from this fraction of length
-  int rail_margin_counts = 8;          ///< counts this close to 0 / full scale are out of range
-  double temperature_c = 22.0;         ///< assumed soil temperature for compensation, degC
+  double insertion_tolerance = 0.8;  ///< pads count as inserted from this fraction of length
+  int rail_margin_counts = 8;        ///< counts this close to 0 / full scale are out of range
+  double temperature_c = 22.0;       ///< assumed soil temperature for compensation, degC
   double calibration_temperature_c = 25.0;
   std::uint64_t pad_uses_at_start = 0;
   std::uint64_t drift_suspect_after_uses = 400;
-  double vwc_min = 0.0;                ///< plausible VWC range, m3/m3
+  double vwc_min = 0.0;  ///< plausible VWC range, m3/m3
   double vwc_max = 0.6;
 };
 
@@ -236,8 +236,8 @@ const common::Schema& probe_schema();
 std::map<Texture, std::vector<CalibrationPoint>> default_calibration_points();
 
 struct ProbeConfig {
-  std::string backend = "sim";          ///< "sim" or "iio"
-  std::string iio_raw_path;             ///< iio backend: sysfs file of raw counts
+  std::string backend = "sim";  ///< "sim" or "iio"
+  std::string iio_raw_path;     ///< iio backend: sysfs file of raw counts
   ReaderParams reader;
   SimProbeParams sim;
   double sim_soil_temperature_c = 22.0;

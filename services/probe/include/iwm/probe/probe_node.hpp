@@ -48,8 +48,8 @@ class ProbeNode {
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<msg::ProbeRequest> queue_;
-  std::map<std::string, Texture> textures_;           // container -> texture (SimTruth)
-  std::map<std::string, msg::ProbeReading> done_;     // request_id -> reading
+  std::map<std::string, Texture> textures_;        // container -> texture (SimTruth)
+  std::map<std::string, msg::ProbeReading> done_;  // request_id -> reading
   bool stop_ = false;
   std::size_t published_ = 0;
 

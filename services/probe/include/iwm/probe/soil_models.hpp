@@ -24,13 +24,13 @@ struct SoilPhysics {
   double stiffness_dry_n_per_m;  ///< probe-tip contact stiffness at a = 0, N/m
   double stiffness_fc_n_per_m;   ///< at a = 1 (field capacity), N/m
   // Appearance: linear darkening L*(a) = L_dry - delta_l a (CIELAB L*, 0-100, D65 white).
-  double lightness_dry;       ///< L* of the air-dry soil surface
-  double lightness_drop_fc;   ///< L* lost between a = 0 and a = 1
-  double chroma_dry;          ///< C*ab of the dry soil (chroma rises slightly when wet)
-  double chroma_gain_fc;      ///< C*ab gained between a = 0 and a = 1
+  double lightness_dry;      ///< L* of the air-dry soil surface
+  double lightness_drop_fc;  ///< L* lost between a = 0 and a = 1
+  double chroma_dry;         ///< C*ab of the dry soil (chroma rises slightly when wet)
+  double chroma_gain_fc;     ///< C*ab gained between a = 0 and a = 1
   // Probe: power law R(theta) = r_ref (theta / theta_ref)^-n at 25 degC (Archie-like).
-  double resistance_ref_ohm;  ///< two-pad resistance at theta_ref, fully inserted, 25 degC
-  double resistance_exponent; ///< n
+  double resistance_ref_ohm;   ///< two-pad resistance at theta_ref, fully inserted, 25 degC
+  double resistance_exponent;  ///< n
 };
 
 /// VWC at which resistance_ref_ohm is given, m3/m3.
@@ -87,10 +87,14 @@ inline double expected_chroma(Texture t, double available_water_frac) {
 /// CIELAB hue angle h_ab of the soil, degrees (sands yellower, clays redder).
 inline double soil_hue_deg(Texture t) {
   switch (t) {
-    case Texture::Coarse: return 75.0;
-    case Texture::ModeratelyCoarse: return 70.0;
-    case Texture::Medium: return 65.0;
-    case Texture::Fine: return 55.0;
+    case Texture::Coarse:
+      return 75.0;
+    case Texture::ModeratelyCoarse:
+      return 70.0;
+    case Texture::Medium:
+      return 65.0;
+    case Texture::Fine:
+      return 55.0;
   }
   return 65.0;
 }
@@ -140,8 +144,7 @@ inline double probe_resistance_ohm(Texture t, double vwc, double temp_c) {
 inline double available_water_frac(double vwc, double field_capacity, double wilting_point) {
   return (vwc - wilting_point) / (field_capacity - wilting_point);
 }
-inline double vwc_from_available_water(double frac, double field_capacity,
-                                       double wilting_point) {
+inline double vwc_from_available_water(double frac, double field_capacity, double wilting_point) {
   return wilting_point + frac * (field_capacity - wilting_point);
 }
 
