@@ -26,12 +26,12 @@ arm:
     contact_force_ratio: 0.05
     settle_band: 0.05
     settle_window_s: 0.2
-    descend_timeout_s: 20.0
+    descend_timeout_s: 30.0
     tare_s: 0.2
   safety:
     force_limit_n: 25.0
     max_set_force_n: 20.0
-    min_set_force_n: 1.0
+    min_set_force_n: 3.0
     max_depth_m: 0.15
     max_hold_s: 60.0
     max_velocity_m_s: 0.25

@@ -15,3 +15,17 @@ target_link_libraries(iwm_arm_node_test PRIVATE iwm_arm_adapter GTest::gtest_mai
 iwm_target_defaults(iwm_arm_node_test)
 gtest_discover_tests(iwm_arm_node_test DISCOVERY_TIMEOUT 30
                      PROPERTIES LABELS unit ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")
+
+# The command line used for evaluation, and --help with the schema.
+add_test(NAME arm.simulate_cli_moist COMMAND iwm_arm simulate --scenario moist --json)
+set_tests_properties(arm.simulate_cli_moist PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "\"status\":\"ok\".*\"true_compliance_m_per_n\"")
+add_test(NAME arm.simulate_cli_rock COMMAND iwm_arm simulate --scenario rock --seed 2 --json)
+set_tests_properties(arm.simulate_cli_rock PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "\"status\":\"rigid_obstacle\"")
+add_test(NAME arm.help COMMAND iwm_arm --help)
+set_tests_properties(arm.help PROPERTIES LABELS unit
+  PASS_REGULAR_EXPRESSION "arm.safety.force_limit_n")
+add_test(NAME arm.bad_config COMMAND iwm_arm --config ${CMAKE_CURRENT_SOURCE_DIR}/bad_arm.yaml
+                                     simulate --scenario dry --json)
+set_tests_properties(arm.bad_config PROPERTIES LABELS unit WILL_FAIL TRUE)

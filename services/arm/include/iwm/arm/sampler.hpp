@@ -112,12 +112,12 @@ struct SamplerConfig {
   double contact_force_ratio = 0.05;
   double settle_band = 0.05;            ///< +- fraction of F_r
   double settle_window_s = 0.2;         ///< inside the band this long -> hold
-  double descend_timeout_s = 20.0;
+  double descend_timeout_s = 30.0;
   double tare_s = 0.2;
   // safety
   double force_limit_n = 25.0;
   double max_set_force_n = 20.0;
-  double min_set_force_n = 1.0;
+  double min_set_force_n = 3.0;  ///< below this the guarded search is too slow to be useful
   double max_depth_limit_m = 0.15;
   double max_hold_s = 60.0;
   double max_velocity_m_s = 0.25;

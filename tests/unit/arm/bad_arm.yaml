@@ -1,0 +1,3 @@
+arm:
+  safety:
+    force_limit_n: -5.0
