@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <limits>
 #include <tuple>
 
@@ -100,6 +102,26 @@ TEST_P(Stone, EndsAtTheSetForceWithoutPushingOn) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Depths, Stone, ::testing::Values(0.002, 0.005, 0.008));
+
+TEST(Stone, PeakBoundedOverSoilsDepthsAndSurfaceErrors) {
+  // 72 combinations: a stone anywhere from 0.5 mm to 2 cm under soils of 200-20,000 N/m, with
+  // the surface estimate off by +-2 cm. The guard alone must keep the peak below 1.2 F_r.
+  double worst = 0.0;
+  for (double k : {200.0, 1000.0, 5000.0, 20000.0}) {
+    for (double depth : {0.0005, 0.001, 0.002, 0.004, 0.008, 0.02}) {
+      for (double err : {-0.02, 0.0, 0.02}) {
+        Scenario s = stiffness(k, err, 5);
+        s.stone_depth_m = depth;
+        s.hold_s = 0.5;
+        const SimOutcome o = run(s);
+        worst = std::max({worst, o.true_peak_force_n, o.result.peak_force_n});
+        EXPECT_LE(o.true_peak_force_n, 1.2 * s.force_n) << k << " " << depth << " " << err;
+        EXPECT_LE(o.result.steady_state_error_n, 0.02 * s.force_n) << k << " " << depth;
+      }
+    }
+  }
+  RecordProperty("worst_peak_n", std::to_string(worst));
+}
 
 TEST(Stone, DetectedAsRigidObstacleInTheRockScenario) {
   const SimOutcome o = run(scenario_preset("rock"));
