@@ -16,6 +16,7 @@ soil_surface:
     initial_dz_m: 0.07
     shrink: 0.75
     final_dz_m: 0.01
+    below_top_m: 0.01            # m, segment only below pot top - this (beyond the paper); < 0: off
   plane:                         # PCL RANSAC
     distance_threshold_m: 0.005
     max_iterations: 200
@@ -38,7 +39,8 @@ soil_surface:
     wall_clearance_m: 0.015
     stem_clearance_m: 0.02
     obstacle_min_height_m: 0.015
-    obstacle_max_height_m: 0.08
+    obstacle_max_height_m: 0.04
+    lateral_step_m: 0.01         # m, also try x shifts of +-1, +-2 steps
     obstacle_min_points: 3
   appearance:
     min_pixels: 30

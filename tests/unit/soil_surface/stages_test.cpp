@@ -182,15 +182,15 @@ TEST(TargetPlanner, StepsAwayFromTheStemOrGivesUp) {
   ASSERT_TRUE(e.target_safe);
   EXPECT_NEAR(e.target.y(), 0.49, 1e-9);
   EXPECT_NEAR(e.target.z(), 0.14, 1e-9);
-  Points stem;
-  for (int i = 0; i < 10; ++i) stem.emplace_back(0.0f, 0.495f, 0.16f + 0.005f * i);
+  Points stem;  // a stem 2-4 cm above the soil right at the first target
+  for (int i = 0; i < 5; ++i) stem.emplace_back(0.0f, 0.49f, 0.16f + 0.005f * i);
   tp.plan(e, plane, stem, soil);
   ASSERT_TRUE(e.target_safe);
-  EXPECT_GE(e.target.y() - 0.495, 0.02 - 1e-9);
-  Points wall_of_stems;
-  for (double y = 0.46; y < 0.56; y += 0.004)
-    for (int i = 0; i < 4; ++i) wall_of_stems.emplace_back(0.0f, y, 0.17f + 0.005f * i);
-  tp.plan(e, plane, wall_of_stems, soil);
+  EXPECT_GE((e.target.head<2>() - Eigen::Vector2d(0.0, 0.49)).norm(), 0.02 - 1e-6);
+  Points block;  // plant everywhere the planner may look
+  for (double y = 0.44; y < 0.58; y += 0.004)
+    for (double x = -0.06; x <= 0.06; x += 0.004) block.emplace_back(x, y, 0.17f);
+  tp.plan(e, plane, block, soil);
   EXPECT_FALSE(e.target_safe);
   EXPECT_NE(e.target_reason.find("stem"), std::string::npos);
   // Paper mode (no disk): the target must have observed soil around it.

@@ -113,44 +113,47 @@ void TargetPlanner::plan(SurfaceEstimate& est, const Eigen::Vector4d& plane,
   bool first = true;
   const double sc2 = s_.stem_clearance_m * s_.stem_clearance_m;
   const double ss2 = s_.soil_support_radius_m * s_.soil_support_radius_m;
+  const double lateral[5] = {0.0, -1.0, 1.0, -2.0, 2.0};
   for (double off = s_.offset_m; off <= s_.max_offset_m + 1e-9; off += s_.step_m) {
-    Eigen::Vector3d t = est.g_min + Eigen::Vector3d(0.0, off, 0.0);
-    t.z() = plane_z(plane, t.x(), t.y());
-    if (first) {
-      est.target = t;
-      first = false;
-    }
-    if (disk) {
-      if ((t.head<2>() - c).norm() > est.soil_radius_m - s_.wall_clearance_m) {
-        reason = "target within wall clearance";
-        continue;
+    for (double lat : lateral) {
+      Eigen::Vector3d t = est.g_min + Eigen::Vector3d(lat * s_.lateral_step_m, off, 0.0);
+      t.z() = plane_z(plane, t.x(), t.y());
+      if (first) {
+        est.target = t;
+        first = false;
       }
-    } else {
-      bool supported = false;
-      for (const auto& p : soil) {
-        const double dx = p.x() - t.x(), dy = p.y() - t.y();
-        if (dx * dx + dy * dy <= ss2) {
-          supported = true;
-          break;
+      if (disk) {
+        if ((t.head<2>() - c).norm() > est.soil_radius_m - s_.wall_clearance_m) {
+          reason = "target within wall clearance";
+          continue;
+        }
+      } else {
+        bool supported = false;
+        for (const auto& p : soil) {
+          const double dx = p.x() - t.x(), dy = p.y() - t.y();
+          if (dx * dx + dy * dy <= ss2) {
+            supported = true;
+            break;
+          }
+        }
+        if (!supported) {
+          reason = "target not on observed soil";
+          continue;
         }
       }
-      if (!supported) {
-        reason = "target not on observed soil";
+      std::size_t near = 0;
+      for (const auto& o : obs) {
+        if ((o - t.head<2>()).squaredNorm() <= sc2) ++near;
+      }
+      if (near >= s_.obstacle_min_points) {
+        reason = "plant (stem) within clearance";
         continue;
       }
+      est.target = t;
+      est.target_safe = true;
+      est.target_reason.clear();
+      return;
     }
-    std::size_t near = 0;
-    for (const auto& o : obs) {
-      if ((o - t.head<2>()).squaredNorm() <= sc2) ++near;
-    }
-    if (near >= s_.obstacle_min_points) {
-      reason = "plant (stem) within clearance";
-      continue;
-    }
-    est.target = t;
-    est.target_safe = true;
-    est.target_reason.clear();
-    return;
   }
   std::ostringstream os;
   os << "no safe target " << s_.offset_m * 100 << "-" << s_.max_offset_m * 100

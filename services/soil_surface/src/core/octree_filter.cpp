@@ -18,6 +18,7 @@ FilteredCloud OctreeFilter::apply(const Points& points) const {
   FilteredCloud out;
   if (!s_.enabled) {
     out.points = points;
+    out.kept = points;
     out.voxels = points.size();
     return out;
   }
@@ -33,6 +34,7 @@ FilteredCloud OctreeFilter::apply(const Points& points) const {
     std::uint32_t x, y, z;
     Eigen::Vector3f centroid;
     int n;
+    const std::vector<pcl::index_t>* idx;
   };
   std::vector<Voxel> voxels;
   voxels.reserve(points.size() / 4 + 1);
@@ -44,11 +46,12 @@ FilteredCloud OctreeFilter::apply(const Points& points) const {
     Eigen::Vector3f c = Eigen::Vector3f::Zero();
     for (auto i : idx) c += points[static_cast<std::size_t>(i)];
     const int n = static_cast<int>(idx.size());
-    voxels.push_back({key.x, key.y, key.z, c / static_cast<float>(std::max(1, n)), n});
+    voxels.push_back({key.x, key.y, key.z, c / static_cast<float>(std::max(1, n)), n, &idx});
     occupied.emplace(pack(key.x, key.y, key.z), n);
   }
   out.voxels = voxels.size();
   out.points.reserve(voxels.size());
+  out.kept.reserve(points.size());
   for (const auto& v : voxels) {
     bool keep = v.n >= s_.min_points_per_voxel;
     if (keep && s_.min_neighbours > 0) {
@@ -65,6 +68,7 @@ FilteredCloud OctreeFilter::apply(const Points& points) const {
     }
     if (keep) {
       out.points.push_back(v.centroid);
+      for (auto i : *v.idx) out.kept.push_back(points[static_cast<std::size_t>(i)]);
     } else {
       ++out.removed_voxels;
     }

@@ -65,24 +65,49 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
   d.filtered_points = filtered.points.size();
   if (filtered.points.size() < 3) return finish(Status::NoPoints, "octree filter left no points");
 
+  // Eq. 2-3 on the filtered points at full density (as the paper counts camera points: surfaces
+  // facing the camera weigh more than walls seen edge-on); RANSAC on the voxel centroids in
+  // the chosen band (fast); inliers are then the full-density points near the plane.
   t = Clock::now();
-  BinResult bins = BinSegmentation(s_.bins).apply(filtered.points);
+  const Points* bin_input = &filtered.kept;
+  Points below_top;
+  if (s_.bins.below_top_m >= 0.0) {
+    const float z_max = static_cast<float>(pot.table_z + pot.pot_height_m - s_.bins.below_top_m);
+    below_top.reserve(filtered.kept.size());
+    for (const auto& p : filtered.kept) {
+      if (p.z() < z_max) below_top.push_back(p);
+    }
+    bin_input = &below_top;
+  }
+  BinResult bins = BinSegmentation(s_.bins).apply(*bin_input);
   d.timings.push_back({"bins", ms_since(t)});
-  d.segmented_points = bins.points.size();
   d.bins = std::move(bins.history);
-  if (bins.points.size() < 3) return finish(Status::NoPoints, "bin segmentation left no points");
+  Points band;
+  for (const auto& p : filtered.points) {
+    if (p.z() > bins.z_lo && p.z() < bins.z_hi) band.push_back(p);
+  }
+  d.segmented_points = band.size();
+  if (bins.points.size() < 3 || band.size() < 3) {
+    return finish(Status::NoPoints, "bin segmentation left no points");
+  }
 
   t = Clock::now();
-  const PlaneFit plane = PlaneFitter(s_.plane).fit(bins.points);
+  const PlaneFit plane = PlaneFitter(s_.plane).fit(band);
   d.timings.push_back({"ransac", ms_since(t)});
   if (!plane.found) return finish(Status::NoPlane, "RANSAC found no plane");
   d.plane = plane.coeffs;
-  d.inliers = plane.inliers.size();
   d.residual_m = plane.residual_rms_m;
   d.tilt_deg = plane.tilt_deg;
+  const double thr = s_.plane.distance_threshold_m;
+  Points inliers;
+  inliers.reserve(bins.points.size());
+  for (const auto& p : bins.points) {
+    if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) <= thr) inliers.push_back(p);
+  }
+  d.inliers = inliers.size();
   if (plane.inliers.size() < s_.plane.min_inliers) {
     std::ostringstream os;
-    os << plane.inliers.size() << " inliers < " << s_.plane.min_inliers;
+    os << plane.inliers.size() << " voxel inliers < " << s_.plane.min_inliers;
     return finish(Status::TooFewInliers, os.str());
   }
   if (plane.tilt_deg > s_.plane.max_tilt_deg) {
@@ -92,13 +117,9 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
   }
 
   t = Clock::now();
-  Points inliers;
-  inliers.reserve(plane.inliers.size());
-  for (int i : plane.inliers) inliers.push_back(bins.points[static_cast<std::size_t>(i)]);
-  // Full-resolution soil: cropped points on the plane (boundary and appearance).
+  // Full-resolution soil: cropped points on the plane (appearance pixels).
   Points soil;
   std::vector<std::uint32_t> soil_pixels;
-  const double thr = s_.plane.distance_threshold_m;
   for (std::size_t i = 0; i < cropped.points.size(); ++i) {
     if (std::abs(plane_distance(plane.coeffs, cropped.points[i].cast<double>())) <= thr) {
       soil.push_back(cropped.points[i]);
@@ -127,8 +148,9 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
 
   t = Clock::now();
   const TargetPlanner planner(s_.target);
-  planner.plan(d.paper, plane.coeffs, cropped.points, soil);
-  if (d.improved.valid) planner.plan(d.improved, plane.coeffs, cropped.points, soil);
+  // Obstacles from the octree output: flying pixels between a leaf and the soil are gone.
+  planner.plan(d.paper, plane.coeffs, filtered.points, soil);
+  if (d.improved.valid) planner.plan(d.improved, plane.coeffs, filtered.points, soil);
   d.timings.push_back({"target", ms_since(t)});
 
   const SurfaceEstimate& chosen =

@@ -21,6 +21,8 @@ const common::Schema& soil_surface_schema() {
         .add_double("bins.initial_dz_m", 0.07, "m", 0.001, 1.0, "first bin height (Eq. 2)")
         .add_double("bins.shrink", 0.75, "", 0.1, 0.99, "bin height factor per iteration")
         .add_double("bins.final_dz_m", 0.01, "m", 0.001, 1.0, "stop below this bin height")
+        .add_double("bins.below_top_m", 0.01, "m", -1.0, 0.5,
+                    "segment only points below pot top - this (beyond the paper); < 0: off")
         .add_double("plane.distance_threshold_m", 0.005, "m", 0.0005, 0.1, "RANSAC inlier band")
         .add_int("plane.max_iterations", 200, "", 1, 100000, "RANSAC iterations")
         .add_double("plane.probability", 0.99, "", 0.5, 0.99999, "RANSAC success probability")
@@ -43,7 +45,9 @@ const common::Schema& soil_surface_schema() {
         .add_double("target.stem_clearance_m", 0.02, "m", 0.0, 0.1, "from low plant points")
         .add_double("target.obstacle_min_height_m", 0.015, "m", 0.0, 0.5,
                     "plant points: this high above the plane ...")
-        .add_double("target.obstacle_max_height_m", 0.08, "m", 0.0, 1.0, "... up to this")
+        .add_double("target.obstacle_max_height_m", 0.04, "m", 0.0, 1.0, "... up to this")
+        .add_double("target.lateral_step_m", 0.01, "m", 0.0, 0.05,
+                    "also try targets shifted in x by +-1, +-2 steps")
         .add_int("target.obstacle_min_points", 3, "", 1, 1000, "points that make an obstacle")
         .add_int("appearance.min_pixels", 30, "", 1, 1000000, "fewer soil pixels: no appearance")
         .add_int("service.max_pending_requests", 256, "", 1, 100000,
@@ -71,6 +75,7 @@ PipelineSettings settings_from(const common::Params& p, const common::Workstatio
   s.bins.initial_dz_m = p.get_double("bins.initial_dz_m");
   s.bins.shrink = p.get_double("bins.shrink");
   s.bins.final_dz_m = p.get_double("bins.final_dz_m");
+  s.bins.below_top_m = p.get_double("bins.below_top_m");
   if (s.bins.final_dz_m > s.bins.initial_dz_m) {
     throw common::ConfigError("soil_surface.bins.final_dz_m", "must not exceed bins.initial_dz_m");
   }
@@ -97,6 +102,7 @@ PipelineSettings settings_from(const common::Params& p, const common::Workstatio
   s.target.stem_clearance_m = p.get_double("target.stem_clearance_m");
   s.target.obstacle_min_height_m = p.get_double("target.obstacle_min_height_m");
   s.target.obstacle_max_height_m = p.get_double("target.obstacle_max_height_m");
+  s.target.lateral_step_m = p.get_double("target.lateral_step_m");
   s.target.obstacle_min_points = static_cast<std::size_t>(p.get_int("target.obstacle_min_points"));
   s.appearance.min_pixels = static_cast<std::size_t>(p.get_int("appearance.min_pixels"));
   return s;

@@ -59,6 +59,7 @@ struct OctreeSettings {
 
 struct FilteredCloud {
   Points points;                 ///< voxel centroids, base frame
+  Points kept;                   ///< the input points of the kept voxels (not downsampled)
   std::size_t voxels = 0;        ///< occupied before removal
   std::size_t removed_voxels = 0;
 };
@@ -79,6 +80,10 @@ struct BinSettings {
   double initial_dz_m = 0.07;
   double shrink = 0.75;          ///< dz <- dz * shrink after each iteration
   double final_dz_m = 0.01;      ///< stop once dz drops below this
+  /// Beyond the paper: soil lies below the rim, so points above z_top - this are left out of
+  /// the segmentation (the rim top and flat leaves over it otherwise win the score).
+  /// Negative: off (the paper's Eq. 1 set as is).
+  double below_top_m = 0.01;
 };
 
 struct BinResult {
@@ -142,7 +147,8 @@ struct TargetSettings {
   double wall_clearance_m = 0.015;   ///< from the soil disk edge (when the disk is known)
   double stem_clearance_m = 0.02;    ///< horizontal, from any low plant point
   double obstacle_min_height_m = 0.015;  ///< plant band above the plane: [min, max]
-  double obstacle_max_height_m = 0.08;
+  double obstacle_max_height_m = 0.04;
+  double lateral_step_m = 0.01;      ///< also try targets shifted in x by +-1, +-2 steps
   std::size_t obstacle_min_points = 3;
   double soil_support_radius_m = 0.015;  ///< paper method: observed soil this close
 };
