@@ -1,7 +1,6 @@
 // iwm_arm: the arm service (adaptive compliant soil sampling). With no subcommand it runs as a
 // DDS service; `simulate` runs one sampling in the simulated backend and prints JSON.
 #include <CLI/CLI.hpp>
-
 #include <exception>
 #include <iostream>
 

@@ -52,18 +52,19 @@ void print_row(const Run& r) {
                           ? 100.0 * (x.soil_compliance_m_per_n - r.out.true_compliance_m_per_n) /
                                 r.out.true_compliance_m_per_n
                           : NAN;
-  std::printf("| %s | %u | %+.3f | %s | %.3f | %.3f | %.3f | %s | %.2f | %.4f | %.2f | %.3g | %.3g | "
-              "%s | %.3g | %+.4f |\n",
-              r.name.c_str(), r.scenario.seed, r.scenario.surface_error_m, x.status.c_str(),
-              x.final_force_n, x.peak_force_n, r.out.true_peak_force_n,
-              x.settling_time_s < 0 ? "-" : num(x.settling_time_s).c_str(), x.overshoot_pct, x.steady_state_error_n,
-              1000.0 * x.insertion_depth_m, x.soil_compliance_m_per_n,
-              r.out.true_compliance_m_per_n, num(kerr, "%+.1f").c_str(), x.kappa_total_m_per_n,
-              x.surface_offset_m);
+  std::printf(
+      "| %s | %u | %+.3f | %s | %.3f | %.3f | %.3f | %s | %.2f | %.4f | %.2f | %.3g | %.3g | "
+      "%s | %.3g | %+.4f |\n",
+      r.name.c_str(), r.scenario.seed, r.scenario.surface_error_m, x.status.c_str(),
+      x.final_force_n, x.peak_force_n, r.out.true_peak_force_n,
+      x.settling_time_s < 0 ? "-" : num(x.settling_time_s).c_str(), x.overshoot_pct,
+      x.steady_state_error_n, 1000.0 * x.insertion_depth_m, x.soil_compliance_m_per_n,
+      r.out.true_compliance_m_per_n, num(kerr, "%+.1f").c_str(), x.kappa_total_m_per_n,
+      x.surface_offset_m);
 }
 
-const cv::Scalar kColors[] = {{200, 60, 20}, {30, 140, 30}, {20, 20, 200}, {160, 40, 160},
-                              {20, 150, 200}};
+const cv::Scalar kColors[] = {
+    {200, 60, 20}, {30, 140, 30}, {20, 20, 200}, {160, 40, 160}, {20, 150, 200}};
 
 }  // namespace
 
@@ -72,7 +73,10 @@ int main(int argc, char** argv) {
   bool jitter = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--no-jitter") jitter = false; else out_dir = a;
+    if (a == "--no-jitter")
+      jitter = false;
+    else
+      out_dir = a;
   }
   iwm::common::init_logging("arm_eval", "warn");
   const ArmConfig cfg = default_arm_config();
@@ -96,9 +100,10 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("## Paper experiment (F_r = 10 N, same gains)\n\n");
-  std::printf("| scenario | seed | surface error m | status | final N | peak N | true peak N | "
-              "settling s | overshoot %% | ss error N | depth mm | compliance m/N | true m/N | "
-              "err %% | paper kappa m/N | surface offset m |\n");
+  std::printf(
+      "| scenario | seed | surface error m | status | final N | peak N | true peak N | "
+      "settling s | overshoot %% | ss error N | depth mm | compliance m/N | true m/N | "
+      "err %% | paper kappa m/N | surface offset m |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& r : runs) print_row(r);
 
@@ -135,34 +140,36 @@ int main(int argc, char** argv) {
 
   // 2. Stiffness sweep: adaptive vs non-adaptive (x_r = x_e + F_r / 2,000 N/m).
   std::printf("\n## Stiffness sweep, exact surface estimate, seed 1\n\n");
-  std::printf("| k N/m | adaptive status | final N | ss error %% F_r | settling s | overshoot %% "
-              "| true peak N | compliance err %% | baseline status | baseline final N | "
-              "baseline ss error %% F_r | baseline true peak N |\n");
+  std::printf(
+      "| k N/m | adaptive status | final N | ss error %% F_r | settling s | overshoot %% "
+      "| true peak N | compliance err %% | baseline status | baseline final N | "
+      "baseline ss error %% F_r | baseline true peak N |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   SamplerConfig base = cfg.sampler;
   base.adaptive = false;
   base.nominal_stiffness_n_per_m = 2000.0;
   base.descend_timeout_s = 10.0;
-  iwm::arm::plot::Panel sweep{"sweep: steady-state error vs stiffness", "log10 k [N/m]",
-                              "|F - F_r| / F_r [%]", {}};
+  iwm::arm::plot::Panel sweep{
+      "sweep: steady-state error vs stiffness", "log10 k [N/m]", "|F - F_r| / F_r [%]", {}};
   iwm::arm::plot::Series sa, sb;
   sa.color = kColors[0];
   sb.color = kColors[2];
-  for (double k : {200.0, 500.0, 1000.0, 2000.0, 5000.0, 10000.0, 20000.0, 50000.0, 100000.0,
-                   200000.0}) {
+  for (double k :
+       {200.0, 500.0, 1000.0, 2000.0, 5000.0, 10000.0, 20000.0, 50000.0, 100000.0, 200000.0}) {
     Scenario s;
     s.soil_stiffness_n_per_m = k;
     const SimOutcome a = run_scenario(s, cfg.sampler, cfg.sim);
     const SimOutcome b = run_scenario(s, base, cfg.sim);
     const double kerr = 100.0 * (a.result.soil_compliance_m_per_n - a.true_compliance_m_per_n) /
                         a.true_compliance_m_per_n;
-    std::printf("| %.0f | %s | %.3f | %.2f | %s | %.2f | %.3f | %+.1f | %s | %.3f | %.1f | %.3f |\n",
-                k, a.result.status.c_str(), a.result.final_force_n,
-                100.0 * a.result.steady_state_error_n / s.force_n,
-                a.result.settling_time_s < 0 ? "-" : num(a.result.settling_time_s).c_str(), a.result.overshoot_pct,
-                a.true_peak_force_n, kerr, b.result.status.c_str(), b.result.final_force_n,
-                100.0 * std::abs(b.result.final_force_n - s.force_n) / s.force_n,
-                b.true_peak_force_n);
+    std::printf(
+        "| %.0f | %s | %.3f | %.2f | %s | %.2f | %.3f | %+.1f | %s | %.3f | %.1f | %.3f |\n", k,
+        a.result.status.c_str(), a.result.final_force_n,
+        100.0 * a.result.steady_state_error_n / s.force_n,
+        a.result.settling_time_s < 0 ? "-" : num(a.result.settling_time_s).c_str(),
+        a.result.overshoot_pct, a.true_peak_force_n, kerr, b.result.status.c_str(),
+        b.result.final_force_n, 100.0 * std::abs(b.result.final_force_n - s.force_n) / s.force_n,
+        b.true_peak_force_n);
     sa.x.push_back(std::log10(k));
     sa.y.push_back(100.0 * a.result.steady_state_error_n / s.force_n);
     sb.x.push_back(std::log10(k));

@@ -1,12 +1,11 @@
 #include "plot.hpp"
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace iwm::arm::plot {
 
@@ -52,8 +51,8 @@ void draw_panel(cv::Mat& img, const cv::Rect& area, const Panel& p) {
     cv::line(img, {plot.x, pyv.y}, {plot.x + plot.width, pyv.y}, grey, 1);
     cv::putText(img, tick_label(xv), {pxv.x - 15, plot.y + plot.height + 18},
                 cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1, cv::LINE_AA);
-    cv::putText(img, tick_label(yv), {area.x + 5, pyv.y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
-                black, 1, cv::LINE_AA);
+    cv::putText(img, tick_label(yv), {area.x + 5, pyv.y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, black,
+                1, cv::LINE_AA);
   }
   for (const auto& s : p.series) {
     for (std::size_t i = 1; i < s.x.size(); ++i) {
@@ -66,8 +65,8 @@ void draw_panel(cv::Mat& img, const cv::Rect& area, const Panel& p) {
               cv::LINE_AA);
   cv::putText(img, p.x_label, {plot.x + plot.width / 2 - 20, area.y + area.height - 8},
               cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
-  cv::putText(img, p.y_label, {plot.x + 5, plot.y + 15}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black,
-              1, cv::LINE_AA);
+  cv::putText(img, p.y_label, {plot.x + 5, plot.y + 15}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1,
+              cv::LINE_AA);
 }
 }  // namespace
 

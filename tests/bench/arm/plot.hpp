@@ -3,7 +3,6 @@
 // ticks, a title and several series.
 
 #include <opencv2/core.hpp>
-
 #include <string>
 #include <vector>
 

@@ -2,6 +2,8 @@
 // request runs through approach/descend/hold/retract on the container's simulated soil, state
 // and feedback come at their rates, a repeated id is answered from the stored result, bad
 // requests are refused, a cancel retracts.
+#include "arm_node.hpp"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -12,7 +14,6 @@
 #include <thread>
 #include <vector>
 
-#include "arm_node.hpp"
 #include "iwm/arm/params.hpp"
 #include "iwm/dds/convert.hpp"
 #include "iwm/dds/endpoint.hpp"

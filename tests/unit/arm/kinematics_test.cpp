@@ -1,10 +1,11 @@
+#include "iwm/arm/kinematics.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 #include <random>
 
-#include "iwm/arm/kinematics.hpp"
 #include "iwm/arm/pose.hpp"
 #include "iwm/common/workstation.hpp"
 

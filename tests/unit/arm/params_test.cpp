@@ -1,8 +1,8 @@
+#include "iwm/arm/params.hpp"
+
 #include <gtest/gtest.h>
 
 #include <string>
-
-#include "iwm/arm/params.hpp"
 
 namespace iwm::arm {
 namespace {
@@ -48,12 +48,11 @@ TEST(ArmParams, RejectsBadValuesNamingTheKey) {
     }
     return "";
   };
-  EXPECT_NE(key_of("arm: {safety: {force_limit_n: -3}}").find("force_limit_n"),
-            std::string::npos);
+  EXPECT_NE(key_of("arm: {safety: {force_limit_n: -3}}").find("force_limit_n"), std::string::npos);
   EXPECT_NE(key_of("arm: {no_such_key: 1}").find("no_such_key"), std::string::npos);
-  EXPECT_NE(key_of("arm: {safety: {max_set_force_n: 30, force_limit_n: 25}}")
-                .find("max_set_force_n"),
-            std::string::npos);
+  EXPECT_NE(
+      key_of("arm: {safety: {max_set_force_n: 30, force_limit_n: 25}}").find("max_set_force_n"),
+      std::string::npos);
   EXPECT_NE(key_of("arm: {sim: {soil_model: mud}}").find("soil_model"), std::string::npos);
   EXPECT_EQ(key_of("arm: {adaptation: {p1: 8.0}}"), "");
 }

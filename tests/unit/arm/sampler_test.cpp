@@ -1,13 +1,14 @@
+#include "iwm/arm/sampler.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
-#include <string>
 #include <limits>
+#include <string>
 #include <tuple>
 
 #include "iwm/arm/ledger.hpp"
-#include "iwm/arm/sampler.hpp"
 #include "iwm/arm/sim_backend.hpp"
 #include "iwm/arm/simulate.hpp"
 
@@ -81,10 +82,10 @@ TEST_P(SurfaceError, SafeAndSeparatesOffsetFromCompliance) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    PlusMinusTwoCentimetres, SurfaceError,
-    ::testing::Combine(::testing::Values(200.0, 2000.0, 200000.0),
-                       ::testing::Values(-0.02, 0.02), ::testing::Values(0.0, 0.004)));
+INSTANTIATE_TEST_SUITE_P(PlusMinusTwoCentimetres, SurfaceError,
+                         ::testing::Combine(::testing::Values(200.0, 2000.0, 200000.0),
+                                            ::testing::Values(-0.02, 0.02),
+                                            ::testing::Values(0.0, 0.004)));
 
 class Stone : public ::testing::TestWithParam<double> {};
 

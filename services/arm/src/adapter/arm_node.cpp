@@ -20,12 +20,18 @@ namespace msg = iwm::msg;
 
 msg::SamplePhase to_msg(Phase p) {
   switch (p) {
-    case Phase::Idle: return msg::SamplePhase::SAMPLE_PHASE_QUEUED;
-    case Phase::Approach: return msg::SamplePhase::SAMPLE_PHASE_APPROACH;
-    case Phase::Descend: return msg::SamplePhase::SAMPLE_PHASE_DESCEND;
-    case Phase::Hold: return msg::SamplePhase::SAMPLE_PHASE_HOLD;
-    case Phase::Retract: return msg::SamplePhase::SAMPLE_PHASE_RETRACT;
-    case Phase::Done: return msg::SamplePhase::SAMPLE_PHASE_DONE;
+    case Phase::Idle:
+      return msg::SamplePhase::SAMPLE_PHASE_QUEUED;
+    case Phase::Approach:
+      return msg::SamplePhase::SAMPLE_PHASE_APPROACH;
+    case Phase::Descend:
+      return msg::SamplePhase::SAMPLE_PHASE_DESCEND;
+    case Phase::Hold:
+      return msg::SamplePhase::SAMPLE_PHASE_HOLD;
+    case Phase::Retract:
+      return msg::SamplePhase::SAMPLE_PHASE_RETRACT;
+    case Phase::Done:
+      return msg::SamplePhase::SAMPLE_PHASE_DONE;
   }
   return msg::SamplePhase::SAMPLE_PHASE_QUEUED;
 }
@@ -55,8 +61,9 @@ ArmNode::ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
   home_tip_ = tip_of(observe_flange_, config_.service.tool_length_m);
   const IkResult ik = kin_.inverse(observe_flange_, seed_towards(observe_flange_.translation()));
   if (!ik.converged) {
-    IWM_LOG_WARN("observation_pose_ik", "converged=false position_error_m={} orientation_error_rad={}",
-                 ik.position_error, ik.orientation_error);
+    IWM_LOG_WARN("observation_pose_ik",
+                 "converged=false position_error_m={} orientation_error_rad={}", ik.position_error,
+                 ik.orientation_error);
   }
   q_ = ik.q;
 
@@ -96,7 +103,8 @@ void ArmNode::run() {
   }
   stop();
   const LoopStats s = loop_stats();
-  IWM_LOG_INFO("control_loop_stats", "ticks={} period_p50_us={:.1f} period_p99_us={:.1f} max_us={:.1f} overruns={}",
+  IWM_LOG_INFO("control_loop_stats",
+               "ticks={} period_p50_us={:.1f} period_p99_us={:.1f} max_us={:.1f} overruns={}",
                s.ticks, s.p50_us, s.p99_us, s.max_us, s.overruns);
 }
 
@@ -384,10 +392,10 @@ void ArmNode::publish_state(const Snapshot& s) {
   m.T_base_flange(iwm::dds::to_msg(T_fk));
   m.force(iwm::dds::to_msg(s.m.force));
   m.torque(iwm::dds::to_msg(Eigen::Vector3d::Zero()));
-  m.mode(!s.m.valid ? "fault" : s.busy ? (s.phase == Phase::Approach || s.phase == Phase::Retract
-                                              ? "moving"
-                                              : "sampling")
-                                       : "idle");
+  m.mode(!s.m.valid ? "fault"
+         : s.busy
+             ? (s.phase == Phase::Approach || s.phase == Phase::Retract ? "moving" : "sampling")
+             : "idle");
   m.active_request_id(s.busy ? s.request_id : "");
   state_writer_->write(m);
 }

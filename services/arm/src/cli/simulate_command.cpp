@@ -1,10 +1,9 @@
 #include "simulate_command.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include "iwm/arm/simulate.hpp"
 
@@ -23,8 +22,7 @@ CLI::App* add_simulate_command(CLI::App& app, SimulateOptions& o) {
   sub->add_option("--stone-depth", o.stone_depth, "Rigid stone this far below the surface, m")
       ->check(CLI::Range(0.0, 0.5));
   sub->add_option("--force", o.force, "Set force F_r, N");
-  sub->add_option("--surface-error", o.surface_error,
-                  "Surface estimate minus true surface (z), m");
+  sub->add_option("--surface-error", o.surface_error, "Surface estimate minus true surface (z), m");
   sub->add_option("--seed", o.seed, "Noise and bias seed");
   sub->add_flag("--json", o.json, "Print one JSON object (SI units)");
   sub->add_option("--soil-model", o.soil_model, "linear, depth or plastic (default: config)")
@@ -70,8 +68,8 @@ int run_simulate(const SimulateOptions& o, const ArmConfig& config) {
   j["reason"] = r.reason;
   j["final_force_n"] = r.final_force_n;
   j["peak_force_n"] = r.peak_force_n;
-  j["settling_time_s"] = r.settling_time_s >= 0.0 ? number_or_null(r.settling_time_s)
-                                                   : nlohmann::json(nullptr);
+  j["settling_time_s"] =
+      r.settling_time_s >= 0.0 ? number_or_null(r.settling_time_s) : nlohmann::json(nullptr);
   j["overshoot_pct"] = r.overshoot_pct;
   j["steady_state_error_n"] = r.steady_state_error_n;
   j["insertion_depth_m"] = r.insertion_depth_m;

@@ -2,7 +2,6 @@
 // `iwm_arm simulate`: one sampling in the simulated backend, printed as one JSON object.
 
 #include <CLI/CLI.hpp>
-
 #include <string>
 
 #include "iwm/arm/params.hpp"

@@ -14,9 +14,9 @@ Eigen::Isometry3d dh_transform(const DhRow& r, double theta) {
   const double ct = std::cos(theta), st = std::sin(theta);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   // RotX(alpha) TransX(a) RotZ(theta) TransZ(d)
-  T.matrix() << ct, -st, 0, r.a,           //
-      st * ca, ct * ca, -sa, -sa * r.d,    //
-      st * sa, ct * sa, ca, ca * r.d,      //
+  T.matrix() << ct, -st, 0, r.a,         //
+      st * ca, ct * ca, -sa, -sa * r.d,  //
+      st * sa, ct * sa, ca, ca * r.d,    //
       0, 0, 0, 1;
   return T;
 }
@@ -109,8 +109,8 @@ IkResult PandaKinematics::inverse(const Eigen::Isometry3d& T_0_f, const JointVec
     const Jacobian J = jacobian(r.q);
     const Eigen::Matrix<double, 6, 6> A =
         J * J.transpose() + lambda2 * Eigen::Matrix<double, 6, 6>::Identity();
-    const Eigen::Matrix<double, 7, 6> J_pinv = J.transpose() * A.ldlt().solve(
-                                                                  Eigen::Matrix<double, 6, 6>::Identity());
+    const Eigen::Matrix<double, 7, 6> J_pinv =
+        J.transpose() * A.ldlt().solve(Eigen::Matrix<double, 6, 6>::Identity());
     JointVector dq = J_pinv * err;
     const Eigen::Matrix<double, 7, 7> N = Eigen::Matrix<double, 7, 7>::Identity() - J_pinv * J;
     // The damped pseudo-inverse leaks the null-space pull into the task; fade it out near the

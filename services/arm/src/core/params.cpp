@@ -27,10 +27,10 @@ const Schema& arm_schema() {
                  "Probe tip offset along the flange z axis");
     s.add_double_list("impedance.mass_kg", vec(c.impedance.mass), "kg", 3, 0.0, 1e3,
                       "Target impedance M per axis (x, y, insertion)");
-    s.add_double_list("impedance.damping_n_s_per_m", vec(c.impedance.damping), "N s/m", 3, 1.0,
-                      1e6, "Target impedance B per axis (x, y, insertion)");
-    s.add_double_list("impedance.stiffness_n_per_m", vec(c.impedance.stiffness), "N/m", 3, 1.0,
-                      1e7, "Target impedance K per axis (x, y, insertion)");
+    s.add_double_list("impedance.damping_n_s_per_m", vec(c.impedance.damping), "N s/m", 3, 1.0, 1e6,
+                      "Target impedance B per axis (x, y, insertion)");
+    s.add_double_list("impedance.stiffness_n_per_m", vec(c.impedance.stiffness), "N/m", 3, 1.0, 1e7,
+                      "Target impedance K per axis (x, y, insertion)");
     s.add_double("adaptation.k", g.k, "", 1e-6, 1e6, "Adaptation law k (normalised law)");
     s.add_double("adaptation.b", g.b, "s", 0.0, 1e6, "Adaptation law b");
     s.add_double("adaptation.m", g.m, "s^2", 0.0, 1e6, "Adaptation law m");
@@ -88,8 +88,8 @@ const Schema& arm_schema() {
                  "Guard: detection plus stopping time of the servo");
     s.add_double("safety.rigid_ratio", c.rigid_ratio, "", 1.5, 1e3,
                  "Rigid obstacle: local stiffness above this * secant stiffness since contact");
-    s.add_double("safety.rigid_min_stiffness_n_per_m", c.rigid_min_stiffness_n_per_m, "N/m",
-                 1.0, 1e8, "Rigid obstacle: local stiffness at least this");
+    s.add_double("safety.rigid_min_stiffness_n_per_m", c.rigid_min_stiffness_n_per_m, "N/m", 1.0,
+                 1e8, "Rigid obstacle: local stiffness at least this");
     s.add_double("safety.watchdog_s", c.watchdog_s, "s", 0.002, 1.0,
                  "Stop when no fresh force estimate arrived for this long");
     s.add_double("safety.max_normal_tilt_rad", c.max_normal_tilt_rad, "rad", 0.0, 1.6,
@@ -113,8 +113,8 @@ const Schema& arm_schema() {
                  "Velocity dependence of the bias");
     s.add_string("sim.soil_model", to_string(v.soil_model), "Soil contact model",
                  {"linear", "depth", "plastic"});
-    s.add_double("sim.default_soil_stiffness_n_per_m", v.default_soil_stiffness_n_per_m, "N/m",
-                 1.0, 1e7, "Soil stiffness when no SimTruth of the container is known");
+    s.add_double("sim.default_soil_stiffness_n_per_m", v.default_soil_stiffness_n_per_m, "N/m", 1.0,
+                 1e7, "Soil stiffness when no SimTruth of the container is known");
     s.add_int("sim.seed", static_cast<std::int64_t>(a.seed), "", 0, 4294967295.0,
               "Noise and bias seed");
     s.add_double("service.state_rate_hz", v.state_rate_hz, "Hz", 100.0, 1000.0,

@@ -23,12 +23,18 @@ bool inside(const Eigen::Vector3d& p, const Eigen::Vector3d& lo, const Eigen::Ve
 
 std::string to_string(Phase p) {
   switch (p) {
-    case Phase::Idle: return "idle";
-    case Phase::Approach: return "approach";
-    case Phase::Descend: return "descend";
-    case Phase::Hold: return "hold";
-    case Phase::Retract: return "retract";
-    case Phase::Done: return "done";
+    case Phase::Idle:
+      return "idle";
+    case Phase::Approach:
+      return "approach";
+    case Phase::Descend:
+      return "descend";
+    case Phase::Hold:
+      return "hold";
+    case Phase::Retract:
+      return "retract";
+    case Phase::Done:
+      return "done";
   }
   return "idle";
 }
@@ -56,16 +62,16 @@ std::optional<std::string> Sampler::validate(const SampleRequest& r) const {
     return "hold_s " + fmt(r.hold_s) + " outside [0, " + fmt(cfg_.max_hold_s) + "] s";
   }
   const double n = r.surface_normal.norm();
-  if (n > 1e-9 && std::acos(std::clamp(r.surface_normal.z() / n, -1.0, 1.0)) >
-                      cfg_.max_normal_tilt_rad) {
+  if (n > 1e-9 &&
+      std::acos(std::clamp(r.surface_normal.z() / n, -1.0, 1.0)) > cfg_.max_normal_tilt_rad) {
     return "surface_normal tilted more than " + fmt(cfg_.max_normal_tilt_rad) +
            " rad from +z (insertion is along -z)";
   }
   const Eigen::Vector3d above = r.target + Eigen::Vector3d(0, 0, cfg_.safe_height_m);
   const Eigen::Vector3d deepest = r.target - Eigen::Vector3d(0, 0, r.max_depth_m);
   for (const auto& [name, p] : {std::pair<const char*, Eigen::Vector3d>{"target", r.target},
-                               {"safe point above the target", above},
-                               {"deepest point", deepest}}) {
+                                {"safe point above the target", above},
+                                {"deepest point", deepest}}) {
     if (!inside(p, cfg_.workspace_min, cfg_.workspace_max)) {
       return std::string(name) + " (" + fmt(p.x()) + ", " + fmt(p.y()) + ", " + fmt(p.z()) +
              ") outside the workspace box";
@@ -143,8 +149,8 @@ bool Sampler::move_towards(const Eigen::Vector3d& goal, double v_max, double a_m
     return true;
   }
   const double s_des = std::min(v_max, std::sqrt(2.0 * a_max * dist));
-  const Eigen::Vector3d v_des = dist > 1e-12 ? Eigen::Vector3d(d / dist * s_des)
-                                             : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d v_des =
+      dist > 1e-12 ? Eigen::Vector3d(d / dist * s_des) : Eigen::Vector3d::Zero();
   Eigen::Vector3d dv = v_des - v_c_;
   const double dv_max = a_max * cfg_.dt;
   if (dv.norm() > dv_max) dv *= dv_max / dv.norm();
@@ -176,8 +182,8 @@ void Sampler::record() {
   tp.force_ref_n = request_.force_n;
   tp.x_c = request_.target.z() - p_c_;
   tp.x_r = request_.target.z() - p_r_;
-  tp.kappa = cfg_.adaptive || !contact_ ? adaptation_.kappa()
-                                         : 1.0 / cfg_.nominal_stiffness_n_per_m;
+  tp.kappa =
+      cfg_.adaptive || !contact_ ? adaptation_.kappa() : 1.0 / cfg_.nominal_stiffness_n_per_m;
   result_.trace.push_back(tp);
   trace_phase_.push_back(static_cast<std::uint8_t>(phase_));
 }
@@ -227,8 +233,7 @@ void Sampler::compute_metrics() {
     }
     r.settling_time_s = last_out - (t_contact_ - t_descend0_);
   }
-  const double kappa =
-      cfg_.adaptive ? adaptation_.kappa() : 1.0 / cfg_.nominal_stiffness_n_per_m;
+  const double kappa = cfg_.adaptive ? adaptation_.kappa() : 1.0 / cfg_.nominal_stiffness_n_per_m;
   r.soil_compliance_m_per_n = !contact_ ? 0.0 : (rigid_ ? layer_compliance_ : kappa);
   r.kappa_total_m_per_n = p_r_ / Fr;
   r.surface_offset_m = contact_ ? -(first_p0_ - r.soil_compliance_m_per_n * first_f0_) : 0.0;
@@ -239,8 +244,8 @@ void Sampler::finish_hold() {
   compute_metrics();
   if (result_.status.empty()) {
     result_.status = rigid_ ? "rigid_obstacle" : "ok";
-    result_.reason = rigid_ ? "rigid obstacle: insertion ended at the set force"
-                            : "held at the set force";
+    result_.reason =
+        rigid_ ? "rigid obstacle: insertion ended at the set force" : "held at the set force";
   }
   phase_ = Phase::Retract;
   sub_ = Sub::ToSafe;
@@ -271,9 +276,9 @@ const Eigen::Vector3d& Sampler::step(const ArmMeasurement& m) {
   }
   const bool stale = !m.valid || (t_ - last_force_change_) > cfg_.watchdog_s;
   if (stale && phase_ != Phase::Retract) {
-    abort("watchdog", !m.valid ? "backend reported an invalid state"
-                               : "force estimate stale for more than " + fmt(cfg_.watchdog_s) +
-                                     " s");
+    abort("watchdog", !m.valid
+                          ? "backend reported an invalid state"
+                          : "force estimate stale for more than " + fmt(cfg_.watchdog_s) + " s");
   }
   if (stale && phase_ == Phase::Retract) {
     // Without trustworthy measurements hold still rather than move blind.
@@ -289,16 +294,16 @@ const Eigen::Vector3d& Sampler::step(const ArmMeasurement& m) {
   if (phase_ == Phase::Descend || phase_ == Phase::Hold) fast_peak_ = std::max(fast_peak_, f_fast_);
 
   if ((phase_ == Phase::Descend || phase_ == Phase::Hold) && f_fast_ > cfg_.force_limit_n) {
-    abort("force_limit", "force " + fmt(f_fast_) + " N above the limit " +
-                             fmt(cfg_.force_limit_n) + " N");
+    abort("force_limit",
+          "force " + fmt(f_fast_) + " N above the limit " + fmt(cfg_.force_limit_n) + " N");
   }
 
   switch (phase_) {
     case Phase::Approach: {
       if (sub_ == Sub::None) {
         const double total = std::max(1e-9, (above_ - start_).norm());
-        const bool there = move_towards(above_, cfg_.approach_velocity_m_s,
-                                        cfg_.max_acceleration_m_s2);
+        const bool there =
+            move_towards(above_, cfg_.approach_velocity_m_s, cfg_.max_acceleration_m_s2);
         approach_progress_ = std::clamp(1.0 - (above_ - x_c_).norm() / total, 0.0, 1.0);
         if (there && (m.position - above_).norm() < 2e-4 && m.velocity.norm() < 2e-3) {
           sub_ = Sub::Tare;
@@ -331,8 +336,8 @@ const Eigen::Vector3d& Sampler::step(const ArmMeasurement& m) {
       step_descend(m);
       break;
     case Phase::Retract: {
-      const double up_v = sub_ == Sub::ToSafe ? cfg_.retract_velocity_m_s
-                                              : cfg_.approach_velocity_m_s;
+      const double up_v =
+          sub_ == Sub::ToSafe ? cfg_.retract_velocity_m_s : cfg_.approach_velocity_m_s;
       const Eigen::Vector3d goal = sub_ == Sub::ToSafe ? above_ : home_;
       if (move_towards(goal, up_v, cfg_.max_acceleration_m_s2)) {
         if (sub_ == Sub::ToSafe) {
@@ -369,9 +374,9 @@ void Sampler::step_descend(const ArmMeasurement& m) {
     const double zone = -cfg_.surface_uncertainty_m;
     double v_allowed = v_fwd;
     if (p_c_ < zone) {
-      v_allowed = std::min(cfg_.descend_velocity_m_s,
-                           std::sqrt(v_fwd * v_fwd + 2.0 * cfg_.max_acceleration_m_s2 *
-                                                         (zone - p_c_)));
+      v_allowed =
+          std::min(cfg_.descend_velocity_m_s,
+                   std::sqrt(v_fwd * v_fwd + 2.0 * cfg_.max_acceleration_m_s2 * (zone - p_c_)));
     }
     p_des = p_c_ + v_allowed * dt;
     const double threshold = std::max(cfg_.contact_force_n, cfg_.contact_force_ratio * Fr);
@@ -475,8 +480,8 @@ void Sampler::step_descend(const ArmMeasurement& m) {
       if (t_at_max_depth_ <= 0.0) t_at_max_depth_ = t_;
       if (t_ - t_at_max_depth_ > 0.5) {
         record();
-        abort("workspace", "reached max_depth_m " + fmt(request_.max_depth_m) + " m at " +
-                               fmt(f_now_) + " N");
+        abort("workspace",
+              "reached max_depth_m " + fmt(request_.max_depth_m) + " m at " + fmt(f_now_) + " N");
         return;
       }
     } else {

@@ -16,9 +16,12 @@ SoilModel soil_model_from_string(const std::string& name) {
 
 std::string to_string(SoilModel m) {
   switch (m) {
-    case SoilModel::Linear: return "linear";
-    case SoilModel::DepthHardening: return "depth";
-    case SoilModel::Plastic: return "plastic";
+    case SoilModel::Linear:
+      return "linear";
+    case SoilModel::DepthHardening:
+      return "depth";
+    case SoilModel::Plastic:
+      return "plastic";
   }
   return "linear";
 }
@@ -106,7 +109,10 @@ void SimArm::solve_contact() {
   for (int i = 0; i < 60; ++i) {
     const double mid = 0.5 * (lo + hi);
     const double g = kr * (mid - zm) - soil_force(zs - mid);
-    if (g < 0.0) lo = mid; else hi = mid;
+    if (g < 0.0)
+      lo = mid;
+    else
+      hi = mid;
   }
   tip_z_ = 0.5 * (lo + hi);
   commit_ = true;
@@ -120,8 +126,8 @@ ArmMeasurement SimArm::exchange(const Eigen::Vector3d& x_c, double dt) {
   const double h = dt / n;
   // Position servo with velocity feed-forward of the commanded motion (the robot's internal
   // controller receives a motion, not a set point): x'' = w^2 (x_c - x) + 2 zeta w (v_c - x').
-  const Eigen::Vector3d v_c = has_cmd_ ? Eigen::Vector3d((x_c - x_c_prev_) / dt)
-                                       : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d v_c =
+      has_cmd_ ? Eigen::Vector3d((x_c - x_c_prev_) / dt) : Eigen::Vector3d::Zero();
   x_c_prev_ = x_c;
   has_cmd_ = true;
   for (int s = 0; s < n; ++s) {

@@ -15,19 +15,18 @@
 // reset_to() would be a joint motion generator to a posture before control starts.
 
 #include <Eigen/Core>
-
 #include <cstdint>
 
 namespace iwm::arm {
 
 /// One measurement of the arm, base frame.
 struct ArmMeasurement {
-  double stamp_s = 0.0;  ///< backend time of the measurement, s
+  double stamp_s = 0.0;                                ///< backend time of the measurement, s
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< measured probe-tip position, m
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< m/s
   Eigen::Vector3d force = Eigen::Vector3d::Zero();     ///< estimated external force on the tool, N
-  bool valid = true;             ///< false: communication or robot fault
-  std::uint64_t force_seq = 0;   ///< increments with every fresh force estimate
+  bool valid = true;                                   ///< false: communication or robot fault
+  std::uint64_t force_seq = 0;  ///< increments with every fresh force estimate
 };
 
 class ArmBackend {

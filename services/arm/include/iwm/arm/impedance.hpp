@@ -32,8 +32,8 @@ class ImplicitSecondOrder {
 class ImpedanceFilter {
  public:
   struct Gains {
-    Eigen::Vector3d mass{5.0, 5.0, 5.0};          ///< kg
-    Eigen::Vector3d damping{2500, 2500, 2500};    ///< N s/m
+    Eigen::Vector3d mass{5.0, 5.0, 5.0};             ///< kg
+    Eigen::Vector3d damping{2500, 2500, 2500};       ///< N s/m
     Eigen::Vector3d stiffness{50000, 50000, 12500};  ///< N/m
   };
   ImpedanceFilter() = default;
@@ -65,13 +65,13 @@ class ImpedanceFilter {
 class ComplianceAdaptation {
  public:
   struct Gains {
-    double k = 1.0;         ///< paper's k (dimensionless here: the law is normalised)
-    double b = 0.02;        ///< s
-    double m = 1e-4;        ///< s^2
-    double gamma1 = 1.0;    ///< 1
+    double k = 1.0;            ///< paper's k (dimensionless here: the law is normalised)
+    double b = 0.02;           ///< s
+    double m = 1e-4;           ///< s^2
+    double gamma1 = 1.0;       ///< 1
     double gamma1_star = 0.0;  ///< s
-    double p1 = 6.0;        ///< 1/s
-    double p2 = 0.05;       ///< 1 (multiplies e' in s)
+    double p1 = 6.0;           ///< 1/s
+    double p2 = 0.05;          ///< 1 (multiplies e' in s)
     double impedance_stiffness = 12500.0;  ///< K_imp of the insertion axis, N/m (sets the floor)
   };
   ComplianceAdaptation() = default;

@@ -5,7 +5,6 @@
 // robot base; metres and radians throughout.
 
 #include <Eigen/Geometry>
-
 #include <array>
 
 namespace iwm::arm {

@@ -14,11 +14,11 @@ namespace iwm::arm {
 class RequestLedger {
  public:
   enum class Action {
-    Execute,           ///< new id: validate and run it
-    Republish,         ///< finished before: publish stored()
-    InProgress,        ///< accepted and not finished: ignore the repeat
-    Cancel,            ///< cancel of an accepted, unfinished id
-    CancelUnknown,     ///< cancel of an id that is not running
+    Execute,        ///< new id: validate and run it
+    Republish,      ///< finished before: publish stored()
+    InProgress,     ///< accepted and not finished: ignore the repeat
+    Cancel,         ///< cancel of an accepted, unfinished id
+    CancelUnknown,  ///< cancel of an id that is not running
   };
   /// Classifies an incoming request; Execute marks the id as in progress.
   Action admit(const std::string& request_id, bool cancel);

@@ -25,7 +25,6 @@
 // measurements; a descent timeout; a maximum depth.
 
 #include <Eigen/Core>
-
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -45,28 +44,28 @@ struct SampleRequest {
   std::string container_id;
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  ///< estimated soil surface point, base, m
   Eigen::Vector3d surface_normal = Eigen::Vector3d::UnitZ();
-  double force_n = 10.0;     ///< set force F_r, N
+  double force_n = 10.0;      ///< set force F_r, N
   double max_depth_m = 0.08;  ///< below the surface estimate, m
   double hold_s = 2.0;
 };
 
 struct SampleFeedback {
   Phase phase = Phase::Idle;
-  double force_n = 0.0;       ///< filtered axis force, N
-  double force_ref_n = 0.0;   ///< F_r
-  double x_c = 0.0;           ///< commanded tip z, base, m
-  double x_r = 0.0;           ///< adapted reference z, base, m
+  double force_n = 0.0;             ///< filtered axis force, N
+  double force_ref_n = 0.0;         ///< F_r
+  double x_c = 0.0;                 ///< commanded tip z, base, m
+  double x_r = 0.0;                 ///< adapted reference z, base, m
   double compliance_m_per_n = 0.0;  ///< kappa
-  double depth_m = 0.0;       ///< below the first contact, m
+  double depth_m = 0.0;             ///< below the first contact, m
 };
 
 struct TracePoint {
-  double t = 0.0;            ///< s since the start of the descent
-  double force_n = 0.0;      ///< filtered axis force
+  double t = 0.0;        ///< s since the start of the descent
+  double force_n = 0.0;  ///< filtered axis force
   double force_ref_n = 0.0;
-  double x_c = 0.0;          ///< commanded tip z, base, m
-  double x_r = 0.0;          ///< reference z, base, m
-  double kappa = 0.0;        ///< m/N
+  double x_c = 0.0;    ///< commanded tip z, base, m
+  double x_r = 0.0;    ///< reference z, base, m
+  double kappa = 0.0;  ///< m/N
 };
 
 struct SampleResult {
@@ -77,25 +76,25 @@ struct SampleResult {
   std::string status;
   std::string reason;
   double force_ref_n = 0.0;
-  double final_force_n = 0.0;       ///< mean filtered force over the end of the hold
-  double peak_force_n = 0.0;        ///< max filtered force (control filter)
-  double peak_force_fast_n = 0.0;   ///< max lightly filtered force (guard filter)
-  double insertion_depth_m = 0.0;   ///< below the first contact at the end of the hold
-  double settling_time_s = -1.0;    ///< from first contact to the last exit of +-band; <0: never
+  double final_force_n = 0.0;      ///< mean filtered force over the end of the hold
+  double peak_force_n = 0.0;       ///< max filtered force (control filter)
+  double peak_force_fast_n = 0.0;  ///< max lightly filtered force (guard filter)
+  double insertion_depth_m = 0.0;  ///< below the first contact at the end of the hold
+  double settling_time_s = -1.0;   ///< from first contact to the last exit of +-band; <0: never
   double overshoot_pct = 0.0;
-  double steady_state_error_n = 0.0;  ///< |mean force over the 2nd half of the hold - F_r|
-  double kappa_total_m_per_n = 0.0;   ///< paper's kappa: (x_r - x_e)/F_r, absorbs the offset
+  double steady_state_error_n = 0.0;     ///< |mean force over the 2nd half of the hold - F_r|
+  double kappa_total_m_per_n = 0.0;      ///< paper's kappa: (x_r - x_e)/F_r, absorbs the offset
   double soil_compliance_m_per_n = 0.0;  ///< kappa after re-anchoring: soil + robot
-  double surface_offset_m = 0.0;   ///< true surface z (from the contact) minus estimate z
+  double surface_offset_m = 0.0;         ///< true surface z (from the contact) minus estimate z
   bool contact = false;
   bool rigid_obstacle = false;
   double contact_time_s = -1.0;
-  double duration_s = 0.0;         ///< descent start to end of the hold
-  std::vector<TracePoint> trace;   ///< every control step from the start of the descent
+  double duration_s = 0.0;        ///< descent start to end of the hold
+  std::vector<TracePoint> trace;  ///< every control step from the start of the descent
 };
 
 struct SamplerConfig {
-  double dt = 1e-3;  ///< control period, s
+  double dt = 1e-3;                  ///< control period, s
   ImpedanceFilter::Gains impedance;  ///< axes x, y, and the insertion axis (index 2)
   ComplianceAdaptation::Gains adaptation;
   /// false: the non-adaptive baseline x_r = x_e + F_r / nominal_stiffness (benchmarks).
@@ -110,8 +109,8 @@ struct SamplerConfig {
   double surface_uncertainty_m = 0.03;  ///< guarded speed from this far above the estimate
   double contact_force_n = 0.4;         ///< first-contact threshold (or ratio * F_r if larger)
   double contact_force_ratio = 0.05;
-  double settle_band = 0.05;            ///< +- fraction of F_r
-  double settle_window_s = 0.2;         ///< inside the band this long -> hold
+  double settle_band = 0.05;     ///< +- fraction of F_r
+  double settle_window_s = 0.2;  ///< inside the band this long -> hold
   double descend_timeout_s = 30.0;
   double tare_s = 0.2;
   // safety

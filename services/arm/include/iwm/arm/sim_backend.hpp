@@ -7,7 +7,6 @@
 // over a rigid stone at a given depth.
 
 #include <Eigen/Core>
-
 #include <random>
 #include <string>
 
@@ -61,9 +60,9 @@ class SimArm final : public ArmBackend {
   void set_valid(bool valid) { valid_ = valid; }
 
   /// Ground truth.
-  double true_force_z() const { return force_z_; }           ///< contact force on the tip, +z, N
+  double true_force_z() const { return force_z_; }  ///< contact force on the tip, +z, N
   const Eigen::Vector3d& motor_position() const { return x_m_; }  ///< servo side, m
-  double tip_z() const { return tip_z_; }                    ///< after the robot's compliance
+  double tip_z() const { return tip_z_; }                         ///< after the robot's compliance
   double time_s() const { return t_; }
   const SimArmParams& params() const { return params_; }
   /// Secant compliance of soil + robot at the current state: (depth of the servo side below

@@ -12,10 +12,10 @@ namespace iwm::arm {
 struct Scenario {
   double soil_stiffness_n_per_m = 1000.0;
   SoilModel model = SoilModel::Linear;
-  double stone_depth_m = 0.0;        ///< <= 0: none
+  double stone_depth_m = 0.0;  ///< <= 0: none
   double force_n = 10.0;
-  double surface_error_m = 0.0;      ///< estimate z minus true surface z
-  double surface_z = 0.15;           ///< true surface, base z, m
+  double surface_error_m = 0.0;  ///< estimate z minus true surface z
+  double surface_z = 0.15;       ///< true surface, base z, m
   double target_x = 0.0, target_y = 0.48;
   double hold_s = 2.0;
   double max_depth_m = 0.10;
