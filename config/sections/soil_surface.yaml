@@ -17,6 +17,7 @@ soil_surface:
     shrink: 0.75
     final_dz_m: 0.01
     below_top_m: 0.01            # m, segment only below pot top - this (beyond the paper); < 0: off
+    prefer_lowest: true          # segment again below a plane with points under it (leaves)
   plane:                         # PCL RANSAC
     distance_threshold_m: 0.005
     max_iterations: 200

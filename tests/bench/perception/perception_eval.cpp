@@ -191,7 +191,13 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
       const double dz = 1e3 * (e.center.z() - r.truth.soil_center.z());
       const bool stem = std::isfinite(r.truth.stem_xy.x()) &&
                         (e.target.head<2>() - r.truth.stem_xy).norm() < 0.02;
-      if (r.det.status != soil_surface::Status::Ok || std::abs(dz) > 5.0 || (e.target_safe && stem)) {
+      const bool wall = e.target_safe && (e.target.head<2>() - s.pot_center).norm() >
+                                             r.truth.soil_radius_m - 0.005;
+      if (r.det.status != soil_surface::Status::Ok || std::abs(dz) > 5.0 || (e.target_safe && stem) ||
+          wall) {
+        std::fprintf(stderr, "  wall=%d target=(%.4f %.4f) r_est=%.1f center_err=(%.1f %.1f)\n", wall,
+                     e.target.x(), e.target.y(), 1e3 * e.soil_radius_m,
+                     1e3 * (e.center.x() - s.pot_center.x()), 1e3 * (e.center.y() - s.pot_center.y()));
         std::fprintf(stderr,
                      "scene %d: %s (%s) method=%s dz=%.1f stem=%d d_stem_axis=%.1f mm r_soil=%.1f "
                      "pot=%.2f/%.2f soil=%.3f nb=%d leaves=%d bins_z=[%.3f]\n",
@@ -215,11 +221,11 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
               " without plant, 2-14 leaves, 30 %% with a neighbour, camera 0.48-0.62 m at "
               "50-70 deg elevation, +-20 deg azimuth.\n\n");
   std::printf("| method | success | centre x p50/p95 | centre y p50/p95 | centre z p50/p95 | "
-              "y_min p50/p95 | target on wall | target < 2 cm from stem |\n"
-              "|---|---|---|---|---|---|---|---|\n");
+              "y_min p50/p95 | target on wall | target < 2 cm from stem | wrong layer (|dz| > 5 mm) |\n"
+              "|---|---|---|---|---|---|---|---|---|\n");
   for (const auto* set : {&paper, &rim}) {
     std::vector<double> ax, ay, az, am;
-    int ok = 0, wall = 0, stem = 0;
+    int ok = 0, wall = 0, stem = 0, gross = 0;
     for (const auto& x : *set) {
       if (!x.ok) continue;
       ++ok;
@@ -229,11 +235,12 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
       am.push_back(std::abs(x.dymin));
       wall += x.wall;
       stem += x.stem;
+      gross += std::abs(x.dz) > 5.0;
     }
-    std::printf("| %s | %.1f %% | %.1f / %.1f | %.1f / %.1f | %.2f / %.2f | %.1f / %.1f | %d | %d |\n",
+    std::printf("| %s | %.1f %% | %.1f / %.1f | %.1f / %.1f | %.2f / %.2f | %.1f / %.1f | %d | %d | %d |\n",
                 set == &paper ? "paper (median, min y)" : "rim circle (ours)",
                 100.0 * ok / scenes, pct(ax, 0.5), pct(ax, 0.95), pct(ay, 0.5), pct(ay, 0.95),
-                pct(az, 0.5), pct(az, 0.95), pct(am, 0.5), pct(am, 0.95), wall, stem);
+                pct(az, 0.5), pct(az, 0.95), pct(am, 0.5), pct(am, 0.95), wall, stem, gross);
   }
   std::printf("\nErrors in mm (absolute) over the successful scenes; success = plane found, "
               "estimate valid and a safe target (status ok for the pipeline: %d/%d).\n\n",

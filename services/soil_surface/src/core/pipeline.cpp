@@ -1,6 +1,8 @@
 #include "iwm/soil_surface/pipeline.hpp"
 
 #include <chrono>
+#include <optional>
+#include <tuple>
 #include <cmath>
 #include <sstream>
 
@@ -79,26 +81,87 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
     }
     bin_input = &below_top;
   }
-  BinResult bins = BinSegmentation(s_.bins).apply(*bin_input);
-  d.timings.push_back({"bins", ms_since(t)});
-  d.bins = std::move(bins.history);
+  // Beyond the paper: a plane with a layer of points under it inside the pot is a leaf (or a
+  // layer of leaves), not the soil; then segment again below it (bins.prefer_lowest).
+  const double r_exp =
+      0.5 * (pot.pot_top_diameter_m > 0.0 ? pot.pot_top_diameter_m : s_.rim.expected_diameter_m);
+  const double thr = s_.plane.distance_threshold_m;
+  BinResult bins;
+  PlaneFit plane;
   Points band;
-  for (const auto& p : filtered.points) {
-    if (p.z() > bins.z_lo && p.z() < bins.z_hi) band.push_back(p);
+  double bins_ms = 0.0, ransac_ms = 0.0;
+  float z_cut = INFINITY;
+  std::optional<std::tuple<BinResult, PlaneFit, Points>> previous;
+  for (int attempt = 0;; ++attempt) {
+    Points input;
+    if (attempt == 0) {
+      input = *bin_input;
+    } else {
+      for (const auto& p : *bin_input) {
+        if (p.z() < z_cut) input.push_back(p);
+      }
+    }
+    t = Clock::now();
+    bins = BinSegmentation(s_.bins).apply(input);
+    bins_ms += ms_since(t);
+    band.clear();
+    for (const auto& p : filtered.points) {
+      if (p.z() > bins.z_lo && p.z() < bins.z_hi && p.z() < z_cut) band.push_back(p);
+    }
+    bool ok = bins.points.size() >= 3 && band.size() >= 3;
+    if (ok) {
+      t = Clock::now();
+      plane = PlaneFitter(s_.plane).fit(band);
+      ransac_ms += ms_since(t);
+      ok = plane.found;
+      // A retry must find a level plane with enough support, else the earlier one stands.
+      if (ok && previous) {
+        ok = plane.tilt_deg <= s_.plane.max_tilt_deg &&
+             plane.inliers.size() >= s_.plane.min_inliers;
+      }
+    }
+    if (!ok) {
+      if (!previous) break;
+      std::tie(bins, plane, band) = std::move(*previous);
+      break;
+    }
+    if (!s_.bins.prefer_lowest || attempt >= 3) break;
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    float zmin = INFINITY;
+    std::size_t n_in = 0;
+    for (const auto& p : band) {
+      if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) > thr) continue;
+      c += Eigen::Vector2d(p.x(), p.y());
+      zmin = std::min(zmin, p.z());
+      ++n_in;
+    }
+    if (n_in == 0) break;
+    c /= static_cast<double>(n_in);
+    const double r2 = 0.4 * r_exp * 0.4 * r_exp;  // clear of the pot's outer wall
+    const double z_floor = pot.table_z + s_.crop.table_margin_m;
+    std::size_t below = 0;
+    for (const auto& p : filtered.points) {
+      const double dx = p.x() - c.x(), dy = p.y() - c.y();
+      if (dx * dx + dy * dy < r2 && p.z() > z_floor &&
+          plane_distance(plane.coeffs, p.cast<double>()) < -0.015) {
+        ++below;
+      }
+    }
+    if (below < std::max<std::size_t>(30, n_in / 5)) break;
+    previous.emplace(bins, plane, band);
+    z_cut = zmin - 0.01f;
   }
+  d.timings.push_back({"bins", bins_ms});
+  d.timings.push_back({"ransac", ransac_ms});
+  d.bins = bins.history;
   d.segmented_points = band.size();
   if (bins.points.size() < 3 || band.size() < 3) {
     return finish(Status::NoPoints, "bin segmentation left no points");
   }
-
-  t = Clock::now();
-  const PlaneFit plane = PlaneFitter(s_.plane).fit(band);
-  d.timings.push_back({"ransac", ms_since(t)});
   if (!plane.found) return finish(Status::NoPlane, "RANSAC found no plane");
   d.plane = plane.coeffs;
   d.residual_m = plane.residual_rms_m;
   d.tilt_deg = plane.tilt_deg;
-  const double thr = s_.plane.distance_threshold_m;
   Points inliers;
   inliers.reserve(bins.points.size());
   for (const auto& p : bins.points) {

@@ -23,6 +23,8 @@ const common::Schema& soil_surface_schema() {
         .add_double("bins.final_dz_m", 0.01, "m", 0.001, 1.0, "stop below this bin height")
         .add_double("bins.below_top_m", 0.01, "m", -1.0, 0.5,
                     "segment only points below pot top - this (beyond the paper); < 0: off")
+        .add_bool("bins.prefer_lowest", true,
+                  "segment again below a plane with points under it inside the pot (leaves)")
         .add_double("plane.distance_threshold_m", 0.005, "m", 0.0005, 0.1, "RANSAC inlier band")
         .add_int("plane.max_iterations", 200, "", 1, 100000, "RANSAC iterations")
         .add_double("plane.probability", 0.99, "", 0.5, 0.99999, "RANSAC success probability")
@@ -76,6 +78,7 @@ PipelineSettings settings_from(const common::Params& p, const common::Workstatio
   s.bins.shrink = p.get_double("bins.shrink");
   s.bins.final_dz_m = p.get_double("bins.final_dz_m");
   s.bins.below_top_m = p.get_double("bins.below_top_m");
+  s.bins.prefer_lowest = p.get_bool("bins.prefer_lowest");
   if (s.bins.final_dz_m > s.bins.initial_dz_m) {
     throw common::ConfigError("soil_surface.bins.final_dz_m", "must not exceed bins.initial_dz_m");
   }

@@ -84,6 +84,9 @@ struct BinSettings {
   /// the segmentation (the rim top and flat leaves over it otherwise win the score).
   /// Negative: off (the paper's Eq. 1 set as is).
   double below_top_m = 0.01;
+  /// Beyond the paper: when points lie more than 1.5 cm under the chosen plane inside the pot,
+  /// the plane is leaves; segment again below it (up to 3 times).
+  bool prefer_lowest = true;
 };
 
 struct BinResult {
