@@ -63,7 +63,8 @@ FilteredCloud OctreeFilter::apply(const Points& points) const {
   // Occupancy of the leaf keys in a dense grid (keys are small: the box was defined above),
   // one cell of padding on each side so that the 26 neighbours never leave it.
   const std::size_t nx = mx + 3, ny = my + 3, nz = mz + 3;
-  const bool dense = nx * ny * nz <= 64u * 1024u * 1024u;
+  // Dense only while small: zeroing a large grid per frame costs more than hashing.
+  const bool dense = nx * ny * nz <= 256u * 1024u;
   std::vector<std::uint8_t> grid;
   std::unordered_map<std::uint64_t, int> occupied;
   auto cell = [&](std::uint32_t x, std::uint32_t y, std::uint32_t z) {
