@@ -24,3 +24,10 @@ add_library(iwm::dds ALIAS iwm_dds)
 target_include_directories(iwm_dds PUBLIC include)
 target_link_libraries(iwm_dds PUBLIC iwm_common iwm_idl fastrtps fastcdr Threads::Threads)
 iwm_target_defaults(iwm_dds)
+
+# iwm_plot: line plots to PNG on OpenCV, for reports and benchmark figures.
+add_library(iwm_plot STATIC src/plot.cpp)
+target_include_directories(iwm_plot PUBLIC include)
+target_include_directories(iwm_plot SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(iwm_plot PUBLIC opencv_core opencv_imgproc opencv_imgcodecs)
+iwm_target_defaults(iwm_plot)

@@ -11,7 +11,7 @@ add_library(iwm_scheduler_core STATIC
 add_library(iwm::scheduler_core ALIAS iwm_scheduler_core)
 target_include_directories(iwm_scheduler_core PUBLIC include)
 target_link_libraries(iwm_scheduler_core PUBLIC iwm_common iwm_assessment SQLite::SQLite3
-                                         PRIVATE nlohmann_json::nlohmann_json)
+                                         PRIVATE nlohmann_json::nlohmann_json iwm_plot)
 iwm_target_defaults(iwm_scheduler_core)
 
 # simulate-season: the same core on the simulated world, without DDS.

@@ -209,7 +209,13 @@ Params Schema::defaults() const {
   Params p;
   p.origin_ = "defaults";
   for (const auto& s : specs_) {
-    p.values_[s.key] = s.default_value;
+    // A YAML::Node copy is a reference to the same node: clone so a loaded file can never
+    // write through into the schema's default.
+    if (const auto* n = std::get_if<YAML::Node>(&s.default_value)) {
+      p.values_.emplace(s.key, YAML::Clone(*n));
+    } else {
+      p.values_.emplace(s.key, s.default_value);
+    }
     p.specs_[s.key] = s;
   }
   return p;
@@ -281,7 +287,10 @@ Params Schema::load_node(const YAML::Node& root, const std::string& origin) cons
     if (!n.IsDefined()) continue;
     const std::string full = section_ + "." + s.key;
     try {
-      p.values_[s.key] = convert(s, n, full);
+      // erase + emplace, not assignment: YAML::Node's operator= writes through.
+      ParamValue v = convert(s, n, full);
+      p.values_.erase(s.key);
+      p.values_.emplace(s.key, std::move(v));
     } catch (const ConfigError& e) {
       throw ConfigError(e.key(), e.problem(), origin);
     }
@@ -369,14 +378,17 @@ void Params::set_double(const std::string& key, double value) {
   if (it == specs_.end()) throw ConfigError(key, "not declared in the schema");
   if (it->second.type != ParamType::Double) throw ConfigError(key, "is not a number");
   check_bounds(it->second, value, key);
-  values_[key] = value;
+  values_.erase(key);
+  values_.emplace(key, value);
 }
 
 void Params::set_string(const std::string& key, const std::string& value) {
   auto it = specs_.find(key);
   if (it == specs_.end()) throw ConfigError(key, "not declared in the schema");
   if (it->second.type != ParamType::String) throw ConfigError(key, "is not a string");
-  values_[key] = convert(it->second, YAML::Node(value), key);
+  ParamValue v = convert(it->second, YAML::Node(value), key);
+  values_.erase(key);
+  values_.emplace(key, std::move(v));
 }
 
 namespace {

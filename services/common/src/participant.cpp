@@ -37,15 +37,15 @@ void load_profiles(const std::string& path) {
 }
 
 namespace {
-bool type_information_default() {
+bool type_information_requested() {
   const char* env = std::getenv("IWM_DDS_TYPE_INFORMATION");
-  return env == nullptr || std::string(env) != "0";
+  return env != nullptr && std::string(env) == "1";
 }
 }  // namespace
 
 Participant::Participant(ParticipantOptions options) : options_(std::move(options)) {
   if (options_.profile_file.empty()) options_.profile_file = default_profile_file();
-  if (!type_information_default()) options_.type_information = false;
+  if (type_information_requested()) options_.type_information = true;
   load_profiles(qos_profile_file());
   load_profiles(options_.profile_file);
 

@@ -1,4 +1,4 @@
-#include "plot.hpp"
+#include "iwm/common/plot.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-namespace iwm::arm::plot {
+namespace iwm::plot {
 
 namespace {
 std::string tick_label(double v) {
@@ -71,13 +71,17 @@ void draw_panel(cv::Mat& img, const cv::Rect& area, const Panel& p) {
 }  // namespace
 
 bool write_png(const std::string& path, const std::vector<Panel>& panels, int panel_w,
-               int panel_h) {
-  cv::Mat img(panel_h, panel_w * static_cast<int>(panels.size()), CV_8UC3,
-              cv::Scalar(255, 255, 255));
-  for (std::size_t i = 0; i < panels.size(); ++i) {
-    draw_panel(img, cv::Rect(static_cast<int>(i) * panel_w, 0, panel_w, panel_h), panels[i]);
+               int panel_h, int columns) {
+  if (panels.empty()) return false;
+  const int n = static_cast<int>(panels.size());
+  const int cols = columns > 0 ? std::min(columns, n) : n;
+  const int rows = (n + cols - 1) / cols;
+  cv::Mat img(panel_h * rows, panel_w * cols, CV_8UC3, cv::Scalar(255, 255, 255));
+  for (int i = 0; i < n; ++i) {
+    draw_panel(img, cv::Rect((i % cols) * panel_w, (i / cols) * panel_h, panel_w, panel_h),
+               panels[static_cast<std::size_t>(i)]);
   }
   return cv::imwrite(path, img);
 }
 
-}  // namespace iwm::arm::plot
+}  // namespace iwm::plot

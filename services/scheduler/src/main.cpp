@@ -99,7 +99,15 @@ int main(int argc, char** argv) {
     if (!run.report_path.empty()) {
       scheduler::Store store(db);
       scheduler::Scheduler s(gh, scheduler::scheduler_params_from(p), store);
-      std::ofstream(run.report_path) << scheduler::markdown_report(s, store, "iwm run report");
+      // The plot sits beside the report: report.md -> report-water.png.
+      std::string png = run.report_path;
+      const auto dot = png.rfind('.');
+      png = (dot == std::string::npos ? png : png.substr(0, dot)) + "-water.png";
+      const bool plotted = scheduler::write_water_plot(s, store, png);
+      const auto slash = png.rfind('/');
+      std::ofstream(run.report_path) << scheduler::markdown_report(
+          s, store, "iwm run report",
+          plotted ? (slash == std::string::npos ? png : png.substr(slash + 1)) : "");
     }
     std::printf("summary: %d visit(s), %d completed, %d failed, %.3f l irrigated%s%s\n",
                 summary.visits, summary.completed, summary.failed, summary.water_l,

@@ -4,8 +4,6 @@ add_executable(iwm_arm_step_bench arm_step_bench.cpp)
 target_link_libraries(iwm_arm_step_bench PRIVATE iwm_arm_core benchmark::benchmark)
 iwm_target_defaults(iwm_arm_step_bench)
 
-add_executable(iwm_arm_eval arm_eval.cpp plot.cpp)
-target_link_libraries(iwm_arm_eval PRIVATE iwm_arm_adapter opencv_core opencv_imgproc
-                                           opencv_imgcodecs)
-target_include_directories(iwm_arm_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+add_executable(iwm_arm_eval arm_eval.cpp)
+target_link_libraries(iwm_arm_eval PRIVATE iwm_arm_adapter iwm_plot)
 iwm_target_defaults(iwm_arm_eval)

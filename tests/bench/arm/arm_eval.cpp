@@ -17,7 +17,7 @@
 #include "iwm/arm/params.hpp"
 #include "iwm/arm/simulate.hpp"
 #include "iwm/common/log.hpp"
-#include "plot.hpp"
+#include "iwm/common/plot.hpp"
 
 namespace {
 
@@ -107,14 +107,14 @@ int main(int argc, char** argv) {
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& r : runs) print_row(r);
 
-  std::vector<iwm::arm::plot::Panel> force_panels, kappa_panels;
+  std::vector<iwm::plot::Panel> force_panels, kappa_panels;
   for (const char* name : {"moist", "dry", "rock"}) {
-    iwm::arm::plot::Panel pf{std::string("force: ") + name, "t [s]", "F [N]", {}};
-    iwm::arm::plot::Panel pk{std::string("compliance kappa: ") + name, "t [s]", "kappa [m/N]", {}};
+    iwm::plot::Panel pf{std::string("force: ") + name, "t [s]", "F [N]", {}};
+    iwm::plot::Panel pk{std::string("compliance kappa: ") + name, "t [s]", "kappa [m/N]", {}};
     int c = 0;
     for (const auto& r : runs) {
       if (r.name != name) continue;
-      iwm::arm::plot::Series sf, sk;
+      iwm::plot::Series sf, sk;
       sf.color = sk.color = kColors[c++ % 5];
       for (std::size_t i = 0; i < r.out.result.trace.size(); i += 5) {
         const auto& p = r.out.result.trace[i];
@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
       pf.series.push_back(sf);
       pk.series.push_back(sk);
     }
-    iwm::arm::plot::Series ref;
+    iwm::plot::Series ref;
     ref.x = {0.0, pf.series.empty() ? 1.0 : pf.series.front().x.back()};
     ref.y = {10.0, 10.0};
     ref.color = cv::Scalar(0, 0, 0);
@@ -135,8 +135,8 @@ int main(int argc, char** argv) {
     force_panels.push_back(pf);
     kappa_panels.push_back(pk);
   }
-  iwm::arm::plot::write_png(out_dir + "/arm-force.png", force_panels);
-  iwm::arm::plot::write_png(out_dir + "/arm-compliance.png", kappa_panels);
+  iwm::plot::write_png(out_dir + "/arm-force.png", force_panels);
+  iwm::plot::write_png(out_dir + "/arm-compliance.png", kappa_panels);
 
   // 2. Stiffness sweep: adaptive vs non-adaptive (x_r = x_e + F_r / 2,000 N/m).
   std::printf("\n## Stiffness sweep, exact surface estimate, seed 1\n\n");
@@ -149,9 +149,9 @@ int main(int argc, char** argv) {
   base.adaptive = false;
   base.nominal_stiffness_n_per_m = 2000.0;
   base.descend_timeout_s = 10.0;
-  iwm::arm::plot::Panel sweep{
+  iwm::plot::Panel sweep{
       "sweep: steady-state error vs stiffness", "log10 k [N/m]", "|F - F_r| / F_r [%]", {}};
-  iwm::arm::plot::Series sa, sb;
+  iwm::plot::Series sa, sb;
   sa.color = kColors[0];
   sb.color = kColors[2];
   for (double k :
@@ -176,7 +176,7 @@ int main(int argc, char** argv) {
     sb.y.push_back(100.0 * std::abs(b.result.final_force_n - s.force_n) / s.force_n);
   }
   sweep.series = {sa, sb};
-  iwm::arm::plot::write_png(out_dir + "/arm-sweep.png", {sweep}, 640, 400);
+  iwm::plot::write_png(out_dir + "/arm-sweep.png", {sweep}, 640, 400);
 
   // 3. Period jitter of the service loop (idle at the observation pose, DDS up, domain 168).
   if (jitter) {

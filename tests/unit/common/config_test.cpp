@@ -152,3 +152,18 @@ TEST(Config, StructuredHelpersNameThePath) {
 
 }  // namespace
 }  // namespace iwm::common
+
+namespace iwm::common {
+namespace {
+
+TEST(Config, LoadingANodeNeverChangesTheSchemaDefault) {
+  Schema s("camera");
+  s.add_node("list", "a list", YAML::Load("[1, 2]"));
+  const Params loaded = s.load_string("camera: {list: [7, 8, 9]}");
+  EXPECT_EQ(loaded.get_node("list").size(), 3u);
+  EXPECT_EQ(s.defaults().get_node("list").size(), 2u);
+  EXPECT_EQ(s.defaults().get_node("list")[0].as<int>(), 1);
+}
+
+}  // namespace
+}  // namespace iwm::common

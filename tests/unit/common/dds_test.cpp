@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <set>
 
 #include "iwm/dds/convert.hpp"
 #include "iwm/dds/endpoint.hpp"
@@ -116,6 +117,35 @@ TEST(Convert, TimeAndTransformsRoundTrip) {
   bad = m;
   bad.m()[5] = std::nan("");
   EXPECT_FALSE(is_rigid(bad));
+}
+
+}  // namespace
+}  // namespace iwm::dds
+
+namespace iwm::dds {
+namespace {
+
+TEST(Endpoints, RetiredCommandsAreNotReplayedToALateJoiner) {
+  Participant pub(opts(154, "pub"));
+  Writer<msg::UgvMission> writer(pub, topics::kUgvMission);
+  std::uint64_t seq = 0;
+  msg::UgvMission done, open;
+  done.mission_id("m1");
+  done.header(make_header(1, "greenhouse", seq));
+  open.mission_id("m2");
+  open.header(make_header(2, "greenhouse", seq));
+  ASSERT_TRUE(writer.write(done));
+  ASSERT_TRUE(writer.write(open));
+  ASSERT_TRUE(writer.retire(done));
+  Participant sub(opts(154, "sub"));
+  Reader<msg::UgvMission> reader(sub, topics::kUgvMission);
+  ASSERT_TRUE(reader.wait_for_matched(1, 10s));
+  std::set<std::string> got;
+  const auto deadline = std::chrono::steady_clock::now() + 3s;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (auto m = reader.take_one(100ms)) got.insert(m->mission_id());
+  }
+  EXPECT_EQ(got, std::set<std::string>{"m2"});
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
+#include <functional>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -141,6 +142,14 @@ struct SchedulerNode::Impl {
   std::unique_ptr<dds::Reader<msg::IrrigationEvent>> irrigation_r;
   std::unique_ptr<dds::Reader<msg::SimClock>> clock_r;
 
+  // Commands of the current visit, retired when it ends (see Writer::retire).
+  std::vector<std::function<void()>> to_retire;
+
+  void retire_commands() {
+    for (auto& r : to_retire) r();
+    to_retire.clear();
+  }
+
   // Payloads of measurements as they came in, stored with the visit that asked for them.
   std::mutex raw_mutex;
   std::deque<std::tuple<std::string, std::string, std::string, std::string>> raw_measurements;
@@ -236,6 +245,7 @@ struct SchedulerNode::Impl {
       out.slot(m->slot);
       out.volume_l(m->volume_l);
       mission_w->write(out);
+      to_retire.push_back([this, out] { mission_w->retire(out); });
     } else if (const auto* cap = std::get_if<CaptureCommand>(&c)) {
       msg::CaptureRequest out;
       out.request_id(cap->request_id);
@@ -245,6 +255,7 @@ struct SchedulerNode::Impl {
       out.pot_height_m(cap->pot_height_m);
       out.pot_top_diameter_m(cap->pot_top_diameter_m);
       capture_w->write(out);
+      to_retire.push_back([this, out] { capture_w->retire(out); });
     } else if (const auto* s = std::get_if<SampleCommand>(&c)) {
       msg::SampleRequest out;
       out.request_id(s->request_id);
@@ -257,6 +268,7 @@ struct SchedulerNode::Impl {
       out.hold_s(s->hold_s);
       out.cancel(false);
       sample_w->write(out);
+      to_retire.push_back([this, out] { sample_w->retire(out); });
     } else if (const auto* pr = std::get_if<ProbeCommand>(&c)) {
       msg::ProbeRequest out;
       out.request_id(pr->request_id);
@@ -265,6 +277,7 @@ struct SchedulerNode::Impl {
       out.insertion_depth_m(pr->insertion_depth_m);
       out.window_s(pr->window_s);
       probe_w->write(out);
+      to_retire.push_back([this, out] { probe_w->retire(out); });
     } else if (const auto* ir = std::get_if<IrrigateCommand>(&c)) {
       store->upsert_irrigation({ir->command_id, visit_id, ir->container_id, ir->volume_l,
                                 "commanded", "", now_s()});
@@ -274,6 +287,7 @@ struct SchedulerNode::Impl {
       out.container_id(ir->container_id);
       out.volume_l(ir->volume_l);
       irrigation_w->write(out);
+      to_retire.push_back([this, out] { irrigation_w->retire(out); });
     }
   }
 
@@ -431,15 +445,14 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
                 return Decision{0.0, std::string("assessment failed: ") + e.what()};
               }
               impl->publish_assessment(visit_id, *id, rec, f);
-              char line[256];
-              std::snprintf(line, sizeof(line),
-                            "[%s] assessment: available water %.1f %% (band %s, confidence %.2f)",
-                            visit_id.c_str(), rec.assessment.available_water_pct,
-                            rec.assessment.band.c_str(), rec.assessment.confidence);
-              std::printf("%s\n", line);
               IWM_LOG_INFO("assessment", "visit={} aw_pct={:.1f} band={} confidence={:.2f}", visit_id,
                            rec.assessment.available_water_pct, rec.assessment.band,
                            rec.assessment.confidence);
+              char line[160];
+              std::snprintf(line, sizeof(line), "assessment %.1f %% available water (band %s, confidence %.2f); ",
+                            rec.assessment.available_water_pct, rec.assessment.band.c_str(),
+                            rec.assessment.confidence);
+              rec.decision.reason = line + rec.decision.reason;
               return rec.decision;
             });
         m.scheduler->begin_visit(visit_id, *id, now);
@@ -500,6 +513,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
         m.progress(run, line);
         m.publish_status(visit->container().id);
         m.publish_plan(t_end);
+        m.retire_commands();
         visit.reset();
       }
     }

@@ -1,7 +1,10 @@
 #include "iwm/scheduler/report.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
+
+#include "iwm/common/plot.hpp"
 
 namespace iwm::scheduler {
 
@@ -64,7 +67,47 @@ std::string plan_table(const Scheduler& s, double now_s, double horizon_s) {
   return os.str();
 }
 
-std::string markdown_report(const Scheduler& s, const Store& store, const std::string& title) {
+bool write_water_plot(const Scheduler& s, const Store& store, const std::string& path) {
+  std::vector<plot::Panel> panels;
+  for (const auto& c : s.greenhouse().containers) {
+    const auto log = store.water_samples(c.id);
+    if (log.size() < 2) continue;
+    plot::Panel p{c.id + " (" + common::texture_name(c.texture) + ")", "day",
+                  "depletion D_r [mm]", {}};
+    plot::Series d, hi;
+    d.color = {180, 90, 20};  // BGR: blue
+    hi.color = {230, 190, 150};
+    hi.dashed = true;
+    hi.thickness = 1;
+    for (const auto& w : log) {
+      d.x.push_back(w.time_s / 86400.0);
+      d.y.push_back(w.depletion_mm);
+      hi.x.push_back(w.time_s / 86400.0);
+      hi.y.push_back(w.depletion_mm + w.sigma_mm);
+    }
+    const double t0 = d.x.front(), t1 = d.x.back();
+    plot::Series raw{{t0, t1}, {c.raw_mm(), c.raw_mm()}, {40, 40, 220}, 1, true};
+    plot::Series taw{{t0, t1}, {c.taw_mm(), c.taw_mm()}, {60, 60, 60}, 1, true};
+    plot::Series zero{{t0, t1}, {0.0, 0.0}, {200, 200, 200}, 1, false};
+    p.series = {zero, taw, raw, hi, d};
+    for (const auto& a : store.assessments(c.id)) {
+      const double dep = c.taw_mm() * (1.0 - a.available_water_pct / 100.0);
+      const double x = a.time_s / 86400.0, dx = 0.01 * std::max(0.5, t1 - t0);
+      p.series.push_back({{x - dx, x + dx}, {dep, dep}, {40, 160, 40}, 3, false});
+    }
+    for (const auto& i : store.irrigations(c.id)) {
+      if (i.status != "applied") continue;
+      const double x = i.time_s / 86400.0;
+      const double mm = i.volume_l / c.soil_area_m2();
+      p.series.push_back({{x, x}, {0.0, mm}, {200, 120, 0}, 2, false});
+    }
+    panels.push_back(std::move(p));
+  }
+  return plot::write_png(path, panels, 480, 320, 2);
+}
+
+std::string markdown_report(const Scheduler& s, const Store& store, const std::string& title,
+                            const std::string& plot_file) {
   std::ostringstream os;
   const auto visits = store.visits();
   int completed = 0;
@@ -73,6 +116,13 @@ std::string markdown_report(const Scheduler& s, const Store& store, const std::s
   os << visits.size() << " visit(s), " << completed << " completed; "
      << fmt("%.3f", store.applied_litres()) << " l of water applied.\n\n";
   os << "## Containers\n\n```\n" << status_table(s) << "```\n\n";
+  if (!plot_file.empty()) {
+    os << "![water of each container](" << plot_file << ")\n\n"
+       << "Blue: the scheduler's believed root-zone depletion D_r (light dashed: D_r + 1 sigma); "
+          "red dashed: readily available water (RAW, irrigate before it); grey dashed: total "
+          "available water (TAW); green bars: depletion implied by each visit's assessment; "
+          "orange bars: irrigation (mm added).\n\n";
+  }
   os << "## Visits\n\n";
   os << "| visit | container | start day | end day | outcome | available water | band | "
         "confidence | irrigated |\n|---|---|---|---|---|---|---|---|---|\n";

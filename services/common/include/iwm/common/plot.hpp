@@ -1,12 +1,12 @@
 #pragma once
-// A small line-plot writer on OpenCV (no python needed): panels side by side, each with axes,
-// ticks, a title and several series.
+// A small line-plot writer on OpenCV (no python needed): panels in a grid, each with axes,
+// ticks, a title and several series. Used by reports and benchmark figures.
 
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
-namespace iwm::arm::plot {
+namespace iwm::plot {
 
 struct Series {
   std::vector<double> x, y;
@@ -20,8 +20,9 @@ struct Panel {
   std::vector<Series> series;
 };
 
-/// Writes the panels side by side into a PNG; returns false when writing failed.
+/// Writes the panels into a PNG, `columns` per row (0: all in one row); returns false when
+/// there is nothing to draw or writing failed.
 bool write_png(const std::string& path, const std::vector<Panel>& panels, int panel_w = 480,
-               int panel_h = 360);
+               int panel_h = 360, int columns = 0);
 
-}  // namespace iwm::arm::plot
+}  // namespace iwm::plot

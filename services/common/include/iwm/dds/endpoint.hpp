@@ -63,6 +63,13 @@ class Writer {
 
   /// Publishes one sample; false when the middleware refused it (logged by the caller).
   bool write(const T& sample) { return writer_->write(const_cast<T*>(&sample)); }
+  /// Unregisters (and so disposes) the instance of `sample`'s key: a late-joining reader then
+  /// gets no data for it. Commands are retired this way once answered, so an executor that
+  /// restarts is not handed old commands again by the transient-local history.
+  bool retire(const T& sample) {
+    return writer_->unregister_instance(const_cast<T*>(&sample), eprosima::fastdds::dds::HANDLE_NIL) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
   /// Number of matched readers right now.
   std::size_t matched() const { return static_cast<std::size_t>(listener_.matched.load()); }
   bool wait_for_matched(std::size_t n, std::chrono::milliseconds timeout) const {
