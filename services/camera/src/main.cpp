@@ -1,6 +1,5 @@
 // iwm_camera: the camera service (no subcommand) or `render` of one simulated frame to a file.
 #include <CLI/CLI.hpp>
-
 #include <iostream>
 
 #include "adapter/camera_node.hpp"

@@ -1,8 +1,7 @@
 #include "render_command.hpp"
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <ostream>
 #include <sstream>
 #include <vector>
@@ -72,19 +71,18 @@ int render_command(const RenderArgs& a, const CameraConfig& cfg, const common::W
   pose.precision(9);
   for (int i = 0; i < 16; ++i) pose << (i ? " " : "") << M(i / 4, i % 4);
   const auto& t = *f.truth;
-  nlohmann::json j = {
-      {"out", a.out_file},
-      {"camera_pose", pose.str()},
-      {"table_z", scene.table_z},
-      {"pot_height", scene.pot.height_m},
-      {"pot_top_diameter", scene.pot.top_diameter_m},
-      {"truth",
-       {{"soil_center", vec(t.soil_center)},
-        {"g_min", vec(t.g_min)},
-        {"soil_radius_m", t.soil_radius_m},
-        {"rim_z_m", t.rim_z_m},
-        {"stem_xy", {t.stem_xy.x(), t.stem_xy.y()}},
-        {"wetness", t.wetness}}}};
+  nlohmann::json j = {{"out", a.out_file},
+                      {"camera_pose", pose.str()},
+                      {"table_z", scene.table_z},
+                      {"pot_height", scene.pot.height_m},
+                      {"pot_top_diameter", scene.pot.top_diameter_m},
+                      {"truth",
+                       {{"soil_center", vec(t.soil_center)},
+                        {"g_min", vec(t.g_min)},
+                        {"soil_radius_m", t.soil_radius_m},
+                        {"rim_z_m", t.rim_z_m},
+                        {"stem_xy", {t.stem_xy.x(), t.stem_xy.y()}},
+                        {"wetness", t.wetness}}}};
   if (!std::isfinite(t.stem_xy.x())) j["truth"]["stem_xy"] = nullptr;
   if (a.json) {
     out << j.dump() << "\n";

@@ -11,11 +11,11 @@ namespace iwm::soil_surface {
 
 struct DetectArgs {
   std::string cloud_file;
-  std::string camera_pose;   ///< 16 numbers, row-major T_0^c; empty: cloud is in the base frame
+  std::string camera_pose;  ///< 16 numbers, row-major T_0^c; empty: cloud is in the base frame
   double table_z = 0.0;
   double pot_height = 0.0;
-  double pot_diameter = 0.0; ///< 0: rim.expected_diameter_m
-  std::string reach;         ///< "XMIN,XMAX,YMAX"; empty: workstation reach
+  double pot_diameter = 0.0;  ///< 0: rim.expected_diameter_m
+  std::string reach;          ///< "XMIN,XMAX,YMAX"; empty: workstation reach
   bool json = false;
 };
 

@@ -1,6 +1,5 @@
 // iwm_soil_surface: the soil-surface service (no subcommand) or `detect` on one cloud file.
 #include <CLI/CLI.hpp>
-
 #include <iostream>
 
 #include "adapter/soil_surface_node.hpp"
@@ -33,8 +32,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    common::init_logging("soil_surface", *detect ? (opts.log_level == "info" ? "warn" : opts.log_level)
-                                                 : opts.log_level);
+    common::init_logging("soil_surface", *detect
+                                             ? (opts.log_level == "info" ? "warn" : opts.log_level)
+                                             : opts.log_level);
   } catch (const std::exception& e) {
     std::cerr << e.what() << "\n";
     return 2;

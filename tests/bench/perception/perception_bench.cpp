@@ -77,7 +77,8 @@ void BM_CropOnly(benchmark::State& st) {
 
 void BM_PlainPclOnCropped(benchmark::State& st) {
   const auto& f = frame(static_cast<std::uint32_t>(st.range(0)));
-  const auto c = soil_surface::CropFilter(soil_surface::CropSettings{}).apply(view(f), f.T_base_camera);
+  const auto c =
+      soil_surface::CropFilter(soil_surface::CropSettings{}).apply(view(f), f.T_base_camera);
   auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   for (const auto& p : c.points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
   for (auto _ : st) {

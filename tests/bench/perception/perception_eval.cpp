@@ -20,7 +20,7 @@ using namespace iwm;
 namespace {
 
 struct Sample {
-  bool ok = false;          // estimate valid and target safe
+  bool ok = false;                           // estimate valid and target safe
   double dx = 0, dy = 0, dz = 0, dymin = 0;  // mm
   double x = 0, y = 0, ymin = 0, z = 0;      // mm, relative to pot axis / table (paper style)
   bool wall = false, stem = false;
@@ -91,13 +91,13 @@ Result run_one(const camera::SceneParams& s, const Eigen::Isometry3d& T, bool no
   const camera::SimRenderer r(camera::Intrinsics::d435(640, 480), n);
   const auto f = r.render(s, T, frame_seed);
   const auto& c = f.cloud;
-  soil_surface::RgbView rgb{reinterpret_cast<const std::uint8_t*>(c.rgb.data()),
-                            c.rgb.size() * 3, c.width, c.height, 0};
+  soil_surface::RgbView rgb{reinterpret_cast<const std::uint8_t*>(c.rgb.data()), c.rgb.size() * 3,
+                            c.width, c.height, 0};
   soil_surface::PotContext pot{s.table_z, s.pot.height_m, s.pot.top_diameter_m};
   static const soil_surface::SoilSurfacePipeline pipe{soil_surface::PipelineSettings{}};
   Result res;
-  res.det = pipe.detect(soil_surface::CloudView::from_points(c.xyz, c.width, c.height), T, pot,
-                        &rgb);
+  res.det =
+      pipe.detect(soil_surface::CloudView::from_points(c.xyz, c.width, c.height), T, pot, &rgb);
   res.truth = *f.truth;
   return res;
 }
@@ -109,11 +109,13 @@ int table1(int views, std::uint64_t seed) {
   const Eigen::Vector3d look(s.pot_center.x(), s.pot_center.y(), truth.soil_center.z());
   std::printf("## Table I: one plant, %d random eye-in-hand views (seed %llu)\n\n", views,
               static_cast<unsigned long long>(seed));
-  std::printf("Pot axis at (%.0f, %.0f) mm; values relative to the axis (x, y) and the table (z),"
-              " mm.\n\n",
-              1e3 * s.pot_center.x(), 1e3 * s.pot_center.y());
-  std::printf("| noise | method | | ground truth | mean | std | max abs error | ok |\n"
-              "|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "Pot axis at (%.0f, %.0f) mm; values relative to the axis (x, y) and the table (z),"
+      " mm.\n\n",
+      1e3 * s.pot_center.x(), 1e3 * s.pot_center.y());
+  std::printf(
+      "| noise | method | | ground truth | mean | std | max abs error | ok |\n"
+      "|---|---|---|---|---|---|---|---|\n");
   for (bool noise : {false, true}) {
     std::mt19937_64 rng(seed);
     std::vector<Sample> paper, rim;
@@ -153,8 +155,9 @@ int table1(int views, std::uint64_t seed) {
       }
     }
   }
-  std::printf("\n(The improved estimator's x_median/y_median are the rim-circle centre, its "
-              "y_min the soil disk's near edge.)\n");
+  std::printf(
+      "\n(The improved estimator's x_median/y_median are the rim-circle centre, its "
+      "y_min the soil disk's near edge.)\n");
   return 0;
 }
 
@@ -163,8 +166,8 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<Sample> paper, rim;
   std::vector<double> total_ms, stage_ms[8];
-  const char* stages[8] = {"transform_crop", "octree", "bins", "ransac",
-                           "estimate", "target", "appearance", "total"};
+  const char* stages[8] = {"transform_crop", "octree", "bins",       "ransac",
+                           "estimate",       "target", "appearance", "total"};
   int status_ok = 0;
   for (int i = 0; i < scenes; ++i) {
     camera::SceneParams s;
@@ -180,7 +183,8 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
     s.plant.leaf_length_m = 0.04 + 0.05 * u(rng);
     s.plant.stem_height_m = 0.12 + 0.15 * u(rng);
     s.neighbour = u(rng) < 0.3;
-    s.neighbour_offset_x_m = (u(rng) < 0.5 ? -1 : 1) * (s.pot.top_diameter_m + 0.03 + 0.03 * u(rng));
+    s.neighbour_offset_x_m =
+        (u(rng) < 0.5 ? -1 : 1) * (s.pot.top_diameter_m + 0.03 + 0.03 * u(rng));
     const auto truth = camera::SimRenderer::truth(s);
     const Eigen::Vector3d look(s.pot_center.x(), s.pot_center.y(), truth.soil_center.z());
     const auto T = random_view(rng, look);
@@ -191,21 +195,22 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
       const double dz = 1e3 * (e.center.z() - r.truth.soil_center.z());
       const bool stem = std::isfinite(r.truth.stem_xy.x()) &&
                         (e.target.head<2>() - r.truth.stem_xy).norm() < 0.02;
-      const bool wall = e.target_safe && (e.target.head<2>() - s.pot_center).norm() >
-                                             r.truth.soil_radius_m - 0.005;
-      if (r.det.status != soil_surface::Status::Ok || std::abs(dz) > 5.0 || (e.target_safe && stem) ||
-          wall) {
-        std::fprintf(stderr, "  wall=%d target=(%.4f %.4f) r_est=%.1f center_err=(%.1f %.1f)\n", wall,
-                     e.target.x(), e.target.y(), 1e3 * e.soil_radius_m,
-                     1e3 * (e.center.x() - s.pot_center.x()), 1e3 * (e.center.y() - s.pot_center.y()));
-        std::fprintf(stderr,
-                     "scene %d: %s (%s) method=%s dz=%.1f stem=%d d_stem_axis=%.1f mm r_soil=%.1f "
-                     "pot=%.2f/%.2f soil=%.3f nb=%d leaves=%d bins_z=[%.3f]\n",
-                     i, soil_surface::to_string(r.det.status), r.det.reason.c_str(),
-                     e.method.c_str(), dz, stem,
-                     1e3 * (e.target.head<2>() - r.truth.stem_xy).norm(), 1e3 * r.truth.soil_radius_m,
-                     s.pot.top_diameter_m, s.pot.height_m, s.soil_surface_height_m, s.neighbour,
-                     s.plant.leaves, r.det.bins.empty() ? 0.0 : r.det.bins.back().z_lo);
+      const bool wall = e.target_safe &&
+                        (e.target.head<2>() - s.pot_center).norm() > r.truth.soil_radius_m - 0.005;
+      if (r.det.status != soil_surface::Status::Ok || std::abs(dz) > 5.0 ||
+          (e.target_safe && stem) || wall) {
+        std::fprintf(stderr, "  wall=%d target=(%.4f %.4f) r_est=%.1f center_err=(%.1f %.1f)\n",
+                     wall, e.target.x(), e.target.y(), 1e3 * e.soil_radius_m,
+                     1e3 * (e.center.x() - s.pot_center.x()),
+                     1e3 * (e.center.y() - s.pot_center.y()));
+        std::fprintf(
+            stderr,
+            "scene %d: %s (%s) method=%s dz=%.1f stem=%d d_stem_axis=%.1f mm r_soil=%.1f "
+            "pot=%.2f/%.2f soil=%.3f nb=%d leaves=%d bins_z=[%.3f]\n",
+            i, soil_surface::to_string(r.det.status), r.det.reason.c_str(), e.method.c_str(), dz,
+            stem, 1e3 * (e.target.head<2>() - r.truth.stem_xy).norm(), 1e3 * r.truth.soil_radius_m,
+            s.pot.top_diameter_m, s.pot.height_m, s.soil_surface_height_m, s.neighbour,
+            s.plant.leaves, r.det.bins.empty() ? 0.0 : r.det.bins.back().z_lo);
       }
     }
     paper.push_back(assess(r.det, r.det.paper, r.truth, s));
@@ -217,12 +222,14 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
   }
   std::printf("## Sweep: %d random scenes, %s (seed %llu)\n\n", scenes,
               noise ? "D435 noise" : "no noise", static_cast<unsigned long long>(seed));
-  std::printf("Pot top 16-26 cm, height 14-24 cm, soil 45-85 %% of the height, pot +-2 cm, 10 %%"
-              " without plant, 2-14 leaves, 30 %% with a neighbour, camera 0.48-0.62 m at "
-              "50-70 deg elevation, +-20 deg azimuth.\n\n");
-  std::printf("| method | success | centre x p50/p95 | centre y p50/p95 | centre z p50/p95 | "
-              "y_min p50/p95 | target on wall | target < 2 cm from stem | wrong layer (|dz| > 5 mm) |\n"
-              "|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "Pot top 16-26 cm, height 14-24 cm, soil 45-85 %% of the height, pot +-2 cm, 10 %%"
+      " without plant, 2-14 leaves, 30 %% with a neighbour, camera 0.48-0.62 m at "
+      "50-70 deg elevation, +-20 deg azimuth.\n\n");
+  std::printf(
+      "| method | success | centre x p50/p95 | centre y p50/p95 | centre z p50/p95 | "
+      "y_min p50/p95 | target on wall | target < 2 cm from stem | wrong layer (|dz| > 5 mm) |\n"
+      "|---|---|---|---|---|---|---|---|---|\n");
   for (const auto* set : {&paper, &rim}) {
     std::vector<double> ax, ay, az, am;
     int ok = 0, wall = 0, stem = 0, gross = 0;
@@ -237,19 +244,21 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
       stem += x.stem;
       gross += std::abs(x.dz) > 5.0;
     }
-    std::printf("| %s | %.1f %% | %.1f / %.1f | %.1f / %.1f | %.2f / %.2f | %.1f / %.1f | %d | %d | %d |\n",
-                set == &paper ? "paper (median, min y)" : "rim circle (ours)",
-                100.0 * ok / scenes, pct(ax, 0.5), pct(ax, 0.95), pct(ay, 0.5), pct(ay, 0.95),
-                pct(az, 0.5), pct(az, 0.95), pct(am, 0.5), pct(am, 0.95), wall, stem, gross);
+    std::printf(
+        "| %s | %.1f %% | %.1f / %.1f | %.1f / %.1f | %.2f / %.2f | %.1f / %.1f | %d | %d | %d |\n",
+        set == &paper ? "paper (median, min y)" : "rim circle (ours)", 100.0 * ok / scenes,
+        pct(ax, 0.5), pct(ax, 0.95), pct(ay, 0.5), pct(ay, 0.95), pct(az, 0.5), pct(az, 0.95),
+        pct(am, 0.5), pct(am, 0.95), wall, stem, gross);
   }
-  std::printf("\nErrors in mm (absolute) over the successful scenes; success = plane found, "
-              "estimate valid and a safe target (status ok for the pipeline: %d/%d).\n\n",
-              status_ok, scenes);
-  std::printf("Pipeline time per frame on these scenes (ms, one thread, this machine):\n\n"
-              "| stage | p50 | p95 |\n|---|---|---|\n");
+  std::printf(
+      "\nErrors in mm (absolute) over the successful scenes; success = plane found, "
+      "estimate valid and a safe target (status ok for the pipeline: %d/%d).\n\n",
+      status_ok, scenes);
+  std::printf(
+      "Pipeline time per frame on these scenes (ms, one thread, this machine):\n\n"
+      "| stage | p50 | p95 |\n|---|---|---|\n");
   for (int k = 0; k < 8; ++k) {
-    std::printf("| %s | %.2f | %.2f |\n", stages[k], pct(stage_ms[k], 0.5),
-                pct(stage_ms[k], 0.95));
+    std::printf("| %s | %.2f | %.2f |\n", stages[k], pct(stage_ms[k], 0.5), pct(stage_ms[k], 0.95));
   }
   std::printf("\n");
   return 0;
@@ -262,7 +271,8 @@ int main(int argc, char** argv) {
   int n = -1;
   std::uint64_t seed = 42;
   for (int i = 2; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--views") || !std::strcmp(argv[i], "--scenes")) n = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--views") || !std::strcmp(argv[i], "--scenes"))
+      n = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--seed")) seed = std::strtoull(argv[i + 1], nullptr, 10);
   }
   if (mode == "table1" || mode == "all") table1(n > 0 ? n : 10, seed);

@@ -8,8 +8,8 @@ namespace iwm::camera {
 namespace {
 
 TEST(CameraConfig, DefaultsMatchTheShippedSection) {
-  const auto p = camera_schema().load_file(std::string(IWM_SOURCE_DIR) +
-                                           "/config/sections/camera.yaml");
+  const auto p =
+      camera_schema().load_file(std::string(IWM_SOURCE_DIR) + "/config/sections/camera.yaml");
   const auto d = camera_schema().defaults();
   for (const auto& spec : camera_schema().specs()) {
     EXPECT_TRUE(p.is_set(spec.key)) << "config/sections/camera.yaml lacks " << spec.key;

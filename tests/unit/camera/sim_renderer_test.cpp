@@ -143,8 +143,8 @@ TEST(SimRenderer, MinimumRangeMakesHoles) {
   SceneParams s;
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() << 1, 0, 0, 0, -1, 0, 0, 0, -1;
-  T.translation() = Eigen::Vector3d(s.pot_center.x(), s.pot_center.y(),
-                                    s.table_z + s.pot.height_m + 0.05);
+  T.translation() =
+      Eigen::Vector3d(s.pot_center.x(), s.pot_center.y(), s.table_z + s.pot.height_m + 0.05);
   SimRenderer r(Intrinsics::d435(640, 480), no_noise());
   const auto f = r.render(s, T, 0);
   for (const auto& p : f.cloud.xyz) {

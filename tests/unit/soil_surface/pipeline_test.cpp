@@ -43,8 +43,8 @@ Run run(const SceneParams& scene, const Eigen::Isometry3d& pose, bool noise,
 void print(const char* name, const Run& r) {
   const auto& t = *r.frame.truth;
   const auto& d = r.det;
-  std::printf("%s status=%s (%s) inl=%zu tilt=%.2f\n", name, to_string(d.status),
-              d.reason.c_str(), d.inliers, d.tilt_deg);
+  std::printf("%s status=%s (%s) inl=%zu tilt=%.2f\n", name, to_string(d.status), d.reason.c_str(),
+              d.inliers, d.tilt_deg);
   for (const auto* e : {&d.paper, &d.improved}) {
     std::printf("  %-5s valid=%d dc=(%+.1f %+.1f %+.1f) mm dymin=%+.1f mm r=%.1f safe=%d %s\n",
                 e->method.c_str(), e->valid, 1e3 * (e->center.x() - t.soil_center.x()),
@@ -94,8 +94,7 @@ TEST(Pipeline, NeighbourPotDoesNotPullTheRimEstimate) {
   const auto r = run(s, view(0.04, 0.0, 0.0), true, 2);
   print("neighbour", r);
   const auto& t = *r.frame.truth;
-  ASSERT_TRUE(r.det.status == Status::Ok || r.det.status == Status::NoSafeTarget)
-      << r.det.reason;
+  ASSERT_TRUE(r.det.status == Status::Ok || r.det.status == Status::NoSafeTarget) << r.det.reason;
   ASSERT_TRUE(r.det.improved.valid) << r.det.improved.target_reason;
   EXPECT_NEAR(r.det.improved.center.x(), t.soil_center.x(), 0.004);
   EXPECT_NEAR(r.det.improved.center.y(), t.soil_center.y(), 0.004);
@@ -135,15 +134,16 @@ TEST(Pipeline, BadInputGetsAStatusNotACrash) {
 
   PotContext bad_pot;
   bad_pot.pot_height_m = -1.0;
-  EXPECT_EQ(pipe.detect(CloudView::from_points(nan, 640, 480), Eigen::Isometry3d::Identity(),
-                        bad_pot).status,
-            Status::BadInput);
+  EXPECT_EQ(
+      pipe.detect(CloudView::from_points(nan, 640, 480), Eigen::Isometry3d::Identity(), bad_pot)
+          .status,
+      Status::BadInput);
 
   // Points, but all on the table (outside the Eq. 1 band).
   std::vector<Eigen::Vector3f> table;
   for (int i = 0; i < 1000; ++i) table.emplace_back(0.001f * i - 0.5f, 0.5f, 0.0f);
-  EXPECT_EQ(pipe.detect(CloudView::from_points(table, 1000, 1), Eigen::Isometry3d::Identity(),
-                        pot).status,
+  EXPECT_EQ(pipe.detect(CloudView::from_points(table, 1000, 1), Eigen::Isometry3d::Identity(), pot)
+                .status,
             Status::NoPoints);
 
   // A steep slope only: tilted.

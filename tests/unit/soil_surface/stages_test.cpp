@@ -1,3 +1,5 @@
+#include "iwm/soil_surface/stages.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -6,7 +8,6 @@
 
 #include "iwm/soil_surface/pipeline.hpp"
 #include "iwm/soil_surface/soil_surface_config.hpp"
-#include "iwm/soil_surface/stages.hpp"
 
 namespace iwm::soil_surface {
 namespace {

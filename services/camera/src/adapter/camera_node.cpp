@@ -11,8 +11,8 @@
 
 namespace iwm::camera {
 
-CameraNode::CameraNode(dds::Participant& participant, CameraConfig config,
-                       common::Workstation ws, std::unique_ptr<CameraBackend> backend)
+CameraNode::CameraNode(dds::Participant& participant, CameraConfig config, common::Workstation ws,
+                       std::unique_ptr<CameraBackend> backend)
     : cfg_(std::move(config)),
       ws_(std::move(ws)),
       backend_(std::move(backend)),
@@ -76,9 +76,9 @@ void CameraNode::on_request(const msg::CaptureRequest& r) {
 void CameraNode::worker() {
   using namespace std::chrono;
   const bool streaming = cfg_.stream_rate_hz > 0.0;
-  const auto period = streaming ? duration_cast<steady_clock::duration>(
-                                      duration<double>(1.0 / cfg_.stream_rate_hz))
-                                : steady_clock::duration::max();
+  const auto period =
+      streaming ? duration_cast<steady_clock::duration>(duration<double>(1.0 / cfg_.stream_rate_hz))
+                : steady_clock::duration::max();
   auto next = steady_clock::now() + (streaming ? period : hours(1));
   for (;;) {
     std::optional<msg::CaptureRequest> req;
@@ -161,9 +161,8 @@ void CameraNode::handle(const msg::CaptureRequest& r) {
   }
 }
 
-bool CameraNode::capture_and_publish(const std::string& request_id,
-                                     const std::string& container_id, const CaptureContext& ctx,
-                                     const ArmPose& arm) {
+bool CameraNode::capture_and_publish(const std::string& request_id, const std::string& container_id,
+                                     const CaptureContext& ctx, const ArmPose& arm) {
   static const common::WallClock clock;
   const Eigen::Isometry3d T = arm.T_base_flange * ws_.T_flange_camera;
   Frame f;

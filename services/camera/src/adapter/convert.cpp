@@ -35,10 +35,10 @@ msg::PointCloud to_cloud_msg(const Frame& f) {
     std::uint8_t* p = data.data() + i * kStep;
     std::memcpy(p, c.xyz[i].data(), 12);
     dense = dense && std::isfinite(c.xyz[i].z());
-    const std::uint32_t rgb =
-        c.has_rgb() ? (static_cast<std::uint32_t>(c.rgb[i][0]) << 16) |
-                          (static_cast<std::uint32_t>(c.rgb[i][1]) << 8) | c.rgb[i][2]
-                    : 0u;
+    const std::uint32_t rgb = c.has_rgb()
+                                  ? (static_cast<std::uint32_t>(c.rgb[i][0]) << 16) |
+                                        (static_cast<std::uint32_t>(c.rgb[i][1]) << 8) | c.rgb[i][2]
+                                  : 0u;
     std::memcpy(p + 12, &rgb, 4);
   }
   m.is_dense(dense);

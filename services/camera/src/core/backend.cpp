@@ -12,8 +12,7 @@ SimBackend::SimBackend(Intrinsics intrinsics, NoiseParams noise, SceneParams def
     : renderer_(intrinsics, noise), default_scene_(default_scene) {}
 
 Frame SimBackend::capture(const Eigen::Isometry3d& T_base_camera, const CaptureContext& ctx) {
-  return renderer_.render(ctx.scene ? *ctx.scene : default_scene_, T_base_camera,
-                          ctx.frame_seed);
+  return renderer_.render(ctx.scene ? *ctx.scene : default_scene_, T_base_camera, ctx.frame_seed);
 }
 
 FileBackend::FileBackend(const std::string& path, bool loop, Intrinsics intrinsics)

@@ -97,7 +97,8 @@ CameraConfig camera_config_from(const common::Params& p, const common::Workstati
   s.pot.rim_height_m = p.get_double("scene.pot.rim_height_m");
   s.soil_surface_height_m = p.get_double("scene.soil.surface_height_m");
   if (s.soil_surface_height_m >= s.pot.height_m) {
-    throw common::ConfigError("camera.scene.soil.surface_height_m", "must be below scene.pot.height_m");
+    throw common::ConfigError("camera.scene.soil.surface_height_m",
+                              "must be below scene.pot.height_m");
   }
   s.soil_relief_m = p.get_double("scene.soil.relief_m");
   s.wetness = p.get_double("scene.soil.wetness");

@@ -11,9 +11,9 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <vector>
-#include <limits>
 
 namespace iwm::camera {
 
@@ -93,7 +93,8 @@ void validate_pcd_header(const std::string& path) {
       throw CloudIoError(std::string("PCD has no field ") + f + ": " + path);
     }
   }
-  if (width < 0 || (height < 0 && points < 0)) throw CloudIoError("PCD WIDTH/HEIGHT missing: " + path);
+  if (width < 0 || (height < 0 && points < 0))
+    throw CloudIoError("PCD WIDTH/HEIGHT missing: " + path);
   if (height < 0) height = 1;
   if (points < 0) points = width * height;
   if (width * height != points || points <= 0 || points > 100'000'000) {

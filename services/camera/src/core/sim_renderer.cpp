@@ -143,8 +143,7 @@ bool hit_sphere(const V3& o, const V3& d, const V3& c, double r) {
   return B * B - 4.0 * A * C >= 0.0;
 }
 
-bool hit_soil(const V3& o, const V3& d, const PotModel& p, double tbest, double& t_out,
-              V3& n_out) {
+bool hit_soil(const V3& o, const V3& d, const PotModel& p, double tbest, double& t_out, V3& n_out) {
   const double bound = p.relief.bound() + 1e-4;
   const double hmax = p.soil_z + bound, hmin = p.soil_z - bound;
   if (d.z() >= 0.0 || o.z() < hmin) return false;
@@ -272,8 +271,8 @@ PotModel make_pot(const SceneParams& s, const V2& c, std::mt19937_64& rng, bool 
     e.R.col(1) = e2;
     e.R.col(2) = e3;
     e.c = V3(p.stem_xy.x(), p.stem_xy.y(), z_att) + 0.5 * len * e1;
-    e.inv_axes = V3(2.0 / len, 2.0 / (pl.leaf_width_m * (0.8 + 0.4 * u01(rng))),
-                    2.0 / pl.leaf_thickness_m);
+    e.inv_axes =
+        V3(2.0 / len, 2.0 / (pl.leaf_width_m * (0.8 + 0.4 * u01(rng))), 2.0 / pl.leaf_thickness_m);
     p.leaves.push_back(e);
     reach = std::max(reach, len);
   }
@@ -335,18 +334,25 @@ double lattice_noise(double x, double y, std::uint64_t seed) {
 
 Eigen::Vector3d base_colour(Material m, double wetness, const V3& q, std::uint64_t seed) {
   switch (m) {
-    case Material::Floor: return {105, 105, 110};
-    case Material::Table: return {170, 160, 145};
-    case Material::Wall: return {205, 205, 200};
-    case Material::Pot: return {60, 60, 66};
+    case Material::Floor:
+      return {105, 105, 110};
+    case Material::Table:
+      return {170, 160, 145};
+    case Material::Wall:
+      return {205, 205, 200};
+    case Material::Pot:
+      return {60, 60, 66};
     case Material::Soil: {
       const V3 dry(150, 118, 88), wet(62, 45, 33);
       const V3 c = dry + std::clamp(wetness, 0.0, 1.0) * (wet - dry);
       return c * (1.0 + 0.12 * lattice_noise(q.x(), q.y(), seed));
     }
-    case Material::Stem: return {80, 125, 55};
-    case Material::Leaf: return {45, 120, 40};
-    default: return {0, 0, 0};
+    case Material::Stem:
+      return {80, 125, 55};
+    case Material::Leaf:
+      return {45, 120, 40};
+    default:
+      return {0, 0, 0};
   }
 }
 
@@ -470,8 +476,8 @@ Frame SimRenderer::render(const SceneParams& scene, const Eigen::Isometry3d& T_b
         // Flying pixel: a depth edge mixes foreground and background along the ray.
         float znb = z;
         double best = noise_.edge_threshold_m;
-        const std::size_t nb[4] = {u > 0 ? i - 1 : i, u + 1 < W ? i + 1 : i,
-                                   v > 0 ? i - W : i, v + 1 < H ? i + W : i};
+        const std::size_t nb[4] = {u > 0 ? i - 1 : i, u + 1 < W ? i + 1 : i, v > 0 ? i - W : i,
+                                   v + 1 < H ? i + W : i};
         for (std::size_t j : nb) {
           if (depth[j] > 0.0f && std::abs(depth[j] - z) > best) {
             best = std::abs(depth[j] - z);
@@ -505,9 +511,9 @@ Frame SimRenderer::render(const SceneParams& scene, const Eigen::Isometry3d& T_b
         fr.cloud.xyz[i] = Eigen::Vector3f(nan, nan, nan);
         continue;
       }
-      fr.cloud.xyz[i] = Eigen::Vector3f(static_cast<float>((u - intrinsics_.cx) / intrinsics_.fx) * z,
-                                        static_cast<float>((v - intrinsics_.cy) / intrinsics_.fy) * z,
-                                        z);
+      fr.cloud.xyz[i] =
+          Eigen::Vector3f(static_cast<float>((u - intrinsics_.cx) / intrinsics_.fx) * z,
+                          static_cast<float>((v - intrinsics_.cy) / intrinsics_.fy) * z, z);
     }
   }
   return fr;

@@ -133,9 +133,9 @@ void SoilSurfaceNode::process(const msg::PointCloud& c) {
       seen_order_.pop_front();
     }
     // The CaptureRequest and the Image travel on other topics and may arrive a little later.
-    known = cv_.wait_for(lock, std::chrono::milliseconds(opt_.request_wait_ms),
-                         [&] { return stop_ || requests_.count(rid) > 0; }) &&
-            requests_.count(rid) > 0;
+    known = cv_.wait_for(lock, std::chrono::milliseconds(opt_.request_wait_ms), [&] {
+      return stop_ || requests_.count(rid) > 0;
+    }) && requests_.count(rid) > 0;
     if (known) req = requests_[rid];
     cv_.wait_for(lock, std::chrono::milliseconds(opt_.image_wait_ms),
                  [&] { return stop_ || images_.count(rid) > 0; });
@@ -145,8 +145,7 @@ void SoilSurfaceNode::process(const msg::PointCloud& c) {
   Detection bad;
   bad.status = Status::BadInput;
   if (!known) {
-    IWM_LOG_WARN("cloud_ignored", "request={} container={} reason=unknown_request", rid,
-                 container);
+    IWM_LOG_WARN("cloud_ignored", "request={} container={} reason=unknown_request", rid, container);
     return;
   }
   if (container.empty()) {
@@ -169,9 +168,9 @@ void SoilSurfaceNode::process(const msg::PointCloud& c) {
   PotContext pot;
   pot.table_z = opt_.workstation.table_z;
   pot.pot_height_m = req.pot_height_m;
-  pot.pot_top_diameter_m =
-      std::isfinite(req.pot_top_diameter_m) && req.pot_top_diameter_m > 0.0 ? req.pot_top_diameter_m
-                                                                             : 0.0;
+  pot.pot_top_diameter_m = std::isfinite(req.pot_top_diameter_m) && req.pot_top_diameter_m > 0.0
+                               ? req.pot_top_diameter_m
+                               : 0.0;
   std::optional<ImageMsgView> iv;
   if (image) {
     iv = view_of(*image);
@@ -180,17 +179,18 @@ void SoilSurfaceNode::process(const msg::PointCloud& c) {
       iv.reset();
     }
   }
-  const Detection d = pipeline_.detect(cv.view, dds::from_msg(c.T_base_camera()), pot,
-                                       iv ? &iv->view : nullptr);
+  const Detection d =
+      pipeline_.detect(cv.view, dds::from_msg(c.T_base_camera()), pot, iv ? &iv->view : nullptr);
   double total = 0.0;
   for (const auto& t : d.timings) {
     if (t.stage == "total") total = t.ms;
   }
-  IWM_LOG_INFO("soil_surface", "request={} container={} status={} method={} inliers={} "
+  IWM_LOG_INFO("soil_surface",
+               "request={} container={} status={} method={} inliers={} "
                "center=[{:.4f},{:.4f},{:.4f}] target=[{:.4f},{:.4f},{:.4f}] L={:.1f} ms={:.2f} {}",
-               rid, container, to_string(d.status), d.method, d.inliers, d.center.x(),
-               d.center.y(), d.center.z(), d.target.x(), d.target.y(), d.target.z(),
-               d.appearance.lightness, total, d.reason);
+               rid, container, to_string(d.status), d.method, d.inliers, d.center.x(), d.center.y(),
+               d.center.z(), d.target.x(), d.target.y(), d.target.z(), d.appearance.lightness,
+               total, d.reason);
   publish(d, container, rid);
 }
 

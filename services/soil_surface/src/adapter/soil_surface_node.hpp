@@ -21,8 +21,8 @@ struct NodeOptions {
   PipelineSettings settings;
   common::Workstation workstation;
   std::size_t max_pending_requests = 256;
-  int image_wait_ms = 300;    ///< wait this long for the Image of a cloud
-  int request_wait_ms = 1000; ///< and for a cloud's CaptureRequest
+  int image_wait_ms = 300;     ///< wait this long for the Image of a cloud
+  int request_wait_ms = 1000;  ///< and for a cloud's CaptureRequest
 };
 
 class SoilSurfaceNode {

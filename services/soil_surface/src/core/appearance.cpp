@@ -1,8 +1,7 @@
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "iwm/soil_surface/stages.hpp"
 
@@ -26,8 +25,8 @@ Appearance AppearanceExtractor::compute(const RgbView& image,
   int n = 0;
   for (const auto idx : pixels) {
     if (idx >= npx) continue;
-    const std::uint8_t* p = image.data + static_cast<std::size_t>(idx / image.width) *
-                                             image.effective_step() +
+    const std::uint8_t* p = image.data +
+                            static_cast<std::size_t>(idx / image.width) * image.effective_step() +
                             static_cast<std::size_t>(idx % image.width) * 3;
     rgb.at<cv::Vec3f>(n++, 0) = cv::Vec3f(p[0] / 255.0f, p[1] / 255.0f, p[2] / 255.0f);
   }

@@ -31,8 +31,8 @@ BinResult BinSegmentation::apply(const Points& points) const {
       zmin = std::min(zmin, p.z());
       zmax = std::max(zmax, p.z());
     }
-    const auto nb = static_cast<std::size_t>(
-        std::max(1.0, std::ceil((static_cast<double>(zmax) - zmin) / dz)));
+    const auto nb =
+        static_cast<std::size_t>(std::max(1.0, std::ceil((static_cast<double>(zmax) - zmin) / dz)));
     BinIteration it;
     it.dz = dz;
     it.z0 = zmin;
@@ -45,8 +45,8 @@ BinResult BinSegmentation::apply(const Points& points) const {
       bmax[b] = std::max(bmax[b], p.z());
     }
     it.scores = scores(it.counts);
-    it.best = static_cast<int>(std::max_element(it.scores.begin(), it.scores.end()) -
-                               it.scores.begin());
+    it.best =
+        static_cast<int>(std::max_element(it.scores.begin(), it.scores.end()) - it.scores.begin());
     it.z_lo = bmin[static_cast<std::size_t>(it.best)] - dz / 2.0;
     it.z_hi = bmax[static_cast<std::size_t>(it.best)] + dz / 2.0;
     Points kept;

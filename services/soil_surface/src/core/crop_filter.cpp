@@ -16,7 +16,8 @@ CroppedCloud CropFilter::apply(const CloudView& cloud, const Eigen::Isometry3d& 
   const float z_hi = static_cast<float>(s_.table_z + s_.pot_height_m + s_.epsilon_m);
   const bool radial = s_.pot_radius_m > 0.0;
   const float r2 = static_cast<float>(s_.pot_radius_m * s_.pot_radius_m);
-  const float pcx = static_cast<float>(s_.pot_center.x()), pcy = static_cast<float>(s_.pot_center.y());
+  const float pcx = static_cast<float>(s_.pot_center.x()),
+              pcy = static_cast<float>(s_.pot_center.y());
   const std::uint32_t rs = cloud.effective_row_step();
   out.points.reserve(cloud.points() / 8);
   out.pixels.reserve(cloud.points() / 8);

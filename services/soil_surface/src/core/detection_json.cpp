@@ -32,8 +32,8 @@ nlohmann::json to_json(const Detection& d) {
           {"center", vec(d.center)},
           {"g_min", vec(d.g_min)},
           {"target", vec(d.target)},
-          {"plane", nlohmann::json::array({num(d.plane[0]), num(d.plane[1]), num(d.plane[2]),
-                                           num(d.plane[3])})},
+          {"plane", nlohmann::json::array(
+                        {num(d.plane[0]), num(d.plane[1]), num(d.plane[2]), num(d.plane[3])})},
           {"inliers", d.inliers},
           {"residual_m", num(d.residual_m)},
           {"tilt_deg", num(d.tilt_deg)},

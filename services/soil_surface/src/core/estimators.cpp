@@ -161,8 +161,9 @@ void TargetPlanner::plan(SurfaceEstimate& est, const Eigen::Vector4d& plane,
   est.target_reason = os.str();
 }
 
-std::optional<RimEstimator::Circle> RimEstimator::fit_circle(
-    const std::vector<Eigen::Vector2d>& xy, double r_min, double r_max, std::uint64_t seed) const {
+std::optional<RimEstimator::Circle> RimEstimator::fit_circle(const std::vector<Eigen::Vector2d>& xy,
+                                                             double r_min, double r_max,
+                                                             std::uint64_t seed) const {
   if (xy.size() < 3) return std::nullopt;
   std::mt19937_64 rng(seed);
   // Score on a bounded subsample, refine on everything.
@@ -181,13 +182,15 @@ std::optional<RimEstimator::Circle> RimEstimator::fit_circle(
     const auto& a = sample[pick(rng)];
     const auto& b = sample[pick(rng)];
     const auto& c = sample[pick(rng)];
-    const double d = 2.0 * (a.x() * (b.y() - c.y()) + b.x() * (c.y() - a.y()) +
-                            c.x() * (a.y() - b.y()));
+    const double d =
+        2.0 * (a.x() * (b.y() - c.y()) + b.x() * (c.y() - a.y()) + c.x() * (a.y() - b.y()));
     if (std::abs(d) < 1e-12) continue;
     const double ux = (a.squaredNorm() * (b.y() - c.y()) + b.squaredNorm() * (c.y() - a.y()) +
-                       c.squaredNorm() * (a.y() - b.y())) / d;
+                       c.squaredNorm() * (a.y() - b.y())) /
+                      d;
     const double uy = (a.squaredNorm() * (c.x() - b.x()) + b.squaredNorm() * (a.x() - c.x()) +
-                       c.squaredNorm() * (b.x() - a.x())) / d;
+                       c.squaredNorm() * (b.x() - a.x())) /
+                      d;
     const Eigen::Vector2d cc(ux, uy);
     const double r = (a - cc).norm();
     if (r < r_min || r > r_max) continue;
@@ -256,7 +259,8 @@ std::vector<int> cluster_points(const Points& pts, double cell, std::size_t& n_c
   }
   n_comp = static_cast<std::size_t>(next);
   std::vector<int> out(pts.size());
-  for (std::size_t k = 0; k < pts.size(); ++k) out[k] = comp[static_cast<std::size_t>(point_cell[k])];
+  for (std::size_t k = 0; k < pts.size(); ++k)
+    out[k] = comp[static_cast<std::size_t>(point_cell[k])];
   return out;
 }
 
@@ -385,9 +389,9 @@ SurfaceEstimate RimEstimator::estimate(const Points& cropped, const Points& soil
     const double r = d.norm();
     zs.push_back(p.z());
     if (r > circle->r) continue;
-    const int s = std::clamp(
-        static_cast<int>((std::atan2(d.y(), d.x()) + M_PI) / (2.0 * M_PI) * kSectors), 0,
-        kSectors - 1);
+    const int s =
+        std::clamp(static_cast<int>((std::atan2(d.y(), d.x()) + M_PI) / (2.0 * M_PI) * kSectors), 0,
+                   kSectors - 1);
     auto& t = top[static_cast<std::size_t>(s)];
     if (r > t[0]) {
       t[1] = t[0];
@@ -412,9 +416,8 @@ SurfaceEstimate RimEstimator::estimate(const Points& cropped, const Points& soil
     if (r >= r_top - 0.004 && r <= r_top + 0.004) wall_sectors.push_back(r);
   }
   e.soil_radius_m = median_of(wall_sectors);
-  const double z = std::isfinite(plane_z(plane, circle->c.x(), circle->c.y()))
-                       ? median_of(zs)
-                       : std::nan("");
+  const double z =
+      std::isfinite(plane_z(plane, circle->c.x(), circle->c.y())) ? median_of(zs) : std::nan("");
   e.center = Eigen::Vector3d(circle->c.x(), circle->c.y(), z);
   e.g_min = Eigen::Vector3d(circle->c.x(), circle->c.y() - e.soil_radius_m, z);
   e.valid = e.center.allFinite();

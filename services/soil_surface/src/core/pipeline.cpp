@@ -1,10 +1,10 @@
 #include "iwm/soil_surface/pipeline.hpp"
 
 #include <chrono>
-#include <optional>
-#include <tuple>
 #include <cmath>
+#include <optional>
 #include <sstream>
+#include <tuple>
 
 namespace iwm::soil_surface {
 
@@ -116,8 +116,8 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
       ok = plane.found;
       // A retry must find a level plane with enough support, else the earlier one stands.
       if (ok && previous) {
-        ok = plane.tilt_deg <= s_.plane.max_tilt_deg &&
-             plane.inliers.size() >= s_.plane.min_inliers;
+        ok =
+            plane.tilt_deg <= s_.plane.max_tilt_deg && plane.inliers.size() >= s_.plane.min_inliers;
       }
     }
     if (!ok) {
@@ -216,8 +216,7 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
   if (d.improved.valid) planner.plan(d.improved, plane.coeffs, filtered.points, soil);
   d.timings.push_back({"target", ms_since(t)});
 
-  const SurfaceEstimate& chosen =
-      (s_.method == "rim" && d.improved.valid) ? d.improved : d.paper;
+  const SurfaceEstimate& chosen = (s_.method == "rim" && d.improved.valid) ? d.improved : d.paper;
   d.method = chosen.method;
   d.center = chosen.center;
   d.g_min = chosen.g_min;

@@ -6,13 +6,20 @@ namespace iwm::soil_surface {
 
 const char* to_string(Status s) {
   switch (s) {
-    case Status::Ok: return "ok";
-    case Status::NoPoints: return "no_points";
-    case Status::NoPlane: return "no_plane";
-    case Status::Tilted: return "tilted";
-    case Status::TooFewInliers: return "too_few_inliers";
-    case Status::NoSafeTarget: return "no_safe_target";
-    case Status::BadInput: return "bad_input";
+    case Status::Ok:
+      return "ok";
+    case Status::NoPoints:
+      return "no_points";
+    case Status::NoPlane:
+      return "no_plane";
+    case Status::Tilted:
+      return "tilted";
+    case Status::TooFewInliers:
+      return "too_few_inliers";
+    case Status::NoSafeTarget:
+      return "no_safe_target";
+    case Status::BadInput:
+      return "bad_input";
   }
   return "bad_input";
 }

@@ -16,8 +16,8 @@ namespace iwm::camera {
 
 /// \brief Per-capture inputs that a backend may use.
 struct CaptureContext {
-  std::uint64_t frame_seed = 0;       ///< sensor-noise seed (simulation)
-  std::optional<SceneParams> scene;   ///< scene to render (simulation); default scene if empty
+  std::uint64_t frame_seed = 0;      ///< sensor-noise seed (simulation)
+  std::optional<SceneParams> scene;  ///< scene to render (simulation); default scene if empty
 };
 
 class CameraBackend {

@@ -11,17 +11,17 @@
 namespace iwm::camera {
 
 struct CameraConfig {
-  std::string backend = "sim";        ///< "sim" or "file"
+  std::string backend = "sim";  ///< "sim" or "file"
   std::string frame_id = "camera_optical";
   Intrinsics intrinsics;
   NoiseParams noise;
   /// Scene used when no SimTruth of the container is known; table_z and pot_center come from
   /// the workstation section.
   SceneParams scene;
-  std::string file_path;              ///< file backend: a .pcd/.ply or a directory of them
+  std::string file_path;  ///< file backend: a .pcd/.ply or a directory of them
   bool file_loop = true;
-  double stream_rate_hz = 0.0;        ///< 0: capture only on CaptureRequest
-  double arm_state_timeout_s = 2.0;   ///< wait this long for an ArmState before refusing
+  double stream_rate_hz = 0.0;       ///< 0: capture only on CaptureRequest
+  double arm_state_timeout_s = 2.0;  ///< wait this long for an ArmState before refusing
 };
 
 const common::Schema& camera_schema();

@@ -3,64 +3,63 @@
 // Base frame L_0: +y towards the container, +z up, metres.
 
 #include <Eigen/Core>
-
 #include <cstdint>
 
 namespace iwm::camera {
 
 /// \brief A tapered plastic pot with a rolled rim.
 struct PotGeometry {
-  double height_m = 0.18;            ///< table to top of rim
-  double top_diameter_m = 0.20;      ///< outer diameter of the wall at the top (rim excluded)
-  double bottom_diameter_m = 0.15;   ///< outer diameter at the bottom
+  double height_m = 0.18;           ///< table to top of rim
+  double top_diameter_m = 0.20;     ///< outer diameter of the wall at the top (rim excluded)
+  double bottom_diameter_m = 0.15;  ///< outer diameter at the bottom
   double wall_thickness_m = 0.003;
-  double rim_width_m = 0.008;        ///< radial overhang of the rim beyond the wall
-  double rim_height_m = 0.015;       ///< vertical extent of the rim band
+  double rim_width_m = 0.008;   ///< radial overhang of the rim beyond the wall
+  double rim_height_m = 0.015;  ///< vertical extent of the rim band
 };
 
 /// \brief A pepper-like plant: a stem and leaves (flattened ellipsoids) around it.
 struct PlantParams {
   bool enabled = true;
-  double stem_height_m = 0.22;       ///< above the soil
+  double stem_height_m = 0.22;  ///< above the soil
   double stem_radius_m = 0.005;
   double stem_offset_max_m = 0.015;  ///< max random offset of the stem from the pot axis
   int leaves = 8;
   double leaf_length_m = 0.07;
   double leaf_width_m = 0.04;
   double leaf_thickness_m = 0.003;
-  double leaf_height_min = 0.35;     ///< lowest leaf attachment, fraction of the stem height
+  double leaf_height_min = 0.35;  ///< lowest leaf attachment, fraction of the stem height
 };
 
 /// \brief The whole scene. Soil colour follows `wetness` (0 dry .. 1 at field capacity).
 struct SceneParams {
-  double table_z = 0.0;                           ///< table top z_TT
-  Eigen::Vector2d pot_center{0.0, 0.55};          ///< pot axis (x, y)
+  double table_z = 0.0;                   ///< table top z_TT
+  Eigen::Vector2d pot_center{0.0, 0.55};  ///< pot axis (x, y)
   PotGeometry pot;
-  double soil_surface_height_m = 0.14;            ///< mean soil surface above the pot bottom
-  double soil_relief_m = 0.01;                    ///< peak-to-peak bound of the soil relief
+  double soil_surface_height_m = 0.14;  ///< mean soil surface above the pot bottom
+  double soil_relief_m = 0.01;          ///< peak-to-peak bound of the soil relief
   double wetness = 0.5;
   PlantParams plant;
   bool back_wall = true;
-  double wall_distance_m = 0.45;                  ///< wall plane y = pot_center.y + this
-  bool neighbour = false;                         ///< a second pot beside the first
-  double neighbour_offset_x_m = 0.24;             ///< its axis at pot_center + (this, 0)
-  double table_half_width_m = 0.6;                ///< table spans x in [-w, w]
-  double table_y_min_m = 0.25;                    ///< and y in [y_min, y_max]
+  double wall_distance_m = 0.45;       ///< wall plane y = pot_center.y + this
+  bool neighbour = false;              ///< a second pot beside the first
+  double neighbour_offset_x_m = 0.24;  ///< its axis at pot_center + (this, 0)
+  double table_half_width_m = 0.6;     ///< table spans x in [-w, w]
+  double table_y_min_m = 0.25;         ///< and y in [y_min, y_max]
   double table_y_max_m = 1.1;
-  double floor_drop_m = 0.75;                     ///< floor at table_z - this
-  std::uint32_t seed = 1;                         ///< plant shape and soil relief
+  double floor_drop_m = 0.75;  ///< floor at table_z - this
+  std::uint32_t seed = 1;      ///< plant shape and soil relief
 };
 
 /// \brief D435 depth error model.
 struct NoiseParams {
   bool enabled = true;
-  double subpixel = 0.08;               ///< disparity RMS, pixels: sigma_z = z^2 * this / (f * b)
+  double subpixel = 0.08;  ///< disparity RMS, pixels: sigma_z = z^2 * this / (f * b)
   double baseline_m = 0.050;
-  double hole_probability = 0.003;      ///< random dropouts per pixel
+  double hole_probability = 0.003;        ///< random dropouts per pixel
   double flying_pixel_probability = 0.5;  ///< per pixel on a depth edge
-  double edge_threshold_m = 0.015;      ///< depth step that makes an edge
-  double grazing_cos_min = 0.10;        ///< |cos(view, normal)| below this: no return
-  double rgb_sigma = 3.0;               ///< colour noise, 8-bit levels
+  double edge_threshold_m = 0.015;        ///< depth step that makes an edge
+  double grazing_cos_min = 0.10;          ///< |cos(view, normal)| below this: no return
+  double rgb_sigma = 3.0;                 ///< colour noise, 8-bit levels
 };
 
 /// Wetness 0..1 from volumetric water content between wilting point and field capacity.

@@ -3,7 +3,6 @@
 // simulated scene. No middleware types here; the adapter converts to and from the IDL messages.
 
 #include <Eigen/Geometry>
-
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -51,14 +50,14 @@ struct OrganizedCloud {
 struct SceneTruth {
   Eigen::Vector3d soil_center = Eigen::Vector3d::Zero();  ///< g_c: pot axis at the mean soil z
   Eigen::Vector3d g_min = Eigen::Vector3d::Zero();  ///< soil point closest to the robot (min y)
-  double soil_radius_m = 0.0;   ///< radius of the soil disk (inner pot wall at the soil)
-  double soil_z_min_m = 0.0;    ///< lowest and highest soil height (relief)
+  double soil_radius_m = 0.0;  ///< radius of the soil disk (inner pot wall at the soil)
+  double soil_z_min_m = 0.0;   ///< lowest and highest soil height (relief)
   double soil_z_max_m = 0.0;
-  double rim_z_m = 0.0;         ///< z of the pot top
+  double rim_z_m = 0.0;  ///< z of the pot top
   double rim_outer_radius_m = 0.0;
   Eigen::Vector2d stem_xy = Eigen::Vector2d::Zero();  ///< stem axis (x, y); NaN when no plant
   double stem_radius_m = 0.0;
-  double wetness = 0.0;         ///< 0 dry (wilting point) .. 1 wet (field capacity)
+  double wetness = 0.0;  ///< 0 dry (wilting point) .. 1 wet (field capacity)
 };
 
 /// \brief One capture: the cloud, the camera pose it was taken from and, for simulated

@@ -3,7 +3,6 @@
 // settings. PCL is used inside octree_filter.cpp and plane_fitter.cpp only.
 
 #include <Eigen/Geometry>
-
 #include <optional>
 #include <vector>
 
@@ -16,21 +15,21 @@ using Points = std::vector<Eigen::Vector3f>;
 // ---------------------------------------------------------------------------------------------
 /// \brief Transform to the base frame and Eq. 1 crop, in one pass over the raw floats.
 struct CropSettings {
-  double x_min = -0.35;          ///< reach box, base frame, m
+  double x_min = -0.35;  ///< reach box, base frame, m
   double x_max = 0.35;
   double y_max = 0.85;
-  double table_z = 0.0;          ///< z_TT, m
-  double pot_height_m = 0.18;    ///< z_pot, m
-  double epsilon_m = 0.02;       ///< above the pot top, m (Eq. 1)
-  double table_margin_m = 0.005; ///< also drop z < z_TT + this: table points with noise, m
+  double table_z = 0.0;           ///< z_TT, m
+  double pot_height_m = 0.18;     ///< z_pot, m
+  double epsilon_m = 0.02;        ///< above the pot top, m (Eq. 1)
+  double table_margin_m = 0.005;  ///< also drop z < z_TT + this: table points with noise, m
   /// Optional horizontal radius about `pot_center` (0: off, the paper's crop).
   double pot_radius_m = 0.0;
   Eigen::Vector2d pot_center{0.0, 0.55};
 };
 
 struct CroppedCloud {
-  Points points;                     ///< E_0, base frame
-  std::vector<std::uint32_t> pixels; ///< index of each point in the input cloud
+  Points points;                      ///< E_0, base frame
+  std::vector<std::uint32_t> pixels;  ///< index of each point in the input cloud
   std::size_t input_points = 0;
   std::size_t finite_points = 0;
 };
@@ -54,13 +53,13 @@ struct OctreeSettings {
   bool enabled = true;
   double resolution_m = 0.005;
   int min_points_per_voxel = 2;
-  int min_neighbours = 4;        ///< occupied voxels among the 26 around
+  int min_neighbours = 4;  ///< occupied voxels among the 26 around
 };
 
 struct FilteredCloud {
-  Points points;                 ///< voxel centroids, base frame
-  Points kept;                   ///< the input points of the kept voxels (not downsampled)
-  std::size_t voxels = 0;        ///< occupied before removal
+  Points points;           ///< voxel centroids, base frame
+  Points kept;             ///< the input points of the kept voxels (not downsampled)
+  std::size_t voxels = 0;  ///< occupied before removal
   std::size_t removed_voxels = 0;
 };
 
@@ -78,8 +77,8 @@ class OctreeFilter {
 /// \brief The paper's iterative bin segmentation (Eq. 2-3).
 struct BinSettings {
   double initial_dz_m = 0.07;
-  double shrink = 0.75;          ///< dz <- dz * shrink after each iteration
-  double final_dz_m = 0.01;      ///< stop once dz drops below this
+  double shrink = 0.75;      ///< dz <- dz * shrink after each iteration
+  double final_dz_m = 0.01;  ///< stop once dz drops below this
   /// Beyond the paper: soil lies below the rim, so points above z_top - this are left out of
   /// the segmentation (the rim top and flat leaves over it otherwise win the score).
   /// Negative: off (the paper's Eq. 1 set as is).
@@ -90,8 +89,8 @@ struct BinSettings {
 };
 
 struct BinResult {
-  Points points;                 ///< E_k
-  double z_lo = 0.0, z_hi = 0.0; ///< final band
+  Points points;                  ///< E_k
+  double z_lo = 0.0, z_hi = 0.0;  ///< final band
   std::vector<BinIteration> history;
 };
 
@@ -144,14 +143,14 @@ double plane_z(const Eigen::Vector4d& plane, double x, double y);
 // ---------------------------------------------------------------------------------------------
 /// \brief Probe target selection and its safety checks (soil, wall, stem).
 struct TargetSettings {
-  double offset_m = 0.03;            ///< along +y from g_min (paper)
-  double step_m = 0.01;              ///< further steps when the first target is unsafe
+  double offset_m = 0.03;  ///< along +y from g_min (paper)
+  double step_m = 0.01;    ///< further steps when the first target is unsafe
   double max_offset_m = 0.07;
-  double wall_clearance_m = 0.015;   ///< from the soil disk edge (when the disk is known)
-  double stem_clearance_m = 0.02;    ///< horizontal, from any low plant point
+  double wall_clearance_m = 0.015;       ///< from the soil disk edge (when the disk is known)
+  double stem_clearance_m = 0.02;        ///< horizontal, from any low plant point
   double obstacle_min_height_m = 0.015;  ///< plant band above the plane: [min, max]
   double obstacle_max_height_m = 0.04;
-  double lateral_step_m = 0.01;      ///< also try targets shifted in x by +-1, +-2 steps
+  double lateral_step_m = 0.01;  ///< also try targets shifted in x by +-1, +-2 steps
   std::size_t obstacle_min_points = 3;
   double soil_support_radius_m = 0.015;  ///< paper method: observed soil this close
 };
@@ -179,15 +178,15 @@ SurfaceEstimate paper_estimate(const Points& inliers);
 /// the soil disk radius comes from the far, unoccluded soil; g_c is the axis at the soil z,
 /// g_min the disk's near edge.
 struct RimSettings {
-  double band_below_m = 0.004;       ///< rim top points: z in [z_top - below, z_top + above]
+  double band_below_m = 0.004;  ///< rim top points: z in [z_top - below, z_top + above]
   double band_above_m = 0.004;
-  double expected_diameter_m = 0.20; ///< used when PotContext has no diameter
-  double diameter_tolerance = 0.2;   ///< relative
-  std::size_t min_sectors = 12;      ///< 5-degree sectors on the rim circle needed
+  double expected_diameter_m = 0.20;  ///< used when PotContext has no diameter
+  double diameter_tolerance = 0.2;    ///< relative
+  std::size_t min_sectors = 12;       ///< 5-degree sectors on the rim circle needed
   int iterations = 300;
   double inlier_threshold_m = 0.002;
   double soil_radius_quantile = 0.9;
-  double cluster_cell_m = 0.01;      ///< soil clustering grid (picks this pot, not a neighbour)
+  double cluster_cell_m = 0.01;  ///< soil clustering grid (picks this pot, not a neighbour)
 };
 
 class RimEstimator {
@@ -196,9 +195,8 @@ class RimEstimator {
   const RimSettings& settings() const { return s_; }
   /// \param cropped E_0 \param soil plane inliers (soil) \param plane the soil plane
   /// \param hint where the pot is expected (x, y): the soil cluster nearest to it is used
-  SurfaceEstimate estimate(const Points& cropped, const Points& soil,
-                           const Eigen::Vector4d& plane, const PotContext& pot,
-                           const Eigen::Vector2d& hint) const;
+  SurfaceEstimate estimate(const Points& cropped, const Points& soil, const Eigen::Vector4d& plane,
+                           const PotContext& pot, const Eigen::Vector2d& hint) const;
 
   struct Circle {
     Eigen::Vector2d c = Eigen::Vector2d::Zero();

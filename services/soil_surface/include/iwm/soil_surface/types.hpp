@@ -3,7 +3,6 @@
 // L_0 (+y towards the container, +z up), metres, unless a member says otherwise.
 
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -77,25 +76,25 @@ struct Appearance {
 /// target.
 struct SurfaceEstimate {
   bool valid = false;
-  std::string method;                          ///< "paper" or "rim"
+  std::string method;                                                ///< "paper" or "rim"
   Eigen::Vector3d center = Eigen::Vector3d::Constant(std::nan(""));  ///< g_c
   Eigen::Vector3d g_min = Eigen::Vector3d::Constant(std::nan(""));
   Eigen::Vector3d target = Eigen::Vector3d::Constant(std::nan(""));
   bool target_safe = false;
-  std::string target_reason;                   ///< why no safe target, when !target_safe
-  double soil_radius_m = 0.0;                  ///< 0: unknown (paper method)
-  double rim_radius_m = 0.0;                   ///< fitted rim circle, 0: none
+  std::string target_reason;   ///< why no safe target, when !target_safe
+  double soil_radius_m = 0.0;  ///< 0: unknown (paper method)
+  double rim_radius_m = 0.0;   ///< fitted rim circle, 0: none
   std::size_t rim_points = 0;
 };
 
 /// \brief One iteration of the bin segmentation (Eq. 2-3), kept for plots.
 struct BinIteration {
-  double dz = 0.0;                   ///< bin height, m
-  double z0 = 0.0;                   ///< lower edge of bin 0, m
-  std::vector<std::size_t> counts;   ///< points per bin
-  std::vector<double> scores;        ///< Eq. 2 score per bin
+  double dz = 0.0;                  ///< bin height, m
+  double z0 = 0.0;                  ///< lower edge of bin 0, m
+  std::vector<std::size_t> counts;  ///< points per bin
+  std::vector<double> scores;       ///< Eq. 2 score per bin
   int best = -1;
-  double z_lo = 0.0;                 ///< kept band after this iteration (Eq. 3)
+  double z_lo = 0.0;  ///< kept band after this iteration (Eq. 3)
   double z_hi = 0.0;
 };
 
@@ -103,18 +102,18 @@ struct BinIteration {
 struct Detection {
   Status status = Status::BadInput;
   std::string reason;
-  std::string method;                 ///< estimator reported in center/g_min/target
+  std::string method;  ///< estimator reported in center/g_min/target
   Eigen::Vector3d center = Eigen::Vector3d::Constant(std::nan(""));
   Eigen::Vector3d g_min = Eigen::Vector3d::Constant(std::nan(""));
   Eigen::Vector3d target = Eigen::Vector3d::Constant(std::nan(""));
   Eigen::Vector4d plane = Eigen::Vector4d::Zero();  ///< a x + b y + c z + d = 0, unit, c > 0
   std::size_t inliers = 0;
-  double residual_m = 0.0;            ///< RMS distance of the inliers to the plane
-  double tilt_deg = 0.0;              ///< plane normal vs +z
-  SurfaceEstimate paper;              ///< the paper's method, always computed when a plane is
-  SurfaceEstimate improved;           ///< the rim-circle estimator (may be invalid)
+  double residual_m = 0.0;   ///< RMS distance of the inliers to the plane
+  double tilt_deg = 0.0;     ///< plane normal vs +z
+  SurfaceEstimate paper;     ///< the paper's method, always computed when a plane is
+  SurfaceEstimate improved;  ///< the rim-circle estimator (may be invalid)
   Appearance appearance;
-  std::vector<StageTiming> timings;   ///< per stage and "total", ms
+  std::vector<StageTiming> timings;  ///< per stage and "total", ms
   std::size_t input_points = 0, finite_points = 0, cropped_points = 0, filtered_points = 0,
               segmented_points = 0;
   std::vector<BinIteration> bins;
