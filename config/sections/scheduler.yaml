@@ -17,7 +17,7 @@ scheduler:
     service_s: 900.0
     min_revisit_h: 6.0
   visit:
-    force_n: 5.0
+    force_n: 10.0
     max_depth_m: 0.06
     hold_s: 2.0
     probe_window_s: 1.0

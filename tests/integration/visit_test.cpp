@@ -116,7 +116,7 @@ TEST(Integration, OneFullVisitOverDds) {
     EXPECT_TRUE(ok_surface);
     ASSERT_EQ(results.size(), 1u);
     EXPECT_EQ(results[0].status(), "ok") << results[0].reason();
-    EXPECT_NEAR(results[0].final_force_n(), 5.0, 0.5);
+    EXPECT_NEAR(results[0].final_force_n(), 10.0, 0.5);  // scheduler.visit.force_n
     EXPECT_GT(results[0].compliance_m_per_n(), 0.0);
     EXPECT_FALSE(results[0].trace().empty());
     ASSERT_EQ(readings.size(), 1u);

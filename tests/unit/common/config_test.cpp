@@ -1,4 +1,6 @@
 #include "iwm/common/config.hpp"
+#include "iwm/common/greenhouse.hpp"
+#include "iwm/common/workstation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -163,6 +165,33 @@ TEST(Config, LoadingANodeNeverChangesTheSchemaDefault) {
   EXPECT_EQ(loaded.get_node("list").size(), 3u);
   EXPECT_EQ(s.defaults().get_node("list").size(), 2u);
   EXPECT_EQ(s.defaults().get_node("list")[0].as<int>(), 1);
+}
+
+}  // namespace
+}  // namespace iwm::common
+
+namespace iwm::common {
+namespace {
+
+// config/iwm.yaml is the merge of config/sections/<section>.yaml (each service's documented
+// defaults): they must not drift apart.
+TEST(ShippedConfig, IwmYamlIsTheMergeOfTheSections) {
+  const std::string dir = IWM_TEST_CONFIG_DIR;
+  const YAML::Node merged = YAML::LoadFile(dir + "/iwm.yaml");
+  for (const char* section : {"workstation", "greenhouse", "sim", "ugv", "camera", "soil_surface",
+                              "arm", "probe", "scheduler"}) {
+    const YAML::Node part = YAML::LoadFile(dir + "/sections/" + section + ".yaml");
+    ASSERT_TRUE(merged[section]) << section << " missing from iwm.yaml";
+    EXPECT_EQ(YAML::Dump(merged[section]), YAML::Dump(part[section]))
+        << "config/iwm.yaml section '" << section << "' differs from config/sections/" << section
+        << ".yaml: regenerate iwm.yaml (docs/configuration.md)";
+  }
+}
+
+TEST(ShippedConfig, SharedSectionsLoad) {
+  const std::string file = std::string(IWM_TEST_CONFIG_DIR) + "/iwm.yaml";
+  EXPECT_NO_THROW(load_workstation(file));
+  EXPECT_EQ(load_greenhouse(file).containers.size(), 4u);
 }
 
 }  // namespace

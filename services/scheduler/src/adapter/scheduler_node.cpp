@@ -161,7 +161,7 @@ struct SchedulerNode::Impl {
   double now_s() const { return common::to_seconds(clock().now()); }
 
   void progress(const RunOptions& run, const std::string& line) {
-    IWM_LOG_INFO("progress", "{}", line);
+    IWM_LOG_DEBUG("progress", "{}", line);
     if (run.progress) {
       std::printf("%s\n", line.c_str());
       std::fflush(stdout);

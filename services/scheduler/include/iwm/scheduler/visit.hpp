@@ -136,7 +136,7 @@ struct VisitParams {
   int capture_attempts = 3;
   int sample_attempts = 2;
   int mission_attempts = 2;
-  double force_n = 5.0;
+  double force_n = 10.0;
   double max_depth_m = 0.06;
   double hold_s = 2.0;
   double probe_window_s = 1.0;
