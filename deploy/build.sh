@@ -10,6 +10,9 @@ jobs="${IWM_JOBS:-$(nproc)}"
 
 "$here/install-deps.sh"
 
+# ccache: key on paths relative to the checkout, so clones in other folders share the cache.
+export CCACHE_BASEDIR="$root" CCACHE_NOHASHDIR=1
+
 generator=()
 command -v ninja >/dev/null && generator=(-G Ninja)
 if [ ! -f "$build/CMakeCache.txt" ]; then
