@@ -99,7 +99,7 @@ bool write_water_plot(const Scheduler& s, const Store& store, const std::string&
       if (i.status != "applied") continue;
       const double x = i.time_s / 86400.0;
       const double mm = i.volume_l / c.soil_area_m2();
-      p.series.push_back({{x, x}, {0.0, mm}, {200, 120, 0}, 2, false});
+      p.series.push_back({{x, x}, {0.0, mm}, {0, 140, 255}, 3, false});  // BGR orange
     }
     panels.push_back(std::move(p));
   }
