@@ -9,3 +9,20 @@ add_test(NAME integration.full_visit COMMAND iwm_visit_test)
 set_tests_properties(integration.full_visit PROPERTIES
   LABELS "integration;system" TIMEOUT 400 RUN_SERIAL TRUE
   ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")
+
+# Every executable answers --help with its configuration schema, and refuses a malformed
+# config naming the key, before it creates any DDS entity. The bad file has one wrong value in
+# each service's own section.
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/bad_config.yaml"
+     "sim:\n  speedup: fast\nugv:\n  capacity: x\ncamera:\n  noise:\n    baseline_m: abc\n"
+     "soil_surface:\n  plane:\n    max_tilt_deg: abc\narm:\n  control_rate_hz: abc\n"
+     "probe:\n  adc:\n    bits: abc\nscheduler:\n  eto_mm_per_day: abc\n")
+foreach(svc sim camera soil_surface arm probe ugv scheduler)
+  add_test(NAME cli.help.${svc} COMMAND iwm_${svc} --help)
+  set_tests_properties(cli.help.${svc} PROPERTIES LABELS unit
+                       PASS_REGULAR_EXPRESSION "--config.*--domain.*Configuration \\(section")
+  add_test(NAME cli.bad_config.${svc}
+           COMMAND iwm_${svc} --domain 199 --config "${CMAKE_CURRENT_BINARY_DIR}/bad_config.yaml")
+  set_tests_properties(cli.bad_config.${svc} PROPERTIES LABELS unit TIMEOUT 20
+                       PASS_REGULAR_EXPRESSION "key '${svc}\\.[a-z_.]+': expected a")
+endforeach()
