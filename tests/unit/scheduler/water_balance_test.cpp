@@ -42,12 +42,14 @@ TEST(WaterBalance, StressSlowsUseAndNeverExceedsTaw) {
   EXPECT_LT(b.etc_mm_per_day(b.state().time_s), 1.05 * 4.0);
 }
 
-TEST(WaterBalance, AssimilationPullsTowardsTheMeasurementAndShrinksVariance) {
+TEST(WaterBalance, PosteriorOfAnAssessmentReplacesTheBelief) {
   WaterBalance b(spec(), WaterBalanceParams{}, WaterState{10.0, 25.0, 0.0});
-  // 100 % available water = zero depletion, measured with 2 pp of sigma (0.45 mm).
-  b.assimilate(100.0, 2.0);
-  EXPECT_LT(b.state().depletion_mm, 1.0);
-  EXPECT_LT(b.state().variance_mm2, 1.0);
+  // 80 % available water of TAW 22.5 mm = 4.5 mm depletion; 2 pp sigma = 0.45 mm.
+  b.set_estimate(80.0, 2.0);
+  EXPECT_NEAR(b.state().depletion_mm, 4.5, 1e-9);
+  EXPECT_NEAR(b.sigma_mm(), 0.45, 1e-9);
+  b.set_estimate(120.0, 2.0);  // clipped: never wetter than field capacity
+  EXPECT_DOUBLE_EQ(b.state().depletion_mm, 0.0);
 }
 
 TEST(WaterBalance, RefillNeverOverfills) {

@@ -418,6 +418,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
   std::unique_ptr<Visit> visit;
   double last_status = 0;
   double last_water_log = -1e18;
+  double last_idle_note = wall_s();
   int visit_serial = static_cast<int>(m.store->visits().size());
   while (!common::shutdown_requested()) {
     const double now = m.now_s();
@@ -459,6 +460,21 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
         m.progress(run, "[" + visit_id + "] visit starts (day " + std::to_string(now / 86400.0).substr(0, 5) + ")");
         for (const auto& c : visit->start(wall_s())) m.send(c, visit_id);
       }
+    }
+
+    if (!visit && wall_s() - last_idle_note > 20.0) {
+      // Between visits the sim clock runs on: say where the season is and what comes next.
+      const auto next = m.scheduler->plan(now, 7 * 86400.0);
+      char line[256];
+      if (next.empty()) {
+        std::snprintf(line, sizeof(line), "scheduler: day %.2f, no visit due within 7 days", now / 86400.0);
+      } else {
+        std::snprintf(line, sizeof(line), "scheduler: day %.2f, next visit %s at day %.2f (%s)",
+                      now / 86400.0, next.front().container_id.c_str(), next.front().start_s / 86400.0,
+                      next.front().reason.c_str());
+      }
+      m.progress(run, line);
+      last_idle_note = wall_s();
     }
 
     auto ev = m.events.pop(std::chrono::milliseconds(50));

@@ -203,13 +203,17 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   }
   VisitRecord rec;
   rec.depletion_before_mm = b.state().depletion_mm;
-  // Assimilate the measurements alone (the prior is the belief itself: fusing it twice would
-  // count it twice); publish the assessment that includes the prior.
+  // The assessment fuses the belief as its prior with the measurements (a Bayesian product
+  // that also drops a modality inconsistent with the rest): its result is the posterior, so the
+  // belief becomes exactly what is published. The measurement-only estimate is kept for the
+  // record.
   const probe::Assessment measured = probe::assess(feat, params_.assessment);
   const double taw = spec->taw_mm();
   feat.prior = probe::PriorFeature{b.available_water_pct(), 100.0 * b.sigma_mm() / taw};
   rec.assessment = probe::assess(feat, params_.assessment);
-  if (measured.valid) b.assimilate(measured.available_water_pct, measured.sigma_pct);
+  if (measured.valid && rec.assessment.valid) {
+    b.set_estimate(rec.assessment.available_water_pct, rec.assessment.sigma_pct);
+  }
   rec.depletion_after_mm = b.state().depletion_mm;
 
   const double threshold = params_.irrigate_above_raw_frac * spec->raw_mm();

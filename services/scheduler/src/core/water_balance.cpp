@@ -48,15 +48,10 @@ void WaterBalance::predict(double time_s) {
   }
 }
 
-double WaterBalance::assimilate(double available_water_pct, double sigma_pct) {
+void WaterBalance::set_estimate(double available_water_pct, double sigma_pct) {
   const double taw = spec_.taw_mm();
-  const double measured = taw * (1.0 - std::clamp(available_water_pct, 0.0, 100.0) / 100.0);
-  const double r = std::pow(taw * std::max(sigma_pct, 0.1) / 100.0, 2);
-  const double gain = state_.variance_mm2 / (state_.variance_mm2 + r);
-  const double innovation = measured - state_.depletion_mm;
-  state_.depletion_mm = std::clamp(state_.depletion_mm + gain * innovation, 0.0, taw);
-  state_.variance_mm2 = (1.0 - gain) * state_.variance_mm2;
-  return innovation;
+  state_.depletion_mm = std::clamp(taw * (1.0 - available_water_pct / 100.0), 0.0, taw);
+  state_.variance_mm2 = std::pow(taw * std::max(sigma_pct, 0.1) / 100.0, 2);
 }
 
 double WaterBalance::irrigate_mm(double mm) {

@@ -46,9 +46,9 @@ class WaterBalance {
   double etc_mm_per_day(double time_s) const;
   /// Advances the belief to `time_s` (no-op for earlier times).
   void predict(double time_s);
-  /// Assimilates an assessment: available water (% of TAW) with its 1-sigma (percentage
-  /// points). Returns the innovation (measured minus predicted depletion), mm.
-  double assimilate(double available_water_pct, double sigma_pct);
+  /// Replaces the belief by a posterior computed elsewhere (the assessment fuses this belief as
+  /// its prior with the visit's measurements): available water % and its 1-sigma.
+  void set_estimate(double available_water_pct, double sigma_pct);
   /// Water applied: lowers the depletion (never below 0: the rest drains). Returns the mm that
   /// went into storage.
   double irrigate_mm(double mm);
