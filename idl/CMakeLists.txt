@@ -7,15 +7,20 @@ set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/generated")
 file(MAKE_DIRECTORY "${gen_dir}/iwm/msg")
 
 # -cs: IDL is case-insensitive by default, which rejects a member `header` of type `Header`.
-# -typeobject: type information for dynamic tools (Fast DDS monitor, discovery of types).
-set(FASTDDSGEN_FLAGS -cs -typeobject -replace)
+# No -typeobject, although this fastddsgen (2.3.0) supports it: its generated constructors
+# re-register every TypeObject on each construction of any message, without a guard, so two
+# threads constructing samples race inside TypeObjectFactory (seen: iwm_soil_surface crashing
+# at start-up in 1 of 7 runs, in GetCompleteCameraInfoObject), and every ArmState built at
+# 100 Hz pays for the registration. Fast DDS 2.9.1 also crashes on received TypeObjects
+# (services/common participant.hpp). Other tools get the types from these IDL files.
+set(FASTDDSGEN_FLAGS -cs -replace)
 
 set(idl_paths)
 set(gen_outputs)
 set(gen_sources)
 foreach(name IN LISTS IWM_IDL_FILES)
   list(APPEND idl_paths "${CMAKE_CURRENT_SOURCE_DIR}/${name}.idl")
-  foreach(suffix "" PubSubTypes TypeObject)
+  foreach(suffix "" PubSubTypes)
     list(APPEND gen_outputs "${gen_dir}/iwm/msg/${name}${suffix}.cxx" "${gen_dir}/iwm/msg/${name}${suffix}.h")
     list(APPEND gen_sources "${gen_dir}/iwm/msg/${name}${suffix}.cxx")
   endforeach()

@@ -36,16 +36,9 @@ void load_profiles(const std::string& path) {
   loaded.insert(path);
 }
 
-namespace {
-bool type_information_requested() {
-  const char* env = std::getenv("IWM_DDS_TYPE_INFORMATION");
-  return env != nullptr && std::string(env) == "1";
-}
-}  // namespace
 
 Participant::Participant(ParticipantOptions options) : options_(std::move(options)) {
   if (options_.profile_file.empty()) options_.profile_file = default_profile_file();
-  if (type_information_requested()) options_.type_information = true;
   load_profiles(qos_profile_file());
   load_profiles(options_.profile_file);
 
@@ -84,9 +77,12 @@ Participant::~Participant() {
 fdds::Topic* Participant::topic(const std::string& name, fdds::TypeSupport type) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (participant_->find_type(type.get_type_name()).empty()) {
-    // Cyclone DDS 0.10 rejects TypeInformation in discovery; see ParticipantOptions.
-    type->auto_fill_type_information(options_.type_information);
-    type->auto_fill_type_object(options_.type_information);
+    // No TypeInformation/TypeObject in discovery: Fast DDS 2.9.1 segfaults in
+    // PDP::check_and_notify_type_discovery on our received TypeObjects (every service died once
+    // the graph's participants met), Cyclone DDS 0.10 rejects the TypeInformation parameter,
+    // and the IDL is generated without type objects (idl/CMakeLists.txt).
+    type->auto_fill_type_information(false);
+    type->auto_fill_type_object(false);
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
       throw DdsError("cannot register type " + type.get_type_name());
     }

@@ -25,13 +25,6 @@ struct ParticipantOptions {
   std::string name = "iwm";          ///< participant name, shown by discovery tools
   std::string profile_file;          ///< empty: $IWM_DDS_PROFILE, else config/dds/loopback.xml
   std::string participant_profile = "iwm_participant";
-  /// Send TypeInformation/TypeObject in discovery. Off by default: Fast DDS 2.9.1 (Debian 12)
-  /// crashes in PDP::check_and_notify_type_discovery when it builds dynamic types from the
-  /// TypeObjects of our IDL sent by another participant (seen: every service segfaulted once
-  /// the graph's seven participants discovered each other), and Cyclone DDS 0.10 rejects the
-  /// TypeInformation parameter. The generated code still carries the type objects
-  /// (fastddsgen -typeobject); $IWM_DDS_TYPE_INFORMATION=1 turns sending them on.
-  bool type_information = false;
 };
 
 /// Resolves the default profile file path ($IWM_DDS_PROFILE, then config/dds/loopback.xml).
