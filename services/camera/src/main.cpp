@@ -65,8 +65,7 @@ int main(int argc, char** argv) {
     iwm::dds::Participant participant({opts.domain, "iwm_camera", opts.profile_file});
     camera::CameraNode node(participant, cfg, ws, std::move(backend));
     IWM_LOG_INFO("ready", "service={}", "camera");
-    while (!common::wait_for_shutdown(std::chrono::milliseconds(200))) {
-    }
+    common::block_until_shutdown();
     node.stop();
     IWM_LOG_INFO("stopped", "service={} frames={}", "camera", node.frames_published());
   } catch (const std::exception& e) {

@@ -32,4 +32,9 @@ bool wait_for_shutdown(std::chrono::milliseconds timeout) {
   return true;
 }
 
+void block_until_shutdown() {
+  while (!wait_for_shutdown(std::chrono::milliseconds(200))) {
+  }
+}
+
 }  // namespace iwm::common

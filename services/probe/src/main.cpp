@@ -82,8 +82,7 @@ int main(int argc, char** argv) {
     }
     probe::ProbeNode node(participant, *config, registry);
     IWM_LOG_INFO("ready", "service={}", "probe");
-    while (!common::wait_for_shutdown(std::chrono::milliseconds(200))) {
-    }
+    common::block_until_shutdown();
     node.stop();
     IWM_LOG_INFO("stopped", "service={} readings={}", "probe", node.readings_published());
   } catch (const std::exception& e) {

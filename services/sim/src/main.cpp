@@ -100,8 +100,7 @@ int main(int argc, char** argv) {
     iwm::common::install_shutdown_handlers();
     iwm::sim::SimNode node(std::move(world), {opts.domain, opts.profile_file, sp});
     node.start();
-    while (!iwm::common::wait_for_shutdown(std::chrono::milliseconds(200))) {
-    }
+    iwm::common::block_until_shutdown();
     node.stop();
     IWM_LOG_INFO("stopped", "service={}", "sim");
   } catch (const iwm::common::ConfigError& e) {

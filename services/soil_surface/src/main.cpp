@@ -58,8 +58,7 @@ int main(int argc, char** argv) {
     iwm::dds::Participant participant({opts.domain, "iwm_soil_surface", opts.profile_file});
     soil_surface::SoilSurfaceNode node(participant, no);
     IWM_LOG_INFO("ready", "service={}", "soil_surface");
-    while (!common::wait_for_shutdown(std::chrono::milliseconds(200))) {
-    }
+    common::block_until_shutdown();
     node.stop();
     IWM_LOG_INFO("stopped", "service={} published={}", "soil_surface", node.published());
   } catch (const std::exception& e) {

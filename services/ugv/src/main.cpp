@@ -33,8 +33,7 @@ int main(int argc, char** argv) {
     iwm::common::install_shutdown_handlers();
     iwm::ugv::UgvNode node(std::move(core), {opts.domain, opts.profile_file, sp});
     node.start();
-    while (!iwm::common::wait_for_shutdown(std::chrono::milliseconds(200))) {
-    }
+    iwm::common::block_until_shutdown();
     node.stop();
     IWM_LOG_INFO("stopped", "service={}", "ugv");
   } catch (const iwm::common::ConfigError& e) {

@@ -12,5 +12,7 @@ bool shutdown_requested();
 void request_shutdown();
 /// Sleeps up to `timeout`, returning early (true) when shutdown is requested.
 bool wait_for_shutdown(std::chrono::milliseconds timeout);
+/// Blocks until shutdown is requested (the main thread of a service while its node runs).
+void block_until_shutdown();
 
 }  // namespace iwm::common
