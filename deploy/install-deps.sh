@@ -16,6 +16,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # the launcher and the system tests
   procps psmisc iproute2
+  # two-host system tests (namespaces, packet loss), DDS Security PKI, libFuzzer harnesses
+  nftables openssl clang libclang-rt-14-dev
 )
 if [ "${IWM_WITH_INTEROP:-1}" = "1" ]; then
   # another vendor's DDS for the interop tests (idlc generates C from our IDL)

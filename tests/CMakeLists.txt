@@ -9,7 +9,9 @@ foreach(svc sim camera soil_surface arm probe ugv scheduler)
 endforeach()
 set(iwm_test_dirs bench)
 if(iwm_all_services)
-  list(PREPEND iwm_test_dirs integration system)
+  # system: two-host namespaces and fault injection; interop: Cyclone DDS; security: DDS
+  # Security; fuzz: libFuzzer harnesses (clang). Each group has its own CTest label.
+  list(PREPEND iwm_test_dirs integration system interop security fuzz)
 endif()
 foreach(dir IN LISTS iwm_test_dirs)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt")
