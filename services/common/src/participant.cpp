@@ -44,8 +44,13 @@ Participant::Participant(ParticipantOptions options) : options_(std::move(option
 
   auto* factory = DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos;
-  if (factory->get_participant_qos_from_profile(options_.participant_profile, qos) !=
-      ReturnCode_t::RETCODE_OK) {
+  // A profile file may give one participant its own settings (a DDS Security identity, a
+  // host-specific locator) under "<profile>.<name>", e.g. "iwm_participant.iwm_camera".
+  const std::string specific = options_.participant_profile + "." + options_.name;
+  if (factory->get_participant_qos_from_profile(specific, qos) == ReturnCode_t::RETCODE_OK) {
+    options_.participant_profile = specific;
+  } else if (factory->get_participant_qos_from_profile(options_.participant_profile, qos) !=
+             ReturnCode_t::RETCODE_OK) {
     throw DdsError("participant profile '" + options_.participant_profile + "' not found in '" +
                    options_.profile_file + "'");
   }
@@ -62,8 +67,8 @@ Participant::Participant(ParticipantOptions options) : options_(std::move(option
     factory->delete_participant(participant_);
     throw DdsError("cannot create publisher/subscriber for participant '" + options_.name + "'");
   }
-  IWM_LOG_DEBUG("dds_participant", "name={} domain={} profile={}", options_.name, options_.domain,
-                options_.profile_file);
+  IWM_LOG_DEBUG("dds_participant", "name={} domain={} file={} profile={}", options_.name,
+                options_.domain, options_.profile_file, options_.participant_profile);
 }
 
 Participant::~Participant() {

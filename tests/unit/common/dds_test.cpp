@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <fstream>
 #include <set>
 
 #include "iwm/dds/convert.hpp"
@@ -51,6 +52,42 @@ TEST(Participant, MissingProfileIsAClearError) {
   o.participant_profile = "iwm_participant";
   o.profile_file = "/nonexistent.xml";
   EXPECT_THROW(Participant p(o), DdsError);
+}
+
+TEST(Participant, APerParticipantProfileTakesPrecedence) {
+  const std::string path = ::testing::TempDir() + "iwm_per_participant.xml";
+  {
+    std::ofstream f(path);
+    f << R"(<?xml version="1.0" encoding="UTF-8" ?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"><profiles>
+  <transport_descriptors><transport_descriptor>
+    <transport_id>t_udp</transport_id><type>UDPv4</type>
+    <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
+  </transport_descriptor></transport_descriptors>
+  <participant profile_name="t_base"><rtps>
+    <useBuiltinTransports>false</useBuiltinTransports>
+    <userTransports><transport_id>t_udp</transport_id></userTransports>
+    <builtin><discovery_config><leaseDuration><sec>10</sec></leaseDuration></discovery_config>
+    <initialPeersList><locator><udpv4><address>127.0.0.1</address></udpv4></locator></initialPeersList>
+    </builtin></rtps></participant>
+  <participant profile_name="t_base.special"><rtps>
+    <useBuiltinTransports>false</useBuiltinTransports>
+    <userTransports><transport_id>t_udp</transport_id></userTransports>
+    <builtin><discovery_config><leaseDuration><sec>7</sec></leaseDuration></discovery_config>
+    <initialPeersList><locator><udpv4><address>127.0.0.1</address></udpv4></locator></initialPeersList>
+    </builtin></rtps></participant>
+</profiles></dds>)";
+  }
+  ParticipantOptions o = opts(155, "special");
+  o.profile_file = path;
+  o.participant_profile = "t_base";
+  Participant special(o);
+  EXPECT_EQ(special.options().participant_profile, "t_base.special");
+  EXPECT_EQ(special.get()->get_qos().wire_protocol().builtin.discovery_config.leaseDuration.seconds, 7);
+  o.name = "other";
+  Participant other(o);
+  EXPECT_EQ(other.options().participant_profile, "t_base");
+  EXPECT_EQ(other.get()->get_qos().wire_protocol().builtin.discovery_config.leaseDuration.seconds, 10);
 }
 
 TEST(Endpoints, StateIsDeliveredToALateJoinerPerKey) {

@@ -24,6 +24,8 @@ struct ParticipantOptions {
   int domain = 0;
   std::string name = "iwm";          ///< participant name, shown by discovery tools
   std::string profile_file;          ///< empty: $IWM_DDS_PROFILE, else config/dds/loopback.xml
+  /// Profile name; a profile "<participant_profile>.<name>" in the file takes precedence, so
+  /// one file can give each service its own settings (for example a DDS Security identity).
   std::string participant_profile = "iwm_participant";
 };
 
