@@ -12,11 +12,12 @@ add_library(iwm_probe_core STATIC
   src/core/probe.cpp
   src/core/probe_config.cpp
   src/core/commands.cpp
-  src/core/synthetic.cpp)
+  src/core/synthetic.cpp
+  src/core/reading_store.cpp)
 add_library(iwm::probe_core ALIAS iwm_probe_core)
 target_include_directories(iwm_probe_core PUBLIC include)
 target_link_libraries(iwm_probe_core PUBLIC iwm_assessment iwm_common
-                                     PRIVATE nlohmann_json::nlohmann_json)
+                                     PRIVATE nlohmann_json::nlohmann_json SQLite::SQLite3)
 iwm_target_defaults(iwm_probe_core)
 
 # The DDS adapter: ProbeRequest/SimTruth in, ProbeReading out, reads on a worker thread.

@@ -80,6 +80,7 @@ int main(int argc, char** argv) {
         IWM_LOG_DEBUG("no_registry", "reason={}", e.what());
       }
     }
+    config->state_scope = "domain-" + std::to_string(opts.domain);
     probe::ProbeNode node(participant, *config, registry);
     IWM_LOG_INFO("ready", "service={}", "probe");
     common::block_until_shutdown();

@@ -3,8 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <thread>
 
 #include "iwm/dds/endpoint.hpp"
@@ -19,11 +22,12 @@ using namespace std::chrono_literals;
 constexpr int kDomain = 164;
 
 std::optional<msg::ProbeReading> wait_for(dds::Reader<msg::ProbeReading>& r,
-                                          const std::string& request_id) {
+                                          const std::string& request_id,
+                                          std::uint64_t min_seq = 0) {
   const auto deadline = std::chrono::steady_clock::now() + 10s;
   while (std::chrono::steady_clock::now() < deadline) {
     auto s = r.take_one(200ms);
-    if (s && s->request_id() == request_id) return s;
+    if (s && s->request_id() == request_id && s->header().seq() >= min_seq) return s;
   }
   return std::nullopt;
 }
@@ -37,14 +41,29 @@ msg::ProbeRequest request(const std::string& id, const std::string& container, d
   return q;
 }
 
+std::string temp_db(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("iwm-probe-node-test-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto p = (dir / name).string();
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(p + suffix);
+  return p;
+}
+
+ProbeConfig test_config(const std::string& db) {
+  ProbeConfig cfg = probe_config_from(probe_schema().defaults());
+  cfg.pace_realtime = false;
+  cfg.state_database = db;
+  cfg.state_scope = "domain-164";
+  return cfg;
+}
+
 TEST(ProbeNode, ReadsRejectsAndDeduplicatesOverDds) {
   dds::ParticipantOptions po;
   po.domain = kDomain;
   po.name = "probe_node_test";
   dds::Participant node_participant(po);
-  ProbeConfig cfg = probe_config_from(probe_schema().defaults());
-  cfg.pace_realtime = false;
-  ProbeNode node(node_participant, cfg);
+  ProbeNode node(node_participant, test_config(":memory:"));
 
   po.name = "probe_node_test_peer";
   dds::Participant peer(po);
@@ -93,7 +112,62 @@ TEST(ProbeNode, ReadsRejectsAndDeduplicatesOverDds) {
   auto r4 = wait_for(readings, "r4");
   ASSERT_TRUE(r4);
   EXPECT_EQ(r4->quality(), "rejected");
+  EXPECT_NE(r4->reason().find("not finite"), std::string::npos) << r4->reason();
   node.stop();
+}
+
+// A probe restarted on the same state file republishes the stored reading of an executed
+// request id instead of reading again; the same id with another container/depth is read anew.
+// (The sim backend is seeded: a fresh read after a restart would repeat the first raw value,
+// so "not read again" is checked by the executed count and the original stamp.)
+TEST(ProbeNode, RepeatedIdAfterRestartRepublishesTheStoredReading) {
+  const std::string db = temp_db("restart.db");
+  dds::ParticipantOptions po;
+  po.domain = kDomain;
+  po.name = "probe_restart_peer";
+  dds::Participant peer(po);
+  dds::Writer<msg::SimTruth> truth(peer, dds::topics::kSimTruth);
+  dds::Writer<msg::ProbeRequest> requests(peer, dds::topics::kProbeRequest);
+  dds::Reader<msg::ProbeReading> readings(peer, dds::topics::kProbeReading);
+  msg::SimTruth t;
+  t.container_id("c9");
+  t.texture("coarse");
+  t.vwc(0.12);
+
+  std::optional<msg::ProbeReading> first;
+  for (int run = 0; run < 2; ++run) {
+    po.name = "probe_restart_node";
+    dds::Participant node_participant(po);
+    ProbeNode node(node_participant, test_config(db));
+    EXPECT_EQ(node.state_path(), db);
+    ASSERT_TRUE(requests.wait_for_matched(1, 5s));
+    ASSERT_TRUE(readings.wait_for_matched(1, 5s));
+    ASSERT_TRUE(truth.write(t));
+    std::this_thread::sleep_for(300ms);
+    ASSERT_TRUE(requests.write(request("visit-1/probe-1", "c9", 0.004)));
+    auto r = wait_for(readings, "visit-1/probe-1");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->quality(), "ok") << r->reason();
+    if (run == 0) {
+      first = r;
+      EXPECT_EQ(node.readings_executed(), 1u);
+    } else {
+      // Not read again: the very same sample (a new read would carry new noise and seq).
+      EXPECT_EQ(node.readings_executed(), 0u);
+      EXPECT_DOUBLE_EQ(r->raw(), first->raw());
+      EXPECT_DOUBLE_EQ(r->vwc(), first->vwc());
+      EXPECT_EQ(r->header().seq(), first->header().seq());
+      EXPECT_EQ(r->header().stamp().sec(), first->header().stamp().sec());
+      EXPECT_EQ(r->header().stamp().nanosec(), first->header().stamp().nanosec());
+      // The id reused for another depth (another run's visit): a new reading, a later seq.
+      ASSERT_TRUE(requests.write(request("visit-1/probe-1", "c9", 0.005)));
+      auto other = wait_for(readings, "visit-1/probe-1", first->header().seq() + 1);
+      ASSERT_TRUE(other);
+      EXPECT_EQ(node.readings_executed(), 1u);
+      EXPECT_GT(other->header().seq(), first->header().seq());
+    }
+    node.stop();
+  }
 }
 
 }  // namespace

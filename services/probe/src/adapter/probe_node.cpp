@@ -17,6 +17,60 @@ std::unique_ptr<ProbeBackend> make_backend(const ProbeConfig& c) {
   }
   return std::make_unique<SimProbeBackend>(c.reader.front_end, c.sim);
 }
+
+std::unique_ptr<ReadingStore> open_store(const ProbeConfig& c) {
+  const std::string path = resolve_state_path(c.state_database);
+  try {
+    auto store = std::make_unique<ReadingStore>(path, c.state_scope);
+    const std::size_t pruned = store->prune_older_than(c.state_retention_days * 86400.0);
+    IWM_LOG_INFO("state_opened", "path={} scope={} entries={} pruned={}", path, c.state_scope,
+                 store->size(), pruned);
+    return store;
+  } catch (const ReadingStoreError& e) {
+    IWM_LOG_ERROR("state_unavailable",
+                  "path={} error={} (executed request ids are kept in memory only)", path,
+                  e.what());
+    return std::make_unique<ReadingStore>(":memory:", c.state_scope);
+  }
+}
+
+StoredReading to_stored(const msg::ProbeRequest& r, const msg::ProbeReading& m) {
+  StoredReading s;
+  s.request_id = r.request_id();
+  s.container_id = r.container_id();
+  s.insertion_depth_m = r.insertion_depth_m();
+  s.window_s = r.window_s();
+  s.quality = m.quality();
+  s.reason = m.reason();
+  s.raw = m.raw();
+  s.resistance_ohm = m.resistance_ohm();
+  s.vwc = m.vwc();
+  s.vwc_std = m.vwc_std();
+  s.samples = m.samples();
+  s.texture = m.texture();
+  s.stamp_ns = dds::from_msg_time(m.header().stamp());
+  s.seq = m.header().seq();
+  return s;
+}
+
+msg::ProbeReading from_stored(const StoredReading& s) {
+  msg::ProbeReading m;
+  m.container_id(s.container_id);
+  m.request_id(s.request_id);
+  m.quality(s.quality);
+  m.reason(s.reason);
+  m.raw(s.raw);
+  m.resistance_ohm(s.resistance_ohm);
+  m.vwc(s.vwc);
+  m.vwc_std(s.vwc_std);
+  m.samples(s.samples);
+  m.texture(s.texture);
+  std::uint64_t seq = 0;
+  msg::Header h = dds::make_header(s.stamp_ns, "probe", seq);
+  h.seq(s.seq);
+  m.header(h);
+  return m;
+}
 }  // namespace
 
 ProbeNode::ProbeNode(dds::Participant& participant, ProbeConfig config,
@@ -26,7 +80,9 @@ ProbeNode::ProbeNode(dds::Participant& participant, ProbeConfig config,
       sim_(dynamic_cast<SimProbeBackend*>(backend_.get())),
       reader_(*backend_, fit_calibrations(config_), config_.reader),
       registry_(std::move(registry)),
+      store_(open_store(config_)),
       writer_(participant, dds::topics::kProbeReading) {
+  seq_ = store_->max_seq();
   thread_ = std::thread([this] { worker(); });
   truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
       participant, dds::topics::kSimTruth, [this](const msg::SimTruth& t) { on_truth(t); });
@@ -51,6 +107,39 @@ void ProbeNode::stop() {
 std::size_t ProbeNode::readings_published() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return published_;
+}
+
+std::size_t ProbeNode::readings_executed() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return executed_;
+}
+
+std::optional<msg::ProbeReading> ProbeNode::stored(const msg::ProbeRequest& r) {
+  if (r.request_id().empty()) return std::nullopt;
+  try {
+    const auto s = store_->find(r.request_id());
+    if (!s) return std::nullopt;
+    if (same_request(*s, r.container_id(), r.insertion_depth_m(), r.window_s())) {
+      return from_stored(*s);
+    }
+    IWM_LOG_WARN("probe_request_id_reused",
+                 "request={} container={} depth_m={} window_s={} stored_container={} "
+                 "stored_depth_m={} stored_window_s={} (a different request: read again)",
+                 r.request_id(), r.container_id(), r.insertion_depth_m(), r.window_s(),
+                 s->container_id, s->insertion_depth_m, s->window_s);
+  } catch (const ReadingStoreError& e) {
+    IWM_LOG_ERROR("state_read_failed", "request={} error={}", r.request_id(), e.what());
+  }
+  return std::nullopt;
+}
+
+void ProbeNode::remember(const msg::ProbeRequest& r, const msg::ProbeReading& out) {
+  if (r.request_id().empty()) return;
+  try {
+    store_->put(to_stored(r, out));
+  } catch (const ReadingStoreError& e) {
+    IWM_LOG_ERROR("state_write_failed", "request={} error={}", r.request_id(), e.what());
+  }
 }
 
 void ProbeNode::on_truth(const msg::SimTruth& t) {
@@ -151,16 +240,9 @@ void ProbeNode::worker() {
       queue_.pop_front();
     }
     msg::ProbeReading out;
-    bool repeat = false;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      auto it = done_.find(req.request_id());
-      if (it != done_.end()) {
-        out = it->second;
-        repeat = true;
-      }
-    }
-    if (repeat) {
+    const auto previous = stored(req);
+    if (previous) {
+      out = *previous;
       IWM_LOG_INFO("probe_request_repeated", "request={} container={}", req.request_id(),
                    req.container_id());
     } else {
@@ -168,8 +250,9 @@ void ProbeNode::worker() {
                    req.request_id(), req.container_id(), req.insertion_depth_m(), req.window_s());
       out = handle(req);
       out.header(dds::make_header(clock.now(), "probe", seq_));
+      remember(req, out);
       std::lock_guard<std::mutex> lock(mutex_);
-      if (!req.request_id().empty()) done_[req.request_id()] = out;
+      ++executed_;
     }
     if (out.quality() == "rejected") {
       IWM_LOG_WARN("probe_rejected", "request={} container={} reason={}", req.request_id(),

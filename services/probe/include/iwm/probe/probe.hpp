@@ -246,6 +246,10 @@ struct ProbeConfig {
   bool pace_realtime = true;
   std::map<Texture, std::vector<CalibrationPoint>> calibration_points;
   Calibration::Model calibration_model = Calibration::Model::kPowerLaw;
+  /// Executed request ids and their readings (ReadingStore): "auto", a path or ":memory:".
+  std::string state_database = "auto";
+  double state_retention_days = 30.0;  ///< older entries are deleted at start
+  std::string state_scope = "default";  ///< set by main: "domain-<N>" (not a config key)
 };
 /// Throws ConfigError naming e.g. "probe.calibration.medium[3]".
 ProbeConfig probe_config_from(const common::Params& p);

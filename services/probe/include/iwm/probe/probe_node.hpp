@@ -1,7 +1,8 @@
 #pragma once
 // The probe service on DDS: subscribes ProbeRequest and SimTruth, reads on a worker thread
 // (never in the DDS listener) and publishes ProbeReading keyed by container. A repeated
-// request_id republishes the stored reading instead of reading again.
+// request_id (same container, depth and window) republishes the stored reading instead of
+// reading again, also after a restart: executed requests live in a ReadingStore (SQLite).
 
 #include <condition_variable>
 #include <deque>
@@ -14,6 +15,7 @@
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/probe/probe.hpp"
+#include "iwm/probe/reading_store.hpp"
 
 namespace iwm::probe {
 
@@ -30,6 +32,10 @@ class ProbeNode {
 
   void stop();
   std::size_t readings_published() const;
+  /// Readings actually taken (not republished from the store).
+  std::size_t readings_executed() const;
+  /// The store's file (":memory:" when persistence is off or the file could not be opened).
+  const std::string& state_path() const { return store_->path(); }
 
  private:
   void on_truth(const msg::SimTruth& t);
@@ -37,6 +43,8 @@ class ProbeNode {
   void worker();
   msg::ProbeReading handle(const msg::ProbeRequest& r);
   msg::ProbeReading rejected(const msg::ProbeRequest& r, const std::string& reason);
+  std::optional<msg::ProbeReading> stored(const msg::ProbeRequest& r);
+  void remember(const msg::ProbeRequest& r, const msg::ProbeReading& out);
 
   ProbeConfig config_;
   std::unique_ptr<ProbeBackend> backend_;
@@ -49,9 +57,10 @@ class ProbeNode {
   std::condition_variable cv_;
   std::deque<msg::ProbeRequest> queue_;
   std::map<std::string, Texture> textures_;        // container -> texture (SimTruth)
-  std::map<std::string, msg::ProbeReading> done_;  // request_id -> reading
+  std::unique_ptr<ReadingStore> store_;  // worker thread only
   bool stop_ = false;
   std::size_t published_ = 0;
+  std::size_t executed_ = 0;
 
   dds::Writer<msg::ProbeReading> writer_;
   std::unique_ptr<dds::Reader<msg::SimTruth>> truth_reader_;
