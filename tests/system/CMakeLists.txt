@@ -1,0 +1,29 @@
+# System tests: the graph split over two network namespaces joined by a veth pair (label
+# `system`), and faults: services killed with SIGKILL mid-visit and restarted (label `fault`).
+# They need root (namespaces, nftables) and skip with 77 without it, unless CI=true.
+# Domains 200-214 (docs/testing.md).
+add_executable(iwm_system_observer observer.cpp)
+target_link_libraries(iwm_system_observer PRIVATE iwm_dds nlohmann_json::nlohmann_json)
+iwm_target_defaults(iwm_system_observer)
+
+set(iwm_system_env "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}" "IWM_BUILD_DIR=${PROJECT_BINARY_DIR}")
+
+add_test(NAME system.installer
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/installer_test.sh" "${PROJECT_BINARY_DIR}")
+set_tests_properties(system.installer PROPERTIES LABELS "unit;system" TIMEOUT 60)
+
+add_test(NAME system.two_host.loss10
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/two_host.sh" --case loss --domain 200 --visits 3
+                 --build-dir "${PROJECT_BINARY_DIR}")
+add_test(NAME system.two_host.cut10s
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/two_host.sh" --case cut --domain 201 --visits 2
+                 --build-dir "${PROJECT_BINARY_DIR}")
+set_tests_properties(system.two_host.loss10 system.two_host.cut10s PROPERTIES
+  LABELS system TIMEOUT 420 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+  ENVIRONMENT "${iwm_system_env}")
+
+add_test(NAME fault.kill_restart
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/faults.sh" --domain 203
+                 --build-dir "${PROJECT_BINARY_DIR}")
+set_tests_properties(fault.kill_restart PROPERTIES
+  LABELS fault TIMEOUT 420 RUN_SERIAL TRUE ENVIRONMENT "${iwm_system_env}")

@@ -1,0 +1,145 @@
+#!/usr/bin/env bash
+# Helpers of the system tests (sourced): two network namespaces joined by a veth pair, nftables
+# loss and cuts on the UGV end, process bookkeeping, and a cleanup that always runs.
+#
+# After `sys_setup NAME INDEX`: $SYS_WS / $SYS_UGV are the namespaces, $SYS_WS_IP / $SYS_UGV_IP
+# their addresses (10.77.INDEX.1 / .2), $SYS_VETH_UGV the UGV end, $SYS_DIR a work directory.
+
+sys_log() { echo "[$(date -u +%H:%M:%S)] $*"; }
+sys_fail() { echo "[$(date -u +%H:%M:%S)] FAIL: $*" >&2; exit 1; }
+
+# Root is needed for namespaces; without it the test is skipped (77), except in CI.
+sys_require_root() {
+  if [ "$(id -u)" != 0 ] || ! command -v ip >/dev/null || ! command -v nft >/dev/null; then
+    if [ "${CI:-}" = true ]; then
+      echo "system test needs root, ip and nft (CI=true: failing instead of skipping)" >&2
+      exit 1
+    fi
+    echo "SKIP: system test needs root, iproute2 and nftables (network namespaces)" >&2
+    exit 77
+  fi
+}
+
+SYS_PIDS=()
+SYS_KEEP="${IWM_SYSTEM_KEEP:-0}"
+
+sys_cleanup() {
+  local rc=$?
+  set +e
+  local pid
+  for pid in "${SYS_PIDS[@]}"; do kill -TERM -- "-$pid" 2>/dev/null || kill -TERM "$pid" 2>/dev/null; done
+  local deadline=$((SECONDS + 12))
+  for pid in "${SYS_PIDS[@]}"; do
+    while kill -0 "$pid" 2>/dev/null && [ $SECONDS -lt $deadline ]; do sleep 0.2; done
+    kill -KILL -- "-$pid" 2>/dev/null || kill -KILL "$pid" 2>/dev/null
+  done
+  # Anything still inside the namespaces (a service started by a restart path).
+  local ns
+  for ns in "${SYS_WS:-}" "${SYS_UGV:-}"; do
+    [ -n "$ns" ] || continue
+    for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$pid" 2>/dev/null; done
+    ip netns del "$ns" 2>/dev/null
+  done
+  # nft tables live in the namespaces and went with them; the veth pair too.
+  ip link del "${SYS_VETH_WS:-none}" 2>/dev/null
+  command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1
+  if [ $rc -ne 0 ] && [ -n "${SYS_DIR:-}" ]; then
+    echo "--- logs of the failed run (${SYS_DIR}) ---" >&2
+    local f
+    for f in "$SYS_DIR"/*.log "$SYS_DIR"/*/*.log; do
+      [ -f "$f" ] || continue
+      echo "== $f (last 15 lines)" >&2
+      tail -n 15 "$f" >&2
+    done
+  fi
+  if [ "$SYS_KEEP" != 1 ] && [ -n "${SYS_DIR:-}" ]; then rm -rf "$SYS_DIR"; fi
+  exit $rc
+}
+
+# sys_setup NAME INDEX: namespaces iwm-ws-NAME and iwm-ugv-NAME, veth 10.77.INDEX.0/24.
+sys_setup() {
+  local name="$1" index="$2"
+  SYS_WS="iwm-ws-$name"
+  SYS_UGV="iwm-ugv-$name"
+  SYS_VETH_WS="iwmw$name"
+  SYS_VETH_UGV="iwmu$name"
+  SYS_WS_IP="10.77.$index.1"
+  SYS_UGV_IP="10.77.$index.2"
+  SYS_DIR="$(mktemp -d "/tmp/iwm-system-$name.XXXXXX")"
+  trap sys_cleanup EXIT
+  trap 'exit 130' INT
+  trap 'exit 143' TERM
+  ip netns add "$SYS_WS" || sys_fail "cannot create namespace $SYS_WS"
+  ip netns add "$SYS_UGV" || sys_fail "cannot create namespace $SYS_UGV"
+  ip link add "$SYS_VETH_WS" type veth peer name "$SYS_VETH_UGV" || sys_fail "cannot create veth"
+  ip link set "$SYS_VETH_WS" netns "$SYS_WS"
+  ip link set "$SYS_VETH_UGV" netns "$SYS_UGV"
+  ip -n "$SYS_WS" addr add "$SYS_WS_IP/24" dev "$SYS_VETH_WS"
+  ip -n "$SYS_UGV" addr add "$SYS_UGV_IP/24" dev "$SYS_VETH_UGV"
+  local ns
+  for ns in "$SYS_WS" "$SYS_UGV"; do ip -n "$ns" link set lo up; done
+  ip -n "$SYS_WS" link set "$SYS_VETH_WS" up
+  ip -n "$SYS_UGV" link set "$SYS_VETH_UGV" up
+  ip -n "$SYS_UGV" route get "$SYS_WS_IP" 2>/dev/null | grep -q "dev $SYS_VETH_UGV" ||
+    sys_fail "no route over the veth from $SYS_UGV to $SYS_WS_IP"
+  # Counters of every packet over the link, and a (yet empty) chain for loss and cuts.
+  ip netns exec "$SYS_UGV" nft -f - <<NFT || sys_fail "cannot load nftables rules"
+table inet iwm_link {
+  chain input {
+    type filter hook input priority 0; policy accept;
+    iifname "$SYS_VETH_UGV" counter name link_in
+    iifname "$SYS_VETH_UGV" jump faults
+  }
+  chain output {
+    type filter hook output priority 0; policy accept;
+    oifname "$SYS_VETH_UGV" counter name link_out
+    oifname "$SYS_VETH_UGV" jump faults
+  }
+  counter link_in {}
+  counter link_out {}
+  counter dropped {}
+  chain faults {}
+}
+NFT
+}
+
+# Drops PCT % of the packets of the link, both ways.
+sys_loss() {
+  ip netns exec "$SYS_UGV" nft flush chain inet iwm_link faults
+  ip netns exec "$SYS_UGV" nft add rule inet iwm_link faults numgen random mod 100 "<" "$1" counter name dropped drop
+}
+# Drops every packet of the link (a cut) / restores it.
+sys_cut() {
+  ip netns exec "$SYS_UGV" nft flush chain inet iwm_link faults
+  ip netns exec "$SYS_UGV" nft add rule inet iwm_link faults counter name dropped drop
+}
+sys_restore() { ip netns exec "$SYS_UGV" nft flush chain inet iwm_link faults; }
+# Packets counted by a named counter (link_in, link_out, dropped).
+sys_counter() {
+  ip netns exec "$SYS_UGV" nft list counter inet iwm_link "$1" | sed -n 's/.*packets \([0-9]*\).*/\1/p'
+}
+sys_counter_bytes() {
+  ip netns exec "$SYS_UGV" nft list counter inet iwm_link "$1" | sed -n 's/.*bytes \([0-9]*\).*/\1/p'
+}
+
+# sys_spawn NS NAME cmd...: runs cmd in namespace NS in its own process group, log NAME.log.
+sys_spawn() {
+  local ns="$1" name="$2"
+  shift 2
+  setsid ip netns exec "$ns" "$@" >"$SYS_DIR/$name.log" 2>&1 &
+  SYS_PIDS+=($!)
+  eval "SYS_PID_${name//[^a-zA-Z0-9]/_}=$!"
+}
+
+# sys_wait_for FILE REGEX SECONDS [PID]: until FILE has a line matching REGEX.
+sys_wait_for() {
+  local file="$1" re="$2" secs="$3" pid="${4:-}"
+  local deadline=$((SECONDS + secs))
+  until grep -Eq -- "$re" "$file" 2>/dev/null; do
+    if [ -n "$pid" ] && ! kill -0 "$pid" 2>/dev/null; then
+      sys_fail "process $pid exited before '$re' appeared in $file"
+    fi
+    [ $SECONDS -lt $deadline ] || sys_fail "no '$re' in $file after ${secs} s"
+    sleep 0.2
+  done
+}
