@@ -1,4 +1,4 @@
-add_executable(iwm_scheduler_test visit_test.cpp water_balance_test.cpp store_test.cpp planner_test.cpp
+add_executable(iwm_scheduler_test visit_test.cpp resume_test.cpp water_balance_test.cpp store_test.cpp planner_test.cpp
                                   season_test.cpp)
 target_link_libraries(iwm_scheduler_test PRIVATE iwm_scheduler_core iwm_season GTest::gtest_main)
 iwm_target_defaults(iwm_scheduler_test)

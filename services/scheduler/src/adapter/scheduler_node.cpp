@@ -142,6 +142,9 @@ struct SchedulerNode::Impl {
   std::unique_ptr<dds::Reader<msg::IrrigationEvent>> irrigation_r;
   std::unique_ptr<dds::Reader<msg::SimClock>> clock_r;
 
+  std::optional<VisitRow> resume;  // an interrupted visit to go on with
+  double last_recovery_wall_s = -1e18;
+
   // Commands of the current visit, retired when it ends (see Writer::retire).
   std::vector<std::function<void()>> to_retire;
 
@@ -353,6 +356,60 @@ struct SchedulerNode::Impl {
     plan_w->write(p);
   }
 
+  // A visit of `container_id` whose decision is the assessment of its findings.
+  std::unique_ptr<Visit> make_visit(const std::string& visit_id, const std::string& container_id) {
+    const auto& spec = *scheduler->greenhouse().find(container_id);
+    return std::make_unique<Visit>(
+        visit_id, spec, params.visit, [this, visit_id, container_id](const VisitFindings& f) {
+          const double t_now = now_s();
+          store_raw(visit_id);
+          VisitRecord rec;
+          try {
+            rec = scheduler->assess_and_decide(visit_id, container_id, f, t_now);
+          } catch (const std::exception& e) {
+            IWM_LOG_ERROR("assessment_failed", "visit={} error={}", visit_id, e.what());
+            return Decision{0.0, std::string("assessment failed: ") + e.what()};
+          }
+          publish_assessment(visit_id, container_id, rec, f);
+          IWM_LOG_INFO("assessment", "visit={} aw_pct={:.1f} band={} confidence={:.2f}", visit_id,
+                       rec.assessment.available_water_pct, rec.assessment.band,
+                       rec.assessment.confidence);
+          char line[160];
+          std::snprintf(line, sizeof(line),
+                        "assessment %.1f %% available water (band %s, confidence %.2f); ",
+                        rec.assessment.available_water_pct, rec.assessment.band.c_str(),
+                        rec.assessment.confidence);
+          rec.decision.reason = line + rec.decision.reason;
+          return rec.decision;
+        });
+  }
+
+  // What the database says of a visit, for resume_point(); and the next id generation.
+  VisitRecordSummary summarise(const VisitRow& v, int& generation) const {
+    VisitRecordSummary r;
+    generation = 1;
+    auto note_generation = [&generation](const std::string& id) {
+      const auto slash = id.find("/r");
+      const auto dot = id.find('.', slash == std::string::npos ? 0 : slash);
+      if (slash == std::string::npos || dot == std::string::npos) return;
+      try {
+        generation = std::max(generation, std::stoi(id.substr(slash + 2, dot - slash - 2)) + 1);
+      } catch (const std::exception&) {
+      }
+    };
+    for (const auto& m : store->missions(v.id)) {
+      r.missions.push_back({m.id, m.type, m.state});
+      note_generation(m.id);
+    }
+    for (const auto& i : store->visit_irrigations(v.id)) {
+      r.irrigations.push_back({i.command_id, i.status, i.volume_l});
+      note_generation(i.command_id);
+    }
+    if (auto d = store->decision(v.id)) r.decided_volume_l = d->irrigate ? d->volume_l : 0.0;
+    r.at_workstation = scheduler->row(v.container_id).location == "workstation";
+    return r;
+  }
+
   void store_raw(const std::string& visit_id) {
     std::deque<std::tuple<std::string, std::string, std::string, std::string>> batch;
     {
@@ -375,10 +432,15 @@ SchedulerNode::SchedulerNode(const common::ServiceOptions& opts, const common::P
   impl_->clock_kind = params.get_string("clock");
   impl_->store = std::make_unique<Store>(params.get_string("database"));
   impl_->scheduler = std::make_unique<Scheduler>(std::move(gh), impl_->params, *impl_->store);
-  for (const auto& v : impl_->store->unfinished_visits()) {
-    // A visit interrupted by a crash: its commands carry ids, so executors will not redo
-    // them; it is closed here and the container's location is left as recorded.
-    impl_->store->end_visit(v.id, v.started_s, "interrupted", "scheduler restarted mid-visit");
+  auto unfinished = impl_->store->unfinished_visits();
+  // One UGV runs one visit at a time: the newest unfinished visit is resumed once the graph is
+  // up (run()); any older one can only be a leftover and is closed.
+  if (!unfinished.empty()) {
+    impl_->resume = unfinished.back();
+    unfinished.pop_back();
+  }
+  for (const auto& v : unfinished) {
+    impl_->store->end_visit(v.id, v.started_s, "interrupted", "superseded by a newer visit");
     IWM_LOG_WARN("visit_interrupted", "visit={} container={}", v.id, v.container_id);
   }
   impl_->create_entities();
@@ -426,36 +488,50 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
     if (run.max_sim_days > 0 && now / 86400.0 >= run.max_sim_days && !visit) break;
     if (run.max_visits > 0 && summary.visits >= run.max_visits && !visit) break;
 
+    if (!visit && m.resume) {
+      // Go on with the visit a crash interrupted, from what the database says was confirmed.
+      const VisitRow v = *m.resume;
+      m.resume.reset();
+      int generation = 1;
+      const ResumePoint p = resume_point(m.summarise(v, generation));
+      IWM_LOG_WARN("visit_resumed", "visit={} container={} step={} resend={} why={}", v.id,
+                   v.container_id, step_name(p.step), p.resend_id, p.why);
+      if (p.step == VisitStep::Done) {
+        m.scheduler->set_location(v.container_id, "slot");
+        m.scheduler->end_visit(v.id, v.container_id, now, p.outcome,
+                               p.outcome == "completed" ? "" : "resumed: " + p.why);
+        m.progress(run, "[" + v.id + "] visit " + p.outcome + " (closed after a restart: " + p.why + ")");
+      } else {
+        visit = m.make_visit(v.id, v.container_id);
+        for (const auto& c : visit->resume(p, generation, wall_s())) m.send(c, v.id);
+      }
+    }
+
+    if (!visit && wall_s() - m.last_recovery_wall_s > 60.0) {
+      // A container recorded at the workstation with no visit running (its return failed, or
+      // a crash came between the two): bring it home before anything else is fetched.
+      for (const auto& c : m.scheduler->greenhouse().containers) {
+        if (m.scheduler->row(c.id).location != "workstation") continue;
+        m.last_recovery_wall_s = wall_s();
+        char vid[64];
+        std::snprintf(vid, sizeof(vid), "v%05d-%s", ++visit_serial, c.id.c_str());
+        m.scheduler->begin_visit(vid, c.id, now);
+        visit = m.make_visit(vid, c.id);
+        ResumePoint p;
+        p.step = VisitStep::Return;
+        p.why = c.id + " is recorded at the workstation with no visit running: returning it";
+        IWM_LOG_WARN("container_recovery", "visit={} container={}", vid, c.id);
+        for (const auto& cmd : visit->resume(p, 1, wall_s())) m.send(cmd, vid);
+        break;
+      }
+    }
+
     if (!visit) {
       if (auto id = m.scheduler->due_now(now)) {
-        const auto& spec = *m.scheduler->greenhouse().find(*id);
         char vid[64];
         std::snprintf(vid, sizeof(vid), "v%05d-%s", ++visit_serial, id->c_str());
         const std::string visit_id = vid;
-        auto* sched = m.scheduler.get();
-        auto* impl = &m;
-        visit = std::make_unique<Visit>(
-            visit_id, spec, m.params.visit, [sched, impl, visit_id, id](const VisitFindings& f) {
-              const double t_now = impl->now_s();
-              impl->store_raw(visit_id);
-              VisitRecord rec;
-              try {
-                rec = sched->assess_and_decide(visit_id, *id, f, t_now);
-              } catch (const std::exception& e) {
-                IWM_LOG_ERROR("assessment_failed", "visit={} error={}", visit_id, e.what());
-                return Decision{0.0, std::string("assessment failed: ") + e.what()};
-              }
-              impl->publish_assessment(visit_id, *id, rec, f);
-              IWM_LOG_INFO("assessment", "visit={} aw_pct={:.1f} band={} confidence={:.2f}", visit_id,
-                           rec.assessment.available_water_pct, rec.assessment.band,
-                           rec.assessment.confidence);
-              char line[160];
-              std::snprintf(line, sizeof(line), "assessment %.1f %% available water (band %s, confidence %.2f); ",
-                            rec.assessment.available_water_pct, rec.assessment.band.c_str(),
-                            rec.assessment.confidence);
-              rec.decision.reason = line + rec.decision.reason;
-              return rec.decision;
-            });
+        visit = m.make_visit(visit_id, *id);
         m.scheduler->begin_visit(visit_id, *id, now);
         m.progress(run, "[" + visit_id + "] visit starts (day " + std::to_string(now / 86400.0).substr(0, 5) + ")");
         for (const auto& c : visit->start(wall_s())) m.send(c, visit_id);
@@ -487,11 +563,13 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
                                 : me->outcome == MissionOutcome::Failed  ? "failed"
                                 : me->outcome == MissionOutcome::Rejected ? "rejected"
                                                                           : "active";
-            m.store->upsert_mission(me->mission_id, visit->id(), visit->step() == VisitStep::Fetch ? "fetch" : "return",
+            const bool is_fetch = me->mission_id.find("fetch-") != std::string::npos;
+            m.store->upsert_mission(me->mission_id, visit->id(), is_fetch ? "fetch" : "return",
                                     visit->container().id, state, me->reason);
-            if (me->outcome == MissionOutcome::Succeeded) {
-              m.scheduler->set_location(visit->container().id,
-                                        visit->step() == VisitStep::Fetch ? "workstation" : "slot");
+            // Only the outstanding mission moves the container (a late status of an earlier
+            // mission of this visit, republished after a restart, does not).
+            if (me->outcome == MissionOutcome::Succeeded && me->mission_id == visit->pending_id()) {
+              m.scheduler->set_location(visit->container().id, is_fetch ? "workstation" : "slot");
             }
           }
         }
@@ -509,6 +587,8 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
         m.progress(run, "[" + visit->id() + "] " + step_name(n.step) + ": " + n.text);
       }
       for (const auto& c : cmds) m.send(c, visit->id());
+      // Every measurement is on record as soon as it arrives, not only when the visit decides.
+      m.store_raw(visit->id());
       if (visit->finished()) {
         m.store_raw(visit->id());
         const double t_end = m.now_s();

@@ -301,6 +301,34 @@ void Store::upsert_mission(const std::string& id, const std::string& visit_id,
   s.run();
 }
 
+std::vector<MissionRow> Store::missions(const std::string& visit_id) const {
+  Stmt s(db_, "SELECT id, visit_id, type, state, reason FROM missions WHERE visit_id=? "
+              "ORDER BY rowid");
+  s.bind(1, visit_id);
+  std::vector<MissionRow> out;
+  while (s.step()) out.push_back({s.text(0), s.text(1), s.text(2), s.text(3), s.text(4)});
+  return out;
+}
+
+std::optional<DecisionRow> Store::decision(const std::string& visit_id) const {
+  Stmt s(db_, "SELECT visit_id, time_s, irrigate, volume_l, reason FROM decisions "
+              "WHERE visit_id=? ORDER BY id DESC LIMIT 1");
+  s.bind(1, visit_id);
+  if (!s.step()) return std::nullopt;
+  return DecisionRow{s.text(0), s.real(1), s.integer(2) != 0, s.real(3), s.text(4)};
+}
+
+std::vector<IrrigationRow> Store::visit_irrigations(const std::string& visit_id) const {
+  Stmt s(db_, "SELECT command_id, visit_id, container_id, volume_l, status, reason, time_s "
+              "FROM irrigations WHERE visit_id=? ORDER BY rowid");
+  s.bind(1, visit_id);
+  std::vector<IrrigationRow> out;
+  while (s.step()) {
+    out.push_back({s.text(0), s.text(1), s.text(2), s.real(3), s.text(4), s.text(5), s.real(6)});
+  }
+  return out;
+}
+
 void Store::upsert_irrigation(const IrrigationRow& r) {
   Stmt s(db_, "INSERT INTO irrigations(command_id, visit_id, container_id, volume_l, status, "
               "reason, time_s) VALUES(?,?,?,?,?,?,?) ON CONFLICT(command_id) DO UPDATE SET "

@@ -26,7 +26,105 @@ Visit::Visit(std::string visit_id, common::ContainerSpec container, VisitParams 
       decide_(std::move(decide)) {}
 
 std::string Visit::next_id(const char* what) {
-  return id_ + "/" + what + "-" + std::to_string(++serial_);
+  return id_ + "/" + id_tag_ + what + "-" + std::to_string(++serial_);
+}
+
+ResumePoint resume_point(const VisitRecordSummary& r) {
+  ResumePoint p;
+  const VisitRecordSummary::Mission* fetch = nullptr;
+  const VisitRecordSummary::Mission* ret = nullptr;
+  for (const auto& m : r.missions) {
+    if (m.type == "fetch") fetch = &m;
+    if (m.type == "return") ret = &m;
+  }
+  p.decided = r.decided_volume_l.has_value();
+  if (ret != nullptr) {
+    if (ret->state == "succeeded") {
+      p.step = VisitStep::Done;
+      p.outcome = p.decided ? "completed" : "abandoned";
+      p.why = "the container was already returned (" + ret->id + ")";
+      return p;
+    }
+    p.step = VisitStep::Return;
+    const bool pending = ret->state == "sent" || ret->state == "active";
+    if (pending) p.resend_id = ret->id;
+    p.why = pending ? "the return " + ret->id + " was not confirmed: re-sending it"
+                    : "the return " + ret->id + " " + ret->state + ": returning again";
+    return p;
+  }
+  for (auto it = r.irrigations.rbegin(); it != r.irrigations.rend(); ++it) {
+    if (it->status == "commanded") {
+      p.step = VisitStep::Irrigate;
+      p.resend_id = it->id;
+      p.volume_l = it->volume_l;
+      p.why = "the irrigation " + it->id + " was not confirmed: re-sending it";
+      return p;
+    }
+    p.step = VisitStep::Return;
+    p.why = "the irrigation " + it->id + " was " + it->status + ": returning the container";
+    return p;
+  }
+  if (r.decided_volume_l) {
+    if (*r.decided_volume_l > 0) {
+      p.step = VisitStep::Irrigate;
+      p.volume_l = *r.decided_volume_l;
+      p.why = "decided but not yet irrigated";
+    } else {
+      p.step = VisitStep::Return;
+      p.why = "decided not to irrigate: returning the container";
+    }
+    return p;
+  }
+  if ((fetch != nullptr && fetch->state == "succeeded") || r.at_workstation) {
+    p.step = VisitStep::Capture;
+    p.why = "the container is at the workstation: measuring again";
+    return p;
+  }
+  p.step = VisitStep::Fetch;
+  if (fetch != nullptr && (fetch->state == "sent" || fetch->state == "active")) {
+    p.resend_id = fetch->id;
+    p.why = "the fetch " + fetch->id + " was not confirmed: re-sending it";
+  } else {
+    p.why = fetch == nullptr ? "nothing was sent yet" : "the fetch " + fetch->id + " " + fetch->state;
+  }
+  return p;
+}
+
+std::vector<Command> Visit::resume(const ResumePoint& p, int generation, double now_s) {
+  id_tag_ = "r" + std::to_string(generation) + ".";
+  attempt_ = 0;
+  at_workstation_ = p.step != VisitStep::Fetch;
+  note("resumed after a restart: " + p.why);
+  if (p.decided) decision_ = Decision{p.volume_l, "decided before the restart"};
+  if (p.step == VisitStep::Irrigate && !decision_) decision_ = Decision{p.volume_l, "resumed"};
+  if (p.step == VisitStep::Irrigate) decision_->volume_l = p.volume_l;
+  // Returned without a decision: the container comes home unmeasured.
+  if (p.step == VisitStep::Return && !p.decided) abandoning_ = true;
+  if (p.resend_id.empty()) {
+    if (p.step == VisitStep::Done) {
+      step_ = VisitStep::Done;
+      outcome_ = p.outcome;
+      return {};
+    }
+    step_ = VisitStep::Fetch;  // so enter() counts a fresh attempt for the resumed step
+    return enter(p.step, now_s);
+  }
+  step_ = p.step;
+  attempt_ = 1;
+  pending_id_ = p.resend_id;
+  switch (p.step) {
+    case VisitStep::Fetch:
+      deadline_s_ = now_s + params_.mission_timeout_s;
+      return {MissionCommand{pending_id_, MissionKind::Fetch, container_.id, container_.slot, 0}};
+    case VisitStep::Return:
+      deadline_s_ = now_s + params_.mission_timeout_s;
+      return {MissionCommand{pending_id_, MissionKind::Return, container_.id, container_.slot, 0}};
+    case VisitStep::Irrigate:
+      deadline_s_ = now_s + params_.irrigation_timeout_s;
+      return {IrrigateCommand{pending_id_, container_.id, p.volume_l}};
+    default:
+      return enter(p.step, now_s);
+  }
 }
 
 void Visit::note(const std::string& text, bool failure) { notes_.push_back({step_, text, failure}); }

@@ -61,6 +61,22 @@ struct IrrigationRow {
   double time_s = 0;
 };
 
+struct MissionRow {
+  std::string id;
+  std::string visit_id;
+  std::string type;   ///< "fetch", "return"
+  std::string state;  ///< "sent", "active", "succeeded", "failed", "rejected"
+  std::string reason;
+};
+
+struct DecisionRow {
+  std::string visit_id;
+  double time_s = 0;
+  bool irrigate = false;
+  double volume_l = 0;
+  std::string reason;
+};
+
 class Store {
  public:
   static constexpr int kSchemaVersion = 1;
@@ -102,7 +118,12 @@ class Store {
   void upsert_mission(const std::string& id, const std::string& visit_id, const std::string& type,
                       const std::string& container_id, const std::string& state,
                       const std::string& reason);
+  /// Missions of one visit in the order they were first sent.
+  std::vector<MissionRow> missions(const std::string& visit_id) const;
+  /// The (last) irrigation decision of a visit, if one was taken.
+  std::optional<DecisionRow> decision(const std::string& visit_id) const;
   void upsert_irrigation(const IrrigationRow& r);
+  std::vector<IrrigationRow> visit_irrigations(const std::string& visit_id) const;
   std::vector<IrrigationRow> irrigations(const std::string& container_id = "") const;
   /// Sum of applied litres.
   double applied_litres() const;

@@ -146,6 +146,42 @@ struct VisitParams {
 enum class VisitStep { Fetch, Capture, Sample, Decide, Irrigate, Return, Done };
 const char* step_name(VisitStep s);
 
+/// Where an interrupted visit goes on after a restart of the scheduler, worked out from what
+/// its database says was sent and confirmed (resume_point()).
+struct ResumePoint {
+  /// Fetch, Capture, Irrigate or Return to go on; Done when nothing is left to do.
+  VisitStep step = VisitStep::Fetch;
+  /// A command that was sent but never confirmed, re-sent with its own id so an executor that
+  /// ran it answers from its record instead of running it again ("" : a new command).
+  std::string resend_id;
+  double volume_l = 0;              ///< Irrigate: the litres decided
+  bool decided = false;             ///< the visit had taken its decision
+  std::string outcome;              ///< Done: "completed" or "abandoned"
+  std::string why;                  ///< for the log
+};
+
+/// What the store knows of one visit, in the order things were sent.
+struct VisitRecordSummary {
+  struct Mission {
+    std::string id;
+    std::string type;   ///< "fetch" or "return"
+    std::string state;  ///< "sent", "active", "succeeded", "failed", "rejected"
+  };
+  struct Irrigation {
+    std::string id;
+    std::string status;  ///< "commanded", "applied", "rejected", "failed"
+    double volume_l = 0;
+  };
+  std::vector<Mission> missions;
+  std::vector<Irrigation> irrigations;
+  std::optional<double> decided_volume_l;  ///< the decision, when one was taken (0: none)
+  bool at_workstation = false;             ///< the container's recorded location
+};
+
+/// The resume point of an interrupted visit. Never repeats an action that was confirmed, and
+/// re-sends (same id) one that was sent but not confirmed.
+ResumePoint resume_point(const VisitRecordSummary& r);
+
 /// Progress notes for the log and the console ("fetch: mission ... succeeded").
 struct VisitNote {
   VisitStep step;
@@ -161,6 +197,10 @@ class Visit {
 
   /// Commands to start the visit (the fetch mission).
   std::vector<Command> start(double now_s);
+  /// Commands to go on with an interrupted visit of the same id from `p` (after a restart).
+  /// New commands get ids tagged "r<generation>." so they never collide with the ones sent
+  /// before the interruption. `p.step` must not be Done.
+  std::vector<Command> resume(const ResumePoint& p, int generation, double now_s);
   /// Feeds one event; returns the commands it causes. Events of other visits or stale
   /// attempts are ignored.
   std::vector<Command> on_event(const Event& e, double now_s);
@@ -178,6 +218,8 @@ class Visit {
   const std::optional<Decision>& decision() const { return decision_; }
   double irrigated_l() const { return irrigated_l_; }
   const std::string& id() const { return id_; }
+  /// Id of the outstanding request of the current step ("" when none).
+  const std::string& pending_id() const { return pending_id_; }
   const common::ContainerSpec& container() const { return container_; }
   /// Notes since the last call.
   std::vector<VisitNote> take_notes();
@@ -198,6 +240,7 @@ class Visit {
   VisitStep step_ = VisitStep::Fetch;
   int attempt_ = 0;          ///< attempts of the current step
   int serial_ = 0;           ///< for ids
+  std::string id_tag_;       ///< "" or "r<generation>." after a resume
   double deadline_s_ = 0;
   std::string pending_id_;   ///< id of the outstanding request of the current step
   std::string probe_id_;     ///< outstanding probe request (during Sample)
