@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Fault test: the graph on one host (loopback profile), a multi-visit scheduler run, and in each
 # visit services killed with SIGKILL mid-visit and started again (--kills: one word per visit,
-# services joined by '+'; default camera+soil_surface, arm+probe, ugv+sim). Passes when the run completes every visit, every soil surface the
+# services joined by '+'; default camera+soil_surface, arm+probe, ugv+sim; "scheduler", last
+# only, kills the scheduler mid-visit and starts it again on its database for one more visit:
+# the interrupted visit is resumed or closed, nothing it had stored is lost, no container is
+# left at the workstation). Passes when the run completes every visit, every soil surface the
 # scheduler acknowledged is in its database, no irrigation is applied twice, and a subscriber
 # that joins late (before the last visit) gets the latest soil surface, assessment and status of
 # every container visited so far (transient local).
@@ -56,17 +59,20 @@ for svc in sim ugv camera soil_surface arm probe; do start_service "$svc"; done
 sys_log "graph ready"
 
 db="$SYS_DIR/iwm.db"
-"$build_dir/services/scheduler/iwm_scheduler" --domain "$domain" --config "$config" \
-  --profile "$profile" --database "$db" --visits "$visits" --wait-for-graph 60 \
-  >"$SYS_DIR/scheduler.log" 2>&1 &
-sched=$!
-SYS_PIDS+=($sched)
+sched_log="$SYS_DIR/scheduler.log"
+start_scheduler() {  # start_scheduler VISITS LOG
+  "$build_dir/services/scheduler/iwm_scheduler" --domain "$domain" --config "$config" \
+    --profile "$profile" --database "$db" --visits "$1" --wait-for-graph 60 >"$2" 2>&1 &
+  sched=$!
+  SYS_PIDS+=($sched)
+}
+start_scheduler "$visits" "$sched_log"
 
 # Where in a visit each service is killed: when it is in use.
 trigger_of() {
   case "$1" in
     camera|soil_surface|sim) echo "capture: camera captures" ;;
-    arm|probe|ugv) echo "sample: arm inserts" ;;
+    arm|probe|ugv|scheduler) echo "sample: arm inserts" ;;
   esac
 }
 late_expect=""
@@ -85,6 +91,21 @@ for i in "${!kill_list[@]}"; do
   fi
   sys_wait_for "$SYS_DIR/scheduler.log" "^\[$v-[^]]*\] $(trigger_of "$first")" 240 "$sched"
   sleep 0.3
+  if [ "$group" = scheduler ]; then
+    [ $((i + 1)) -eq "$visits" ] || sys_fail "--kills: scheduler must be the last"
+    kill -KILL "$sched"
+    wait "$sched" 2>/dev/null
+    # What the killed scheduler had committed: all of it must still be there at the end.
+    sqlite3 "$db" "SELECT kind||' '||request_id||' '||status FROM measurements ORDER BY 1" >"$SYS_DIR/stored_before.txt"
+    sqlite3 "$db" "SELECT visit_id||' '||container_id FROM assessments ORDER BY 1" >>"$SYS_DIR/stored_before.txt"
+    sys_log "visit $v: killed the scheduler (SIGKILL) with $(wc -l <"$SYS_DIR/stored_before.txt") rows stored"
+    [ "$shm_clean" = on ] && fastdds shm clean >/dev/null 2>&1
+    sched_log="$SYS_DIR/scheduler.2.log"
+    start_scheduler 1 "$sched_log"
+    sys_wait_for "$sched_log" "visit_resumed|visit_interrupted|container_recovery" 90 "$sched"
+    sys_log "visit $v: scheduler restarted: $(grep -oE "(visit_resumed|visit_interrupted|container_recovery).*" "$sched_log" | head -1)"
+    continue
+  fi
   for svc in ${group//+/ }; do
     kill -KILL "${pid[$svc]}"
     wait "${pid[$svc]}" 2>/dev/null
@@ -103,17 +124,26 @@ while kill -0 "$sched" 2>/dev/null; do
 done
 wait "$sched"
 rc=$?
-grep -E "visit (completed|abandoned|failed)|summary" "$SYS_DIR/scheduler.log"
+cat "$SYS_DIR"/scheduler*.log | grep -E "visit (completed|abandoned|failed)|closed after|summary"
 [ $rc -eq 0 ] || sys_fail "the scheduler exited with $rc"
 
 q() { sqlite3 "$db" "$1"; }
+if [ -f "$SYS_DIR/stored_before.txt" ]; then
+  q "SELECT kind||' '||request_id||' '||status FROM measurements ORDER BY 1" >"$SYS_DIR/stored_after.txt"
+  q "SELECT visit_id||' '||container_id FROM assessments ORDER BY 1" >>"$SYS_DIR/stored_after.txt"
+  lost="$(comm -23 <(sort "$SYS_DIR/stored_before.txt") <(sort "$SYS_DIR/stored_after.txt"))"
+  [ -z "$lost" ] || sys_fail "rows stored before the scheduler was killed are gone: $lost"
+  away="$(q "SELECT id FROM containers WHERE location!='slot'")"
+  [ -z "$away" ] || sys_fail "containers left away from their slot after the restart: $away"
+  sys_log "scheduler restart: $(wc -l <"$SYS_DIR/stored_before.txt") stored rows kept, every container back in its slot"
+fi
 completed="$(q "SELECT COUNT(*) FROM visits WHERE status='completed'")"
-[ "$completed" = "$visits" ] || sys_fail "$completed of $visits visits completed: $(q "SELECT id||' '||status||' '||reason FROM visits WHERE status!='completed'")"
+[ "$completed" -ge "$visits" ] || sys_fail "$completed of $visits visits completed: $(q "SELECT id||' '||status||' '||reason FROM visits WHERE status!='completed'")"
 # Every soil surface the scheduler reported found is in its database, once.
-found="$(grep -c "capture: soil surface found" "$SYS_DIR/scheduler.log")"
+found="$(cat "$SYS_DIR"/scheduler*.log | grep -c "capture: soil surface found")"
 stored="$(q "SELECT COUNT(*) FROM measurements WHERE kind='soil_surface' AND status='ok'")"
 [ "$found" = "$stored" ] || sys_fail "scheduler acknowledged $found soil surfaces, database has $stored"
-without="$(q "SELECT v.id FROM visits v WHERE (SELECT COUNT(*) FROM assessments a WHERE a.visit_id=v.id)!=1")"
+without="$(q "SELECT v.id FROM visits v WHERE v.status='completed' AND (SELECT COUNT(*) FROM assessments a WHERE a.visit_id=v.id)!=1")"
 [ -z "$without" ] || sys_fail "visits without exactly one assessment: $without"
 # No irrigation applied twice, whichever instance of the sim or the UGV saw the command.
 dups="$(cat "$SYS_DIR"/sim.*.log | sed -n 's/.*irrigation_applied.*command=\([^ ]*\).*/\1/p' | sort | uniq -d)"

@@ -56,6 +56,18 @@ sys_cleanup() {
   exit $rc
 }
 
+# Namespaces of an earlier run that was killed outright (SIGKILL skips the EXIT trap): their
+# names end in the pid of the script that made them.
+sys_remove_stale() {
+  local ns pid p
+  for ns in $(ip netns list 2>/dev/null | grep -oE '^iwm-(ws|ugv)-[a-z]+[0-9]+'); do
+    pid="$(echo "$ns" | grep -oE '[0-9]+$')"
+    kill -0 "$pid" 2>/dev/null && continue
+    for p in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$p" 2>/dev/null; done
+    ip netns del "$ns" 2>/dev/null && echo "removed the namespace $ns of a dead run"
+  done
+}
+
 # sys_setup NAME INDEX: namespaces iwm-ws-NAME and iwm-ugv-NAME, veth 10.77.INDEX.0/24.
 sys_setup() {
   local name="$1" index="$2"
@@ -66,6 +78,7 @@ sys_setup() {
   SYS_WS_IP="10.77.$index.1"
   SYS_UGV_IP="10.77.$index.2"
   SYS_DIR="$(mktemp -d "/tmp/iwm-system-$name.XXXXXX")"
+  sys_remove_stale
   trap sys_cleanup EXIT
   trap 'exit 130' INT
   trap 'exit 143' TERM
