@@ -40,6 +40,10 @@ trap sys_cleanup EXIT
 trap 'exit 130' INT
 trap 'exit 143' TERM
 export IWM_CONFIG_DIR="$root/config"
+# Services that persist what they executed (the probe) keep it under XDG_STATE_HOME: one per
+# run, so request ids of an earlier run are not answered from its records.
+export XDG_STATE_HOME="$SYS_DIR/state"
+mkdir -p "$XDG_STATE_HOME"
 config="$root/config/iwm.yaml"
 profile="$root/config/dds/loopback.xml"
 observer="${IWM_OBSERVER:-$build_dir/tests/system/iwm_system_observer}"

@@ -39,6 +39,7 @@ check "camera restarts on failure" has "$u/iwm-camera.service" "^Restart=on-fail
 check "camera reads the environment file" has "$u/iwm-camera.service" "^EnvironmentFile=/etc/iwm/iwm.env"
 check "camera runs the build tree's binary" has "$u/iwm-camera.service" "ExecStart=$build/services/camera/iwm_camera --domain \${IWM_DOMAIN}"
 check "camera cleans stale shared memory first" has "$u/iwm-camera.service" "^ExecStartPre=-.*fastdds shm clean"
+check "probe keeps its state in /var/lib/iwm" has "$u/iwm-probe.service" "^Environment=XDG_STATE_HOME=/var/lib"
 check "discovery server listens on the workstation" has "$u/iwm-discovery.service" "fast-discovery-server -i 0 -l \${IWM_DISCOVERY_ADDRESS} -p \${IWM_DISCOVERY_PORT}"
 e="$ws/etc/iwm/iwm.env"
 check "env names the domain" has "$e" "^IWM_DOMAIN=7$"

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <sstream>
@@ -75,6 +76,7 @@ int main(int argc, char** argv) {
   std::string output;
   std::string expect;
   double timeout_s = 0.0;
+  bool no_arm_state = false;
   app.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   app.add_option("--profile", profile, "Fast DDS XML profiles")->check(CLI::ExistingFile);
   app.add_option("--output", output, "JSON summary file (default stdout)");
@@ -82,6 +84,8 @@ int main(int argc, char** argv) {
                  "comma-separated container ids: stop once each has surface, assessment, status");
   app.add_option("--timeout", timeout_s, "stop after this many seconds (0: never)")
       ->check(CLI::NonNegativeNumber);
+  app.add_flag("--no-arm-state", no_arm_state,
+               "do not subscribe to the 100 Hz arm state (so it does not add to the traffic)");
   CLI11_PARSE(app, argc, argv);
   iwm::common::init_logging("observer", "info");
 
@@ -118,11 +122,14 @@ int main(int argc, char** argv) {
       std::lock_guard<std::mutex> lock(rec.mutex);
       if (e.status() == "applied") ++rec.irrigation_events[e.command_id()];
     });
-    iwm::dds::Reader<ArmState> arm(p, t::kArmState, [&](const ArmState&) {
-      const double now = wall_s();
-      std::lock_guard<std::mutex> lock(rec.mutex);
-      rec.arm_times.push_back(now);
-    });
+    std::unique_ptr<iwm::dds::Reader<ArmState>> arm;
+    if (!no_arm_state) {
+      arm = std::make_unique<iwm::dds::Reader<ArmState>>(p, t::kArmState, [&](const ArmState&) {
+        const double now = wall_s();
+        std::lock_guard<std::mutex> lock(rec.mutex);
+        rec.arm_times.push_back(now);
+      });
+    }
     IWM_LOG_INFO("ready", "service=observer domain={}", domain);
     const auto start = std::chrono::steady_clock::now();
     while (!iwm::common::wait_for_shutdown(std::chrono::milliseconds(100))) {

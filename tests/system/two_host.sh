@@ -55,6 +55,10 @@ server="$SYS_WS_IP:11811"
 
 config="$root/config/iwm.yaml"
 export IWM_CONFIG_DIR="$root/config" IWM_BUILD_DIR="$build_dir"
+# Services that persist what they executed (the probe) keep it under XDG_STATE_HOME: one per
+# run, so request ids of an earlier run are not answered from its records.
+export XDG_STATE_HOME="$SYS_DIR/state"
+mkdir -p "$XDG_STATE_HOME"
 
 sys_spawn "$SYS_WS" discovery fast-discovery-server -i 0 -l "$SYS_WS_IP" -p 11811
 sys_wait_for "$SYS_DIR/discovery.log" "Server is running" 20 "$SYS_PID_discovery"
@@ -68,8 +72,11 @@ sys_wait_for "$SYS_DIR/ws_launch.log" "graph running" 120 "$SYS_PID_ws_launch"
 sys_log "workstation services ready"
 
 # An outside subscriber on the UGV side (any DDS tool): what crossed the link and when.
+# The arm state (100 Hz) is only needed to prove the cut; elsewhere it would add to the traffic.
+obs_args=()
+[ "$case_name" = cut ] || obs_args=(--no-arm-state)
 sys_spawn "$SYS_UGV" observer "${IWM_OBSERVER:-$build_dir/tests/system/iwm_system_observer}" --domain "$domain" \
-  --profile "$SYS_DIR/ugv.xml" --output "$SYS_DIR/observer.json"
+  --profile "$SYS_DIR/ugv.xml" --output "$SYS_DIR/observer.json" "${obs_args[@]}"
 
 db="$SYS_DIR/iwm.db"
 sys_spawn "$SYS_UGV" ugv_launch "$root/deploy/launch.sh" --domain "$domain" --config "$config" \
@@ -151,7 +158,7 @@ sys_log "irrigations applied once each: $n_applied (UGV repeats answered from it
 # The traffic went over the veth, and loss/cut really dropped packets.
 in_pk="$(sys_counter link_in)" out_pk="$(sys_counter link_out)" dropped="$(sys_counter dropped)"
 sys_log "veth packets into the UGV side $in_pk ($(sys_counter_bytes link_in) bytes), out $out_pk ($(sys_counter_bytes link_out) bytes), dropped by nftables $dropped, over $visits visits"
-[ "${in_pk:-0}" -gt 1000 ] && [ "${out_pk:-0}" -gt 100 ] || sys_fail "too little traffic on the veth"
+[ "${in_pk:-0}" -gt 500 ] && [ "${out_pk:-0}" -gt 100 ] || sys_fail "too little traffic on the veth"
 [ "${dropped:-0}" -gt 100 ] || sys_fail "nftables dropped only ${dropped:-0} packets"
 
 python3 - "$SYS_DIR/observer.json" "$case_name" "${cut_from:-0}" "${cut_to:-0}" "$db" <<'PY' || sys_fail "observer checks"
