@@ -48,18 +48,18 @@ probe:
     medium: [[201.9, 0.5096], [326.5, 0.3824], [479.4, 0.3015], [729.8, 0.2289], [1017.2, 0.1809], [1340.0, 0.1457], [1854.1, 0.1083], [2236.0, 0.0878], [2826.3, 0.0622], [3147.4, 0.0498], [3377.9, 0.0409], [3660.4, 0.0296]]
     fine: [[167.4, 0.4745], [220.3, 0.3969], [325.7, 0.3062], [474.7, 0.2364], [704.2, 0.1777], [987.2, 0.1365], [1309.7, 0.1070], [1711.6, 0.0823], [2129.4, 0.0638], [2614.4, 0.0471], [2855.4, 0.0399], [3176.8, 0.0310]]
   assessment:
-    # [stiffness at WP N/m, stiffness at FC N/m, L* dry, L* drop dry->FC]
+    # [stiffness at WP N/m, stiffness at FC N/m, L* dry, L* drop dry->FC, sigma ln k, sigma L*],
+    # fitted by `iwm_assessment_bench --fit --seed 1 --fit-seeds 5` (docs/assessment.md)
     texture:
-      coarse: [8400.0, 1900.0, 62.5, 19.7]
-      moderately_coarse: [11500.0, 1560.0, 54.6, 18.3]
-      medium: [21000.0, 1150.0, 48.3, 15.7]
-      fine: [38500.0, 840.0, 41.7, 14.2]
-    probe_sigma_vwc: 0.008
+      coarse: [8139.0, 2054.0, 62.06, 20.32, 0.191, 1.33]
+      moderately_coarse: [12474.0, 1559.0, 54.91, 17.80, 0.160, 1.30]
+      medium: [20306.0, 1239.0, 48.07, 16.04, 0.171, 1.84]
+      fine: [38875.0, 773.0, 42.10, 14.11, 0.133, 1.85]
+    probe_sigma_vwc: 0.0001
+    probe_sigma_rel: 0.0373
     drift_sigma_factor: 2.0
-    feel_sigma_log: 0.25
-    robot_compliance_m_per_n: 0.0
+    robot_compliance_m_per_n: 1.0e-5
     min_soil_compliance_m_per_n: 2.0e-6
-    appearance_sigma_l: 2.5
     reference_white_l: 95.0
     min_lightness: 8.0
     min_soil_pixels: 200

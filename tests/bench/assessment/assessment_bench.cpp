@@ -1,7 +1,9 @@
-// Evaluation of the feel-and-appearance assessment on seeded synthetic visits across the four
-// NRCS texture groups: RMSE of available water per modality alone and fused, NRCS band
-// confusion, degradation with pad corrosion drift, temperature error and missing modalities.
-// Prints a Markdown report (stdout or --md FILE) and optionally a PNG scatter (--png FILE).
+// Evaluation of the feel-and-appearance assessment on visits of the simulated world
+// (world_visits.hpp): RMSE of available water per modality alone and fused, NRCS band
+// confusion, degradation with pad corrosion drift, temperature error, the white patch and
+// missing modalities. `--fit` instead calibrates the inverse models on the given seed and
+// prints the YAML (the shipped defaults come from `--fit --seed 1 --fit-seeds 5`; evaluation on
+// seed 2026). Prints a Markdown report (stdout or --md FILE) and a PNG scatter (--png FILE).
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -9,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -17,11 +20,12 @@
 #include <vector>
 
 #include "iwm/probe/assessment.hpp"
-#include "iwm/probe/synthetic.hpp"
+#include "world_visits.hpp"
 
 namespace {
 
 using namespace iwm::probe;
+using eval::WorldVisit;
 
 struct Stats {
   double rmse = 0.0;
@@ -29,26 +33,36 @@ struct Stats {
   double band_acc = 0.0;
   double confidence = 0.0;
   double sigma = 0.0;  // mean reported 1-sigma
+  double z2 = 0.0;     // mean squared normalised error (1 when the sigma is right)
   int n = 0;
 };
 
 struct Run {
   Stats fused;
-  std::array<Stats, 3> single;                    // probe, feel, appearance
+  std::array<Stats, 4> single;                    // probe, feel, appearance, prior
   std::array<std::array<int, 4>, 4> confusion{};  // [true band][estimated band]
   std::array<Stats, 4> fused_by_texture;
+  Stats near_edge;  // truth within 5 pp of a band edge
   std::vector<std::pair<double, double>> scatter;  // true, estimated (fused)
   std::vector<int> scatter_texture;
   double probe_flagged = 0.0;
 };
 
-void add(Stats& s, double est, double truth, double conf, double sigma) {
-  s.sigma += sigma;
-  const double e = est - truth;
+int band_of(const Assessment& a) {
+  for (int i = 0; i < 4; ++i) {
+    if (a.band == nrcs_band(12.5 + 25.0 * i)) return i;
+  }
+  return 0;
+}
+
+void add(Stats& s, const Assessment& a, double truth) {
+  const double e = a.available_water_pct - truth;
+  s.sigma += a.sigma_pct;
   s.rmse += e * e;
   s.bias += e;
-  s.band_acc += nrcs_band_index(est) == nrcs_band_index(truth) ? 1.0 : 0.0;
-  s.confidence += conf;
+  s.z2 += e * e / std::max(1e-6, a.sigma_pct * a.sigma_pct);
+  s.band_acc += band_of(a) == nrcs_band_index(truth) ? 1.0 : 0.0;
+  s.confidence += a.confidence;
   ++s.n;
 }
 
@@ -59,32 +73,41 @@ void finish(Stats& s) {
   s.band_acc /= s.n;
   s.confidence /= s.n;
   s.sigma /= s.n;
+  s.z2 /= s.n;
 }
 
-Run evaluate(const std::vector<SyntheticVisit>& visits, const AssessmentParams& params) {
+using Variant = std::function<VisitFeatures(const WorldVisit&, std::size_t)>;
+
+Run evaluate(const std::vector<WorldVisit>& visits, const AssessmentParams& params,
+             const Variant& variant) {
   Run r;
   int flagged = 0;
-  for (const auto& v : visits) {
-    const Assessment a = assess(v.features, params);
+  for (std::size_t i = 0; i < visits.size(); ++i) {
+    const WorldVisit& v = visits[i];
+    const VisitFeatures f = variant(v, i);
+    const Assessment a = assess(f, params);
     const double t = v.true_available_water_pct;
-    add(r.fused, a.available_water_pct, t, a.confidence, a.sigma_pct);
-    add(r.fused_by_texture[static_cast<int>(v.texture)], a.available_water_pct, t, a.confidence,
-        a.sigma_pct);
-    r.confusion[nrcs_band_index(t)][nrcs_band_index(a.available_water_pct)]++;
+    add(r.fused, a, t);
+    add(r.fused_by_texture[static_cast<int>(v.texture)], a, t);
+    double edge_dist = 100.0;
+    for (double e : {25.0, 50.0, 75.0}) edge_dist = std::min(edge_dist, std::abs(t - e));
+    if (edge_dist < 5.0) add(r.near_edge, a, t);
+    r.confusion[nrcs_band_index(t)][band_of(a)]++;
     r.scatter.emplace_back(t, a.available_water_pct);
     r.scatter_texture.push_back(static_cast<int>(v.texture));
-    if (v.features.probe && v.features.probe->quality != "ok") ++flagged;
-    for (int m = 0; m < 3; ++m) {
-      VisitFeatures only = v.features;
-      only.prior.reset();
+    if (f.probe && f.probe->quality != "ok") ++flagged;
+    for (int m = 0; m < 4; ++m) {
+      VisitFeatures only = f;
       if (m != 0) only.probe.reset();
       if (m != 1) only.feel.reset();
       if (m != 2) only.appearance.reset();
+      if (m != 3) only.prior.reset();
       const Assessment s = assess(only, params);
-      if (s.valid) add(r.single[m], s.available_water_pct, t, s.confidence, s.sigma_pct);
+      if (s.valid) add(r.single[m], s, t);
     }
   }
   finish(r.fused);
+  finish(r.near_edge);
   for (auto& s : r.single) finish(s);
   for (auto& s : r.fused_by_texture) finish(s);
   r.probe_flagged = visits.empty() ? 0.0 : static_cast<double>(flagged) / visits.size();
@@ -103,171 +126,300 @@ std::string f2(double v) {
 }
 std::string pct(double v) { return f1(100.0 * v) + " %"; }
 
-std::string cell(const Stats& s) { return s.n ? f2(s.rmse) : "n/a"; }
-
-void draw_scatter(const Run& r, const std::string& path) {
-  const int w = 640, h = 640, m = 60;
+void draw_scatter(const Run& r, const std::string& title, const std::string& path) {
+  const int w = 680, h = 680, m = 70;
   cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
   auto px = [&](double x, double y) {
     return cv::Point(m + static_cast<int>((w - 2 * m) * x / 100.0),
                      h - m - static_cast<int>((h - 2 * m) * y / 100.0));
   };
+  // Right-band cells shaded.
+  for (int b = 0; b < 4; ++b) {
+    cv::rectangle(img, px(25.0 * b, 25.0 * (b + 1)), px(25.0 * (b + 1), 25.0 * b),
+                  cv::Scalar(240, 248, 240), cv::FILLED);
+  }
   for (int b = 0; b <= 4; ++b) {
     const double v = 25.0 * b;
-    cv::line(img, px(v, 0), px(v, 100), cv::Scalar(225, 225, 225), 1);
-    cv::line(img, px(0, v), px(100, v), cv::Scalar(225, 225, 225), 1);
+    cv::line(img, px(v, 0), px(v, 100), cv::Scalar(200, 200, 200), 1);
+    cv::line(img, px(0, v), px(100, v), cv::Scalar(200, 200, 200), 1);
     cv::putText(img, std::to_string(static_cast<int>(v)), px(v, 0) + cv::Point(-10, 20),
-                cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
-    cv::putText(img, std::to_string(static_cast<int>(v)), px(0, v) + cv::Point(-35, 5),
-                cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1);
+    cv::putText(img, std::to_string(static_cast<int>(v)), px(0, v) + cv::Point(-38, 5),
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1);
   }
   cv::line(img, px(0, 0), px(100, 100), cv::Scalar(120, 120, 120), 1);
-  const cv::Scalar colours[4] = {cv::Scalar(0, 160, 230), cv::Scalar(0, 200, 0),
-                                 cv::Scalar(200, 80, 0), cv::Scalar(60, 0, 180)};
+  // BGR: coarse orange, moderately coarse green, medium blue, fine purple.
+  const cv::Scalar colours[4] = {cv::Scalar(0, 140, 255), cv::Scalar(0, 170, 0),
+                                 cv::Scalar(200, 90, 0), cv::Scalar(160, 0, 150)};
   const char* names[4] = {"coarse", "moderately coarse", "medium", "fine"};
   for (std::size_t i = 0; i < r.scatter.size(); ++i) {
     cv::circle(img, px(r.scatter[i].first, r.scatter[i].second), 2, colours[r.scatter_texture[i]],
-               cv::FILLED);
+               cv::FILLED, cv::LINE_AA);
   }
   for (int t = 0; t < 4; ++t) {
-    cv::circle(img, cv::Point(m + 10, m + 10 + 18 * t), 4, colours[t], cv::FILLED);
-    cv::putText(img, names[t], cv::Point(m + 20, m + 15 + 18 * t), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+    cv::circle(img, cv::Point(m + 12, m + 12 + 20 * t), 5, colours[t], cv::FILLED);
+    cv::putText(img, names[t], cv::Point(m + 24, m + 17 + 20 * t), cv::FONT_HERSHEY_SIMPLEX, 0.5,
                 cv::Scalar(0, 0, 0), 1);
   }
-  cv::putText(img, "true available water, %", cv::Point(w / 2 - 90, h - 15),
-              cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1);
-  cv::putText(img, "fused estimate, % (RMSE " + f2(r.fused.rmse) + ")", cv::Point(m, 30),
-              cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1);
+  cv::putText(img, "shaded: right NRCS band", cv::Point(m + 12, m + 100), cv::FONT_HERSHEY_SIMPLEX,
+              0.45, cv::Scalar(60, 60, 60), 1);
+  cv::putText(img, "true available water (simulated world), %", cv::Point(w / 2 - 170, h - 22),
+              cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1);
+  cv::Mat ylabel(30, h - 2 * m, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::putText(ylabel, "assessed available water, %", cv::Point(120, 20), cv::FONT_HERSHEY_SIMPLEX,
+              0.55, cv::Scalar(0, 0, 0), 1);
+  cv::Mat ylabel_rot;
+  cv::rotate(ylabel, ylabel_rot, cv::ROTATE_90_COUNTERCLOCKWISE);
+  ylabel_rot.copyTo(img(cv::Rect(8, m, 30, h - 2 * m)));
+  cv::putText(img, title, cv::Point(m - 40, 35), cv::FONT_HERSHEY_SIMPLEX, 0.55,
+              cv::Scalar(0, 0, 0), 1);
   cv::imwrite(path, img);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"iwm_assessment_bench: evaluate the assessment on seeded synthetic visits"};
-  int n = 2000;
-  unsigned seed = 2026;
+  CLI::App app{
+      "iwm_assessment_bench: evaluate the assessment on visits of the simulated world "
+      "(or --fit its inverse models)"};
+  eval::WorldEvalParams wp;
+  wp.seed = 2026;
   std::string md_path, png_path;
-  app.add_option("--visits", n, "visits per scenario")->check(CLI::Range(4, 1000000));
-  app.add_option("--seed", seed, "seed");
+  bool fit = false, quick = false;
+  int fit_seeds = 5;
+  app.add_option("--seed", wp.seed, "world and noise seed (the shipped fit: 1; evaluation: 2026)");
+  app.add_option("--days", wp.days, "season length, days (one visit per container and day)")
+      ->check(CLI::Range(1.0, 365.0));
+  app.add_option("--per-texture", wp.containers_per_texture, "containers per texture")
+      ->check(CLI::Range(1, 100));
+  app.add_flag("--fit", fit,
+               "fit the inverse models on seeds seed .. seed+fit-seeds-1 and print their YAML");
+  app.add_option("--fit-seeds", fit_seeds, "number of world seeds pooled by --fit")
+      ->check(CLI::Range(1, 100));
+  app.add_flag("--quick", quick, "smoke run: 6 days, 2 containers per texture");
   app.add_option("--md", md_path, "write the Markdown report here (default stdout)");
   app.add_option("--png", png_path, "write the estimated-vs-true scatter PNG here");
   CLI11_PARSE(app, argc, argv);
+  if (quick) {
+    wp.days = 6;
+    wp.containers_per_texture = 2;
+  }
 
   const ProbeConfig cfg = probe_config_from(probe_schema().defaults());
-  const AssessmentParams params;
+  const AssessmentParams shipped = assessment_params_from(probe_schema().defaults());
+
+  if (fit) {
+    std::vector<WorldVisit> visits;
+    for (int k = 0; k < fit_seeds; ++k) {
+      eval::WorldEvalParams w = wp;
+      w.seed = wp.seed + static_cast<std::uint32_t>(k);
+      auto v = eval::make_world_visits(w, cfg, shipped);
+      visits.insert(visits.end(), std::make_move_iterator(v.begin()),
+                    std::make_move_iterator(v.end()));
+    }
+    const AssessmentParams fitted = eval::fit_params(visits, shipped);
+    std::cout << "# fitted on " << visits.size() << " visits of world seeds " << wp.seed << ".."
+              << wp.seed + static_cast<std::uint32_t>(fit_seeds) - 1 << "\n"
+              << eval::params_yaml(fitted);
+    return 0;
+  }
+
+  const auto visits = eval::make_world_visits(wp, cfg, shipped);
+  const std::size_t n = visits.size();
   std::ostringstream md;
 
-  SyntheticVisitParams base;
-  base.seed = seed;
-  const Run nominal = evaluate(make_synthetic_visits(n, base, cfg), params);
+  const Variant measured = [](const WorldVisit& v, std::size_t) { return v.features; };
+  const Variant with_prior = [](const WorldVisit& v, std::size_t) {
+    VisitFeatures f = v.features;
+    f.prior = v.prior;
+    return f;
+  };
+  const Run nominal = evaluate(visits, shipped, measured);
+  const Run graph = evaluate(visits, shipped, with_prior);
 
-  md << "# Assessment evaluation (synthetic visits)\n\n";
-  md << "Generated by `iwm_assessment_bench --visits " << n << " --seed " << seed
+  std::string cmd = "iwm_assessment_bench --seed " + std::to_string(wp.seed);
+  if (!quick) {
+    cmd += " --days " + f1(wp.days) + " --per-texture " +
+           std::to_string(wp.containers_per_texture);
+  } else {
+    cmd += " --quick";
+  }
+  md << "# Assessment evaluation (visits of the simulated world)\n\n";
+  md << "Generated by `" << cmd
      << " --md docs/assessment-results.md --png docs/assessment-scatter.png` "
-        "(tests/bench/assessment). The visits are simulated with the forward models of "
-        "iwm/probe/soil_models.hpp and the noise of docs/assessment.md section 5; these are not "
-        "measurements of real soil.\n\n";
+        "(tests/bench/assessment, build `iwm_assessment_bench`). "
+     << n << " visits: " << 4 * wp.containers_per_texture
+     << " containers (every texture) of iwm_sim_core's world, one visit per container and day "
+        "for "
+     << f1(wp.days)
+     << " days. Truth: the world's available water. Probe: the probe's sim backend, reader and "
+        "calibration; feel: the arm's sampler on its simulated arm (arm::run_scenario, 10 N, 2 s "
+        "hold); appearance: soil_models L* under a camera gain on linear light with the white "
+        "patch; prior: the scheduler's water balance (scheduler::WaterBalance). What is "
+        "simulated and what is assumed: docs/assessment.md section 5. Inverse models fitted on "
+        "world seeds 1..5 (`iwm_assessment_bench --fit --seed 1 --fit-seeds 5`), evaluated on "
+        "seed "
+     << wp.seed << ". These are simulations, not measurements of real soil.\n\n";
   {
     double best = 1e9;
-    for (const auto& s1 : nominal.single) best = std::min(best, s1.rmse);
-    md << "Issue 5 targets: fused RMSE <= 5 pp: " << (nominal.fused.rmse <= 5.0 ? "met" : "NOT met")
-       << " (" << f2(nominal.fused.rmse) << "); better than the best single modality (" << f2(best)
-       << "): " << (nominal.fused.rmse < best ? "met" : "NOT met")
-       << "; right NRCS band in >= 90 % of visits: "
-       << (nominal.fused.band_acc >= 0.9 ? "met" : "NOT met") << " (" << pct(nominal.fused.band_acc)
-       << ").\n\n";
+    for (int m = 0; m < 3; ++m) best = std::min(best, nominal.single[m].rmse);
+    double best_g = best;
+    best_g = std::min(best_g, graph.single[3].rmse);
+    auto met = [](bool b) { return b ? "met" : "NOT met"; };
+    md << "Issue 5 targets (fused RMSE <= 5 pp and below the best single source; right NRCS band "
+          ">= 90 %):\n\n";
+    md << "- as the scheduler runs it (measurements + water-balance prior): RMSE "
+       << f2(graph.fused.rmse) << " pp (best single source " << f2(best_g) << "): "
+       << met(graph.fused.rmse <= 5.0 && graph.fused.rmse < best_g) << "; band "
+       << pct(graph.fused.band_acc) << ": " << met(graph.fused.band_acc >= 0.9) << ".\n";
+    md << "- measurements only (no prior): RMSE " << f2(nominal.fused.rmse)
+       << " pp (best single modality " << f2(best)
+       << "): " << met(nominal.fused.rmse <= 5.0 && nominal.fused.rmse < best) << "; band "
+       << pct(nominal.fused.band_acc) << ": " << met(nominal.fused.band_acc >= 0.9) << ".\n\n";
   }
-  md << "## Nominal visits (" << n << ", seed " << seed << ", textures cycling)\n\n";
-  md << "All three modalities present, white patch seen, fresh pads, soil 22 +/- 2 degC, no "
-        "prior.\n\n";
-  md << "| estimate | RMSE (pp) | bias (pp) | mean reported sigma (pp) | right NRCS band | "
-        "mean confidence |\n";
-  md << "|---|---|---|---|---|---|\n";
-  const char* names[3] = {"probe alone", "feel (compliance) alone", "appearance (L*) alone"};
-  for (int m = 0; m < 3; ++m) {
-    const Stats& s = nominal.single[m];
-    md << "| " << names[m] << " | " << f2(s.rmse) << " | " << f2(s.bias) << " | " << f2(s.sigma)
-       << " | " << pct(s.band_acc) << " | " << f2(s.confidence) << " |\n";
-  }
-  md << "| **fused** | **" << f2(nominal.fused.rmse) << "** | " << f2(nominal.fused.bias) << " | "
-     << f2(nominal.fused.sigma) << " | **" << pct(nominal.fused.band_acc) << "** | "
-     << f2(nominal.fused.confidence) << " |\n\n";
 
-  md << "Fused RMSE per texture (pp): ";
-  const char* tex[4] = {"coarse", "moderately_coarse", "medium", "fine"};
-  for (int t = 0; t < 4; ++t) {
-    md << tex[t] << " " << f2(nominal.fused_by_texture[t].rmse) << " (band "
-       << pct(nominal.fused_by_texture[t].band_acc) << ")" << (t < 3 ? ", " : "\n\n");
-  }
-  md << "NRCS band confusion (rows: true band, columns: fused estimate):\n\n";
-  md << "| true \\ est | 0-25 | 25-50 | 50-75 | 75-100 |\n|---|---|---|---|---|\n";
-  const char* bands[4] = {"0-25", "25-50", "50-75", "75-100"};
-  for (int i = 0; i < 4; ++i) {
-    md << "| " << bands[i];
-    for (int j = 0; j < 4; ++j) md << " | " << nominal.confusion[i][j];
-    md << " |\n";
-  }
-  md << "\n";
-
-  // With the scheduler's water-balance prior.
-  {
-    SyntheticVisitParams sp = base;
-    sp.prior_sigma_pct = 15.0;
-    const Run r = evaluate(make_synthetic_visits(n, sp, cfg), params);
-    md << "With a water-balance prior (sigma 15 pp, unbiased): fused RMSE " << f2(r.fused.rmse)
-       << " pp, band " << pct(r.fused.band_acc) << ", confidence " << f2(r.fused.confidence)
+  auto table = [&](const Run& r, bool prior_row) {
+    md << "| estimate | RMSE (pp) | bias (pp) | mean reported sigma (pp) | mean (err/sigma)^2 | "
+          "right NRCS band | mean confidence |\n";
+    md << "|---|---|---|---|---|---|---|\n";
+    const char* names[4] = {"probe alone", "feel (compliance) alone", "appearance (L*) alone",
+                            "water-balance prior alone"};
+    for (int m = 0; m < (prior_row ? 4 : 3); ++m) {
+      const Stats& s = r.single[m];
+      md << "| " << names[m] << " | " << f2(s.rmse) << " | " << f2(s.bias) << " | " << f2(s.sigma)
+         << " | " << f2(s.z2) << " | " << pct(s.band_acc) << " | " << f2(s.confidence) << " |\n";
+    }
+    md << "| **fused** | **" << f2(r.fused.rmse) << "** | " << f2(r.fused.bias) << " | "
+       << f2(r.fused.sigma) << " | " << f2(r.fused.z2) << " | **" << pct(r.fused.band_acc)
+       << "** | " << f2(r.fused.confidence) << " |\n\n";
+    md << "Fused per texture: ";
+    const char* tex[4] = {"coarse", "moderately_coarse", "medium", "fine"};
+    for (int t = 0; t < 4; ++t) {
+      md << tex[t] << " " << f2(r.fused_by_texture[t].rmse) << " pp / band "
+         << pct(r.fused_by_texture[t].band_acc) << (t < 3 ? "; " : ".\n");
+    }
+    md << "Visits whose truth lies within 5 pp of a band edge: " << r.near_edge.n << " ("
+       << pct(static_cast<double>(r.near_edge.n) / std::max<std::size_t>(1, n)) << "), right band "
+       << pct(r.near_edge.band_acc) << "; the others: "
+       << pct((r.fused.band_acc * r.fused.n - r.near_edge.band_acc * r.near_edge.n) /
+              std::max(1, r.fused.n - r.near_edge.n))
        << ".\n\n";
-  }
+    md << "NRCS band confusion (rows: true band, columns: assessed band):\n\n";
+    md << "| true \\ assessed | 0-25 | 25-50 | 50-75 | 75-100 |\n|---|---|---|---|---|\n";
+    const char* bands[4] = {"0-25", "25-50", "50-75", "75-100"};
+    for (int i = 0; i < 4; ++i) {
+      md << "| " << bands[i];
+      for (int j = 0; j < 4; ++j) md << " | " << r.confusion[i][j];
+      md << " |\n";
+    }
+    md << "\n";
+  };
+  md << "## As the scheduler runs it: probe, feel, appearance and the water-balance prior\n\n";
+  table(graph, true);
+  md << "## Measurements only (no prior)\n\n";
+  table(nominal, false);
 
   md << "## Pad corrosion drift\n\n";
-  md << "Pads already used U times (resistance x (1 + 0.0005 U)); flagged drift_suspected from "
-        "400 uses (the assessment then doubles the probe sigma).\n\n";
-  md << "| uses at start | probe alone RMSE | probe bias | fused RMSE | fused band | flagged |\n";
+  md << "Every visit read again with pads already used U times (resistance x (1 + 0.0005 U)); "
+        "flagged drift_suspected from 400 uses (the assessment then doubles the probe sigma). "
+        "Fused with the prior.\n\n";
+  md << "| uses | probe alone RMSE | probe bias | fused RMSE | fused band | flagged |\n";
   md << "|---|---|---|---|---|---|\n";
   for (std::uint64_t uses : {0ull, 200ull, 399ull, 800ull, 1600ull}) {
-    SyntheticVisitParams sp = base;
-    sp.pad_uses_at_start = uses;
-    Run r = evaluate(make_synthetic_visits(n, sp, cfg), params);
-    md << "| " << uses << " | " << cell(r.single[0]) << " | " << f2(r.single[0].bias) << " | "
+    std::vector<ProbeFeature> re;
+    re.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      re.push_back(eval::reread_probe(visits[i], cfg, uses, 977u * static_cast<unsigned>(i) + 3u));
+    }
+    const Run r = evaluate(visits, shipped, [&](const WorldVisit& v, std::size_t i) {
+      VisitFeatures f = v.features;
+      f.prior = v.prior;
+      f.probe = re[i];
+      return f;
+    });
+    md << "| " << uses << " | " << f2(r.single[0].rmse) << " | " << f2(r.single[0].bias) << " | "
        << f2(r.fused.rmse) << " | " << pct(r.fused.band_acc) << " | " << pct(r.probe_flagged)
        << " |\n";
   }
   md << "\n";
 
-  md << "## Missing and bad modalities\n\n";
-  md << "| scenario | fused RMSE (pp) | right band | mean confidence |\n|---|---|---|---|\n";
+  md << "## White patch, missing and bad modalities\n\n";
+  md << "| scenario | fused RMSE, no prior (pp) | right band | fused RMSE with prior (pp) | "
+        "right band | mean confidence (with prior) |\n|---|---|---|---|---|---|\n";
   struct Sc {
-    const char* name;
-    SyntheticVisitParams p;
+    std::string name;
+    std::function<void(VisitFeatures&, const WorldVisit&, std::size_t)> edit;
   };
-  std::vector<Sc> scs;
-  auto mk = [&](const char* name, auto f) {
-    SyntheticVisitParams p = base;
-    f(p);
-    scs.push_back({name, p});
-  };
-  mk("all present (nominal)", [](SyntheticVisitParams&) {});
-  mk("probe missing", [](SyntheticVisitParams& p) { p.p_missing_probe = 1.0; });
-  mk("feel missing", [](SyntheticVisitParams& p) { p.p_missing_feel = 1.0; });
-  mk("appearance missing", [](SyntheticVisitParams& p) { p.p_missing_appearance = 1.0; });
-  mk("stone in 30 % of visits (rigid_obstacle)", [](SyntheticVisitParams& p) { p.p_stone = 0.3; });
-  mk("no white patch (exposure +/- 8 % uncorrected)",
-     [](SyntheticVisitParams& p) { p.reference_patch = false; });
-  mk("soil 30 degC, reader assumes 22 degC",
-     [](SyntheticVisitParams& p) { p.soil_temperature_mean_c = 30.0; });
-  mk("only probe present", [](SyntheticVisitParams& p) {
-    p.p_missing_feel = 1.0;
-    p.p_missing_appearance = 1.0;
-  });
+  std::vector<Sc> scs = {
+      {"all present, white patch seen (nominal)", [](VisitFeatures&, const WorldVisit&,
+                                                     std::size_t) {}},
+      {"no white patch (camera gain uncorrected)",
+       [](VisitFeatures& f, const WorldVisit& v, std::size_t) {
+         f.appearance->lightness = v.lightness_no_patch;
+         f.appearance->reference_lightness = 0.0;
+       }},
+      {"probe missing", [](VisitFeatures& f, const WorldVisit&, std::size_t) { f.probe.reset(); }},
+      {"feel missing", [](VisitFeatures& f, const WorldVisit&, std::size_t) { f.feel.reset(); }},
+      {"appearance missing",
+       [](VisitFeatures& f, const WorldVisit&, std::size_t) { f.appearance.reset(); }},
+      {"stone in 30 % of visits (arm: rigid_obstacle)",
+       [](VisitFeatures& f, const WorldVisit&, std::size_t i) {
+         if ((i * 2654435761u) % 10 < 3) f.feel->status = "rigid_obstacle";
+       }},
+      {"image too dark in 30 % of visits (L* x 0.15)",
+       [](VisitFeatures& f, const WorldVisit&, std::size_t i) {
+         if ((i * 40503u + 7u) % 10 < 3) {
+           f.appearance->lightness *= 0.15;
+           f.appearance->reference_lightness *= 0.15;
+         }
+       }},
+      {"only the probe", [](VisitFeatures& f, const WorldVisit&, std::size_t) {
+         f.feel.reset();
+         f.appearance.reset();
+       }}};
   for (const auto& sc : scs) {
-    const Run r = evaluate(make_synthetic_visits(n, sc.p, cfg), params);
-    md << "| " << sc.name << " | " << f2(r.fused.rmse) << " | " << pct(r.fused.band_acc) << " | "
-       << f2(r.fused.confidence) << " |\n";
+    const Run a = evaluate(visits, shipped, [&](const WorldVisit& v, std::size_t i) {
+      VisitFeatures f = v.features;
+      sc.edit(f, v, i);
+      return f;
+    });
+    const Run b = evaluate(visits, shipped, [&](const WorldVisit& v, std::size_t i) {
+      VisitFeatures f = v.features;
+      f.prior = v.prior;
+      sc.edit(f, v, i);
+      return f;
+    });
+    md << "| " << sc.name << " | " << f2(a.fused.rmse) << " | " << pct(a.fused.band_acc) << " | "
+       << f2(b.fused.rmse) << " | " << pct(b.fused.band_acc) << " | " << f2(b.fused.confidence)
+       << " |\n";
   }
-  md << "\n";
+  {
+    std::vector<ProbeFeature> re;
+    for (std::size_t i = 0; i < n; ++i) {
+      re.push_back(eval::reread_probe(visits[i], cfg, 0, 131u * static_cast<unsigned>(i) + 5u, 8.0));
+    }
+    const Run a = evaluate(visits, shipped, [&](const WorldVisit& v, std::size_t i) {
+      VisitFeatures f = v.features;
+      f.probe = re[i];
+      return f;
+    });
+    const Run b = evaluate(visits, shipped, [&](const WorldVisit& v, std::size_t i) {
+      VisitFeatures f = v.features;
+      f.prior = v.prior;
+      f.probe = re[i];
+      return f;
+    });
+    md << "| soil 8 degC warmer than the reader assumes | " << f2(a.fused.rmse) << " | "
+       << pct(a.fused.band_acc) << " | " << f2(b.fused.rmse) << " | " << pct(b.fused.band_acc)
+       << " | " << f2(b.fused.confidence) << " |\n\n";
+  }
 
-  if (!png_path.empty()) draw_scatter(nominal, png_path);
+  if (!png_path.empty()) {
+    draw_scatter(graph,
+                 "assessment vs truth, " + std::to_string(n) + " world visits: RMSE " +
+                     f2(graph.fused.rmse) + " pp, band " + pct(graph.fused.band_acc),
+                 png_path);
+  }
   if (md_path.empty()) {
     std::cout << md.str();
   } else {

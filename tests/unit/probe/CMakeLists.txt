@@ -16,5 +16,6 @@ endif()
 add_executable(iwm_probe_node_test probe_node_test.cpp)
 target_link_libraries(iwm_probe_node_test PRIVATE iwm_probe_adapter GTest::gtest_main)
 iwm_target_defaults(iwm_probe_node_test)
-gtest_discover_tests(iwm_probe_node_test PROPERTIES LABELS unit
+# Its tests share DDS domain 164: under ctest -j one test's reader sees the other's readings.
+gtest_discover_tests(iwm_probe_node_test PROPERTIES LABELS unit RESOURCE_LOCK dds_domain_164
                      ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")

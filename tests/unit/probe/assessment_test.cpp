@@ -26,21 +26,25 @@ VisitFeatures base(Texture t) {
 }
 
 // Each modality alone, fed the world's noiseless truth, recovers the true available water to
-// within its calibration error (the inverse coefficients are deliberately a few % off).
+// within its calibration error (the inverse coefficients are fitted on noisy simulated visits,
+// so a little off). The assessment is the posterior mean on 0..100 (truncated Gaussian).
 TEST(Assessment, EachModalityAloneRecoversKnownAvailableWater) {
   for (Texture t : kTextures) {
     for (double a : {0.1, 0.4, 0.6, 0.9}) {
       VisitFeatures f = base(t);
       f.probe = ProbeFeature{vwc_from_available_water(a, f.field_capacity, f.wilting_point)};
       Assessment p = assess(f);
-      EXPECT_NEAR(p.available_water_pct, 100 * a, 1e-9);
+      EXPECT_NEAR(p.modalities[0].raw_pct, 100 * a, 1e-9);
+      EXPECT_NEAR(p.available_water_pct, truncated_mean(100 * a, p.sigma_pct), 1e-9);
       EXPECT_TRUE(p.modalities[0].valid);
 
       VisitFeatures g = base(t);
-      g.feel = FeelFeature{1.0 / expected_stiffness_n_per_m(t, a)};
+      // The arm measures soil and robot in series; the assessment subtracts the robot's part.
+      g.feel = FeelFeature{1.0 / expected_stiffness_n_per_m(t, a) +
+                           AssessmentParams().robot_compliance_m_per_n};
       Assessment q = assess(g);
-      EXPECT_NEAR(q.available_water_pct, 100 * a, 6.0) << common::texture_name(t) << " " << a;
-      EXPECT_LT(std::abs(q.available_water_pct - 100 * a), q.modalities[1].sigma_pct);
+      EXPECT_NEAR(q.modalities[1].raw_pct, 100 * a, 6.0) << common::texture_name(t) << " " << a;
+      EXPECT_LT(std::abs(q.modalities[1].raw_pct - 100 * a), q.modalities[1].sigma_pct);
       EXPECT_TRUE(q.modalities[1].valid);
       EXPECT_FALSE(q.modalities[0].valid);
 
@@ -49,8 +53,8 @@ TEST(Assessment, EachModalityAloneRecoversKnownAvailableWater) {
       ap.lightness = expected_lightness(t, a);
       h.appearance = ap;
       Assessment r = assess(h);
-      EXPECT_NEAR(r.available_water_pct, 100 * a, 5.0) << common::texture_name(t) << " " << a;
-      EXPECT_LT(std::abs(r.available_water_pct - 100 * a), r.modalities[2].sigma_pct);
+      EXPECT_NEAR(r.modalities[2].raw_pct, 100 * a, 5.0) << common::texture_name(t) << " " << a;
+      EXPECT_LT(std::abs(r.modalities[2].raw_pct - 100 * a), r.modalities[2].sigma_pct);
       EXPECT_TRUE(r.modalities[2].valid);
     }
   }
@@ -171,8 +175,9 @@ TEST(Assessment, PriorCombinesAsBayesianProduct) {
   const Assessment a = assess(f);
   const double sp = a.modalities[0].sigma_pct;
   const double w1 = 1 / (sp * sp), w2 = 1 / 400.0;
-  EXPECT_NEAR(a.available_water_pct, (40.0 * w1 + 60.0 * w2) / (w1 + w2), 1e-9);
   EXPECT_NEAR(a.sigma_pct, 1 / std::sqrt(w1 + w2), 1e-9);
+  EXPECT_NEAR(a.available_water_pct,
+              truncated_mean((40.0 * w1 + 60.0 * w2) / (w1 + w2), a.sigma_pct), 1e-9);
 }
 
 TEST(Assessment, BandBoundariesAndDescriptions) {
@@ -210,8 +215,11 @@ TEST(Assessment, ParamsRoundTripThroughConfig) {
   EXPECT_DOUBLE_EQ(p.probe_sigma_vwc, d.probe_sigma_vwc);
   EXPECT_DOUBLE_EQ(p.texture[2].stiffness_dry_n_per_m, d.texture[2].stiffness_dry_n_per_m);
   const auto bad =
-      s.load_string("scheduler:\n  assessment:\n    texture:\n      fine: [100, 200, 40, 10]\n");
+      s.load_string("scheduler:\n  assessment:\n    texture:\n      fine: [100, 200, 40, 10, 0.2, 2]\n");
   EXPECT_THROW(assessment_params_from(bad), common::ConfigError);
+  const auto no_sigma =
+      s.load_string("scheduler:\n  assessment:\n    texture:\n      fine: [900, 200, 40, 10, 0, 2]\n");
+  EXPECT_THROW(assessment_params_from(no_sigma), common::ConfigError);
 }
 
 int run_assess(const AssessArgs& a, std::string& out, std::string& err) {
@@ -222,12 +230,61 @@ int run_assess(const AssessArgs& a, std::string& out, std::string& err) {
   return rc;
 }
 
+TEST(Assessment, BandProbabilitiesAreThePosteriorMassPerBand) {
+  const auto p = band_probabilities(40.0, 5.0);
+  EXPECT_NEAR(p[0] + p[1] + p[2] + p[3], 1.0, 1e-12);
+  EXPECT_NEAR(p[0], 0.00135, 1e-4);  // Phi(-3) for N(40, 5)
+  EXPECT_GT(p[1], 0.95);
+  EXPECT_NEAR(p[2], 0.0228, 1e-3);
+  // Truncation to 0..100: all mass inside, the mean moves inwards.
+  EXPECT_NEAR(band_probabilities(-30.0, 5.0)[0], 1.0, 1e-9);
+  EXPECT_GT(truncated_mean(0.0, 10.0), 7.0);  // sigma sqrt(2/pi) = 7.98 for a half-normal
+  EXPECT_LT(truncated_mean(0.0, 10.0), 8.5);
+  EXPECT_NEAR(truncated_mean(50.0, 5.0), 50.0, 1e-9);
+  EXPECT_NEAR(truncated_mean(100.0, 10.0), 100.0 - 7.98, 0.05);
+  EXPECT_DOUBLE_EQ(truncated_mean(130.0, 0.0), 100.0);
+}
+
+TEST(Assessment, WhitePatchUndoesAGainOnLinearLight) {
+  for (double gain : {0.6, 0.85, 1.1}) {
+    for (double l : {25.0, 40.0, 60.0}) {
+      const double seen = lightness_from_luminance(gain * luminance_from_lightness(l));
+      const double white = lightness_from_luminance(gain * luminance_from_lightness(95.0));
+      EXPECT_NEAR(normalise_lightness(seen, white, 95.0), l, 1e-9) << gain << " " << l;
+    }
+  }
+  EXPECT_NEAR(lightness_from_luminance(luminance_from_lightness(5.0)), 5.0, 1e-9);  // linear part
+  // A saturated patch says nothing about the gain: not used, and the note says so.
+  VisitFeatures f = base(Texture::Medium);
+  AppearanceFeature ap;
+  ap.lightness = 40.0;
+  ap.reference_lightness = 100.0;
+  f.appearance = ap;
+  const ModalityEstimate e = estimate_appearance(f, AssessmentParams());
+  EXPECT_TRUE(e.valid);
+  EXPECT_NE(e.note.find("saturated"), std::string::npos) << e.note;
+  ap.reference_lightness = 0.0;
+  f.appearance = ap;
+  EXPECT_DOUBLE_EQ(estimate_appearance(f, AssessmentParams()).raw_pct, e.raw_pct);
+}
+
+TEST(Assessment, ProbeSigmaGrowsWithVwc) {
+  VisitFeatures f = base(Texture::Fine);
+  f.probe = ProbeFeature{0.20, "ok", 0.0};
+  const double s_dry = estimate_probe(f, AssessmentParams()).sigma_pct;
+  f.probe = ProbeFeature{0.40, "ok", 0.0};
+  const double s_wet = estimate_probe(f, AssessmentParams()).sigma_pct;
+  EXPECT_GT(s_wet, s_dry * 1.2);
+}
+
 TEST(AssessCommand, JsonHasTheIssueFields) {
   AssessArgs a;
-  a.vwc = 0.2;
+  // Medium soil at about 62 % of its available water by all three modalities (clear of the
+  // 50 % band edge).
+  a.vwc = 0.221;
   a.texture = "medium";
-  a.compliance = 2e-4;
-  a.lightness = 40.0;
+  a.compliance = 3.1e-4;
+  a.lightness = 37.6;
   a.json = true;
   std::string out, err;
   ASSERT_EQ(run_assess(a, out, err), 0) << err;
@@ -236,6 +293,12 @@ TEST(AssessCommand, JsonHasTheIssueFields) {
   EXPECT_GE(j["confidence"].get<double>(), 0.0);
   EXPECT_LE(j["confidence"].get<double>(), 1.0);
   EXPECT_EQ(j["band"], "50-75");
+  double total = 0.0;
+  for (const char* b : {"0-25", "25-50", "50-75", "75-100"}) {
+    total += j["band_probabilities"][b].get<double>();
+  }
+  EXPECT_NEAR(total, 1.0, 1e-9);
+  EXPECT_GT(j["band_probabilities"]["50-75"].get<double>(), 0.5);
   ASSERT_EQ(j["modalities"].size(), 4u);
   EXPECT_EQ(j["modalities"][0]["modality"], "probe");
 }
@@ -262,6 +325,39 @@ TEST(AssessCommand, BadInputExitsNonZeroNamingTheInput) {
   a.lightness = std::nan("");
   EXPECT_NE(run_assess(a, out, err), 0);
   EXPECT_NE(err.find("--lightness"), std::string::npos);
+  a.lightness = 40.0;
+  auto fails_naming = [&](AssessArgs b, const char* name) {
+    std::string o, e;
+    EXPECT_EQ(run_assess(b, o, e), 2) << name;
+    EXPECT_NE(e.find(name), std::string::npos) << e;
+    EXPECT_TRUE(o.empty()) << o;
+  };
+  AssessArgs b = a;
+  b.probe_quality = "great";
+  fails_naming(b, "--probe-quality");
+  b = a;
+  b.feel_status = "soft";
+  fails_naming(b, "--feel-status");
+  b = a;
+  b.reference_lightness = 0.5;
+  fails_naming(b, "--reference-lightness");
+  b = a;
+  b.lightness.reset();
+  b.reference_lightness = 90.0;
+  fails_naming(b, "--reference-lightness");
+  b = a;
+  b.prior_sigma_pct = 10.0;
+  fails_naming(b, "--prior-sigma");
+  b = a;
+  b.prior_pct = 140.0;
+  fails_naming(b, "--prior");
+  b = a;
+  b.field_capacity = 0.1;
+  b.wilting_point = 0.2;
+  fails_naming(b, "--wilting-point");
+  b = a;
+  b.vwc = -0.01;
+  fails_naming(b, "--vwc");
   EXPECT_TRUE(out.empty());
 }
 

@@ -78,12 +78,12 @@ void combine(const std::vector<Source>& s, bool clipped, double& mu, double& sig
 }  // namespace
 
 AssessmentParams::AssessmentParams() {
-  // Calibrated coefficients (a few % off the world's truth in soil_models.hpp on purpose: a
-  // real calibration from a finite sample set is never exact). Order: Texture enum.
-  texture[texture_index(Texture::Coarse)] = {8400.0, 1900.0, 62.5, 19.7};
-  texture[texture_index(Texture::ModeratelyCoarse)] = {11500.0, 1560.0, 54.6, 18.3};
-  texture[texture_index(Texture::Medium)] = {21000.0, 1150.0, 48.3, 15.7};
-  texture[texture_index(Texture::Fine)] = {38500.0, 840.0, 41.7, 14.2};
+  // Fitted by `iwm_assessment_bench --fit --seed 1 --fit-seeds 5` (10080 simulated visits of
+  // world seeds 1..5; the evaluation uses seed 2026). Order: Texture enum.
+  texture[texture_index(Texture::Coarse)] = {8139.0, 2054.0, 62.06, 20.32, 0.191, 1.33};
+  texture[texture_index(Texture::ModeratelyCoarse)] = {12474.0, 1559.0, 54.91, 17.80, 0.160, 1.30};
+  texture[texture_index(Texture::Medium)] = {20306.0, 1239.0, 48.07, 16.04, 0.171, 1.84};
+  texture[texture_index(Texture::Fine)] = {38875.0, 773.0, 42.10, 14.11, 0.133, 1.85};
 }
 
 void add_assessment_keys(common::Schema& schema, const std::string& prefix) {
@@ -92,24 +92,25 @@ void add_assessment_keys(common::Schema& schema, const std::string& prefix) {
     const TextureModel& m = d.texture[texture_index(t)];
     schema.add_double_list(
         prefix + ".texture." + common::texture_name(t),
-        {m.stiffness_dry_n_per_m, m.stiffness_fc_n_per_m, m.lightness_dry, m.lightness_drop_fc},
-        "N/m, N/m, L*, L*", 4, 0.0, 1e7,
-        "inverse models: [stiffness at WP, stiffness at FC, L* dry, L* drop "
-        "dry->FC]");
+        {m.stiffness_dry_n_per_m, m.stiffness_fc_n_per_m, m.lightness_dry, m.lightness_drop_fc,
+         m.feel_sigma_log, m.appearance_sigma_l},
+        "N/m, N/m, L*, L*, -, L*", 6, 0.0, 1e7,
+        "inverse models: [stiffness at WP, stiffness at FC, L* dry, L* drop dry->FC, "
+        "sigma of ln stiffness, sigma of L*]");
   }
   schema
       .add_double(prefix + ".probe_sigma_vwc", d.probe_sigma_vwc, "m3/m3", 1e-4, 0.2,
-                  "probe calibration error (1 sigma)")
+                  "absolute probe error (1 sigma), added in quadrature to the relative one")
+      .add_double(prefix + ".probe_sigma_rel", d.probe_sigma_rel, "", 0.0, 1.0,
+                  "relative probe error (1 sigma / VWC): contact and temperature scatter")
       .add_double(prefix + ".drift_sigma_factor", d.drift_sigma_factor, "", 1.0, 20.0,
                   "probe sigma multiplier when the reading is drift_suspected")
-      .add_double(prefix + ".feel_sigma_log", d.feel_sigma_log, "", 0.01, 5.0,
-                  "sigma of ln(stiffness) about the stiffness-moisture model")
       .add_double(prefix + ".robot_compliance_m_per_n", d.robot_compliance_m_per_n, "m/N", 0.0,
-                  1e-2, "robot compliance included in the arm's estimate, subtracted")
+                  1e-2,
+                  "robot compliance included in the arm's estimate, subtracted "
+                  "(1 / arm.sim.robot_stiffness_n_per_m)")
       .add_double(prefix + ".min_soil_compliance_m_per_n", d.min_soil_compliance_m_per_n, "m/N",
                   0.0, 1e-2, "below this the contact is rigid (stone), not soil")
-      .add_double(prefix + ".appearance_sigma_l", d.appearance_sigma_l, "L*", 0.1, 50.0,
-                  "sigma of L* about the darkening model")
       .add_double(prefix + ".reference_white_l", d.reference_white_l, "L*", 50.0, 100.0,
                   "L* of the white patch under the reference illumination")
       .add_double(prefix + ".min_lightness", d.min_lightness, "L*", 0.0, 100.0,
@@ -133,14 +134,16 @@ AssessmentParams assessment_params_from(const common::Params& p, const std::stri
     if (v[3] <= 0.0 || v[2] > 100.0) {
       throw common::ConfigError(key, "L* dry must be <= 100 and the drop > 0");
     }
-    a.texture[texture_index(t)] = {v[0], v[1], v[2], v[3]};
+    if (!(v[4] > 0.0) || !(v[5] > 0.0)) {
+      throw common::ConfigError(key, "the sigmas (5th and 6th values) must be > 0");
+    }
+    a.texture[texture_index(t)] = {v[0], v[1], v[2], v[3], v[4], v[5]};
   }
   a.probe_sigma_vwc = p.get_double(prefix + ".probe_sigma_vwc");
+  a.probe_sigma_rel = p.get_double(prefix + ".probe_sigma_rel");
   a.drift_sigma_factor = p.get_double(prefix + ".drift_sigma_factor");
-  a.feel_sigma_log = p.get_double(prefix + ".feel_sigma_log");
   a.robot_compliance_m_per_n = p.get_double(prefix + ".robot_compliance_m_per_n");
   a.min_soil_compliance_m_per_n = p.get_double(prefix + ".min_soil_compliance_m_per_n");
-  a.appearance_sigma_l = p.get_double(prefix + ".appearance_sigma_l");
   a.reference_white_l = p.get_double(prefix + ".reference_white_l");
   a.min_lightness = p.get_double(prefix + ".min_lightness");
   a.min_soil_pixels = static_cast<std::size_t>(p.get_int(prefix + ".min_soil_pixels"));
@@ -154,6 +157,59 @@ int nrcs_band_index(double pct) {
   if (pct < 50.0) return 1;
   if (pct < 75.0) return 2;
   return 3;
+}
+
+namespace {
+double phi(double x) { return 0.3989422804014327 * std::exp(-0.5 * x * x); }
+double Phi(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
+/// CIE 1976: L* <-> relative luminance Y (white = 1).
+double y_from_l(double l) {
+  const double f = (l + 16.0) / 116.0;
+  return f > 6.0 / 29.0 ? f * f * f : 3.0 * (6.0 / 29.0) * (6.0 / 29.0) * (f - 4.0 / 29.0);
+}
+double l_from_y(double y) {
+  const double d = 6.0 / 29.0;
+  const double f = y > d * d * d ? std::cbrt(y) : y / (3.0 * d * d) + 4.0 / 29.0;
+  return 116.0 * f - 16.0;
+}
+}  // namespace
+
+std::array<double, 4> band_probabilities(double mu, double sigma) {
+  std::array<double, 4> p{};
+  if (!(sigma > 0.0) || !std::isfinite(mu)) {
+    p[static_cast<std::size_t>(nrcs_band_index(std::clamp(mu, 0.0, 100.0)))] = 1.0;
+    return p;
+  }
+  const double edges[5] = {0.0, 25.0, 50.0, 75.0, 100.0};
+  double total = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    p[static_cast<std::size_t>(i)] =
+        std::max(0.0, Phi((edges[i + 1] - mu) / sigma) - Phi((edges[i] - mu) / sigma));
+    total += p[static_cast<std::size_t>(i)];
+  }
+  if (!(total > 1e-300)) {  // all mass far outside 0..100: the nearer end
+    p = {};
+    p[mu < 50.0 ? 0 : 3] = 1.0;
+    return p;
+  }
+  for (auto& v : p) v /= total;
+  return p;
+}
+
+double truncated_mean(double mu, double sigma) {
+  if (!(sigma > 0.0)) return std::clamp(mu, 0.0, 100.0);
+  const double a = (0.0 - mu) / sigma, b = (100.0 - mu) / sigma;
+  const double z = Phi(b) - Phi(a);
+  if (!(z > 1e-12)) return mu < 50.0 ? 0.0 : 100.0;
+  return std::clamp(mu + sigma * (phi(a) - phi(b)) / z, 0.0, 100.0);
+}
+
+double luminance_from_lightness(double l) { return y_from_l(l); }
+double lightness_from_luminance(double y) { return l_from_y(y); }
+
+double normalise_lightness(double l, double white_measured, double white_ref) {
+  return std::clamp(l_from_y(y_from_l(l) * y_from_l(white_ref) / y_from_l(white_measured)), 0.0,
+                    100.0);
 }
 
 const char* nrcs_band(double pct) {
@@ -209,7 +265,9 @@ ModalityEstimate estimate_probe(const VisitFeatures& f, const AssessmentParams& 
     return invalid(kName, "probe VWC " + fmt(pr.vwc) + " m3/m3 is implausible");
   }
   const double awc = f.field_capacity - f.wilting_point;
-  double sigma_vwc = std::hypot(p.probe_sigma_vwc, std::isfinite(pr.vwc_std) ? pr.vwc_std : 0.0);
+  const double spread = std::isfinite(pr.vwc_std) ? pr.vwc_std : 0.0;
+  double sigma_vwc = std::sqrt(p.probe_sigma_vwc * p.probe_sigma_vwc +
+                               std::pow(p.probe_sigma_rel * pr.vwc, 2) + spread * spread);
   std::string note;
   if (drift) {
     sigma_vwc *= p.drift_sigma_factor;
@@ -234,7 +292,7 @@ ModalityEstimate estimate_feel(const VisitFeatures& f, const AssessmentParams& p
   const TextureModel& m = p.texture[texture_index(f.texture)];
   const double beta = std::log(m.stiffness_dry_n_per_m / m.stiffness_fc_n_per_m);
   const double k = 1.0 / c_soil;
-  return make(kName, std::log(m.stiffness_dry_n_per_m / k) / beta, p.feel_sigma_log / beta, p);
+  return make(kName, std::log(m.stiffness_dry_n_per_m / k) / beta, m.feel_sigma_log / beta, p);
 }
 
 ModalityEstimate estimate_appearance(const VisitFeatures& f, const AssessmentParams& p) {
@@ -249,14 +307,16 @@ ModalityEstimate estimate_appearance(const VisitFeatures& f, const AssessmentPar
   }
   double l = ap.lightness;
   std::string note;
-  if (std::isfinite(ap.reference_lightness) && ap.reference_lightness > 1.0) {
-    l = std::clamp(l * p.reference_white_l / ap.reference_lightness, 0.0, 100.0);
+  if (std::isfinite(ap.reference_lightness) && ap.reference_lightness >= 99.5) {
+    note = "white patch saturated (L*=" + fmt(ap.reference_lightness) + "): not normalised";
+  } else if (std::isfinite(ap.reference_lightness) && ap.reference_lightness > 1.0) {
+    l = normalise_lightness(l, ap.reference_lightness, p.reference_white_l);
     note = "normalised by white patch L*=" + fmt(ap.reference_lightness);
   }
   if (l < p.min_lightness) return invalid(kName, "image too dark (L*=" + fmt(l) + ")");
   const TextureModel& m = p.texture[texture_index(f.texture)];
   return make(kName, (m.lightness_dry - l) / m.lightness_drop_fc,
-              p.appearance_sigma_l / m.lightness_drop_fc, p, note);
+              m.appearance_sigma_l / m.lightness_drop_fc, p, note);
 }
 
 ModalityEstimate estimate_prior(const VisitFeatures& f, const AssessmentParams& p) {
@@ -332,8 +392,9 @@ Assessment assess(const VisitFeatures& f, const AssessmentParams& p) {
     combine(used, false, mu, sigma, chi2);
     combine(used, true, mu_c, sigma_c, chi2);
     a.valid = true;
-    a.available_water_pct = std::clamp(mu, 0.0, 100.0);
+    a.available_water_pct = truncated_mean(mu, sigma);
     a.sigma_pct = sigma;
+    a.band_probabilities = band_probabilities(mu, sigma);
     a.chi2 = chi2;
     const double dof = static_cast<double>(used.size() - 1);
     double consistency = 1.0;
@@ -342,8 +403,16 @@ Assessment assess(const VisitFeatures& f, const AssessmentParams& p) {
     a.note = dropped.empty() ? "all modalities used" : dropped;
     if (consistency < 0.999) a.note += "; sources disagree (chi2 " + fmt(chi2, 3) + ")";
   }
-  const int band = nrcs_band_index(a.available_water_pct);
-  a.band = nrcs_band(a.available_water_pct);
+  if (!a.valid) a.band_probabilities = band_probabilities(a.available_water_pct, a.sigma_pct);
+  int band = 0;
+  for (int i = 1; i < 4; ++i) {
+    if (a.band_probabilities[static_cast<std::size_t>(i)] >
+        a.band_probabilities[static_cast<std::size_t>(band)]) {
+      band = i;
+    }
+  }
+  static const char* kBands[4] = {"0-25", "25-50", "50-75", "75-100"};
+  a.band = kBands[band];
   a.band_description = nrcs_description(f.texture, band);
   return a;
 }

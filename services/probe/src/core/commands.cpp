@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <iomanip>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <stdexcept>
@@ -25,6 +26,10 @@ std::string assessment_json(const Assessment& a, int indent) {
   j["sigma_pct"] = a.sigma_pct;
   j["band"] = a.band;
   j["band_description"] = a.band_description;
+  j["band_probabilities"] = {{"0-25", a.band_probabilities[0]},
+                             {"25-50", a.band_probabilities[1]},
+                             {"50-75", a.band_probabilities[2]},
+                             {"75-100", a.band_probabilities[3]}};
   j["confidence"] = a.confidence;
   j["valid"] = a.valid;
   j["chi2"] = a.chi2;
@@ -65,6 +70,29 @@ int assess_command(const AssessArgs& args, const AssessmentParams& params, std::
   if (ok && f.wilting_point >= f.field_capacity) {
     err << "error: --wilting-point " << f.wilting_point << " must be below --field-capacity "
         << f.field_capacity << "\n";
+    ok = false;
+  }
+  static const char* kQualities[] = {"ok", "not_inserted", "out_of_range", "drift_suspected",
+                                     "rejected"};
+  static const char* kStatuses[] = {"ok",       "rigid_obstacle", "force_limit", "cancelled",
+                                    "rejected", "watchdog",       "workspace",   "timeout"};
+  auto one_of = [&](const char* name, const std::string& v, const auto& allowed) {
+    for (const char* a : allowed) {
+      if (v == a) return true;
+    }
+    err << "error: " << name << " '" << v << "' is unknown (";
+    for (std::size_t i = 0; i < std::size(allowed); ++i) err << (i ? ", " : "") << allowed[i];
+    err << ")\n";
+    return false;
+  };
+  ok &= one_of("--probe-quality", args.probe_quality, kQualities);
+  ok &= one_of("--feel-status", args.feel_status, kStatuses);
+  if (args.reference_lightness && !args.lightness) {
+    err << "error: --reference-lightness needs --lightness\n";
+    ok = false;
+  }
+  if (args.prior_sigma_pct && !args.prior_pct) {
+    err << "error: --prior-sigma needs --prior\n";
     ok = false;
   }
   if (args.prior_pct) ok &= check_range(err, "--prior", *args.prior_pct, 0.0, 100.0, "%");

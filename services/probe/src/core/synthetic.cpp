@@ -65,10 +65,14 @@ std::vector<SyntheticVisit> make_synthetic_visits(int n, const SyntheticVisitPar
     }
     if (!miss_app) {
       AppearanceFeature ap;
+      // The exposure error is a gain on linear light (L* is not linear in it).
       const double l_true = expected_lightness(v.texture, a) + l_var;
-      ap.lightness = std::clamp(gain * l_true + l_noise, 0.0, 100.0);
+      auto exposed = [&](double l) {
+        return lightness_from_luminance(std::min(1.0, gain * luminance_from_lightness(l)));
+      };
+      ap.lightness = std::clamp(exposed(l_true) + l_noise, 0.0, 100.0);
       ap.chroma = expected_chroma(v.texture, a);
-      ap.reference_lightness = sp.reference_patch ? std::min(100.0, gain * 95.0) : 0.0;
+      ap.reference_lightness = sp.reference_patch ? exposed(95.0) : 0.0;
       ap.soil_pixels = 5000;
       f.appearance = ap;
     }

@@ -63,9 +63,10 @@ struct ModalityEstimate {
 
 struct Assessment {
   bool valid = false;                 ///< false when no modality and no prior was usable
-  double available_water_pct = 50.0;  ///< posterior mean, clipped 0..100
-  double sigma_pct = 0.0;             ///< posterior 1-sigma, %
-  std::string band;                   ///< "0-25", "25-50", "50-75", "75-100"
+  double available_water_pct = 50.0;  ///< posterior mean (Gaussian truncated to 0..100), %
+  double sigma_pct = 0.0;             ///< 1-sigma of the untruncated posterior, %
+  std::string band;                   ///< the most probable band: "0-25" .. "75-100"
+  std::array<double, 4> band_probabilities{};  ///< posterior mass of each band (sum 1)
   std::string band_description;       ///< NRCS chart text for the texture and band
   double confidence = 0.0;            ///< 0-1 (see docs/assessment.md)
   double chi2 = 0.0;                  ///< sum of squared normalised residuals of the used sources
@@ -73,22 +74,24 @@ struct Assessment {
   std::string note;                          ///< summary of dropped modalities
 };
 
-/// Inverse-model coefficients of one texture (as calibrated; not the world's truth).
+/// Inverse-model coefficients of one texture and the scatter about them (as calibrated on
+/// simulated visits of other seeds than the evaluation's; not the world's truth).
 struct TextureModel {
-  double stiffness_dry_n_per_m;
-  double stiffness_fc_n_per_m;
-  double lightness_dry;
-  double lightness_drop_fc;
+  double stiffness_dry_n_per_m;  ///< contact stiffness at the wilting point, N/m
+  double stiffness_fc_n_per_m;   ///< at field capacity, N/m
+  double lightness_dry;          ///< L* at the wilting point (reference illumination)
+  double lightness_drop_fc;      ///< L* lost from WP to FC
+  double feel_sigma_log;         ///< 1-sigma of ln(stiffness) about the model
+  double appearance_sigma_l;     ///< 1-sigma of L* about the model
 };
 
 struct AssessmentParams {
   std::array<TextureModel, 4> texture{};      ///< indexed by Texture
-  double probe_sigma_vwc = 0.008;             ///< calibration error of the probe, m3/m3
+  double probe_sigma_vwc = 0.0001;            ///< absolute probe error, m3/m3 (1 sigma)
+  double probe_sigma_rel = 0.0373;            ///< relative probe error (sigma / VWC)
   double drift_sigma_factor = 2.0;            ///< probe sigma multiplier when drift_suspected
-  double feel_sigma_log = 0.25;               ///< sigma of ln(stiffness) about the model
-  double robot_compliance_m_per_n = 0.0;      ///< subtracted from the arm's estimate
+  double robot_compliance_m_per_n = 1e-5;     ///< subtracted from the arm's estimate
   double min_soil_compliance_m_per_n = 2e-6;  ///< below: rigid (a stone), not soil
-  double appearance_sigma_l = 2.5;            ///< sigma of L* about the model
   double reference_white_l = 95.0;            ///< L* the white patch has under reference light
   double min_lightness = 8.0;                 ///< darker: image too dark to use
   std::size_t min_soil_pixels = 200;
@@ -106,6 +109,18 @@ AssessmentParams assessment_params_from(const common::Params& p,
 const char* nrcs_band(double available_water_pct);
 /// Index 0..3 of the band.
 int nrcs_band_index(double available_water_pct);
+/// Posterior mass of each band for N(mu, sigma) truncated to 0..100 (sigma <= 0: all in the
+/// band of mu).
+std::array<double, 4> band_probabilities(double mu_pct, double sigma_pct);
+/// Mean of N(mu, sigma) truncated to 0..100, %.
+double truncated_mean(double mu_pct, double sigma_pct);
+/// CIELAB L* corrected for exposure by the white patch in linear luminance:
+/// Y = Y(L) * Y(white_ref) / Y(white_measured), back to L*. Exact for a gain on linear light.
+/// Saturated patches (white_measured >= 99.5) cannot be used; the caller checks.
+double normalise_lightness(double l, double white_measured, double white_ref);
+/// CIE 1976 L* (0-100) <-> relative luminance Y (reference white = 1).
+double luminance_from_lightness(double l);
+double lightness_from_luminance(double y);
 /// The NRCS feel-and-appearance chart text for a texture and band index 0..3.
 const char* nrcs_description(Texture t, int band_index);
 

@@ -19,7 +19,7 @@ struct SyntheticVisitParams {
   double stiffness_container_sigma_log = 0.15;  ///< soil-to-soil variation of ln k
   double compliance_estimate_sigma_log = 0.10;  ///< the arm's estimate error of ln c
   double lightness_container_sigma = 1.5;       ///< soil-to-soil variation of L* (organic matter)
-  double exposure_sigma = 0.08;                 ///< relative camera exposure error (gain on L*)
+  double exposure_sigma = 0.08;  ///< relative camera exposure error (gain on linear light)
   double lightness_noise = 0.5;                 ///< per-image L* noise
   bool reference_patch = true;                  ///< the white patch is seen (normalises exposure)
   std::uint64_t pad_uses_at_start = 0;          ///< pads already used (corrosion drift)
