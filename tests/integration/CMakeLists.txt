@@ -10,6 +10,16 @@ set_tests_properties(integration.full_visit PROPERTIES
   LABELS "integration;system" TIMEOUT 400 RUN_SERIAL TRUE
   ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")
 
+add_executable(iwm_restart_test restart_test.cpp)
+target_link_libraries(iwm_restart_test PRIVATE SQLite::SQLite3 GTest::gtest_main)
+target_compile_definitions(iwm_restart_test PRIVATE
+  IWM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" IWM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+iwm_target_defaults(iwm_restart_test)
+add_test(NAME integration.scheduler_restart COMMAND iwm_restart_test)
+set_tests_properties(integration.scheduler_restart PROPERTIES
+  LABELS "integration;fault" TIMEOUT 480 RUN_SERIAL TRUE
+  ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")
+
 # Every executable answers --help with its configuration schema, and refuses a malformed
 # config naming the key, before it creates any DDS entity. The bad file has one wrong value in
 # each service's own section.

@@ -13,6 +13,7 @@
 #include <mutex>
 #include <set>
 
+#include "graph_test_util.hpp"
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/dds/topics.hpp"
@@ -23,22 +24,8 @@ namespace {
 namespace t = dds::topics;
 constexpr int kDomain = 170;
 
-int sql_count(sqlite3* db, const std::string& sql) {
-  sqlite3_stmt* st = nullptr;
-  if (sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr) != SQLITE_OK) {
-    ADD_FAILURE() << sqlite3_errmsg(db) << " in " << sql;
-    return -1;
-  }
-  int n = -1;
-  if (sqlite3_step(st) == SQLITE_ROW) n = sqlite3_column_int(st, 0);
-  sqlite3_finalize(st);
-  return n;
-}
-
-std::string read_file(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using testing::read_file;
+using testing::sql_count;
 
 TEST(Integration, OneFullVisitOverDds) {
   const std::filesystem::path dir =
@@ -150,10 +137,7 @@ TEST(Integration, OneFullVisitOverDds) {
   EXPECT_NE(read_file(dir / "report.md").find("completed"), std::string::npos);
 
   // Nothing of the graph is left running.
-  // The bracket keeps the pattern from matching the shell that runs pgrep.
-  const std::string d = std::to_string(kDomain);
-  const std::string stray = "pgrep -f -- 'iwm_.*--domain [" + d.substr(0, 1) + "]" + d.substr(1) + " ' > /dev/null";
-  EXPECT_NE(std::system(stray.c_str()), 0) << "processes of the graph are still running";
+  EXPECT_FALSE(testing::graph_processes_left(kDomain)) << "processes of the graph are still running";
   std::filesystem::remove_all(dir);
 }
 

@@ -558,12 +558,19 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
       std::vector<Command> cmds;
       if (ev) {
         if (const auto* me = std::get_if<MissionEvent>(&*ev)) {
-          if (me->mission_id.rfind(visit->id() + "/", 0) == 0) {
+          // The UGV also reports an irrigation command as a mission of its own; that is on
+          // record as an irrigation (IrrigationEvent below), not as a fetch/return, and must
+          // not move the container.
+          const std::string prefix = visit->id() + "/";
+          const bool ours = me->mission_id.rfind(prefix, 0) == 0;
+          const std::string tail = ours ? me->mission_id.substr(prefix.size()) : std::string();
+          const bool is_fetch = tail.find("fetch-") != std::string::npos;
+          const bool is_return = tail.find("return-") != std::string::npos;
+          if (ours && (is_fetch || is_return)) {
             const char* state = me->outcome == MissionOutcome::Succeeded ? "succeeded"
                                 : me->outcome == MissionOutcome::Failed  ? "failed"
                                 : me->outcome == MissionOutcome::Rejected ? "rejected"
                                                                           : "active";
-            const bool is_fetch = me->mission_id.find("fetch-") != std::string::npos;
             m.store->upsert_mission(me->mission_id, visit->id(), is_fetch ? "fetch" : "return",
                                     visit->container().id, state, me->reason);
             // Only the outstanding mission moves the container (a late status of an earlier
