@@ -241,7 +241,9 @@ Params Schema::load_string(const std::string& yaml, const std::string& origin) c
   return load_node(root, origin);
 }
 
-Params Schema::load_node(const YAML::Node& root, const std::string& origin) const {
+// A function-try-block: yaml-cpp throws from as<>() on a document whose keys are not scalars
+// (`? [a]: 1`, found by tests/fuzz); every such document is refused as malformed.
+Params Schema::load_node(const YAML::Node& root, const std::string& origin) const try {
   Params p = defaults();
   p.origin_ = origin;
   if (!root.IsDefined() || root.IsNull()) return p;
@@ -297,6 +299,8 @@ Params Schema::load_node(const YAML::Node& root, const std::string& origin) cons
     p.set_keys_.push_back(s.key);
   }
   return p;
+} catch (const YAML::Exception& e) {
+  throw ConfigError(section_, "malformed document (a key that is not a scalar?): " + e.msg, origin);
 }
 
 std::string Schema::describe() const {

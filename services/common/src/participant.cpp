@@ -15,6 +15,46 @@ using eprosima::fastdds::dds::DomainParticipantFactory;
 using eprosima::fastrtps::types::ReturnCode_t;
 namespace fdds = eprosima::fastdds::dds;
 
+namespace {
+
+/// The generated type support with deserialization that cannot throw. fastddsgen 2.3's
+/// deserialize() catches only fastcdr's NotEnoughMemoryException; a payload with a bad
+/// encapsulation header (BadParamException) or any other exception escaped into the DataReader
+/// listener thread and terminated the service (found by tests/fuzz). A sample that does not
+/// deserialize is dropped by Fast DDS instead.
+class GuardedType : public fdds::TopicDataType {
+ public:
+  explicit GuardedType(fdds::TypeSupport inner) : inner_(std::move(inner)) {
+    setName(inner_->getName());
+    m_typeSize = inner_->m_typeSize;
+    m_isGetKeyDefined = inner_->m_isGetKeyDefined;
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    return inner_->serialize(data, payload);
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      return inner_->deserialize(payload, data);
+    } catch (...) {
+      return false;
+    }
+  }
+  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
+    return inner_->getSerializedSizeProvider(data);
+  }
+  void* createData() override { return inner_->createData(); }
+  void deleteData(void* data) override { inner_->deleteData(data); }
+  bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle,
+              bool force_md5) override {
+    return inner_->getKey(data, handle, force_md5);
+  }
+
+ private:
+  fdds::TypeSupport inner_;
+};
+
+}  // namespace
+
 std::string default_profile_file() {
   if (const char* env = std::getenv("IWM_DDS_PROFILE"); env != nullptr && *env != '\0') return env;
   return common::config_dir() + "/dds/loopback.xml";
@@ -86,9 +126,10 @@ fdds::Topic* Participant::topic(const std::string& name, fdds::TypeSupport type)
     // PDP::check_and_notify_type_discovery on our received TypeObjects (every service died once
     // the graph's participants met), Cyclone DDS 0.10 rejects the TypeInformation parameter,
     // and the IDL is generated without type objects (idl/CMakeLists.txt).
-    type->auto_fill_type_information(false);
-    type->auto_fill_type_object(false);
-    if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+    fdds::TypeSupport guarded(new GuardedType(type));
+    guarded->auto_fill_type_information(false);
+    guarded->auto_fill_type_object(false);
+    if (guarded.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
       throw DdsError("cannot register type " + type.get_type_name());
     }
   }

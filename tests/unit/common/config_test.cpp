@@ -98,6 +98,12 @@ TEST(Config, RejectsBrokenYaml) {
   EXPECT_NE(msg.find("not valid YAML"), std::string::npos) << msg;
 }
 
+// Found by tests/fuzz: a key that is not a scalar made yaml-cpp throw past the loader.
+TEST(Config, RejectsAKeyThatIsNotAScalar) {
+  const auto msg = rejected("camera:\n  ? [fx]\n  : 1\n", "camera");
+  EXPECT_NE(msg.find("malformed"), std::string::npos) << msg;
+}
+
 TEST(Config, MissingFileNamesThePath) {
   try {
     test_schema().load_file("/nonexistent/iwm.yaml");
