@@ -128,9 +128,11 @@ make_identity() {  # name
   chmod 0644 "$stem.pem"
 }
 
-topics_xml() {  # space-separated topics
+topics_xml() {  # space-separated topics; wildcards (iwm/soil/*, *) stay DDS patterns
   local t
-  for t in $1; do printf '            <topic>%s</topic>\n' "$t"; done
+  local -a list
+  read -ra list <<<"$1"  # word splitting without pathname expansion
+  for t in "${list[@]}"; do printf '            <topic>%s</topic>\n' "$t"; done
 }
 
 make_permissions() {  # name

@@ -1,0 +1,306 @@
+// The graph under DDS Security (deploy/security/make-pki.sh, one identity per service) on its
+// own domain: a visit completes and is persisted, a read-only monitor sees the soil data, and
+// four kinds of outsider are locked out: a participant without security, an impostor whose
+// certificate another CA signed, a valid identity whose permissions another CA signed
+// (forged), and a valid identity with valid permissions for container status only. Each
+// outsider tries to read the soil surfaces and to publish a sample request and an irrigation
+// command; a permitted participant publishes the same commands at the same time, and only
+// those must be executed.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sqlite3.h>
+
+#include <limits>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "background_graph.hpp"
+#include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/participant.hpp"
+#include "iwm/dds/topics.hpp"
+
+namespace iwm {
+namespace {
+
+namespace t = dds::topics;
+namespace fs = std::filesystem;
+constexpr int kDomain = 223;
+
+const std::string kSrc = IWM_SOURCE_DIR;
+const std::string kBin = IWM_BINARY_DIR;
+const fs::path kPki = IWM_SECURITY_DIR;  // tests/security/setup_pki.sh output
+
+int sql_count(sqlite3* db, const std::string& sql) {
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr) != SQLITE_OK) {
+    ADD_FAILURE() << sqlite3_errmsg(db) << " in " << sql;
+    return -1;
+  }
+  int n = -1;
+  if (sqlite3_step(st) == SQLITE_ROW) n = sqlite3_column_int(st, 0);
+  sqlite3_finalize(st);
+  return n;
+}
+
+/// What the read-only monitor identity saw.
+struct Seen {
+  std::mutex mutex;
+  std::map<std::string, msg::SoilSurface> surfaces;  // by container
+  std::map<std::string, msg::SoilAssessment> assessments;
+  std::map<std::string, msg::ContainerStatus> statuses;
+  std::map<std::string, msg::SampleResult> results;  // by request id
+  std::map<std::string, msg::IrrigationEvent> irrigations;  // by command id
+};
+
+class SecureGraph : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::path(kBin) / "tests" / "security" / ("run-" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    profile_ = (kPki / "pki" / "secure.xml").string();
+    ASSERT_TRUE(fs::exists(profile_)) << "run the security.pki fixture first";
+    graph_ = std::make_unique<testing::BackgroundGraph>(kSrc, kBin, kDomain, profile_, dir_);
+    ASSERT_TRUE(graph_->wait_ready(std::chrono::seconds(120))) << graph_->output();
+
+    monitor_ = std::make_unique<dds::Participant>(
+        dds::ParticipantOptions{kDomain, "iwm_monitor", profile_});
+    seen_ = std::make_unique<Seen>();
+    Seen* s = seen_.get();
+    surface_r_ = std::make_unique<dds::Reader<msg::SoilSurface>>(
+        *monitor_, t::kSoilSurface, [s](const msg::SoilSurface& m) {
+          std::lock_guard<std::mutex> l(s->mutex);
+          s->surfaces[m.container_id()] = m;
+        });
+    assessment_r_ = std::make_unique<dds::Reader<msg::SoilAssessment>>(
+        *monitor_, t::kSoilAssessment, [s](const msg::SoilAssessment& m) {
+          std::lock_guard<std::mutex> l(s->mutex);
+          s->assessments[m.container_id()] = m;
+        });
+    status_r_ = std::make_unique<dds::Reader<msg::ContainerStatus>>(
+        *monitor_, t::kContainerStatus, [s](const msg::ContainerStatus& m) {
+          std::lock_guard<std::mutex> l(s->mutex);
+          s->statuses[m.container_id()] = m;
+        });
+    result_r_ = std::make_unique<dds::Reader<msg::SampleResult>>(
+        *monitor_, t::kSampleResult, [s](const msg::SampleResult& m) {
+          std::lock_guard<std::mutex> l(s->mutex);
+          s->results[m.request_id()] = m;
+        });
+    irrigation_r_ = std::make_unique<dds::Reader<msg::IrrigationEvent>>(
+        *monitor_, t::kIrrigationEvent, [s](const msg::IrrigationEvent& m) {
+          std::lock_guard<std::mutex> l(s->mutex);
+          s->irrigations[m.command_id()] = m;
+        });
+
+    db_ = (dir_ / "iwm.db").string();
+    const std::string cmd = "timeout 240 " + kBin + "/services/scheduler/iwm_scheduler --domain " +
+                            std::to_string(kDomain) + " --config " + kSrc +
+                            "/config/iwm.yaml --profile " + profile_ + " --database " + db_ +
+                            " --visits 1";
+    visit_rc_ = testing::run_command(cmd, &visit_out_);
+  }
+
+  static void TearDownTestSuite() {
+    surface_r_.reset();
+    assessment_r_.reset();
+    status_r_.reset();
+    result_r_.reset();
+    irrigation_r_.reset();
+    monitor_.reset();
+    if (graph_) {
+      graph_->stop();
+      // Logs stay in dir_ for a failed run; a passing run leaves nothing behind.
+      if (!::testing::UnitTest::GetInstance()->Failed()) fs::remove_all(dir_);
+    }
+    graph_.reset();
+  }
+
+  static fs::path dir_;
+  static std::string profile_;
+  static std::string db_;
+  static int visit_rc_;
+  static std::string visit_out_;
+  static std::unique_ptr<testing::BackgroundGraph> graph_;
+  static std::unique_ptr<dds::Participant> monitor_;
+  static std::unique_ptr<Seen> seen_;
+  static std::unique_ptr<dds::Reader<msg::SoilSurface>> surface_r_;
+  static std::unique_ptr<dds::Reader<msg::SoilAssessment>> assessment_r_;
+  static std::unique_ptr<dds::Reader<msg::ContainerStatus>> status_r_;
+  static std::unique_ptr<dds::Reader<msg::SampleResult>> result_r_;
+  static std::unique_ptr<dds::Reader<msg::IrrigationEvent>> irrigation_r_;
+};
+
+fs::path SecureGraph::dir_;
+std::string SecureGraph::profile_;
+std::string SecureGraph::db_;
+int SecureGraph::visit_rc_ = -1;
+std::string SecureGraph::visit_out_;
+std::unique_ptr<testing::BackgroundGraph> SecureGraph::graph_;
+std::unique_ptr<dds::Participant> SecureGraph::monitor_;
+std::unique_ptr<Seen> SecureGraph::seen_;
+std::unique_ptr<dds::Reader<msg::SoilSurface>> SecureGraph::surface_r_;
+std::unique_ptr<dds::Reader<msg::SoilAssessment>> SecureGraph::assessment_r_;
+std::unique_ptr<dds::Reader<msg::ContainerStatus>> SecureGraph::status_r_;
+std::unique_ptr<dds::Reader<msg::SampleResult>> SecureGraph::result_r_;
+std::unique_ptr<dds::Reader<msg::IrrigationEvent>> SecureGraph::irrigation_r_;
+
+TEST_F(SecureGraph, VisitCompletesAndIsPersisted) {
+  ASSERT_EQ(visit_rc_, 0) << visit_out_;
+  EXPECT_NE(visit_out_.find("visit completed"), std::string::npos) << visit_out_;
+
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(db_.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  EXPECT_EQ(sql_count(db, "SELECT COUNT(*) FROM visits WHERE status='completed'"), 1);
+  EXPECT_EQ(sql_count(db, "SELECT COUNT(*) FROM measurements WHERE kind='soil_surface' AND status='ok'"), 1);
+  EXPECT_EQ(sql_count(db, "SELECT COUNT(*) FROM measurements WHERE kind='sample' AND status='ok'"), 1);
+  EXPECT_EQ(sql_count(db, "SELECT COUNT(*) FROM measurements WHERE kind='probe'"), 1);
+  EXPECT_EQ(sql_count(db, "SELECT COUNT(*) FROM assessments"), 1);
+  EXPECT_GE(sql_count(db, "SELECT COUNT(*) FROM missions WHERE state='succeeded'"), 2);
+  EXPECT_EQ(sql_count(db, "SELECT COUNT(*) FROM missions WHERE state!='succeeded'"), 0);
+  sqlite3_close(db);
+
+  // The read-only monitor identity got the soil data the visit produced, decrypted.
+  std::lock_guard<std::mutex> l(seen_->mutex);
+  ASSERT_EQ(seen_->assessments.size(), 1u);
+  const auto& a = seen_->assessments.begin()->second;
+  EXPECT_GE(a.available_water_pct(), 0.0);
+  EXPECT_LE(a.available_water_pct(), 100.0);
+  ASSERT_EQ(seen_->surfaces.count(a.container_id()), 1u);
+  const auto& s = seen_->surfaces.at(a.container_id());
+  EXPECT_EQ(s.status(), "ok") << s.reason();
+  EXPECT_GT(s.inliers(), 100u);
+  EXPECT_NEAR(s.center().y(), 0.55, 0.05);
+  EXPECT_EQ(seen_->statuses.size(), 4u);
+  EXPECT_EQ(seen_->statuses[a.container_id()].visits(), 1u);
+}
+
+struct Outsider {
+  std::string what;
+  std::string profile;
+  std::string name;
+  std::string tag;
+  std::FILE* pipe = nullptr;
+  nlohmann::json report;
+};
+
+TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
+  ASSERT_EQ(visit_rc_, 0) << visit_out_;
+  std::vector<Outsider> outsiders = {
+      {"no security", kSrc + "/config/dds/loopback.xml", "iwm_plain", "plain", nullptr, {}},
+      {"certificate of another CA", (kPki / "rogue" / "secure.xml").string(), "iwm_scheduler",
+       "impostor", nullptr, {}},
+      {"forged permissions", (kPki / "forger" / "secure.xml").string(), "iwm_forger", "forger",
+       nullptr, {}},
+      {"not permitted on the topics", profile_, "iwm_intruder", "intruder", nullptr, {}},
+  };
+  for (auto& o : outsiders) {
+    const std::string cmd = kBin + "/tests/security/iwm_security_intruder --domain " +
+                            std::to_string(kDomain) + " --profile " + o.profile + " --name " +
+                            o.name + " --tag " + o.tag + " --window 12 2>" +
+                            (dir_ / (o.tag + ".err")).string();
+    o.pipe = ::popen(cmd.c_str(), "r");
+    ASSERT_NE(o.pipe, nullptr);
+  }
+
+  // Meanwhile a permitted publisher (the scheduler's identity) sends the same commands and a
+  // container status the status-only intruder may read.
+  dds::Participant control(dds::ParticipantOptions{kDomain, "iwm_scheduler", profile_});
+  dds::Writer<msg::SampleRequest> sample_w(control, t::kSampleRequest);
+  dds::Writer<msg::IrrigationCommand> irrigation_w(control, t::kIrrigationCommand);
+  dds::Writer<msg::ContainerStatus> status_w(control, t::kContainerStatus);
+  msg::SampleRequest r;
+  r.request_id("control-sample");
+  r.container_id("pepper-01");
+  r.target().x(std::numeric_limits<double>::quiet_NaN());  // as the outsiders': answered at once
+  r.target().y(0.55);
+  r.surface_normal().z(1.0);
+  r.force_n(10.0);
+  r.max_depth_m(0.03);
+  r.hold_s(1.0);
+  msg::IrrigationCommand c;
+  c.command_id("control-irrigation");
+  c.container_id("pepper-01");
+  c.volume_l(0.25);
+  msg::ContainerStatus st;
+  st.container_id("pepper-01");
+  st.location("slot");
+  st.visits(1);
+  ASSERT_TRUE(sample_w.wait_for_matched(1, std::chrono::seconds(20)));
+  ASSERT_TRUE(irrigation_w.wait_for_matched(1, std::chrono::seconds(20)));
+  EXPECT_TRUE(sample_w.write(r));
+  EXPECT_TRUE(irrigation_w.write(c));
+  EXPECT_TRUE(status_w.write(st));
+
+  for (auto& o : outsiders) {
+    std::string out;
+    char buf[8192];
+    while (std::fgets(buf, sizeof buf, o.pipe) != nullptr) out += buf;
+    const int rc = ::pclose(o.pipe);
+    ASSERT_EQ(rc, 0) << o.what << ": " << out << testing::read_text(dir_ / (o.tag + ".err"));
+    // Fast DDS logs to stdout too: the report is the last line that is a JSON object.
+    std::string last;
+    std::istringstream lines(out);
+    for (std::string line; std::getline(lines, line);) {
+      if (!line.empty() && line.front() == '{') last = line;
+    }
+    o.report = nlohmann::json::parse(last, nullptr, false);
+    ASSERT_FALSE(o.report.is_discarded()) << o.what << ": " << out;
+  }
+
+  // The permitted commands were executed (answered), so the outsiders' were really tried. The
+  // answers may still be on their way on a loaded machine: wait for them, a bounded time.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  for (;;) {
+    {
+      std::lock_guard<std::mutex> l(seen_->mutex);
+      if (seen_->results.count("control-sample") == 1 &&
+          seen_->irrigations.count("control-irrigation") == 1) {
+        break;
+      }
+    }
+    if (std::chrono::steady_clock::now() > deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  std::lock_guard<std::mutex> l(seen_->mutex);
+  std::string irrigations_seen;
+  for (const auto& [id, e] : seen_->irrigations) irrigations_seen += " " + id + "=" + e.status();
+  SCOPED_TRACE("irrigation events the monitor saw:" + irrigations_seen + "\nugv log:\n" +
+               graph_->log("ugv"));
+  ASSERT_EQ(seen_->results.count("control-sample"), 1u);
+  EXPECT_EQ(seen_->results["control-sample"].status(), "rejected");
+  ASSERT_EQ(seen_->irrigations.count("control-irrigation"), 1u);
+
+  for (const auto& o : outsiders) {
+    SCOPED_TRACE(o.what + ": " + o.report.dump());
+    ASSERT_TRUE(o.report.value("participant", false));
+    EXPECT_EQ(o.report.value("surfaces", -1), 0);
+    EXPECT_EQ(o.report.value("surface_matched", -1), 0);
+    EXPECT_EQ(o.report.value("sample_matched", -1), 0);
+    EXPECT_EQ(o.report.value("irrigation_matched", -1), 0);
+    EXPECT_EQ(seen_->results.count(o.tag + "-sample"), 0u);
+    EXPECT_EQ(seen_->irrigations.count(o.tag + "-irrigation"), 0u);
+    EXPECT_EQ(graph_->log("arm").find(o.tag + "-sample"), std::string::npos);
+    EXPECT_EQ(graph_->log("ugv").find(o.tag + "-irrigation"), std::string::npos);
+  }
+  // The identity that is valid but permitted only container status: its own participant
+  // refuses the other endpoints, and what it is permitted works.
+  const auto& intruder = outsiders.back().report;
+  EXPECT_FALSE(intruder.value("surface_reader", true));
+  EXPECT_FALSE(intruder.value("sample_writer", true));
+  EXPECT_FALSE(intruder.value("irrigation_writer", true));
+  EXPECT_TRUE(intruder.value("status_reader", false));
+  EXPECT_GE(intruder.value("statuses", 0), 1);
+  // The others created their endpoints locally; the graph refused to match them.
+  for (std::size_t i = 0; i + 1 < outsiders.size(); ++i) {
+    EXPECT_TRUE(outsiders[i].report.value("surface_reader", false)) << outsiders[i].what;
+    EXPECT_TRUE(outsiders[i].report.value("irrigation_writer", false)) << outsiders[i].what;
+    EXPECT_EQ(outsiders[i].report.value("statuses", -1), 0) << outsiders[i].what;
+  }
+}
+
+}  // namespace
+}  // namespace iwm
