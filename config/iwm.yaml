@@ -209,7 +209,7 @@ arm:
     m: 0.0001
     gamma1: 1.0
     gamma1_star: 0.0
-    p1: 6.0
+    p1: 10.0
     p2: 0.05
   filter:
     control_hz: 50.0
@@ -217,7 +217,7 @@ arm:
   sequence:
     safe_height_m: 0.10
     approach_velocity_m_s: 0.15
-    descend_velocity_m_s: 0.05
+    descend_velocity_m_s: 0.045
     surface_uncertainty_m: 0.03
     contact_force_n: 0.4
     contact_force_ratio: 0.05
@@ -233,13 +233,18 @@ arm:
     max_hold_s: 60.0
     max_velocity_m_s: 0.25
     max_acceleration_m_s2: 2.0
-    stop_acceleration_m_s2: 30.0
+    stop_acceleration_m_s2: 60.0
     retract_velocity_m_s: 0.05
-    guard_force_ratio: 1.1
+    guard_force_ratio: 1.15
     guard_stiffness_n_per_m: 100000.0
-    guard_stop_time_s: 0.007
+    guard_stop_time_s: 0.002
+    guard_lead_s: 0.006
     rigid_ratio: 8.0
     rigid_min_stiffness_n_per_m: 10000.0
+    force_noise_n: 0.1
+    rigid_window_s: 0.008
+    rigid_sigmas: 4.0
+    rigid_min_travel_m: 0.000005
     watchdog_s: 0.02
     max_normal_tilt_rad: 0.6
     workspace_min_m: [-0.45, 0.15, -0.05]
@@ -259,6 +264,8 @@ arm:
     state_rate_hz: 200.0
     feedback_rate_hz: 50.0
     trace_rate_hz: 100.0
+    realtime_priority: 40
+    lock_memory: false
 
 # Section of iwm_probe (the lead merges it into config/iwm.yaml). Defaults equal the schema's
 # (iwm_probe --help prints it). Calibration points: [raw counts of the 12-bit / 3.3 V / 10 kOhm

@@ -178,17 +178,25 @@ int main(int argc, char** argv) {
   sweep.series = {sa, sb};
   iwm::plot::write_png(out_dir + "/arm-sweep.png", {sweep}, 640, 400);
 
-  // 3. Period jitter of the service loop (idle at the observation pose, DDS up, domain 168).
+  // 3. Period jitter of the service loop (idle at the observation pose, DDS up, domain 168):
+  // SCHED_OTHER and the configured SCHED_FIFO priority in the same run, 9 s each.
   if (jitter) {
     const iwm::common::Workstation ws;
-    ArmNode node(cfg, ws, {168, "iwm_arm_eval", ""});
-    node.start();
-    std::this_thread::sleep_for(std::chrono::seconds(9));
-    node.stop();
-    const LoopStats s = node.loop_stats();
-    std::printf("\n## Service loop period (1 kHz target), %ld ticks\n\n", s.ticks);
-    std::printf("| p50 us | p99 us (last window) | max us | overruns |\n|---|---|---|---|\n");
-    std::printf("| %.1f | %.1f | %.1f | %ld |\n", s.p50_us, s.p99_us, s.max_us, s.overruns);
+    std::printf("\n## Service loop period (1 kHz target), 9 s per policy, same run\n\n");
+    std::printf("| policy | ticks | p50 us | p99 us | max us | overruns |\n");
+    std::printf("|---|---|---|---|---|---|\n");
+    for (int prio : {0, cfg.service.realtime_priority > 0 ? cfg.service.realtime_priority : 40}) {
+      ArmConfig c = cfg;
+      c.service.realtime_priority = prio;
+      ArmNode node(c, ws, {168, "iwm_arm_eval", ""});
+      node.start();
+      std::this_thread::sleep_for(std::chrono::seconds(9));
+      node.stop();
+      const LoopStats s = node.loop_stats();
+      std::printf("| %s | %ld | %.1f | %.1f | %.1f | %ld |\n",
+                  prio > 0 ? ("SCHED_FIFO " + std::to_string(prio)).c_str() : "SCHED_OTHER",
+                  s.ticks, s.p50_us, s.p99_us, s.max_us, s.overruns);
+    }
   }
   return 0;
 }

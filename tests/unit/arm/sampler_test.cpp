@@ -44,9 +44,8 @@ TEST_P(StiffnessSweep, ReachesTheSetForceAndEstimatesTheCompliance) {
   EXPECT_NEAR(o.true_compliance_m_per_n, 1.0 / k + 1e-5, 1e-3 / k);
   EXPECT_LE(o.true_peak_force_n, 1.2 * Fr);
   EXPECT_GE(r.settling_time_s, 0.0);
-  if (k >= 2000.0) {
-    EXPECT_LE(r.settling_time_s, 2.0);
-  }
+  // Settling <= 2 s everywhere, 200 N/m included (5 cm of travel at the stone-safe guard speed).
+  EXPECT_LE(r.settling_time_s, 2.0);
   EXPECT_NEAR(r.surface_offset_m, 0.0, 0.002);
   // The trace covers the descent and the hold with the documented fields.
   ASSERT_FALSE(r.trace.empty());
@@ -55,7 +54,7 @@ TEST_P(StiffnessSweep, ReachesTheSetForceAndEstimatesTheCompliance) {
 }
 
 INSTANTIATE_TEST_SUITE_P(OneGainSet, StiffnessSweep,
-                         ::testing::Values(200.0, 2000.0, 20000.0, 200000.0));
+                         ::testing::Values(200.0, 500.0, 2000.0, 20000.0, 200000.0));
 
 // Surface estimate off by +-2 cm: the force limit is never exceeded and the first-contact
 // detection keeps the soil's compliance apart from the offset.
@@ -122,6 +121,48 @@ TEST(Stone, PeakBoundedOverSoilsDepthsAndSurfaceErrors) {
     }
   }
   RecordProperty("worst_peak_n", std::to_string(worst));
+}
+
+// The detector is noise-aware (least-squares stiffness with its standard error, a minimum
+// travel): no false stone on normal soils at 5 N and 10 N, while a real stone is still caught.
+TEST(Stone, NoFalseDetectionOnSoilsAtFiveAndTenNewtonsAcrossSeeds) {
+  int runs = 0;
+  for (double force : {5.0, 10.0}) {
+    for (double k : {800.0, 2000.0, 5000.0, 20000.0}) {
+      for (SoilModel model : {SoilModel::Linear, SoilModel::DepthHardening, SoilModel::Plastic}) {
+        for (unsigned seed = 1; seed <= 8; ++seed) {
+          Scenario s = stiffness(k, 0.0, seed);
+          s.model = model;
+          s.force_n = force;
+          s.hold_s = 1.0;
+          const SimOutcome o = run(s);
+          ++runs;
+          EXPECT_EQ(o.result.status, "ok") << o.result.reason << " F_r=" << force << " k=" << k
+                                           << " model=" << to_string(model) << " seed=" << seed;
+          EXPECT_FALSE(o.result.rigid_obstacle);
+        }
+      }
+    }
+  }
+  EXPECT_EQ(runs, 192);
+}
+
+TEST(Stone, CaughtAtFiveAndTenNewtonsAcrossSeeds) {
+  for (double force : {5.0, 10.0}) {
+    for (unsigned seed = 1; seed <= 6; ++seed) {
+      Scenario s = scenario_preset("rock");  // 1,000 N/m soil
+      s.force_n = force;
+      s.stone_depth_m = 0.5 * force / 1000.0;  // half way to the set-force depth
+      s.seed = seed;
+      s.surface_error_m = 0.004 * (static_cast<int>(seed % 3) - 1);
+      s.hold_s = 0.5;
+      const SimOutcome o = run(s);
+      EXPECT_EQ(o.result.status, "rigid_obstacle") << "F_r=" << force << " seed=" << seed;
+      EXPECT_LE(o.true_peak_force_n, 1.2 * force) << "F_r=" << force << " seed=" << seed;
+      EXPECT_LE(o.result.peak_force_n, 1.2 * force) << "F_r=" << force << " seed=" << seed;
+      EXPECT_LT(o.result.insertion_depth_m, s.stone_depth_m + 0.0015);
+    }
+  }
 }
 
 TEST(Stone, DetectedAsRigidObstacleInTheRockScenario) {

@@ -1,8 +1,15 @@
 #include "arm_node.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <vector>
 
 #include "iwm/arm/pose.hpp"
@@ -56,7 +63,10 @@ Eigen::Matrix3d blend(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, double
 
 ArmNode::ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
                  const iwm::dds::ParticipantOptions& participant)
-    : config_(config), ws_(ws) {
+    : config_(config),
+      ws_(ws),
+      period_hist_(std::make_unique<std::atomic<std::uint32_t>[]>(kPeriodBins)) {
+  for (int i = 0; i < kPeriodBins; ++i) period_hist_[i].store(0, std::memory_order_relaxed);
   observe_flange_ = observation_flange_pose(ws_);
   home_tip_ = tip_of(observe_flange_, config_.service.tool_length_m);
   const IkResult ik = kin_.inverse(observe_flange_, seed_towards(observe_flange_.translation()));
@@ -115,9 +125,63 @@ void ArmNode::stop() {
 }
 
 LoopStats ArmNode::loop_stats() const {
-  std::lock_guard<std::mutex> lock(stats_mutex_);
-  return stats_;
+  LoopStats s;
+  s.ticks = ticks_.load(std::memory_order_relaxed);
+  s.overruns = overruns_.load(std::memory_order_relaxed);
+  s.max_us = max_period_us_.load(std::memory_order_relaxed);
+  long total = 0;
+  for (int i = 0; i < kPeriodBins; ++i) total += period_hist_[i].load(std::memory_order_relaxed);
+  if (total == 0) return s;
+  const long at50 = (total - 1) / 2, at99 = (total - 1) * 99 / 100;
+  long seen = 0;
+  bool have50 = false;
+  for (int i = 0; i < kPeriodBins; ++i) {
+    seen += period_hist_[i].load(std::memory_order_relaxed);
+    if (!have50 && seen > at50) {
+      s.p50_us = i + 0.5;
+      have50 = true;
+    }
+    if (seen > at99) {
+      s.p99_us = i + 0.5;
+      break;
+    }
+  }
+  return s;
 }
+
+void ArmNode::setup_realtime() {
+  if (config_.service.lock_memory) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+      IWM_LOG_WARN("realtime_unavailable", "what=mlockall error={}", std::strerror(errno));
+    } else {
+      IWM_LOG_INFO("realtime", "what=mlockall ok=true");
+    }
+  }
+  const int prio = config_.service.realtime_priority;
+  if (prio <= 0) return;
+  sched_param sp{};
+  sp.sched_priority = prio;
+  const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+  if (rc != 0) {
+    IWM_LOG_WARN("realtime_unavailable", "what=SCHED_FIFO priority={} error={}", prio,
+                 std::strerror(rc));
+  } else {
+    IWM_LOG_INFO("realtime", "what=SCHED_FIFO priority={} ok=true", prio);
+  }
+}
+
+namespace {
+void add_ns(timespec& t, long ns) {
+  t.tv_nsec += ns;
+  while (t.tv_nsec >= 1000000000L) {
+    t.tv_nsec -= 1000000000L;
+    ++t.tv_sec;
+  }
+}
+long diff_ns(const timespec& a, const timespec& b) {
+  return (a.tv_sec - b.tv_sec) * 1000000000L + (a.tv_nsec - b.tv_nsec);
+}
+}  // namespace
 
 void ArmNode::control_loop() {
   const double dt = config_.sampler.dt;
@@ -128,12 +192,13 @@ void ArmNode::control_loop() {
   sampler.hold_at(home_tip_);
   ArmMeasurement m = backend.measure();
 
-  std::vector<double> periods;
-  periods.reserve(1 << 16);
-  const auto period = std::chrono::nanoseconds(static_cast<long>(dt * 1e9));
-  auto next = Clock::now() + period;
-  auto last = Clock::now();
-  long overruns = 0;
+  setup_realtime();
+  const long period_ns = std::lround(dt * 1e9);
+  // Absolute deadlines on CLOCK_MONOTONIC: a late wake-up does not shift the next deadline.
+  timespec next{}, last{}, now{};
+  clock_gettime(CLOCK_MONOTONIC, &next);
+  last = next;
+  add_ns(next, period_ns);
 
   while (running_) {
     // Requests and cancels: take them if the box is free, never wait for it.
@@ -164,8 +229,10 @@ void ArmNode::control_loop() {
     m = backend.exchange(x_c, dt);
 
     if (sampler.phase() == Phase::Done) {
-      if (std::unique_lock<std::mutex> lock(results_mutex_, std::try_to_lock); lock.owns_lock()) {
-        results_out_.push_back(sampler.result());
+      if (std::unique_lock<std::mutex> lock(results_mutex_, std::try_to_lock);
+          lock.owns_lock() && !result_slot_full_) {
+        sampler.swap_result(result_slot_);
+        result_slot_full_ = true;
         lock.unlock();
         sampler.acknowledge();
       }
@@ -182,31 +249,24 @@ void ArmNode::control_loop() {
       }
     }
 
-    std::this_thread::sleep_until(next);
-    const auto now = Clock::now();
-    periods.push_back(std::chrono::duration<double, std::micro>(now - last).count());
-    last = now;
-    next += period;
-    if (now > next) {  // fell behind by more than a period: do not try to catch up in a burst
-      ++overruns;
-      next = now + period;
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr) == EINTR) {
     }
-    if (periods.size() >= 4096) flush_stats(periods, overruns);
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    const double period_us = static_cast<double>(diff_ns(now, last)) * 1e-3;
+    last = now;
+    const int bin = std::clamp(static_cast<int>(period_us), 0, kPeriodBins - 1);
+    period_hist_[bin].fetch_add(1, std::memory_order_relaxed);
+    ticks_.fetch_add(1, std::memory_order_relaxed);
+    if (period_us > max_period_us_.load(std::memory_order_relaxed)) {
+      max_period_us_.store(period_us, std::memory_order_relaxed);
+    }
+    add_ns(next, period_ns);
+    if (diff_ns(now, next) > 0) {  // a whole period late: skip ahead, no catch-up burst
+      overruns_.fetch_add(1, std::memory_order_relaxed);
+      next = now;
+      add_ns(next, period_ns);
+    }
   }
-  if (!periods.empty()) flush_stats(periods, overruns);
-}
-
-void ArmNode::flush_stats(std::vector<double>& periods, long overruns) {
-  std::vector<double> s = periods;
-  std::sort(s.begin(), s.end());
-  std::lock_guard<std::mutex> lock(stats_mutex_);
-  // Percentiles of the latest window (at most 4096 periods), the max over the whole run.
-  stats_.p50_us = s[s.size() / 2];
-  stats_.p99_us = s[s.size() * 99 / 100];
-  stats_.max_us = std::max(stats_.max_us, s.back());
-  stats_.ticks += static_cast<long>(s.size());
-  stats_.overruns = overruns;
-  periods.clear();
 }
 
 SoilSpec ArmNode::soil_for(const SampleRequest& r) {
@@ -435,9 +495,15 @@ void ArmNode::publisher_loop() {
     }
 
     std::deque<SampleResult> results;
+    bool finished = false;
     {
       std::lock_guard<std::mutex> lock(results_mutex_);
       results.swap(results_out_);
+      if (result_slot_full_) {
+        std::swap(result_taken_, result_slot_);
+        result_slot_full_ = false;
+        finished = true;
+      }
     }
     Snapshot s;
     {
@@ -457,6 +523,7 @@ void ArmNode::publisher_loop() {
       if (next_feedback < now) next_feedback = now + feedback_period;
     }
     for (const auto& r : results) publish_result(r);
+    if (finished) publish_result(result_taken_);
     std::this_thread::sleep_until(std::min(next_state, next_feedback));
   }
 }

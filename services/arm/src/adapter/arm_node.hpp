@@ -6,6 +6,7 @@
 // for a copy at most; the control loop only ever try_locks.
 
 #include <atomic>
+#include <cstdint>
 #include <deque>
 #include <map>
 #include <memory>
@@ -65,7 +66,7 @@ class ArmNode {
   };
 
   void control_loop();
-  void flush_stats(std::vector<double>& periods, long overruns);
+  void setup_realtime();
   void publisher_loop();
   void handle_request(const iwm::msg::SampleRequest& req);
   void publish_result(const SampleResult& r);
@@ -104,14 +105,20 @@ class ArmNode {
   std::mutex snapshot_mutex_;
   Snapshot snapshot_;
   std::mutex results_mutex_;
-  std::deque<SampleResult> results_out_;
+  std::deque<SampleResult> results_out_;  // refused at start (rare)
+  SampleResult result_slot_;              // a finished sampling, swapped in and out (no copy)
+  bool result_slot_full_ = false;
+  SampleResult result_taken_;  // publisher side of the swap: its buffers go back to the loop
   // publisher-only bookkeeping
   RequestLedger ledger_;
   std::deque<SampleResult> results_pending_;  // publisher thread only
   std::uint64_t seq_state_ = 0, seq_feedback_ = 0, seq_result_ = 0;
 
-  mutable std::mutex stats_mutex_;
-  LoopStats stats_;
+  // Period histogram of the control loop, 1 us bins (written lock-free by the loop).
+  static constexpr int kPeriodBins = 20000;
+  std::unique_ptr<std::atomic<std::uint32_t>[]> period_hist_;
+  std::atomic<long> ticks_{0}, overruns_{0};
+  std::atomic<double> max_period_us_{0.0};
   std::atomic<bool> running_{false};
   std::thread control_thread_, publisher_thread_;
 };

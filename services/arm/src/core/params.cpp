@@ -86,10 +86,20 @@ const Schema& arm_schema() {
                  "Guard: stiffest contact expected (the robot's own stiffness)");
     s.add_double("safety.guard_stop_time_s", c.guard_stop_time_s, "s", 1e-4, 0.1,
                  "Guard: detection plus stopping time of the servo");
+    s.add_double("safety.guard_lead_s", c.guard_lead_s, "s", 0.0, 0.05,
+                 "Guard: the force is predicted this far ahead from its rate of rise");
     s.add_double("safety.rigid_ratio", c.rigid_ratio, "", 1.5, 1e3,
                  "Rigid obstacle: local stiffness above this * secant stiffness since contact");
     s.add_double("safety.rigid_min_stiffness_n_per_m", c.rigid_min_stiffness_n_per_m, "N/m", 1.0,
                  1e8, "Rigid obstacle: local stiffness at least this");
+    s.add_double("safety.force_noise_n", c.force_noise_n, "N", 1e-4, 10.0,
+                 "Rigid obstacle: noise sigma of one force-estimate sample");
+    s.add_double("safety.rigid_window_s", c.rigid_window_s, "s", 0.004, 0.064,
+                 "Rigid obstacle: least-squares window of the local stiffness");
+    s.add_double("safety.rigid_sigmas", c.rigid_sigmas, "", 0.0, 20.0,
+                 "Rigid obstacle: local stiffness above the bound by this many standard errors");
+    s.add_double("safety.rigid_min_travel_m", c.rigid_min_travel_m, "m", 0.0, 0.01,
+                 "Rigid obstacle: least travel inside the window");
     s.add_double("safety.watchdog_s", c.watchdog_s, "s", 0.002, 1.0,
                  "Stop when no fresh force estimate arrived for this long");
     s.add_double("safety.max_normal_tilt_rad", c.max_normal_tilt_rad, "rad", 0.0, 1.6,
@@ -123,6 +133,10 @@ const Schema& arm_schema() {
                  "SampleFeedback publication rate");
     s.add_double("service.trace_rate_hz", v.trace_rate_hz, "Hz", 1.0, 1000.0,
                  "Sample rate of the trace in SampleResult");
+    s.add_int("service.realtime_priority", v.realtime_priority, "", 0, 99,
+              "SCHED_FIFO priority of the 1 kHz control thread; 0: SCHED_OTHER");
+    s.add_bool("service.lock_memory", v.lock_memory,
+               "mlockall the process (no page faults on the control loop)");
     return s;
   }();
   return schema;
@@ -172,6 +186,11 @@ ArmConfig arm_config_from(const Params& p) {
   s.guard_stop_time_s = p.get_double("safety.guard_stop_time_s");
   s.rigid_ratio = p.get_double("safety.rigid_ratio");
   s.rigid_min_stiffness_n_per_m = p.get_double("safety.rigid_min_stiffness_n_per_m");
+  s.guard_lead_s = p.get_double("safety.guard_lead_s");
+  s.force_noise_n = p.get_double("safety.force_noise_n");
+  s.rigid_window_s = p.get_double("safety.rigid_window_s");
+  s.rigid_sigmas = p.get_double("safety.rigid_sigmas");
+  s.rigid_min_travel_m = p.get_double("safety.rigid_min_travel_m");
   s.watchdog_s = p.get_double("safety.watchdog_s");
   s.max_normal_tilt_rad = p.get_double("safety.max_normal_tilt_rad");
   s.workspace_min = vec3(p.get_double_list("safety.workspace_min_m"));
@@ -201,6 +220,8 @@ ArmConfig arm_config_from(const Params& p) {
   c.service.state_rate_hz = p.get_double("service.state_rate_hz");
   c.service.feedback_rate_hz = p.get_double("service.feedback_rate_hz");
   c.service.trace_rate_hz = p.get_double("service.trace_rate_hz");
+  c.service.realtime_priority = static_cast<int>(p.get_int("service.realtime_priority"));
+  c.service.lock_memory = p.get_bool("service.lock_memory");
   return c;
 }
 

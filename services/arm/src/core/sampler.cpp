@@ -90,13 +90,21 @@ bool Sampler::start(const SampleRequest& request, const ArmMeasurement& m, std::
     return false;
   }
   request_ = request;
-  result_ = SampleResult{};
+  {
+    // Keep the trace buffer: after the first sampling the loop does not allocate for it.
+    std::vector<TracePoint> trace = std::move(result_.trace);
+    trace.clear();
+    result_ = SampleResult{};
+    result_.trace = std::move(trace);
+  }
   result_.request_id = request.request_id;
   result_.container_id = request.container_id;
   result_.force_ref_n = request.force_n;
-  result_.trace.reserve(static_cast<std::size_t>(30.0 / cfg_.dt));
+  const auto steps = static_cast<std::size_t>(
+      (cfg_.descend_timeout_s + cfg_.max_hold_s + 2.0 * cfg_.settle_window_s + 1.0) / cfg_.dt);
+  if (result_.trace.capacity() < steps) result_.trace.reserve(steps);
   trace_phase_.clear();
-  trace_phase_.reserve(result_.trace.capacity());
+  if (trace_phase_.capacity() < steps) trace_phase_.reserve(steps);
   above_ = request.target + Eigen::Vector3d(0, 0, cfg_.safe_height_m);
   start_ = x_c_;
   phase_ = Phase::Approach;
@@ -118,6 +126,8 @@ bool Sampler::start(const SampleRequest& request, const ArmMeasurement& m, std::
   p_guard_ = LowPass(cfg_.guard_filter_hz, cfg_.dt);
   tare_.setZero();
   hist_n_ = hist_i_ = 0;
+  sec_i_ = sec_n_ = sec_tick_ = 0;
+  hist_len_ = std::clamp(static_cast<int>(std::lround(cfg_.rigid_window_s / cfg_.dt)), 4, kHist);
   return true;
 }
 
@@ -133,10 +143,49 @@ void Sampler::acknowledge() {
 
 double Sampler::axis_force(const ArmMeasurement& m) const { return m.force.z() - tare_.z(); }
 
-double Sampler::guard_speed(double f) const {
-  const double v = (cfg_.guard_force_ratio * request_.force_n - f) /
+double Sampler::guard_speed(double f, double f_dot) const {
+  // Predicted force: only a rising force is extrapolated (a falling one must not speed up).
+  const double f_pred = f + cfg_.guard_lead_s * std::max(0.0, f_dot);
+  const double v = (cfg_.guard_force_ratio * request_.force_n - f_pred) /
                    (cfg_.guard_stiffness_n_per_m * cfg_.guard_stop_time_s);
-  return std::clamp(v, 0.0, cfg_.descend_velocity_m_s);
+  return std::clamp(v, -cfg_.retract_velocity_m_s, cfg_.descend_velocity_m_s);
+}
+
+bool Sampler::rigid_detected(double* k_loc) const {
+  // Least-squares slope of the raw force over the raw position in the window, with its standard
+  // error sigma_f / sqrt(S_pp): tiny position steps give a large uncertainty, not a stiffness.
+  const int n = hist_len_;
+  double pm = 0.0, fm = 0.0, p_lo = hist_p_[0], p_hi = hist_p_[0];
+  for (int i = 0; i < n; ++i) {
+    pm += hist_p_[i];
+    fm += hist_f_[i];
+    p_lo = std::min(p_lo, hist_p_[i]);
+    p_hi = std::max(p_hi, hist_p_[i]);
+  }
+  pm /= n;
+  fm /= n;
+  double spp = 0.0, spf = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double dp = hist_p_[i] - pm;
+    spp += dp * dp;
+    spf += dp * (hist_f_[i] - fm);
+  }
+  const int newest = (hist_i_ + n - 1) % n;
+  const int oldest = hist_i_ % n;
+  const double travel = hist_p_[newest] - hist_p_[oldest];
+  if (p_hi - p_lo < cfg_.rigid_min_travel_m || travel <= 0.0 || spp <= 0.0) return false;
+  const double k = spf / spp;
+  const double sigma_k = cfg_.force_noise_n / std::sqrt(spp);
+  // The secant since contact must exist: after a back-off (plastic soil reloading, or a
+  // contact spike that relaxed) the force can sit below the contact force f0, and a secant of
+  // ~0 would let any reloading stiffness pass the ratio test.
+  const double sec_dp = p_fast_ - p0_, sec_df = f_fast_ - f0_;
+  if (sec_dp <= 1e-6 || sec_df < 0.1 * request_.force_n) return false;
+  const double k_sec = sec_df / sec_dp;
+  const double bound = std::max(cfg_.rigid_ratio * k_sec, cfg_.rigid_min_stiffness_n_per_m);
+  const double df = k * travel;
+  *k_loc = k;
+  return k - cfg_.rigid_sigmas * sigma_k > bound && df > 0.05 * request_.force_n;
 }
 
 bool Sampler::move_towards(const Eigen::Vector3d& goal, double v_max, double a_max) {
@@ -287,6 +336,8 @@ const Eigen::Vector3d& Sampler::step(const ArmMeasurement& m) {
   }
 
   const double f_raw = axis_force(m);
+  f_raw_ = f_raw;
+  p_raw_ = request_.target.z() - m.position.z();
   f_now_ = f_ctrl_.step(f_raw);
   f_fast_ = f_guard_.step(f_raw);
   p_meas_ = p_ctrl_.step(request_.target.z() - m.position.z());
@@ -368,15 +419,15 @@ void Sampler::step_descend(const ArmMeasurement& m) {
   const double dt = cfg_.dt;
   const double v_max = cfg_.max_velocity_m_s;
   double p_des = p_c_;
-  double v_fwd = std::min(v_max, guard_speed(f_fast_));
+  double v_fwd = std::min(v_max, guard_speed(f_fast_, f_guard_.derivative()));
 
   if (sub_ == Sub::Search) {
     const double zone = -cfg_.surface_uncertainty_m;
     double v_allowed = v_fwd;
     if (p_c_ < zone) {
-      v_allowed =
-          std::min(cfg_.descend_velocity_m_s,
-                   std::sqrt(v_fwd * v_fwd + 2.0 * cfg_.max_acceleration_m_s2 * (zone - p_c_)));
+      v_allowed = std::min(cfg_.descend_velocity_m_s,
+                           std::sqrt(std::max(0.0, v_fwd) * std::max(0.0, v_fwd) +
+                                     2.0 * cfg_.max_acceleration_m_s2 * (zone - p_c_)));
     }
     p_des = p_c_ + v_allowed * dt;
     const double threshold = std::max(cfg_.contact_force_n, cfg_.contact_force_ratio * Fr);
@@ -413,34 +464,43 @@ void Sampler::step_descend(const ArmMeasurement& m) {
     const double p_r = cfg_.adaptive ? p0_ + kappa * (Fr - f0_) : kappa * Fr;
     p_des = p_r + delta.z();
 
-    // Rigid-obstacle detector: local stiffness over the history window vs the secant since
-    // contact (both on the guard-filtered signals, so they carry the same delay).
-    hist_p_[hist_i_] = p_fast_;
-    hist_f_[hist_i_] = f_fast_;
-    hist_i_ = (hist_i_ + 1) % kHist;
-    hist_n_ = std::min(hist_n_ + 1, kHist);
-    if (cfg_.adaptive && !rigid_ && hist_n_ == kHist) {
-      const int oldest = hist_i_;
-      const double dp = p_fast_ - hist_p_[oldest];
-      const double df = f_fast_ - hist_f_[oldest];
-      const double sec_dp = p_fast_ - p0_;
-      if (sec_dp > 5e-5 && dp > 1e-6) {
-        const double k_sec = std::max(1.0, (f_fast_ - f0_) / sec_dp);
-        const double k_loc = df / dp;
-        if (k_loc > cfg_.rigid_ratio * k_sec && k_loc > cfg_.rigid_min_stiffness_n_per_m &&
-            df > 0.05 * Fr) {
-          // A rigid layer: remember the soil above it, and re-anchor on the obstacle so the
-          // normalisation scale (kappa + 1/K) is that of the obstacle, not of the soft soil.
-          rigid_ = true;
-          layer_compliance_ = (p_fast_ - first_p0_) / std::max(1e-9, f_fast_ - first_f0_);
-          const double f_anchor = std::min(f_fast_, 0.9 * Fr);
-          p0_ = p_fast_ - (f_fast_ - f_anchor) / k_loc;
-          f0_ = f_anchor;
-          const double k_new = std::max(0.0, (p_c_ - delta.z() - p0_) / (Fr - f0_));
-          adaptation_.reset(k_new);
-          p_des = std::min(p_des, p_c_);  // stop now: no further push into the obstacle
-          v_fwd = 0.0;
+    // Rigid-obstacle detector: local stiffness (least squares over the window of raw samples,
+    // noise-aware) far above the secant stiffness since contact.
+    hist_p_[hist_i_] = p_raw_;
+    hist_f_[hist_i_] = f_raw_;
+    hist_i_ = (hist_i_ + 1) % hist_len_;
+    hist_n_ = std::min(hist_n_ + 1, hist_len_);
+    if (++sec_tick_ >= 4) {
+      sec_tick_ = 0;
+      const double df0 = f_fast_ - first_f0_;
+      sec_hist_c_[sec_i_] = df0 > 1e-9 ? (p_fast_ - first_p0_) / df0 : 0.0;
+      sec_hist_f_[sec_i_] = df0;
+      sec_i_ = (sec_i_ + 1) % kSecHist;
+      sec_n_ = std::min(sec_n_ + 1, kSecHist);
+    }
+    double k_loc = 0.0;
+    if (cfg_.adaptive && !rigid_ && hist_n_ == hist_len_ && p_fast_ - p0_ > 5e-5) {
+      if (rigid_detected(&k_loc)) {
+        // A rigid layer: remember the soil above it, and re-anchor on the obstacle so the
+        // normalisation scale (kappa + 1/K) is that of the obstacle, not of the soft soil.
+        rigid_ = true;
+        // The soil above: the oldest secant of the last 32 ms with a usable force (the current
+        // one already includes the first micrometres on the stone).
+        layer_compliance_ = (p_fast_ - first_p0_) / std::max(1e-9, f_fast_ - first_f0_);
+        for (int j = 0; j < sec_n_; ++j) {
+          const int idx = (sec_i_ - sec_n_ + j + kSecHist) % kSecHist;
+          if (sec_hist_f_[idx] > 0.1 * Fr) {
+            layer_compliance_ = sec_hist_c_[idx];
+            break;
+          }
         }
+        const double f_anchor = std::min(f_fast_, 0.9 * Fr);
+        p0_ = p_fast_ - (f_fast_ - f_anchor) / k_loc;
+        f0_ = f_anchor;
+        const double k_new = std::max(0.0, (p_c_ - delta.z() - p0_) / (Fr - f0_));
+        adaptation_.reset(k_new);
+        p_des = std::min(p_des, p_c_);  // stop now: no further push into the obstacle
+        v_fwd = std::min(v_fwd, 0.0);
       }
     }
 
@@ -449,7 +509,11 @@ void Sampler::step_descend(const ArmMeasurement& m) {
     double v = std::clamp(v_des, -cfg_.retract_velocity_m_s, v_fwd);
     const double a_up = cfg_.max_acceleration_m_s2 * dt;
     const double a_brake = cfg_.stop_acceleration_m_s2 * dt;
-    const bool braking = std::abs(v) < std::abs(v_p_) || v * v_p_ < 0.0;
+    // Braking, and backing off when the guard demands it (v_fwd < 0: the force is rising
+    // towards the guard force), use the hard stop acceleration: both are the stop manoeuvre,
+    // and the sooner the command pulls back, the less the servo runs on into a rigid body.
+    const bool braking =
+        std::abs(v) < std::abs(v_p_) || v * v_p_ < 0.0 || (v_fwd < 0.0 && v < v_p_);
     const double dv_max = braking ? a_brake : a_up;
     v = std::clamp(v, v_p_ - dv_max, v_p_ + dv_max);
     double p_new = p_c_ + v * dt;

@@ -18,6 +18,10 @@ struct ServiceConfig {
   double trace_rate_hz = 100.0;                    ///< SampleResult.trace decimation
   double default_soil_stiffness_n_per_m = 2000.0;  ///< when no SimTruth is known
   SoilModel soil_model = SoilModel::Linear;
+  /// SCHED_FIFO priority of the control thread (1-99); 0 keeps SCHED_OTHER. Logged when the
+  /// system refuses it (no CAP_SYS_NICE / RLIMIT_RTPRIO).
+  int realtime_priority = 40;
+  bool lock_memory = false;  ///< mlockall(MCL_CURRENT | MCL_FUTURE) at start
 };
 
 struct ArmConfig {

@@ -19,15 +19,17 @@
 // Safety (independent of the adaptation): force limit -> abort + retract; velocity and
 // acceleration limits on x_c (braking harder than accelerating); a guard that bounds the
 // insertion speed so that meeting a rigid body at any moment stops below guard_force_ratio*F_r:
-// v <= (guard_force_ratio F_r - f) / (guard_stiffness * guard_stop_time); a rigid-obstacle
-// detector (local stiffness far above the secant stiffness since contact) that freezes the
-// adaptation so the arm does not push on; a workspace box; a watchdog on stale or invalid
-// measurements; a descent timeout; a maximum depth.
+// v <= (guard_force_ratio F_r - f - guard_lead max(0, f')) / (guard_stiffness * guard_stop_time)
+// (negative: it backs off); a noise-aware rigid-obstacle detector (least-squares local
+// stiffness, minus rigid_sigmas standard errors, far above the secant stiffness since contact)
+// that re-anchors on the obstacle so the arm does not push on; a workspace box; a watchdog on stale
+// or invalid measurements; a descent timeout; a maximum depth.
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "iwm/arm/backend.hpp"
@@ -105,7 +107,7 @@ struct SamplerConfig {
   // sequence
   double safe_height_m = 0.10;
   double approach_velocity_m_s = 0.15;  ///< free-space moves (approach, return)
-  double descend_velocity_m_s = 0.05;   ///< above the surface-uncertainty zone
+  double descend_velocity_m_s = 0.045;  ///< above the surface-uncertainty zone
   double surface_uncertainty_m = 0.03;  ///< guarded speed from this far above the estimate
   double contact_force_n = 0.4;         ///< first-contact threshold (or ratio * F_r if larger)
   double contact_force_ratio = 0.05;
@@ -121,13 +123,22 @@ struct SamplerConfig {
   double max_hold_s = 60.0;
   double max_velocity_m_s = 0.25;
   double max_acceleration_m_s2 = 2.0;
-  double stop_acceleration_m_s2 = 30.0;
+  /// Braking, and backing off a rising force at the guard (the stop manoeuvre), m/s^2.
+  double stop_acceleration_m_s2 = 60.0;
   double retract_velocity_m_s = 0.05;
-  double guard_force_ratio = 1.1;
+  double guard_force_ratio = 1.15;
   double guard_stiffness_n_per_m = 1e5;
-  double guard_stop_time_s = 0.007;
+  double guard_stop_time_s = 0.002;
+  /// Guard lead: the force is predicted this far ahead (f + lead * df/dt), which cancels the
+  /// filter and servo lag when the force rises fast (a rigid body), s.
+  double guard_lead_s = 0.006;
   double rigid_ratio = 8.0;
   double rigid_min_stiffness_n_per_m = 1e4;
+  /// Noise sigma of one force-estimate sample, N (the detector's stiffness uncertainty).
+  double force_noise_n = 0.1;
+  double rigid_window_s = 0.008;     ///< least-squares window of the local stiffness, s
+  double rigid_sigmas = 4.0;         ///< local stiffness must exceed the bound by this many sigma
+  double rigid_min_travel_m = 5e-6;  ///< least travel inside the window, m
   double watchdog_s = 0.02;
   double max_normal_tilt_rad = 0.6;
   Eigen::Vector3d workspace_min{-0.45, 0.15, -0.05};
@@ -162,6 +173,9 @@ class Sampler {
   const SampleRequest& request() const { return request_; }
   /// Valid when phase() == Done.
   const SampleResult& result() const { return result_; }
+  /// Hands the result over without copying (the real-time loop): swaps it with `other`, whose
+  /// buffers (trace capacity) the next sampling reuses.
+  void swap_result(SampleResult& other) { std::swap(result_, other); }
   /// Done -> Idle (after the result was taken).
   void acknowledge();
   const Eigen::Vector3d& command() const { return x_c_; }
@@ -175,7 +189,8 @@ class Sampler {
   bool move_towards(const Eigen::Vector3d& goal, double v_max, double a_max);
   void step_descend(const ArmMeasurement& m);
   double axis_force(const ArmMeasurement& m) const;
-  double guard_speed(double f) const;
+  double guard_speed(double f, double f_dot) const;
+  bool rigid_detected(double* k_loc) const;
   void record();
 
   SamplerConfig cfg_;
@@ -201,14 +216,19 @@ class Sampler {
   double t_in_band_ = 0.0, t_hold0_ = 0.0, t_at_max_depth_ = 0.0;
   double last_stamp_ = 0.0, last_force_change_ = 0.0;
   std::uint64_t last_force_seq_ = 0;
-  // rigid-obstacle detector: short history of (p, f)
-  static constexpr int kHist = 8;
+  // rigid-obstacle detector: ring buffer of raw (p, f) over the window
+  static constexpr int kHist = 64;
   double hist_p_[kHist] = {}, hist_f_[kHist] = {};
-  int hist_i_ = 0, hist_n_ = 0;
+  int hist_i_ = 0, hist_n_ = 0, hist_len_ = 16;
+  double p_raw_ = 0.0, f_raw_ = 0.0;
   // per-step phase log aligned with result_.trace (for metrics)
   std::vector<std::uint8_t> trace_phase_;
   double fast_peak_ = 0.0;
   double layer_compliance_ = 0.0;  // secant compliance of the soil above a rigid obstacle
+  // secant compliance since contact every 4 ms over the last 32 ms (the soil before a stone)
+  static constexpr int kSecHist = 8;
+  double sec_hist_c_[kSecHist] = {}, sec_hist_f_[kSecHist] = {};
+  int sec_i_ = 0, sec_n_ = 0, sec_tick_ = 0;
 };
 
 }  // namespace iwm::arm
