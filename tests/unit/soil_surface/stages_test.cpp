@@ -40,6 +40,28 @@ TEST(CloudView, CheckRejectsInconsistentLayouts) {
   EXPECT_FALSE(bad.check().empty());
 }
 
+// Found by tests/fuzz (tests/fuzz/crashes/pointcloud_x_offset_wraps): header fields near 2^32
+// must not wrap in the checks and pass a layout that reads far outside the sample.
+TEST(CloudView, CheckDoesNotWrapOnHostileHeaders) {
+  std::vector<Eigen::Vector3f> xyz(12, Eigen::Vector3f::Zero());
+  const auto v = CloudView::from_points(xyz, 4, 3);
+  auto bad = v;
+  bad.x_offset = 0xFFFFFFFEu;  // off + 4 wraps to 2 in 32 bits
+  EXPECT_FALSE(bad.check().empty());
+  bad = v;
+  bad.row_step = 0;
+  bad.width = 0x40000000u;  // width * point_step wraps in 32 bits
+  bad.height = 1;
+  EXPECT_FALSE(bad.check().empty());
+  RgbView img;
+  std::vector<std::uint8_t> px(12, 0);
+  img.data = px.data();
+  img.size_bytes = px.size();
+  img.width = 0x55555556u;  // 3 * width wraps to 2
+  img.height = 1;
+  EXPECT_FALSE(img.check().empty());
+}
+
 TEST(CropFilter, Eq1WithTransformAndPixelIndices) {
   CropSettings s;
   s.table_z = 0.1;

@@ -18,7 +18,7 @@ CroppedCloud CropFilter::apply(const CloudView& cloud, const Eigen::Isometry3d& 
   const float r2 = static_cast<float>(s_.pot_radius_m * s_.pot_radius_m);
   const float pcx = static_cast<float>(s_.pot_center.x()),
               pcy = static_cast<float>(s_.pot_center.y());
-  const std::uint32_t rs = cloud.effective_row_step();
+  const std::uint64_t rs = cloud.effective_row_step();
   out.points.reserve(cloud.points() / 8);
   out.pixels.reserve(cloud.points() / 8);
   std::size_t finite = 0;

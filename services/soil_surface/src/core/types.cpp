@@ -29,7 +29,8 @@ std::string CloudView::check() const {
   if (data == nullptr) return "cloud has no data";
   if (point_step < 12) return "point_step " + std::to_string(point_step) + " < 12";
   for (std::uint32_t off : {x_offset, y_offset, z_offset}) {
-    if (off + 4 > point_step) return "x/y/z field offset beyond point_step";
+    if (static_cast<std::uint64_t>(off) + 4 > point_step)
+      return "x/y/z field offset beyond point_step";
   }
   const std::uint64_t rs = effective_row_step();
   if (rs < static_cast<std::uint64_t>(width) * point_step) return "row_step < width*point_step";
@@ -54,9 +55,8 @@ CloudView CloudView::from_points(const std::vector<Eigen::Vector3f>& xyz, std::u
 
 std::string RgbView::check() const {
   if (width == 0 || height == 0 || data == nullptr) return "image is empty";
-  if (effective_step() < 3 * width) return "image step < 3*width";
-  if (static_cast<std::uint64_t>(size_bytes) <
-      static_cast<std::uint64_t>(effective_step()) * height) {
+  if (effective_step() < 3 * static_cast<std::uint64_t>(width)) return "image step < 3*width";
+  if (static_cast<std::uint64_t>(size_bytes) < effective_step() * height) {
     return "image data shorter than step*height";
   }
   return {};

@@ -29,7 +29,10 @@ struct CloudView {
   std::uint32_t z_offset = 8;
 
   std::size_t points() const { return static_cast<std::size_t>(width) * height; }
-  std::uint32_t effective_row_step() const { return row_step ? row_step : width * point_step; }
+  /// 64-bit: width * point_step of a hostile header must not wrap.
+  std::uint64_t effective_row_step() const {
+    return row_step ? row_step : static_cast<std::uint64_t>(width) * point_step;
+  }
   /// Empty when the layout is consistent, else why not.
   std::string check() const;
   /// View of packed xyz points (organised width x height, or height 1).
@@ -44,7 +47,9 @@ struct RgbView {
   std::uint32_t width = 0;
   std::uint32_t height = 0;
   std::uint32_t step = 0;  ///< bytes per row; 0: 3 * width
-  std::uint32_t effective_step() const { return step ? step : 3 * width; }
+  std::uint64_t effective_step() const {
+    return step ? step : 3 * static_cast<std::uint64_t>(width);
+  }
   std::string check() const;
 };
 
