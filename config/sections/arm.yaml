@@ -42,6 +42,7 @@ arm:
     guard_stiffness_n_per_m: 100000.0
     guard_stop_time_s: 0.002
     guard_lead_s: 0.006
+    impact_sigmas: 4.0
     rigid_ratio: 8.0
     rigid_min_stiffness_n_per_m: 10000.0
     force_noise_n: 0.1

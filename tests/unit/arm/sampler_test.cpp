@@ -123,6 +123,30 @@ TEST(Stone, PeakBoundedOverSoilsDepthsAndSurfaceErrors) {
   RecordProperty("worst_peak_n", std::to_string(worst));
 }
 
+// The guard scales with F_r: the same stone bound at the smallest, a small and the largest set
+// force (F_r = 10 N is the grid above), stones from 0.25 mm to 2.5 cm, surface error +-2 cm.
+TEST(Stone, PeakBoundedAtThreeFiveAndTwentyNewtons) {
+  int runs = 0;
+  unsigned seed = 20;
+  for (double force : {3.0, 5.0, 20.0}) {
+    for (double k : {200.0, 1000.0, 5000.0, 20000.0}) {
+      for (double depth : {0.00025, 0.0015, 0.006, 0.025}) {
+        for (double err : {-0.02, 0.02}) {
+          Scenario s = stiffness(k, err, ++seed);
+          s.stone_depth_m = depth;
+          s.force_n = force;
+          s.hold_s = 0.5;
+          const SimOutcome o = run(s);
+          ++runs;
+          EXPECT_LE(o.true_peak_force_n, 1.2 * force) << force << " " << k << " " << depth;
+          EXPECT_LE(o.result.peak_force_n, 1.2 * force) << force << " " << k << " " << depth;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(runs, 96);
+}
+
 // The detector is noise-aware (least-squares stiffness with its standard error, a minimum
 // travel): no false stone on normal soils at 5 N and 10 N, while a real stone is still caught.
 TEST(Stone, NoFalseDetectionOnSoilsAtFiveAndTenNewtonsAcrossSeeds) {

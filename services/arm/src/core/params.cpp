@@ -88,6 +88,8 @@ const Schema& arm_schema() {
                  "Guard: detection plus stopping time of the servo");
     s.add_double("safety.guard_lead_s", c.guard_lead_s, "s", 0.0, 0.05,
                  "Guard: the force is predicted this far ahead from its rate of rise");
+    s.add_double("safety.impact_sigmas", c.impact_sigmas, "", 0.0, 100.0,
+                 "Guard: a raw force this many noise sigmas above the filtered one is an impact");
     s.add_double("safety.rigid_ratio", c.rigid_ratio, "", 1.5, 1e3,
                  "Rigid obstacle: local stiffness above this * secant stiffness since contact");
     s.add_double("safety.rigid_min_stiffness_n_per_m", c.rigid_min_stiffness_n_per_m, "N/m", 1.0,
@@ -185,6 +187,7 @@ ArmConfig arm_config_from(const Params& p) {
   s.guard_stiffness_n_per_m = p.get_double("safety.guard_stiffness_n_per_m");
   s.guard_stop_time_s = p.get_double("safety.guard_stop_time_s");
   s.rigid_ratio = p.get_double("safety.rigid_ratio");
+  s.impact_sigmas = p.get_double("safety.impact_sigmas");
   s.rigid_min_stiffness_n_per_m = p.get_double("safety.rigid_min_stiffness_n_per_m");
   s.guard_lead_s = p.get_double("safety.guard_lead_s");
   s.force_noise_n = p.get_double("safety.force_noise_n");

@@ -143,9 +143,17 @@ void Sampler::acknowledge() {
 
 double Sampler::axis_force(const ArmMeasurement& m) const { return m.force.z() - tare_.z(); }
 
-double Sampler::guard_speed(double f, double f_dot) const {
+double Sampler::guard_speed(double f, double f_dot, double f_raw) const {
   // Predicted force: only a rising force is extrapolated (a falling one must not speed up).
-  const double f_pred = f + cfg_.guard_lead_s * std::max(0.0, f_dot);
+  double f_pred = f + cfg_.guard_lead_s * std::max(0.0, f_dot);
+  // Impact: a raw sample far above the guard-filtered force (a rigid body met since the last
+  // ticks) is predicted from the raw signal, a millisecond before the filter's derivative sees
+  // the rise. The filter lags a ramp by 2 / (2 pi f_c), so jump / lag estimates its rate.
+  const double jump = f_raw - f;
+  if (cfg_.impact_sigmas > 0.0 && jump > cfg_.impact_sigmas * cfg_.force_noise_n) {
+    const double lag = 2.0 / (2.0 * 3.14159265358979 * cfg_.guard_filter_hz);
+    f_pred = std::max(f_pred, f_raw + cfg_.guard_lead_s * jump / lag);
+  }
   const double v = (cfg_.guard_force_ratio * request_.force_n - f_pred) /
                    (cfg_.guard_stiffness_n_per_m * cfg_.guard_stop_time_s);
   return std::clamp(v, -cfg_.retract_velocity_m_s, cfg_.descend_velocity_m_s);
@@ -419,7 +427,7 @@ void Sampler::step_descend(const ArmMeasurement& m) {
   const double dt = cfg_.dt;
   const double v_max = cfg_.max_velocity_m_s;
   double p_des = p_c_;
-  double v_fwd = std::min(v_max, guard_speed(f_fast_, f_guard_.derivative()));
+  double v_fwd = std::min(v_max, guard_speed(f_fast_, f_guard_.derivative(), f_raw_));
 
   if (sub_ == Sub::Search) {
     const double zone = -cfg_.surface_uncertainty_m;

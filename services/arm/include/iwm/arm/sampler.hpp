@@ -132,6 +132,9 @@ struct SamplerConfig {
   /// Guard lead: the force is predicted this far ahead (f + lead * df/dt), which cancels the
   /// filter and servo lag when the force rises fast (a rigid body), s.
   double guard_lead_s = 0.006;
+  /// Guard impact trigger: a raw force sample this many force_noise_n above the filtered force
+  /// is extrapolated from the raw signal (0: off).
+  double impact_sigmas = 4.0;
   double rigid_ratio = 8.0;
   double rigid_min_stiffness_n_per_m = 1e4;
   /// Noise sigma of one force-estimate sample, N (the detector's stiffness uncertainty).
@@ -189,7 +192,7 @@ class Sampler {
   bool move_towards(const Eigen::Vector3d& goal, double v_max, double a_max);
   void step_descend(const ArmMeasurement& m);
   double axis_force(const ArmMeasurement& m) const;
-  double guard_speed(double f, double f_dot) const;
+  double guard_speed(double f, double f_dot, double f_raw) const;
   bool rigid_detected(double* k_loc) const;
   void record();
 
