@@ -144,6 +144,10 @@ camera:
     wall_distance_m: 0.45
     neighbour: false
     neighbour_offset_x_m: 0.24
+    reference_patch:           # white label over the rim facing the robot (L* reference)
+      enabled: true
+      width_m: 0.04
+      height_m: 0.015
 
 # Soil-surface service (iwm_soil_surface). Defaults equal the schema in
 # services/soil_surface/src/core/soil_surface_config.cpp. The reach box (Eq. 1), table height

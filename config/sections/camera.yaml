@@ -44,3 +44,7 @@ camera:
     wall_distance_m: 0.45
     neighbour: false
     neighbour_offset_x_m: 0.24
+    reference_patch:           # white label over the rim facing the robot (L* reference)
+      enabled: true
+      width_m: 0.04
+      height_m: 0.015

@@ -1,4 +1,5 @@
 #include "iwm/camera/sim_renderer.hpp"
+#include "iwm/camera/backend.hpp"
 
 #include <gtest/gtest.h>
 
@@ -170,6 +171,90 @@ TEST(SimRenderer, PlantOccludesSoilAndNeighbourAddsPoints) {
   EXPECT_GT(changed, 2000);
   EXPECT_TRUE(std::isfinite(with_plant.truth->stem_xy.x()));
   EXPECT_FALSE(std::isfinite(bare.truth->stem_xy.x()));
+}
+
+TEST(SimRenderer, RenderIsCleanFramePlusNoise) {
+  SimRenderer r(Intrinsics::d435(640, 480), NoiseParams{});
+  SceneParams s;
+  const auto f = r.render(s, observe_pose(), 5);
+  const auto clean = r.render_clean(s, observe_pose());
+  const auto g = r.add_noise(clean, s.seed, 5);
+  ASSERT_EQ(f.cloud.size(), g.cloud.size());
+  std::size_t same = 0;
+  for (std::size_t i = 0; i < f.cloud.size(); ++i) {
+    const auto& a = f.cloud.xyz[i];
+    const auto& b = g.cloud.xyz[i];
+    same += (a == b || (!std::isfinite(a.z()) && !std::isfinite(b.z()))) &&
+            f.cloud.rgb[i] == g.cloud.rgb[i];
+  }
+  EXPECT_EQ(same, f.cloud.size());
+  SimRenderer other(Intrinsics::d435(848, 480), NoiseParams{});
+  EXPECT_THROW(other.add_noise(clean, s.seed, 5), std::invalid_argument);
+}
+
+TEST(SimBackend, RayCastsOncePerSceneAndPoseWithFreshNoisePerFrame) {
+  SceneParams s;
+  SimBackend b(Intrinsics::d435(640, 480), NoiseParams{}, s);
+  CaptureContext ctx;
+  ctx.frame_seed = 1;
+  const auto f1 = b.capture(observe_pose(), ctx);
+  ctx.frame_seed = 2;
+  const auto f2 = b.capture(observe_pose(), ctx);
+  EXPECT_EQ(b.clean_renders(), 1u);
+  int differ = 0;
+  for (std::size_t i = 0; i < f1.cloud.size(); i += 31) {
+    if (std::isfinite(f1.cloud.xyz[i].z()) && f1.cloud.xyz[i] != f2.cloud.xyz[i]) ++differ;
+  }
+  EXPECT_GT(differ, 1000) << "every frame needs its own sensor noise";
+  ctx.frame_seed = 1;
+  const auto f1b = b.capture(observe_pose(), ctx);
+  for (std::size_t i = 0; i < f1.cloud.size(); i += 97) {
+    if (std::isfinite(f1.cloud.xyz[i].z())) {
+      EXPECT_EQ(f1.cloud.xyz[i], f1b.cloud.xyz[i]);
+    }
+  }
+  // The same as an uncached render of that frame.
+  const auto ref =
+      SimRenderer(Intrinsics::d435(640, 480), NoiseParams{}).render(s, observe_pose(), 1);
+  for (std::size_t i = 0; i < ref.cloud.size(); i += 97) {
+    if (std::isfinite(ref.cloud.xyz[i].z())) {
+      EXPECT_EQ(ref.cloud.xyz[i], f1.cloud.xyz[i]);
+    }
+  }
+  b.capture(common::look_at(Eigen::Vector3d(0.02, 0.22, 0.62), Eigen::Vector3d(0.0, 0.55, 0.12)),
+            ctx);
+  EXPECT_EQ(b.clean_renders(), 2u) << "another pose is another ray-cast";
+  s.wetness = 0.9;
+  ctx.scene = s;
+  b.capture(common::look_at(Eigen::Vector3d(0.02, 0.22, 0.62), Eigen::Vector3d(0.0, 0.55, 0.12)),
+            ctx);
+  EXPECT_EQ(b.clean_renders(), 3u) << "another scene is another ray-cast";
+}
+
+TEST(SimRenderer, WhiteReferencePatchOnThePotWall) {
+  SceneParams with, without;
+  without.reference_patch = false;
+  with.plant.enabled = without.plant.enabled = false;
+  SimRenderer r(Intrinsics::d435(640, 480), no_noise());
+  const auto a = r.render(with, observe_pose(), 0);
+  const auto b = r.render(without, observe_pose(), 0);
+  std::size_t changed = 0, brighter = 0, on_wall = 0;
+  const Eigen::Isometry3d T = observe_pose();
+  for (std::size_t i = 0; i < a.cloud.size(); ++i) {
+    if (a.cloud.rgb[i] == b.cloud.rgb[i]) continue;
+    ++changed;
+    brighter += a.cloud.rgb[i][0] > b.cloud.rgb[i][0] + 100 && a.cloud.rgb[i][2] > 130;
+    if (!std::isfinite(a.cloud.xyz[i].z())) continue;
+    const Eigen::Vector3d q = T * a.cloud.xyz[i].cast<double>();
+    const double rxy = (q.head<2>() - with.pot_center).norm();
+    on_wall += q.y() < with.pot_center.y() && std::abs(q.x() - with.pot_center.x()) < 0.021 &&
+               rxy > 0.5 * with.pot.top_diameter_m - 0.005 &&
+               rxy < 0.5 * with.pot.top_diameter_m + with.pot.rim_width_m + 0.002 &&
+               q.z() > with.pot.height_m - with.pot.rim_height_m - 0.002;
+  }
+  EXPECT_GT(changed, 200u);
+  EXPECT_EQ(brighter, changed);
+  EXPECT_EQ(on_wall, changed) << "the label is over the near side of the rim";
 }
 
 }  // namespace

@@ -12,7 +12,14 @@ SimBackend::SimBackend(Intrinsics intrinsics, NoiseParams noise, SceneParams def
     : renderer_(intrinsics, noise), default_scene_(default_scene) {}
 
 Frame SimBackend::capture(const Eigen::Isometry3d& T_base_camera, const CaptureContext& ctx) {
-  return renderer_.render(ctx.scene ? *ctx.scene : default_scene_, T_base_camera, ctx.frame_seed);
+  const SceneParams& scene = ctx.scene ? *ctx.scene : default_scene_;
+  if (!cached_scene_ || !(*cached_scene_ == scene) || cached_pose_ != T_base_camera.matrix()) {
+    clean_ = renderer_.render_clean(scene, T_base_camera);
+    cached_scene_ = scene;
+    cached_pose_ = T_base_camera.matrix();
+    ++clean_renders_;
+  }
+  return renderer_.add_noise(clean_, scene.seed, ctx.frame_seed);
 }
 
 FileBackend::FileBackend(const std::string& path, bool loop, Intrinsics intrinsics)

@@ -52,7 +52,12 @@ const common::Schema& camera_schema() {
         .add_double("scene.wall_distance_m", 0.45, "m", 0.1, 5.0, "wall behind the pot axis")
         .add_bool("scene.neighbour", false, "render a neighbouring pot")
         .add_double("scene.neighbour_offset_x_m", 0.24, "m", -2.0, 2.0,
-                    "neighbour axis offset along x");
+                    "neighbour axis offset along x")
+        .add_bool("scene.reference_patch.enabled", true,
+                  "white reference label over the rim, facing the robot")
+        .add_double("scene.reference_patch.width_m", 0.04, "m", 0.005, 0.2, "label width")
+        .add_double("scene.reference_patch.height_m", 0.015, "m", 0.001, 0.1,
+                    "label height down the rim band");
     return s;
   }();
   return schema;
@@ -113,6 +118,9 @@ CameraConfig camera_config_from(const common::Params& p, const common::Workstati
   s.wall_distance_m = p.get_double("scene.wall_distance_m");
   s.neighbour = p.get_bool("scene.neighbour");
   s.neighbour_offset_x_m = p.get_double("scene.neighbour_offset_x_m");
+  s.reference_patch = p.get_bool("scene.reference_patch.enabled");
+  s.reference_patch_width_m = p.get_double("scene.reference_patch.width_m");
+  s.reference_patch_height_m = p.get_double("scene.reference_patch.height_m");
   return c;
 }
 

@@ -15,7 +15,7 @@ using V3 = Eigen::Vector3d;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kTmin = 1e-6;
 
-enum class Material : std::uint8_t { None, Floor, Table, Wall, Pot, Soil, Stem, Leaf };
+enum class Material : std::uint8_t { None, Floor, Table, Wall, Pot, Label, Soil, Stem, Leaf };
 
 struct Hit {
   double t = kInf;
@@ -68,6 +68,13 @@ struct PotModel {
   std::vector<Ellipsoid> leaves;
   V3 plant_bs_c = V3::Zero();
   double plant_bs_r = 0.0;
+  bool label = false;  // white reference label over the rim (top and band), facing -y
+  double label_half_width = 0.0, label_z_lo = 0.0, label_z_hi = 0.0;
+
+  bool on_label(const V3& q) const {
+    return label && q.z() >= label_z_lo && q.z() <= label_z_hi && q.y() < c.y() &&
+           std::abs(q.x() - c.x()) <= label_half_width;
+  }
 
   double b() const { return (rt - rb) / (ztop - z0); }
   double r_out(double z) const { return rb + b() * (z - z0); }
@@ -190,11 +197,14 @@ void intersect_pot(const V3& o, const V3& d, const PotModel& p, Hit& hit) {
     const double zrim = p.ztop - p.rim_h;
     const double b = p.b();
     const double a_out = p.rb - b * p.z0;
+    auto pot_or_label = [&](double tt) {
+      return p.on_label(o + tt * d) ? Material::Label : Material::Pot;
+    };
     if (hit_cone(o, d, p.c, a_out, b, p.z0, zrim, hit.t, t, n)) hit = {t, n, Material::Pot, &p};
     if (hit_cone(o, d, p.c, p.rim_r, 0.0, zrim, p.ztop, hit.t, t, n))
-      hit = {t, n, Material::Pot, &p};
+      hit = {t, n, pot_or_label(t), &p};
     if (hit_annulus(o, d, p.c, p.ztop, p.r_in(p.ztop), p.rim_r, hit.t, t))
-      hit = {t, V3::UnitZ(), Material::Pot, &p};
+      hit = {t, V3::UnitZ(), pot_or_label(t), &p};
     if (hit_annulus(o, d, p.c, zrim, p.r_out(zrim), p.rim_r, hit.t, t))
       hit = {t, -V3::UnitZ(), Material::Pot, &p};
     if (hit_cone(o, d, p.c, a_out - p.thick, b, p.soil_z - 0.02, p.ztop, hit.t, t, n))
@@ -243,6 +253,12 @@ PotModel make_pot(const SceneParams& s, const V2& c, std::mt19937_64& rng, bool 
   p.soil_z = s.table_z + s.soil_surface_height_m;
   p.soil_r = p.r_in(p.soil_z);
   p.relief = make_relief(rng, s.soil_relief_m);
+  if (s.reference_patch) {
+    p.label = true;
+    p.label_half_width = 0.5 * s.reference_patch_width_m;
+    p.label_z_hi = p.ztop + 1e-6;
+    p.label_z_lo = p.ztop - std::min(p.rim_h, s.reference_patch_height_m);
+  }
   if (!with_plant || !s.plant.enabled) return p;
   const auto& pl = s.plant;
   std::uniform_real_distribution<double> u01(0.0, 1.0);
@@ -332,7 +348,8 @@ double lattice_noise(double x, double y, std::uint64_t seed) {
   return static_cast<double>(h % 2001) / 1000.0 - 1.0;
 }
 
-Eigen::Vector3d base_colour(Material m, double wetness, const V3& q, std::uint64_t seed) {
+Eigen::Vector3d base_colour(Material m, double wetness, const V3& q, std::uint64_t seed,
+                            const PotModel*, const SceneParams&) {
   switch (m) {
     case Material::Floor:
       return {105, 105, 110};
@@ -342,6 +359,8 @@ Eigen::Vector3d base_colour(Material m, double wetness, const V3& q, std::uint64
       return {205, 205, 200};
     case Material::Pot:
       return {60, 60, 66};
+    case Material::Label:
+      return {240, 240, 238};
     case Material::Soil: {
       const V3 dry(150, 118, 88), wet(62, 45, 33);
       const V3 c = dry + std::clamp(wetness, 0.0, 1.0) * (wet - dry);
@@ -362,6 +381,64 @@ std::uint64_t mix_seed(std::uint64_t a, std::uint64_t b) {
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
   return z ^ (z >> 31);
 }
+
+/// xoshiro256** seeded by splitmix64: fast, reproducible per seed.
+class FastRng {
+ public:
+  explicit FastRng(std::uint64_t seed) {
+    for (auto& x : s_) {
+      seed += 0x9E3779B97F4A7C15ULL;
+      std::uint64_t z = seed;
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+      x = z ^ (z >> 31);
+    }
+  }
+  std::uint64_t next() {
+    const std::uint64_t r = rotl(s_[1] * 5, 7) * 9;
+    const std::uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return r;
+  }
+  /// Uniform in [0, 1).
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+  /// Standard normal (Marsaglia polar method).
+  double gauss() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    double a, b, s;
+    do {
+      a = 2.0 * uniform() - 1.0;
+      b = 2.0 * uniform() - 1.0;
+      s = a * a + b * b;
+    } while (s >= 1.0 || s == 0.0);
+    const double m = std::sqrt(-2.0 * std::log(s) / s);
+    spare_ = b * m;
+    has_spare_ = true;
+    return a * m;
+  }
+  /// Unit-variance, zero-mean approximation of a normal (sum of four uniforms, |x| <= 3.46);
+  /// used for the 8-bit colour noise.
+  float approx_gauss() {
+    const std::uint64_t r = next();
+    const auto s =
+        static_cast<float>((r & 0xFFFF) + ((r >> 16) & 0xFFFF) + ((r >> 32) & 0xFFFF) + (r >> 48));
+    return (s * (1.0f / 65536.0f) - 2.0f) * 1.7320508f;
+  }
+
+ private:
+  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  std::uint64_t s_[4];
+  double spare_ = 0.0;
+  bool has_spare_ = false;
+};
 
 }  // namespace
 
@@ -425,20 +502,21 @@ SceneTruth SimRenderer::truth(const SceneParams& s) {
   return t;
 }
 
-Frame SimRenderer::render(const SceneParams& scene, const Eigen::Isometry3d& T_base_camera,
-                          std::uint64_t frame_seed) const {
+CleanFrame SimRenderer::render_clean(const SceneParams& scene,
+                                     const Eigen::Isometry3d& T_base_camera) const {
   const Scene sc = build_scene(scene);
   const auto W = intrinsics_.width, H = intrinsics_.height;
   const std::size_t N = static_cast<std::size_t>(W) * H;
-  std::vector<float> depth(N, 0.0f), cosv(N, 1.0f);
-  std::vector<Rgb> rgb(N, Rgb{0, 0, 0});
-  std::mt19937_64 rng(mix_seed(scene.seed, frame_seed));
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  CleanFrame cf;
+  cf.width = W;
+  cf.height = H;
+  cf.T_base_camera = T_base_camera;
+  cf.depth.assign(N, 0.0f);
+  cf.cos_view.assign(N, 1.0f);
+  cf.colour.assign(N, {0.0f, 0.0f, 0.0f});
   const V3 o = T_base_camera.translation();
   const Eigen::Matrix3d R = T_base_camera.linear();
   const std::uint64_t tex_seed = mix_seed(scene.seed, 77);
-
   for (std::uint32_t v = 0; v < H; ++v) {
     for (std::uint32_t u = 0; u < W; ++u) {
       const V3 dc((u - intrinsics_.cx) / intrinsics_.fx, (v - intrinsics_.cy) / intrinsics_.fy,
@@ -449,27 +527,53 @@ Frame SimRenderer::render(const SceneParams& scene, const Eigen::Isometry3d& T_b
       if (h.m == Material::None) continue;
       const V3 q = o + h.t * d;
       const double c = std::abs(h.n.dot(d)) / d.norm();
-      depth[i] = static_cast<float>(h.t);
-      cosv[i] = static_cast<float>(c);
-      V3 col = base_colour(h.m, scene.wetness, q, tex_seed) * (0.6 + 0.4 * c);
-      if (noise_.enabled && noise_.rgb_sigma > 0.0) {
-        for (int k = 0; k < 3; ++k) col[k] += noise_.rgb_sigma * gauss(rng);
-      }
-      for (int k = 0; k < 3; ++k) {
-        rgb[i][k] = static_cast<std::uint8_t>(std::clamp(std::lround(col[k]), 0L, 255L));
-      }
+      cf.depth[i] = static_cast<float>(h.t);
+      cf.cos_view[i] = static_cast<float>(c);
+      const V3 col = base_colour(h.m, scene.wetness, q, tex_seed, h.pot, scene) * (0.6 + 0.4 * c);
+      cf.colour[i] = {static_cast<float>(col[0]), static_cast<float>(col[1]),
+                      static_cast<float>(col[2])};
+    }
+  }
+  cf.truth = truth(scene);
+  return cf;
+}
+
+Frame SimRenderer::add_noise(const CleanFrame& cf, std::uint64_t scene_seed,
+                             std::uint64_t frame_seed) const {
+  const auto W = cf.width, H = cf.height;
+  const std::size_t N = static_cast<std::size_t>(W) * H;
+  if (W != intrinsics_.width || H != intrinsics_.height || cf.depth.size() != N ||
+      cf.cos_view.size() != N || cf.colour.size() != N) {
+    throw std::invalid_argument("SimRenderer::add_noise: clean frame of another size");
+  }
+  FastRng rng(mix_seed(scene_seed, frame_seed));
+  const bool noisy = noise_.enabled;
+  const bool rgb_noise = noisy && noise_.rgb_sigma > 0.0;
+  std::vector<Rgb> rgb(N, Rgb{0, 0, 0});
+  const float rgb_sigma = static_cast<float>(noise_.rgb_sigma);
+  for (std::size_t i = 0; i < N; ++i) {
+    if (cf.depth[i] <= 0.0f) continue;
+    for (int k = 0; k < 3; ++k) {
+      float c = cf.colour[i][k];
+      if (rgb_noise) c += rgb_sigma * rng.approx_gauss();
+      rgb[i][k] = static_cast<std::uint8_t>(std::clamp(std::lround(c), 0L, 255L));
     }
   }
 
+  const std::vector<float>& depth = cf.depth;
   std::vector<float> out = depth;
-  if (noise_.enabled) {
+  if (noisy) {
     const double f = 0.5 * (intrinsics_.fx + intrinsics_.fy);
+    const double k_sigma = noise_.subpixel / (f * noise_.baseline_m);
+    const auto hole = static_cast<std::uint64_t>(noise_.hole_probability * 18446744073709551615.0);
+    const auto fly =
+        static_cast<std::uint64_t>(noise_.flying_pixel_probability * 18446744073709551615.0);
     for (std::uint32_t v = 0; v < H; ++v) {
       for (std::uint32_t u = 0; u < W; ++u) {
         const std::size_t i = static_cast<std::size_t>(v) * W + u;
         const float z = depth[i];
         if (z <= 0.0f) continue;
-        if (cosv[i] < noise_.grazing_cos_min || u01(rng) < noise_.hole_probability) {
+        if (cf.cos_view[i] < noise_.grazing_cos_min || rng.next() < hole) {
           out[i] = 0.0f;
           continue;
         }
@@ -485,38 +589,46 @@ Frame SimRenderer::render(const SceneParams& scene, const Eigen::Isometry3d& T_b
           }
         }
         double zn = z;
-        if (znb != z && u01(rng) < noise_.flying_pixel_probability) {
-          zn = z + (0.15 + 0.7 * u01(rng)) * (znb - z);
+        if (znb != z && rng.next() < fly) {
+          zn = z + (0.15 + 0.7 * rng.uniform()) * (znb - z);
         }
-        const double sigma = zn * zn * noise_.subpixel / (f * noise_.baseline_m);
-        out[i] = static_cast<float>(zn + sigma * gauss(rng));
+        out[i] = static_cast<float>(zn + zn * zn * k_sigma * rng.gauss());
       }
     }
   }
 
   Frame fr;
   fr.intrinsics = intrinsics_;
-  fr.T_base_camera = T_base_camera;
-  fr.truth = truth(scene);
+  fr.T_base_camera = cf.T_base_camera;
+  fr.truth = cf.truth;
   fr.cloud.width = W;
   fr.cloud.height = H;
   fr.cloud.xyz.resize(N);
   fr.cloud.rgb = std::move(rgb);
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float zmin = static_cast<float>(intrinsics_.depth_min_m);
+  const float zmax = static_cast<float>(intrinsics_.depth_max_m);
+  const float ifx = static_cast<float>(1.0 / intrinsics_.fx);
+  const float ify = static_cast<float>(1.0 / intrinsics_.fy);
+  const float cx = static_cast<float>(intrinsics_.cx), cy = static_cast<float>(intrinsics_.cy);
   for (std::uint32_t v = 0; v < H; ++v) {
+    const float ry = (static_cast<float>(v) - cy) * ify;
     for (std::uint32_t u = 0; u < W; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * W + u;
       const float z = out[i];
-      if (!(z >= intrinsics_.depth_min_m) || z > intrinsics_.depth_max_m) {
+      if (!(z >= zmin) || z > zmax) {
         fr.cloud.xyz[i] = Eigen::Vector3f(nan, nan, nan);
         continue;
       }
-      fr.cloud.xyz[i] =
-          Eigen::Vector3f(static_cast<float>((u - intrinsics_.cx) / intrinsics_.fx) * z,
-                          static_cast<float>((v - intrinsics_.cy) / intrinsics_.fy) * z, z);
+      fr.cloud.xyz[i] = Eigen::Vector3f((static_cast<float>(u) - cx) * ifx * z, ry * z, z);
     }
   }
   return fr;
+}
+
+Frame SimRenderer::render(const SceneParams& scene, const Eigen::Isometry3d& T_base_camera,
+                          std::uint64_t frame_seed) const {
+  return add_noise(render_clean(scene, T_base_camera), scene.seed, frame_seed);
 }
 
 }  // namespace iwm::camera

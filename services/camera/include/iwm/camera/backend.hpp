@@ -30,17 +30,26 @@ class CameraBackend {
   virtual Frame capture(const Eigen::Isometry3d& T_base_camera, const CaptureContext& ctx) = 0;
 };
 
-/// \brief The simulated D435 (SimRenderer).
+/// \brief The simulated D435 (SimRenderer). Like a real camera streaming a still scene, the
+/// noiseless ray-cast is done once per (scene, camera pose) and kept; every captured frame
+/// draws fresh sensor noise on it (seeded by scene.seed and ctx.frame_seed), so a frame is
+/// the same as SimRenderer::render() of it.
 class SimBackend final : public CameraBackend {
  public:
   SimBackend(Intrinsics intrinsics, NoiseParams noise, SceneParams default_scene);
   std::string name() const override { return "sim"; }
   Intrinsics intrinsics() const override { return renderer_.intrinsics(); }
   Frame capture(const Eigen::Isometry3d& T_base_camera, const CaptureContext& ctx) override;
+  /// Noiseless ray-casts done so far (cache misses).
+  std::size_t clean_renders() const { return clean_renders_; }
 
  private:
   SimRenderer renderer_;
   SceneParams default_scene_;
+  std::optional<SceneParams> cached_scene_;
+  Eigen::Matrix4d cached_pose_ = Eigen::Matrix4d::Zero();
+  CleanFrame clean_;
+  std::size_t clean_renders_ = 0;
 };
 
 /// \brief Plays PCD/PLY files back in order (looping). A path that is a directory plays every

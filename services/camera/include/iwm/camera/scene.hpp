@@ -15,6 +15,7 @@ struct PotGeometry {
   double wall_thickness_m = 0.003;
   double rim_width_m = 0.008;   ///< radial overhang of the rim beyond the wall
   double rim_height_m = 0.015;  ///< vertical extent of the rim band
+  bool operator==(const PotGeometry&) const = default;
 };
 
 /// \brief A pepper-like plant: a stem and leaves (flattened ellipsoids) around it.
@@ -28,6 +29,7 @@ struct PlantParams {
   double leaf_width_m = 0.04;
   double leaf_thickness_m = 0.003;
   double leaf_height_min = 0.35;  ///< lowest leaf attachment, fraction of the stem height
+  bool operator==(const PlantParams&) const = default;
 };
 
 /// \brief The whole scene. Soil colour follows `wetness` (0 dry .. 1 at field capacity).
@@ -43,11 +45,18 @@ struct SceneParams {
   double wall_distance_m = 0.45;       ///< wall plane y = pot_center.y + this
   bool neighbour = false;              ///< a second pot beside the first
   double neighbour_offset_x_m = 0.24;  ///< its axis at pot_center + (this, 0)
-  double table_half_width_m = 0.6;     ///< table spans x in [-w, w]
-  double table_y_min_m = 0.25;         ///< and y in [y_min, y_max]
+  /// A white reference label wrapped over the rim on the side facing the robot (-y): the
+  /// rim's flat top and its outer band. The soil-surface service measures its L* to
+  /// normalise the soil lightness.
+  bool reference_patch = true;
+  double reference_patch_width_m = 0.04;    ///< chord along x, m
+  double reference_patch_height_m = 0.015;  ///< down the rim band (at most the band), m
+  double table_half_width_m = 0.6;          ///< table spans x in [-w, w]
+  double table_y_min_m = 0.25;              ///< and y in [y_min, y_max]
   double table_y_max_m = 1.1;
   double floor_drop_m = 0.75;  ///< floor at table_z - this
   std::uint32_t seed = 1;      ///< plant shape and soil relief
+  bool operator==(const SceneParams&) const = default;
 };
 
 /// \brief D435 depth error model.

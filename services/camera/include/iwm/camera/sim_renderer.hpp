@@ -1,12 +1,26 @@
 #pragma once
 // Ray-casting RGB-D renderer of the workstation scene with the D435 depth error model.
 
+#include <array>
 #include <cstdint>
+#include <vector>
 
 #include "iwm/camera/scene.hpp"
 #include "iwm/camera/types.hpp"
 
 namespace iwm::camera {
+
+/// \brief The noiseless ray-cast of one (scene, camera pose): depth along the optical axis,
+/// |cos| between ray and surface normal and shaded colour per pixel. Rendering it is the
+/// expensive part; each frame's sensor noise is drawn on top of it by SimRenderer::add_noise.
+struct CleanFrame {
+  std::uint32_t width = 0, height = 0;
+  Eigen::Isometry3d T_base_camera = Eigen::Isometry3d::Identity();
+  std::vector<float> depth;                  ///< optical-frame z, m; 0: no surface
+  std::vector<float> cos_view;               ///< |cos(ray, normal)|
+  std::vector<std::array<float, 3>> colour;  ///< shaded RGB before colour noise, 0..255
+  SceneTruth truth;
+};
 
 /// \brief Renders SceneParams from a camera pose into an organised cloud (camera optical
 /// frame) with registered colour. Deterministic for a given (scene.seed, frame_seed).
@@ -19,6 +33,13 @@ class SimRenderer {
   /// \param frame_seed varies the sensor noise between frames of one scene
   Frame render(const SceneParams& scene, const Eigen::Isometry3d& T_base_camera,
                std::uint64_t frame_seed = 0) const;
+
+  /// The noiseless ray-cast (render() = add_noise(render_clean(...))).
+  CleanFrame render_clean(const SceneParams& scene, const Eigen::Isometry3d& T_base_camera) const;
+  /// One frame: fresh D435 depth noise, holes, flying pixels and colour noise drawn on a clean
+  /// frame, seeded by (scene_seed, frame_seed). Throws std::invalid_argument on a size mismatch.
+  Frame add_noise(const CleanFrame& clean, std::uint64_t scene_seed,
+                  std::uint64_t frame_seed) const;
 
   /// Ground truth of a scene (independent of the view).
   static SceneTruth truth(const SceneParams& scene);
