@@ -33,6 +33,8 @@ soil_surface:
     iterations: 300
     inlier_threshold_m: 0.002
     soil_radius_quantile: 0.9
+    min_soil_radius_fraction: 0.6  # soil disk under this x rim radius: leaf layer (ambiguous)
+    min_inner_fraction: 0.05       # fewer plane points in the inner 0.6 of the disk: a ring (the wall)
   target:                        # probe target = g_min + offset along +y, checked
     offset_m: 0.03
     step_m: 0.01
@@ -45,5 +47,11 @@ soil_surface:
     obstacle_min_points: 3
   appearance:
     min_pixels: 30
+    max_pixels: 4096             # L*/C* on an even subsample of at most this many; 0: all
+    reference_min_pixels: 20     # white reference label on the pot wall: fewer pixels, L* ref 0
+    reference_min_lightness: 50.0  # L*
+    reference_max_chroma: 12.0     # C*ab
+    max_green_fraction: 0.5      # plane with more green (a* < -green_min_a) pixels: leaves, ambiguous
+    green_min_a: 8.0
   service:
     max_pending_requests: 256

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -109,6 +110,125 @@ TEST(Pipeline, PaperMethodSelectable) {
   EXPECT_EQ(r.det.method, "paper");
   EXPECT_EQ(r.det.center, r.det.paper.center);
   EXPECT_TRUE(r.det.improved.valid);
+}
+
+TEST(Pipeline, MeasuresTheWhiteReferencePatch) {
+  SceneParams s;
+  const auto with = run(s, view(0, 0, 0), true, 3);
+  ASSERT_EQ(with.det.status, Status::Ok) << with.det.reason;
+  EXPECT_GT(with.det.appearance.reference_lightness, 60.0);
+  EXPECT_LT(with.det.appearance.reference_lightness, 100.0);
+  EXPECT_GT(with.det.appearance.reference_lightness, with.det.appearance.lightness + 20.0);
+  s.reference_patch = false;
+  const auto without = run(s, view(0, 0, 0), true, 3);
+  ASSERT_EQ(without.det.status, Status::Ok) << without.det.reason;
+  EXPECT_EQ(without.det.appearance.reference_lightness, 0.0) << "no patch: nothing to report";
+  EXPECT_NEAR(without.det.appearance.lightness, with.det.appearance.lightness, 1.0);
+}
+
+// A synthetic pot in the base frame (identity pose, 2 mm grid): the rim's flat top at 18 cm
+// (r 100-108 mm) and, inside, whatever the caller adds.
+std::vector<Eigen::Vector3f> pot_rim() {
+  std::vector<Eigen::Vector3f> pts;
+  for (double x = -0.11; x <= 0.11; x += 0.002) {
+    for (double y = -0.11; y <= 0.11; y += 0.002) {
+      const double r = std::hypot(x, y);
+      if (r >= 0.100 && r <= 0.108) pts.emplace_back(x, 0.55 + y, 0.18);
+    }
+  }
+  return pts;
+}
+void add_disk(std::vector<Eigen::Vector3f>& pts, double r_out, double z, double r_in = 0.0) {
+  for (double x = -r_out; x <= r_out; x += 0.002) {
+    for (double y = -r_out; y <= r_out; y += 0.002) {
+      const double r = std::hypot(x, y);
+      if (r <= r_out && r >= r_in) pts.emplace_back(x, 0.55 + y, z);
+    }
+  }
+}
+
+TEST(Pipeline, LeafLayerThatHidesTheSoilIsAmbiguousNotOk) {
+  // Only a flat layer of leaves (r 35 mm, 6 cm under the rim) is seen inside the pot: a plane
+  // is fitted and the rim is found, but the "soil disk" is a third of the rim: no safe target.
+  auto pts = pot_rim();
+  add_disk(pts, 0.035, 0.12);
+  PotContext pot{0.0, 0.18, 0.20};
+  pot.expected_center = Eigen::Vector2d(0.0, 0.55);
+  const auto view = CloudView::from_points(pts, static_cast<std::uint32_t>(pts.size()), 1);
+  const auto d = SoilSurfacePipeline().detect(view, Eigen::Isometry3d::Identity(), pot);
+  ASSERT_EQ(d.status, Status::Ambiguous) << d.reason;
+  EXPECT_STREQ(to_string(d.status), "ambiguous");
+  EXPECT_NE(d.reason.find("soil disk"), std::string::npos) << d.reason;
+  EXPECT_TRUE(d.improved.valid);
+  EXPECT_GT(d.improved.soil_radius_m, 0.025);  // filtered points end a few mm inside the edge
+  EXPECT_LT(d.improved.soil_radius_m, 0.036);
+  EXPECT_FALSE(d.improved.target_safe);
+  EXPECT_FALSE(d.paper.target_safe) << "neither estimator's target is given as safe";
+  EXPECT_NE(d.improved.target_reason.find("ambiguous"), std::string::npos);
+
+  // The check is what refuses it: without it the leaf layer is reported as soil.
+  PipelineSettings off;
+  off.rim.min_soil_radius_fraction = 0.0;
+  const auto d_off = SoilSurfacePipeline(off).detect(view, Eigen::Isometry3d::Identity(), pot);
+  EXPECT_EQ(d_off.status, Status::Ok) << d_off.reason;
+  EXPECT_NEAR(d_off.center.z(), 0.12, 0.002);
+
+  // With the soil visible round the leaves (2 cm under them), the soil is found and is ok.
+  add_disk(pts, 0.095, 0.10, 0.04);
+  const auto v2 = CloudView::from_points(pts, static_cast<std::uint32_t>(pts.size()), 1);
+  const auto d2 = SoilSurfacePipeline().detect(v2, Eigen::Isometry3d::Identity(), pot);
+  ASSERT_EQ(d2.status, Status::Ok) << d2.reason;
+  EXPECT_NEAR(d2.center.z(), 0.10, 0.002);
+  EXPECT_NEAR(d2.improved.soil_radius_m, 0.095, 0.004);
+}
+
+TEST(Pipeline, RingOfThePotWallIsAmbiguousNotSoil) {
+  // A 1 cm slice of the inner wall seen all round (r 85-95 mm) and nothing inside: a level
+  // "plane" whose disk reaches the wall, but it is a ring.
+  auto pts = pot_rim();
+  for (double z = 0.145; z <= 0.155; z += 0.002) add_disk(pts, 0.095, z, 0.085);
+  PotContext pot{0.0, 0.18, 0.20};
+  pot.expected_center = Eigen::Vector2d(0.0, 0.55);
+  const auto view = CloudView::from_points(pts, static_cast<std::uint32_t>(pts.size()), 1);
+  const auto d = SoilSurfacePipeline().detect(view, Eigen::Isometry3d::Identity(), pot);
+  ASSERT_EQ(d.status, Status::Ambiguous) << d.reason;
+  EXPECT_NE(d.reason.find("ring"), std::string::npos) << d.reason;
+  PipelineSettings off;
+  off.rim.min_inner_fraction = 0.0;
+  EXPECT_EQ(SoilSurfacePipeline(off).detect(view, Eigen::Isometry3d::Identity(), pot).status,
+            Status::Ok);
+}
+
+TEST(Pipeline, GreenPlaneIsLeavesNotSoil) {
+  // A canopy that spans the pot (r 95 mm, 3 cm under the rim) hides all the soil: geometry
+  // alone cannot tell it from soil, its colour can.
+  auto pts = pot_rim();
+  const std::size_t n_rim = pts.size();
+  add_disk(pts, 0.095, 0.15);
+  PotContext pot{0.0, 0.18, 0.20};
+  pot.expected_center = Eigen::Vector2d(0.0, 0.55);
+  const auto view = CloudView::from_points(pts, static_cast<std::uint32_t>(pts.size()), 1);
+  auto image_of = [&](std::array<std::uint8_t, 3> inside) {
+    std::vector<std::uint8_t> px;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const std::array<std::uint8_t, 3> c =
+          i < n_rim ? std::array<std::uint8_t, 3>{60, 60, 66} : inside;
+      px.insert(px.end(), c.begin(), c.end());
+    }
+    return px;
+  };
+  const auto leaves = image_of({45, 120, 40}), soil = image_of({110, 85, 62});
+  const RgbView green{leaves.data(), leaves.size(), static_cast<std::uint32_t>(pts.size()), 1, 0};
+  const RgbView brown{soil.data(), soil.size(), static_cast<std::uint32_t>(pts.size()), 1, 0};
+  const SoilSurfacePipeline pipe;
+  const auto d = pipe.detect(view, Eigen::Isometry3d::Identity(), pot, &green);
+  ASSERT_EQ(d.status, Status::Ambiguous) << d.reason;
+  EXPECT_NE(d.reason.find("green"), std::string::npos) << d.reason;
+  EXPECT_FALSE(d.improved.target_safe);
+  const auto d2 = pipe.detect(view, Eigen::Isometry3d::Identity(), pot, &brown);
+  EXPECT_EQ(d2.status, Status::Ok) << d2.reason;
+  EXPECT_NEAR(d2.center.z(), 0.15, 0.002);
+  EXPECT_EQ(AppearanceExtractor().green_fraction(green, {}), 0.0);
 }
 
 TEST(Pipeline, BadInputGetsAStatusNotACrash) {

@@ -86,88 +86,228 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
   const double r_exp =
       0.5 * (pot.pot_top_diameter_m > 0.0 ? pot.pot_top_diameter_m : s_.rim.expected_diameter_m);
   const double thr = s_.plane.distance_threshold_m;
-  BinResult bins;
-  PlaneFit plane;
-  Points band;
-  double bins_ms = 0.0, ransac_ms = 0.0;
-  float z_cut = INFINITY;
-  std::optional<std::tuple<BinResult, PlaneFit, Points>> previous;
-  for (int attempt = 0;; ++attempt) {
-    Points input;
-    if (attempt == 0) {
-      input = *bin_input;
-    } else {
-      for (const auto& p : *bin_input) {
-        if (p.z() < z_cut) input.push_back(p);
-      }
-    }
-    t = Clock::now();
-    bins = BinSegmentation(s_.bins).apply(input);
-    bins_ms += ms_since(t);
-    band.clear();
-    for (const auto& p : filtered.points) {
-      if (p.z() > bins.z_lo && p.z() < bins.z_hi && p.z() < z_cut) band.push_back(p);
-    }
-    bool ok = bins.points.size() >= 3 && band.size() >= 3;
-    if (ok) {
-      t = Clock::now();
-      plane = PlaneFitter(s_.plane).fit(band);
-      ransac_ms += ms_since(t);
-      ok = plane.found;
-      // A retry must find a level plane with enough support, else the earlier one stands.
-      if (ok && previous) {
-        ok =
-            plane.tilt_deg <= s_.plane.max_tilt_deg && plane.inliers.size() >= s_.plane.min_inliers;
-      }
-    }
-    if (!ok) {
-      if (!previous) break;
-      std::tie(bins, plane, band) = std::move(*previous);
-      break;
-    }
-    if (!s_.bins.prefer_lowest || attempt >= 3) break;
+  const double z_floor = pot.table_z + s_.crop.table_margin_m;
+  double bins_ms = 0.0, ransac_ms = 0.0, estimate_ms = 0.0, target_ms = 0.0;
+
+  struct Layer {
+    BinResult bins;
+    PlaneFit plane;
+    Points band;
+  };
+  // Points (filtered) more than 1.5 cm under `plane` near the centre of its inliers, and the
+  // number of inliers in `band`: many points under the plane inside the pot mean that the plane
+  // is not the lowest surface there.
+  auto under = [&](const PlaneFit& pl, const Points& band) -> std::pair<std::size_t, std::size_t> {
     Eigen::Vector2d c = Eigen::Vector2d::Zero();
-    float zmin = INFINITY;
     std::size_t n_in = 0;
     for (const auto& p : band) {
-      if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) > thr) continue;
+      if (std::abs(plane_distance(pl.coeffs, p.cast<double>())) > thr) continue;
       c += Eigen::Vector2d(p.x(), p.y());
-      zmin = std::min(zmin, p.z());
       ++n_in;
     }
-    if (n_in == 0) break;
+    if (n_in == 0) return {0, 0};
     c /= static_cast<double>(n_in);
     const double r2 = 0.4 * r_exp * 0.4 * r_exp;  // clear of the pot's outer wall
-    const double z_floor = pot.table_z + s_.crop.table_margin_m;
     std::size_t below = 0;
     for (const auto& p : filtered.points) {
       const double dx = p.x() - c.x(), dy = p.y() - c.y();
       if (dx * dx + dy * dy < r2 && p.z() > z_floor &&
-          plane_distance(plane.coeffs, p.cast<double>()) < -0.015) {
+          plane_distance(pl.coeffs, p.cast<double>()) < -0.015) {
         ++below;
       }
     }
-    if (below < std::max<std::size_t>(30, n_in / 5)) break;
-    previous.emplace(bins, plane, band);
-    z_cut = zmin - 0.01f;
+    return {below, n_in};
+  };
+  auto layer_under = [&](const Layer& l) {
+    const auto [below, n_in] = under(l.plane, l.band);
+    return n_in > 0 && below >= std::max<std::size_t>(30, n_in / 5);
+  };
+  // Eq. 2-3 and RANSAC on the points below z_cut; with prefer_lowest, again below a plane that
+  // has a layer under it (up to 3 times; a retry must find a level plane with enough support,
+  // else the earlier one stands).
+  auto choose_layer = [&](float z_cut) {
+    Layer cur;
+    std::optional<Layer> previous;
+    Points below_cut;
+    for (int attempt = 0;; ++attempt) {
+      const Points* input = bin_input;
+      if (std::isfinite(z_cut)) {
+        below_cut.clear();
+        for (const auto& p : *bin_input) {
+          if (p.z() < z_cut) below_cut.push_back(p);
+        }
+        input = &below_cut;
+      }
+      auto t0 = Clock::now();
+      cur.bins = BinSegmentation(s_.bins).apply(*input);
+      bins_ms += ms_since(t0);
+      cur.band.clear();
+      for (const auto& p : filtered.points) {
+        if (p.z() > cur.bins.z_lo && p.z() < cur.bins.z_hi && p.z() < z_cut) cur.band.push_back(p);
+      }
+      bool ok = cur.bins.points.size() >= 3 && cur.band.size() >= 3;
+      if (ok) {
+        t0 = Clock::now();
+        cur.plane = PlaneFitter(s_.plane).fit(cur.band);
+        ransac_ms += ms_since(t0);
+        ok = cur.plane.found;
+        if (ok && previous) {
+          ok = cur.plane.tilt_deg <= s_.plane.max_tilt_deg &&
+               cur.plane.inliers.size() >= s_.plane.min_inliers;
+        }
+      } else {
+        cur.plane = PlaneFit{};
+      }
+      if (!ok) {
+        if (previous) cur = std::move(*previous);
+        break;
+      }
+      if (!s_.bins.prefer_lowest || attempt >= 3 || !layer_under(cur)) break;
+      float zmin = INFINITY;
+      for (const auto& p : cur.band) {
+        if (std::abs(plane_distance(cur.plane.coeffs, p.cast<double>())) <= thr) {
+          zmin = std::min(zmin, p.z());
+        }
+      }
+      previous = cur;
+      z_cut = zmin - 0.01f;
+    }
+    return cur;
+  };
+
+  const bool rgb_ok = rgb != nullptr && rgb->width == cloud.width && rgb->height == cloud.height &&
+                      rgb->check().empty();
+  // One layer through the estimators; empty verdict when the plane passes the checks that it
+  // is this pot's soil, else why not.
+  struct Candidate {
+    Layer layer;
+    Points inliers, soil, soil_filtered;
+    std::vector<std::uint32_t> soil_pixels;
+    SurfaceEstimate paper, improved;
+    std::string verdict;
+  };
+  // Of the filtered plane points within the rim estimate's soil radius, the fraction within
+  // 0.6 of it (about 0.36 for a fully seen disk, 0 for a ring); 1 when there is no estimate.
+  auto inner_fraction = [](const Candidate& c) {
+    if (!c.improved.valid || !(c.improved.soil_radius_m > 0.0)) return 1.0;
+    const double r = c.improved.soil_radius_m, r_in = 0.6 * r;
+    std::size_t all = 0, inner = 0;
+    for (const auto& p : c.soil_filtered) {
+      const double dist =
+          std::hypot(p.x() - c.improved.center.x(), p.y() - c.improved.center.y());
+      all += dist <= r;
+      inner += dist <= r_in;
+    }
+    return all == 0 ? 0.0 : static_cast<double>(inner) / static_cast<double>(all);
+  };
+  auto evaluate = [&](Layer layer) {
+    Candidate c;
+    c.layer = std::move(layer);
+    const PlaneFit& plane = c.layer.plane;
+    const auto t0 = Clock::now();
+    for (const auto& p : c.layer.bins.points) {
+      if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) <= thr) c.inliers.push_back(p);
+    }
+    // Full-resolution soil: cropped points on the plane (appearance pixels).
+    for (std::size_t i = 0; i < cropped.points.size(); ++i) {
+      if (std::abs(plane_distance(plane.coeffs, cropped.points[i].cast<double>())) <= thr) {
+        c.soil.push_back(cropped.points[i]);
+        c.soil_pixels.push_back(cropped.pixels[i]);
+      }
+    }
+    // Soil for the disk boundary: octree output (flying and isolated points removed).
+    for (const auto& p : filtered.points) {
+      if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) <= thr)
+        c.soil_filtered.push_back(p);
+    }
+    c.paper = paper_estimate(c.inliers);
+    Eigen::Vector2d hint = pot.expected_center;
+    if (!hint.allFinite()) {
+      // Where the optical axis meets the soil plane: the camera is aimed at the container.
+      const Eigen::Vector3d o = T.translation(), a = T.linear().col(2);
+      const double den = plane.coeffs.head<3>().dot(a);
+      if (std::abs(den) > 1e-6) {
+        const double sc = -(plane.coeffs.head<3>().dot(o) + plane.coeffs[3]) / den;
+        if (sc > 0.0) hint = (o + sc * a).head<2>();
+      }
+    }
+    c.improved =
+        RimEstimator(s_.rim).estimate(cropped.points, c.soil_filtered, plane.coeffs, pot, hint);
+    estimate_ms += ms_since(t0);
+    // Is it this pot's soil? (beyond the paper; reported as status `ambiguous` when not)
+    if (layer_under(c.layer)) {
+      c.verdict =
+          "a layer of points lies more than 1.5 cm under the fitted plane (leaves over "
+          "the soil?)";
+    } else if (c.improved.valid && c.improved.rim_radius_m > 0.0 &&
+               c.improved.soil_radius_m <
+                   s_.rim.min_soil_radius_fraction * c.improved.rim_radius_m) {
+      std::ostringstream os;
+      os.precision(3);
+      os << "the plane's soil disk (r " << 1e3 * c.improved.soil_radius_m << " mm) is under "
+         << s_.rim.min_soil_radius_fraction << " of the rim radius ("
+         << 1e3 * c.improved.rim_radius_m << " mm): not the soil surface";
+      c.verdict = os.str();
+    } else if (const double f = inner_fraction(c);
+               c.improved.valid && f < s_.rim.min_inner_fraction) {
+      std::ostringstream os;
+      os.precision(2);
+      os << "only " << f * 100.0 << " % of the plane's points lie in the inner 0.6 of its soil "
+         << "disk: a ring (the pot wall), not the soil";
+      c.verdict = os.str();
+    } else if (const double g =
+                   rgb_ok ? AppearanceExtractor(s_.appearance).green_fraction(*rgb, c.soil_pixels)
+                          : 0.0;
+               g > s_.appearance.max_green_fraction) {
+      std::ostringstream os;
+      os.precision(2);
+      os << g * 100.0 << " % of the plane's pixels are green: a layer of leaves, not the soil";
+      c.verdict = os.str();
+    } else if (!c.improved.valid && s_.method == "rim") {
+      // The paper's median stands in; it must at least lie where the camera looks.
+      if (!hint.allFinite() || !c.paper.valid ||
+          (c.paper.center.head<2>() - hint).norm() > 0.5 * r_exp) {
+        c.verdict = "rim not found (" + c.improved.target_reason +
+                    ") and the median of the plane is not where the pot is expected";
+      }
+    }
+    return c;
+  };
+
+  Candidate cand = evaluate(choose_layer(INFINITY));
+  if (cand.layer.plane.found && !cand.verdict.empty() && s_.bins.prefer_lowest) {
+    // Look for the soil further down once or twice before giving up.
+    std::optional<Candidate> lower;
+    Candidate probe = cand;
+    for (int k = 0; k < 2 && !probe.verdict.empty(); ++k) {
+      float zmin = INFINITY;
+      for (const auto& p : probe.inliers) zmin = std::min(zmin, p.z());
+      if (!std::isfinite(zmin)) break;
+      Layer l = choose_layer(zmin - 0.01f);
+      if (!l.plane.found || l.plane.tilt_deg > s_.plane.max_tilt_deg ||
+          l.plane.inliers.size() < s_.plane.min_inliers) {
+        break;
+      }
+      probe = evaluate(std::move(l));
+      if (probe.verdict.empty()) lower = probe;
+    }
+    if (lower) cand = std::move(*lower);
   }
+
+  const BinResult& bins = cand.layer.bins;
+  const PlaneFit& plane = cand.layer.plane;
   d.timings.push_back({"bins", bins_ms});
   d.timings.push_back({"ransac", ransac_ms});
   d.bins = bins.history;
-  d.segmented_points = band.size();
-  if (bins.points.size() < 3 || band.size() < 3) {
+  d.segmented_points = cand.layer.band.size();
+  if (bins.points.size() < 3 || cand.layer.band.size() < 3) {
     return finish(Status::NoPoints, "bin segmentation left no points");
   }
   if (!plane.found) return finish(Status::NoPlane, "RANSAC found no plane");
   d.plane = plane.coeffs;
   d.residual_m = plane.residual_rms_m;
   d.tilt_deg = plane.tilt_deg;
-  Points inliers;
-  inliers.reserve(bins.points.size());
-  for (const auto& p : bins.points) {
-    if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) <= thr) inliers.push_back(p);
-  }
-  d.inliers = inliers.size();
+  d.inliers = cand.inliers.size();
   if (plane.inliers.size() < s_.plane.min_inliers) {
     std::ostringstream os;
     os << plane.inliers.size() << " voxel inliers < " << s_.plane.min_inliers;
@@ -178,49 +318,25 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
     os << "plane tilt " << plane.tilt_deg << " deg > " << s_.plane.max_tilt_deg;
     return finish(Status::Tilted, os.str());
   }
-
-  t = Clock::now();
-  // Full-resolution soil: cropped points on the plane (appearance pixels).
-  Points soil;
-  std::vector<std::uint32_t> soil_pixels;
-  for (std::size_t i = 0; i < cropped.points.size(); ++i) {
-    if (std::abs(plane_distance(plane.coeffs, cropped.points[i].cast<double>())) <= thr) {
-      soil.push_back(cropped.points[i]);
-      soil_pixels.push_back(cropped.pixels[i]);
-    }
-  }
-  // Soil for the disk boundary: octree output (flying and isolated points removed).
-  Points soil_filtered;
-  for (const auto& p : filtered.points) {
-    if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) <= thr) soil_filtered.push_back(p);
-  }
-  d.paper = paper_estimate(inliers);
-  Eigen::Vector2d hint = pot.expected_center;
-  if (!hint.allFinite()) {
-    // Where the optical axis meets the soil plane: the camera is aimed at the container.
-    const Eigen::Vector3d o = T.translation(), a = T.linear().col(2);
-    const double den = plane.coeffs.head<3>().dot(a);
-    if (std::abs(den) > 1e-6) {
-      const double s = -(plane.coeffs.head<3>().dot(o) + plane.coeffs[3]) / den;
-      if (s > 0.0) hint = (o + s * a).head<2>();
-    }
-  }
-  d.improved =
-      RimEstimator(s_.rim).estimate(cropped.points, soil_filtered, plane.coeffs, pot, hint);
-  d.timings.push_back({"estimate", ms_since(t)});
+  d.paper = std::move(cand.paper);
+  d.improved = std::move(cand.improved);
+  d.timings.push_back({"estimate", estimate_ms});
 
   t = Clock::now();
   const TargetPlanner planner(s_.target);
   // Obstacles from the octree output: flying pixels between a leaf and the soil are gone.
-  planner.plan(d.paper, plane.coeffs, filtered.points, soil);
-  if (d.improved.valid) planner.plan(d.improved, plane.coeffs, filtered.points, soil);
-  d.timings.push_back({"target", ms_since(t)});
+  planner.plan(d.paper, plane.coeffs, filtered.points, cand.soil);
+  if (d.improved.valid) planner.plan(d.improved, plane.coeffs, filtered.points, cand.soil);
+  target_ms += ms_since(t);
+  d.timings.push_back({"target", target_ms});
 
   const SurfaceEstimate& chosen = (s_.method == "rim" && d.improved.valid) ? d.improved : d.paper;
   d.method = chosen.method;
   d.center = chosen.center;
   d.g_min = chosen.g_min;
   d.target = chosen.target;
+  const Points& soil = cand.soil;
+  const std::vector<std::uint32_t>& soil_pixels = cand.soil_pixels;
 
   if (rgb != nullptr) {
     t = Clock::now();
@@ -235,9 +351,30 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
       } else {
         px = soil_pixels;
       }
-      d.appearance = AppearanceExtractor(s_.appearance).compute(*rgb, px);
+      const AppearanceExtractor appearance(s_.appearance);
+      d.appearance = appearance.compute(*rgb, px);
+      // The white reference label: over the rim on the camera's side (its top and band).
+      const double r_pot = chosen.rim_radius_m > 0.0 ? chosen.rim_radius_m : r_exp;
+      const double z_top = pot.table_z + pot.pot_height_m;
+      std::vector<std::uint32_t> ref_px;
+      for (std::size_t i = 0; i < cropped.points.size(); ++i) {
+        const auto& p = cropped.points[i];
+        if (p.z() > z_top + 0.005 || p.z() < z_top - 0.03) continue;
+        const double dx = p.x() - chosen.center.x(), dy = p.y() - chosen.center.y();
+        const double r = std::hypot(dx, dy);
+        if (r < 0.8 * r_pot || r > r_pot + 0.02 || dy > -0.5 * r) continue;
+        ref_px.push_back(cropped.pixels[i]);
+      }
+      d.appearance.reference_lightness = appearance.reference_lightness(*rgb, ref_px);
     }
     d.timings.push_back({"appearance", ms_since(t)});
+  }
+  if (!cand.verdict.empty()) {
+    for (auto* e : {&d.paper, &d.improved}) {
+      e->target_safe = false;
+      e->target_reason = "ambiguous: " + cand.verdict;
+    }
+    return finish(Status::Ambiguous, cand.verdict);
   }
   if (!chosen.target_safe) return finish(Status::NoSafeTarget, chosen.target_reason);
   return finish(Status::Ok, "");

@@ -40,6 +40,10 @@ const common::Schema& soil_surface_schema() {
         .add_double("rim.inlier_threshold_m", 0.002, "m", 0.0002, 0.05, "circle inlier band")
         .add_double("rim.soil_radius_quantile", 0.9, "", 0.0, 1.0,
                     "upper quantile of the per-sector outermost soil radius")
+        .add_double("rim.min_soil_radius_fraction", 0.6, "", 0.0, 1.0,
+                    "a soil disk under this fraction of the rim radius is a leaf layer: ambiguous")
+        .add_double("rim.min_inner_fraction", 0.05, "", 0.0, 1.0,
+                    "fewer plane points in the inner 0.6 of the soil disk: a ring, ambiguous")
         .add_double("target.offset_m", 0.03, "m", 0.0, 0.2, "probe target beyond g_min along +y")
         .add_double("target.step_m", 0.01, "m", 0.001, 0.1, "further steps when unsafe")
         .add_double("target.max_offset_m", 0.07, "m", 0.0, 0.3, "give up beyond this")
@@ -52,6 +56,18 @@ const common::Schema& soil_surface_schema() {
                     "also try targets shifted in x by +-1, +-2 steps")
         .add_int("target.obstacle_min_points", 3, "", 1, 1000, "points that make an obstacle")
         .add_int("appearance.min_pixels", 30, "", 1, 1000000, "fewer soil pixels: no appearance")
+        .add_int("appearance.max_pixels", 4096, "", 0, 10000000,
+                 "L*/C* statistics on an even subsample of at most this many pixels; 0: all")
+        .add_int("appearance.reference_min_pixels", 20, "", 1, 1000000,
+                 "fewer white-patch pixels: reference_lightness 0")
+        .add_double("appearance.reference_min_lightness", 50.0, "L*", 0.0, 100.0,
+                    "white patch pixels are at least this light ...")
+        .add_double("appearance.reference_max_chroma", 12.0, "C*ab", 0.0, 100.0,
+                    "... and at most this coloured")
+        .add_double("appearance.max_green_fraction", 0.5, "", 0.0, 1.0,
+                    "a plane with more green pixels than this is leaves: ambiguous (1: off)")
+        .add_double("appearance.green_min_a", 8.0, "", 0.0, 100.0,
+                    "a pixel is green when a* < -this")
         .add_int("service.max_pending_requests", 256, "", 1, 100000,
                  "capture requests remembered for matching clouds");
     return s;
@@ -95,6 +111,8 @@ PipelineSettings settings_from(const common::Params& p, const common::Workstatio
   s.rim.iterations = static_cast<int>(p.get_int("rim.iterations"));
   s.rim.inlier_threshold_m = p.get_double("rim.inlier_threshold_m");
   s.rim.soil_radius_quantile = p.get_double("rim.soil_radius_quantile");
+  s.rim.min_soil_radius_fraction = p.get_double("rim.min_soil_radius_fraction");
+  s.rim.min_inner_fraction = p.get_double("rim.min_inner_fraction");
   s.target.offset_m = p.get_double("target.offset_m");
   s.target.step_m = p.get_double("target.step_m");
   s.target.max_offset_m = p.get_double("target.max_offset_m");
@@ -108,6 +126,13 @@ PipelineSettings settings_from(const common::Params& p, const common::Workstatio
   s.target.lateral_step_m = p.get_double("target.lateral_step_m");
   s.target.obstacle_min_points = static_cast<std::size_t>(p.get_int("target.obstacle_min_points"));
   s.appearance.min_pixels = static_cast<std::size_t>(p.get_int("appearance.min_pixels"));
+  s.appearance.max_pixels = static_cast<std::size_t>(p.get_int("appearance.max_pixels"));
+  s.appearance.reference_min_pixels =
+      static_cast<std::size_t>(p.get_int("appearance.reference_min_pixels"));
+  s.appearance.reference_min_lightness = p.get_double("appearance.reference_min_lightness");
+  s.appearance.reference_max_chroma = p.get_double("appearance.reference_max_chroma");
+  s.appearance.max_green_fraction = p.get_double("appearance.max_green_fraction");
+  s.appearance.green_min_a = p.get_double("appearance.green_min_a");
   return s;
 }
 

@@ -20,6 +20,8 @@ const char* to_string(Status s) {
       return "no_safe_target";
     case Status::BadInput:
       return "bad_input";
+    case Status::Ambiguous:
+      return "ambiguous";
   }
   return "bad_input";
 }

@@ -187,6 +187,12 @@ struct RimSettings {
   double inlier_threshold_m = 0.002;
   double soil_radius_quantile = 0.9;
   double cluster_cell_m = 0.01;  ///< soil clustering grid (picks this pot, not a neighbour)
+  /// A soil disk smaller than this fraction of the rim radius is not the soil surface (a
+  /// leaf layer): status ambiguous.
+  double min_soil_radius_fraction = 0.6;
+  /// Soil is a disk: when fewer than this fraction of the plane's points inside the soil radius
+  /// lie within 0.6 of it, the "soil" is a ring (a slice of the pot's inner wall): ambiguous.
+  double min_inner_fraction = 0.05;
 };
 
 class RimEstimator {
@@ -219,6 +225,17 @@ class RimEstimator {
 /// \brief CIELAB statistics of the soil pixels (OpenCV).
 struct AppearanceSettings {
   std::size_t min_pixels = 30;
+  std::size_t max_pixels = 4096;  ///< statistics on an even subsample of at most this; 0: all
+  /// White reference patch (a label on the pot wall facing the camera): candidate pixels
+  /// brighter than this L* and less coloured than this C* count; fewer than
+  /// reference_min_pixels: not seen (reference_lightness 0).
+  std::size_t reference_min_pixels = 20;
+  double reference_min_lightness = 50.0;
+  double reference_max_chroma = 12.0;
+  /// A plane whose pixels are mostly green (a* below -green_min_a) is a layer of leaves, not
+  /// the soil: more than this fraction and the detection is ambiguous (1: off).
+  double max_green_fraction = 0.5;
+  double green_min_a = 8.0;
 };
 
 /// OpenCV builds its colour tables on the first conversion (~0.3 s); call once up front so
@@ -230,6 +247,14 @@ class AppearanceExtractor {
   explicit AppearanceExtractor(AppearanceSettings s = {}) : s_(s) {}
   /// \param pixels indices (row-major) of soil pixels in `image`
   Appearance compute(const RgbView& image, const std::vector<std::uint32_t>& pixels) const;
+  /// Median L* of the bright, achromatic pixels among `candidates` (where the reference patch
+  /// can be: the outer pot wall below the rim, near side); 0 when too few.
+  double reference_lightness(const RgbView& image,
+                             const std::vector<std::uint32_t>& candidates) const;
+  /// Fraction of `pixels` (an even subsample of at most `max_pixels`) that are green: a* <
+  /// -green_min_a. 0 when the image is unusable or no pixel is in it.
+  double green_fraction(const RgbView& image, const std::vector<std::uint32_t>& pixels,
+                        std::size_t max_pixels = 512) const;
 
  private:
   AppearanceSettings s_;

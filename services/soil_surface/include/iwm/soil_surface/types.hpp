@@ -10,9 +10,22 @@
 
 namespace iwm::soil_surface {
 
-enum class Status { Ok, NoPoints, NoPlane, Tilted, TooFewInliers, NoSafeTarget, BadInput };
+/// Ambiguous: a plane was fitted but it fails the checks that it is this pot's soil (a layer
+/// of points under it, a soil disk far smaller than the rim, or no rim and a median away from
+/// where the pot is expected): no target is given as safe.
+enum class Status {
+  Ok,
+  NoPoints,
+  NoPlane,
+  Tilted,
+  TooFewInliers,
+  NoSafeTarget,
+  BadInput,
+  Ambiguous
+};
 
-/// "ok", "no_points", "no_plane", "tilted", "too_few_inliers", "no_safe_target", "bad_input".
+/// "ok", "no_points", "no_plane", "tilted", "too_few_inliers", "no_safe_target", "bad_input",
+/// "ambiguous".
 const char* to_string(Status s);
 
 /// \brief A read-only view of float32 x/y/z inside a cloud's bytes (a PointCloud2-like
