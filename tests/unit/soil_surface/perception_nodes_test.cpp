@@ -55,9 +55,14 @@ TEST(PerceptionNodes, CaptureToSoilSurfaceAndBadInput) {
   dds::Writer<msg::PointCloud> clouds(peer, dds::topics::kPointCloud);
   dds::Reader<msg::SoilSurface> surfaces(peer, dds::topics::kSoilSurface);
   dds::Reader<msg::CameraInfo> info(peer, dds::topics::kCameraInfo);
+  // Every endpoint of the peer matched before anything is written (volatile topics drop
+  // samples written before the match).
   ASSERT_TRUE(requests.wait_for_matched(2, 10s));
   ASSERT_TRUE(surfaces.wait_for_matched(1, 10s));
   ASSERT_TRUE(arm.wait_for_matched(1, 10s));
+  ASSERT_TRUE(truth.wait_for_matched(1, 10s));
+  ASSERT_TRUE(clouds.wait_for_matched(1, 10s));
+  ASSERT_TRUE(info.wait_for_matched(1, 10s));
   auto ci = info.take_one(5s);  // transient local
   ASSERT_TRUE(ci);
   EXPECT_EQ(ci->width(), 640u);
@@ -99,6 +104,20 @@ TEST(PerceptionNodes, CaptureToSoilSurfaceAndBadInput) {
   EXPECT_GT(s->soil_pixels(), 1000u);
   EXPECT_GT(s->soil_lightness(), 10.0);
   EXPECT_FALSE(s->timings().empty());
+  EXPECT_GT(s->reference_lightness(), 60.0) << "the white label on the pot wall";
+  EXPECT_GT(s->reference_lightness(), s->soil_lightness() + 20.0);
+
+  // The same request id again: the previous result is republished, nothing is captured or
+  // detected a second time.
+  const auto frames_before = cam.frames_published();
+  const auto detections_before = soil.published();
+  ASSERT_TRUE(requests.write(q));
+  auto again = wait_for(surfaces, "cap-1", 10s);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->header().seq(), s->header().seq());
+  EXPECT_EQ(again->center().x(), s->center().x());
+  EXPECT_EQ(cam.frames_published(), frames_before);
+  EXPECT_EQ(soil.published(), detections_before);
 
   // A malformed cloud for a known request: data shorter than width*height*point_step.
   msg::CaptureRequest q2 = q;
@@ -106,6 +125,10 @@ TEST(PerceptionNodes, CaptureToSoilSurfaceAndBadInput) {
   ASSERT_TRUE(requests.write(q2));
   auto first = wait_for(surfaces, "cap-2");  // the camera answers cap-2 as well
   ASSERT_TRUE(first);
+  // Both nodes work through their queues in order and count before they write: a second
+  // capture or detection of cap-1 would be counted by now.
+  EXPECT_EQ(cam.frames_published(), frames_before + 1);
+  EXPECT_EQ(soil.published(), detections_before + 1);
   msg::CaptureRequest q3 = q;
   q3.request_id("cap-bad");
   q3.container_id("");  // the camera refuses it; only our malformed cloud answers

@@ -112,17 +112,46 @@ void CameraNode::worker() {
   }
 }
 
+namespace {
+constexpr std::size_t kRemembered = 4;
+}  // namespace
+
+void CameraNode::remember(const std::string& id, Answer a) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (answers_.count(id) == 0) answer_order_.push_back(id);
+  answers_[id] = std::move(a);
+  while (answer_order_.size() > kRemembered) {
+    answers_.erase(answer_order_.front());
+    answer_order_.pop_front();
+  }
+}
+
 void CameraNode::handle(const msg::CaptureRequest& r) {
   const std::string& id = r.request_id();
   auto refuse = [&](const std::string& reason) {
     IWM_LOG_WARN("capture_refused", "request={} container={} reason={}", id, r.container_id(),
                  reason);
+    if (!id.empty()) remember(id, Answer{std::nullopt, reason});
   };
   if (id.empty()) return refuse("empty request_id");
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::unique_lock<std::mutex> lock(mutex_);
     if (!seen_.insert(id).second) {
-      IWM_LOG_INFO("capture_request_repeated", "request={} (not captured again)", id);
+      // Executed at most once: the previous answer again, not a second capture.
+      const auto it = answers_.find(id);
+      if (it == answers_.end()) {
+        IWM_LOG_INFO("capture_request_repeated", "request={} (answer no longer kept)", id);
+        return;
+      }
+      if (!it->second.frame) {
+        IWM_LOG_WARN("capture_refused", "request={} container={} reason={} (repeated)", id,
+                     r.container_id(), it->second.refused);
+        return;
+      }
+      const auto frame = *it->second.frame;
+      lock.unlock();
+      const bool ok = image_writer_.write(frame.first) && cloud_writer_.write(frame.second);
+      IWM_LOG_INFO("capture_request_repeated", "request={} republished_last_frame={}", id, ok);
       return;
     }
   }
@@ -186,14 +215,19 @@ bool CameraNode::capture_and_publish(const std::string& request_id, const std::s
   cloud.joint_positions(arm.q);
   image.request_id(request_id);
   image.container_id(container_id);
+  // Kept and counted before it is written, so that whoever sees it and repeats the request
+  // finds it.
+  if (!request_id.empty()) remember(request_id, Answer{std::make_pair(image, cloud), ""});
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++published_;
+  }
   // Image first: the soil-surface service pairs the cloud with it.
   const bool ok = image_writer_.write(image) && cloud_writer_.write(cloud);
   if (!ok) {
     IWM_LOG_ERROR("write_failed", "request={} topic=camera", request_id);
     return false;
   }
-  std::lock_guard<std::mutex> lock(mutex_);
-  ++published_;
   return true;
 }
 

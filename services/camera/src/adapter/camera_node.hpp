@@ -10,7 +10,9 @@
 #include <mutex>
 #include <optional>
 #include <set>
+#include <string>
 #include <thread>
+#include <utility>
 
 #include "iwm/camera/backend.hpp"
 #include "iwm/camera/camera_config.hpp"
@@ -26,12 +28,20 @@ class CameraNode {
   CameraNode(const CameraNode&) = delete;
   CameraNode& operator=(const CameraNode&) = delete;
   void stop();
+  /// Frames captured and handed to the writers (counted just before the write; a repeated
+  /// request's republished frame is not counted).
   std::size_t frames_published() const;
 
  private:
   struct ArmPose {
     Eigen::Isometry3d T_base_flange;
     std::vector<double> q;
+  };
+  /// What each recent request got: its last frame (republished for a repeated id) or why it
+  /// was refused. Bounded: the last kRemembered answered requests keep their frame.
+  struct Answer {
+    std::optional<std::pair<msg::Image, msg::PointCloud>> frame;
+    std::string refused;
   };
   void on_request(const msg::CaptureRequest& r);
   void on_arm(const msg::ArmState& a);
@@ -40,6 +50,7 @@ class CameraNode {
   void handle(const msg::CaptureRequest& r);
   bool capture_and_publish(const std::string& request_id, const std::string& container_id,
                            const CaptureContext& ctx, const ArmPose& arm);
+  void remember(const std::string& id, Answer a);
 
   CameraConfig cfg_;
   common::Workstation ws_;
@@ -57,6 +68,8 @@ class CameraNode {
   std::map<std::string, msg::SimTruth> truth_;
   std::deque<msg::CaptureRequest> queue_;
   std::set<std::string> seen_;
+  std::map<std::string, Answer> answers_;
+  std::deque<std::string> answer_order_;
   std::uint64_t seq_ = 0;
   std::uint64_t frame_counter_ = 0;
   std::size_t published_ = 0;

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "convert.hpp"
 #include "iwm/common/clock.hpp"
@@ -51,11 +52,19 @@ std::size_t SoilSurfaceNode::published() const {
 
 void SoilSurfaceNode::on_request(const msg::CaptureRequest& r) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (r.request_id().empty() || requests_.count(r.request_id())) return;
+  if (r.request_id().empty()) return;
+  if (requests_.count(r.request_id())) {
+    if (results_.count(r.request_id())) {
+      republish_.push_back(r.request_id());
+      cv_.notify_all();
+    }
+    return;
+  }
   requests_[r.request_id()] = {r.container_id(), r.pot_height_m(), r.pot_top_diameter_m()};
   request_order_.push_back(r.request_id());
   while (request_order_.size() > opt_.max_pending_requests) {
     requests_.erase(request_order_.front());
+    results_.erase(request_order_.front());
     request_order_.pop_front();
   }
   cv_.notify_all();
@@ -87,12 +96,25 @@ void SoilSurfaceNode::on_cloud(const msg::PointCloud& c) {
 void SoilSurfaceNode::worker() {
   for (;;) {
     msg::PointCloud c;
+    std::optional<msg::SoilSurface> again;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      cv_.wait(lock, [this] { return stop_ || !clouds_.empty(); });
+      cv_.wait(lock, [this] { return stop_ || !clouds_.empty() || !republish_.empty(); });
       if (stop_) return;
-      c = std::move(clouds_.front());
-      clouds_.pop_front();
+      if (!republish_.empty()) {
+        const std::string id = std::move(republish_.front());
+        republish_.pop_front();
+        if (auto it = results_.find(id); it != results_.end()) again = it->second;
+      } else {
+        c = std::move(clouds_.front());
+        clouds_.pop_front();
+      }
+    }
+    if (again) {
+      const bool ok = writer_.write(*again);
+      IWM_LOG_INFO("capture_request_repeated", "request={} republished={} status={}",
+                   again->request_id(), ok, again->status());
+      continue;
     }
     process(c);
   }
@@ -105,13 +127,14 @@ void SoilSurfaceNode::publish(const Detection& d, const std::string& container,
   {
     std::lock_guard<std::mutex> lock(mutex_);
     m.header(dds::make_header(clock.now(), "base", seq_));
+    // Kept and counted before it is written: a subscriber that sees it may repeat the request
+    // at once, and the repeat must find it.
+    if (requests_.count(request)) results_[request] = m;
+    ++published_;
   }
   if (!writer_.write(m)) {
     IWM_LOG_ERROR("write_failed", "topic={} request={}", dds::topics::kSoilSurface.name, request);
-    return;
   }
-  std::lock_guard<std::mutex> lock(mutex_);
-  ++published_;
 }
 
 void SoilSurfaceNode::process(const msg::PointCloud& c) {

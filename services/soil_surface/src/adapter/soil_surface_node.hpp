@@ -32,6 +32,8 @@ class SoilSurfaceNode {
   SoilSurfaceNode(const SoilSurfaceNode&) = delete;
   SoilSurfaceNode& operator=(const SoilSurfaceNode&) = delete;
   void stop();
+  /// Detections handed to the writer (counted just before the write; republished answers to a
+  /// repeated request are not counted).
   std::size_t published() const;
 
  private:
@@ -61,6 +63,10 @@ class SoilSurfaceNode {
   std::map<std::string, msg::Image> images_;  // request_id -> latest image
   std::deque<std::string> image_order_;
   std::deque<msg::PointCloud> clouds_;
+  /// The last SoilSurface published per request id (same bound as requests_): a repeated
+  /// CaptureRequest gets it again instead of a second detection.
+  std::map<std::string, msg::SoilSurface> results_;
+  std::deque<std::string> republish_;
   std::set<std::pair<std::string, std::uint64_t>> seen_;  // (request_id, seq) processed
   std::deque<std::pair<std::string, std::uint64_t>> seen_order_;
   std::uint64_t seq_ = 0;
