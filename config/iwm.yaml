@@ -222,7 +222,7 @@ arm:
     gamma1: 1.0
     gamma1_star: 0.0
     p1: 10.0
-    p2: 0.05
+    p2: 0.2
   filter:
     control_hz: 50.0
     guard_hz: 300.0

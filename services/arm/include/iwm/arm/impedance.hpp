@@ -71,7 +71,7 @@ class ComplianceAdaptation {
     double gamma1 = 1.0;       ///< 1
     double gamma1_star = 0.0;  ///< s
     double p1 = 10.0;          ///< 1/s
-    double p2 = 0.05;          ///< 1 (multiplies e' in s)
+    double p2 = 0.2;           ///< s (multiplies e')
     double impedance_stiffness = 12500.0;  ///< K_imp of the insertion axis, N/m (sets the floor)
   };
   ComplianceAdaptation() = default;
