@@ -1,7 +1,7 @@
 # Perception evaluation (issue 3): Table I, the randomised sweep and the speed benchmark.
 # Results and commands: docs/perception-results.md.
-add_executable(perception_eval perception_eval.cpp)
-target_link_libraries(perception_eval PRIVATE iwm_soil_surface_core iwm_camera_core)
+add_executable(perception_eval perception_eval.cpp figures.cpp)
+target_link_libraries(perception_eval PRIVATE iwm_soil_surface_core iwm_camera_core iwm_plot)
 iwm_target_defaults(perception_eval)
 
 add_executable(perception_bench perception_bench.cpp)
@@ -10,3 +10,17 @@ target_link_libraries(perception_bench PRIVATE iwm_soil_surface_core iwm_camera_
                                                pcl_sample_consensus pcl_segmentation)
 target_include_directories(perception_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 iwm_target_defaults(perception_bench)
+
+if(TARGET iwm_camera_adapter AND TARGET iwm_soil_surface)
+  # Evaluation 5: capture -> SoilSurface over DDS against a real iwm_soil_surface process
+  # (domains 231-232). A 2-second smoke run at 5 Hz is a ctest (every frame must be answered;
+  # 5 Hz so that it holds on a loaded CI machine); the 30 Hz runs are in docs/perception-results.md.
+  add_executable(perception_dds_bench perception_dds_bench.cpp)
+  target_link_libraries(perception_dds_bench PRIVATE iwm_camera_adapter)
+  iwm_target_defaults(perception_dds_bench)
+  add_test(NAME perception_dds_bench_smoke
+           COMMAND perception_dds_bench --soil-surface $<TARGET_FILE:iwm_soil_surface>
+                   --config ${PROJECT_SOURCE_DIR}/config/iwm.yaml --seconds 2 --rate 5
+                   --domain 231)
+  set_tests_properties(perception_dds_bench_smoke PROPERTIES TIMEOUT 60)
+endif()

@@ -49,9 +49,13 @@ void BM_TransformOnly(benchmark::State& st) {
   }
 }
 
+/// range(1) = 1: appearance statistics on every soil pixel (appearance.max_pixels 0, as before
+/// the subsampling), the same-run baseline of that change.
 void BM_Pipeline(benchmark::State& st) {
   const auto& f = frame(static_cast<std::uint32_t>(st.range(0)));
-  const soil_surface::SoilSurfacePipeline pipe{soil_surface::PipelineSettings{}};
+  soil_surface::PipelineSettings ps;
+  if (st.range(1) == 1) ps.appearance.max_pixels = 0;
+  const soil_surface::SoilSurfacePipeline pipe{ps};
   const soil_surface::RgbView rgb{reinterpret_cast<const std::uint8_t*>(f.cloud.rgb.data()),
                                   f.cloud.rgb.size() * 3, f.cloud.width, f.cloud.height, 0};
   std::map<std::string, double> sums;
@@ -100,10 +104,42 @@ void BM_PlainPclOnCropped(benchmark::State& st) {
   }
 }
 
+/// The camera side (issue 3: 30 Hz at 640x480): the noiseless ray-cast, done once per
+/// (scene, pose), and one frame's sensor noise drawn on it, done per frame.
+void BM_RenderClean(benchmark::State& st) {
+  const camera::SimRenderer r(
+      camera::Intrinsics::d435(static_cast<std::uint32_t>(st.range(0)), 480),
+      camera::NoiseParams{});
+  const auto T = common::look_at({0.0, 0.22, 0.62}, {0.0, 0.55, 0.12});
+  for (auto _ : st) {
+    auto c = r.render_clean(camera::SceneParams{}, T);
+    benchmark::DoNotOptimize(c.depth.data());
+  }
+}
+
+void BM_CameraFrame(benchmark::State& st) {
+  const camera::SimRenderer r(
+      camera::Intrinsics::d435(static_cast<std::uint32_t>(st.range(0)), 480),
+      camera::NoiseParams{});
+  const auto T = common::look_at({0.0, 0.22, 0.62}, {0.0, 0.55, 0.12});
+  const auto clean = r.render_clean(camera::SceneParams{}, T);
+  std::uint64_t seed = 0;
+  for (auto _ : st) {
+    auto f = r.add_noise(clean, 1, ++seed);
+    benchmark::DoNotOptimize(f.cloud.xyz.data());
+  }
+}
+
 }  // namespace
 
+BENCHMARK(BM_RenderClean)->Arg(640)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_CameraFrame)->Arg(640)->Arg(848)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TransformOnly)->Arg(640)->Arg(848)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CropOnly)->Arg(640)->Arg(848)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Pipeline)->Arg(640)->Arg(848)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Pipeline)
+    ->Args({640, 0})
+    ->Args({848, 0})
+    ->Args({640, 1})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlainPclOnCropped)->Arg(640)->Arg(848)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

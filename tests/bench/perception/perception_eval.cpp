@@ -1,16 +1,21 @@
 // Evaluation of the soil-surface detection on rendered scenes (issue 3, items 1-3):
 //   perception_eval table1 [--views 10] [--seed S]   the paper's Table I, clean and D435 noise
 //   perception_eval sweep [--scenes 200] [--seed S]  randomised scenes, both estimators
+//   perception_eval sweep-clean [--scenes N]         the same without sensor noise
+//   perception_eval figures [--scenes 200] [--out docs]  docs/perception-bins.png (Fig. 2) and
+//                                                    docs/perception-estimates.png (Fig. 4)
 // Prints markdown. Errors in mm against the renderer's ground truth.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "figures.hpp"
 #include "iwm/camera/sim_renderer.hpp"
 #include "iwm/common/workstation.hpp"
 #include "iwm/soil_surface/pipeline.hpp"
@@ -161,6 +166,8 @@ int table1(int views, std::uint64_t seed) {
   return 0;
 }
 
+perception_eval::ErrorScatter g_scatter;
+
 int sweep(int scenes, std::uint64_t seed, bool noise) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -168,7 +175,8 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
   std::vector<double> total_ms, stage_ms[8];
   const char* stages[8] = {"transform_crop", "octree", "bins",       "ransac",
                            "estimate",       "target", "appearance", "total"};
-  int status_ok = 0;
+  int status_ok = 0, ok_unsafe = 0;
+  std::map<std::string, int> statuses;
   for (int i = 0; i < scenes; ++i) {
     camera::SceneParams s;
     s.seed = static_cast<std::uint32_t>(1000 + i);
@@ -190,6 +198,16 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
     const auto T = random_view(rng, look);
     const auto r = run_one(s, T, noise, i);
     status_ok += r.det.status == soil_surface::Status::Ok;
+    ++statuses[soil_surface::to_string(r.det.status)];
+    if (r.det.status == soil_surface::Status::Ok) {
+      // What the service reports: its target, given as safe. Unsafe: on the wall, within
+      // 2 cm of the stem, or on a layer 5 mm or more away from the soil.
+      const Eigen::Vector2d tg = r.det.target.head<2>();
+      const bool wall = (tg - s.pot_center).norm() > r.truth.soil_radius_m - 0.005;
+      const bool stem = std::isfinite(r.truth.stem_xy.x()) && (tg - r.truth.stem_xy).norm() < 0.02;
+      const bool layer = std::abs(r.det.center.z() - r.truth.soil_center.z()) > 0.005;
+      ok_unsafe += wall || stem || layer;
+    }
     if (std::getenv("IWM_EVAL_VERBOSE")) {
       const auto& e = r.det.improved.valid ? r.det.improved : r.det.paper;
       const double dz = 1e3 * (e.center.z() - r.truth.soil_center.z());
@@ -199,9 +217,10 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
                         (e.target.head<2>() - s.pot_center).norm() > r.truth.soil_radius_m - 0.005;
       if (r.det.status != soil_surface::Status::Ok || std::abs(dz) > 5.0 ||
           (e.target_safe && stem) || wall) {
-        std::fprintf(stderr, "  wall=%d target=(%.4f %.4f) r_est=%.1f center_err=(%.1f %.1f)\n",
-                     wall, e.target.x(), e.target.y(), 1e3 * e.soil_radius_m,
-                     1e3 * (e.center.x() - s.pot_center.x()),
+        std::fprintf(stderr,
+                     "  rim: %s | wall=%d target=(%.4f %.4f) r_est=%.1f center_err=(%.1f %.1f)\n",
+                     r.det.improved.target_reason.c_str(), wall, e.target.x(), e.target.y(),
+                     1e3 * e.soil_radius_m, 1e3 * (e.center.x() - s.pot_center.x()),
                      1e3 * (e.center.y() - s.pot_center.y()));
         std::fprintf(
             stderr,
@@ -215,6 +234,8 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
     }
     paper.push_back(assess(r.det, r.det.paper, r.truth, s));
     rim.push_back(assess(r.det, r.det.improved.valid ? r.det.improved : r.det.paper, r.truth, s));
+    if (paper.back().ok) g_scatter.paper_mm.emplace_back(paper.back().dx, paper.back().dy);
+    if (rim.back().ok) g_scatter.rim_mm.emplace_back(rim.back().dx, rim.back().dy);
     for (const auto& t : r.det.timings) {
       for (int k = 0; k < 8; ++k)
         if (t.stage == stages[k]) stage_ms[k].push_back(t.ms);
@@ -254,6 +275,13 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
       "\nErrors in mm (absolute) over the successful scenes; success = plane found, "
       "estimate valid and a safe target (status ok for the pipeline: %d/%d).\n\n",
       status_ok, scenes);
+  std::string hist;
+  for (const auto& [k, v] : statuses)
+    hist += (hist.empty() ? "" : ", ") + k + " " + std::to_string(v);
+  std::printf(
+      "Pipeline status: %s. Status ok with an unsafe target (on the wall, < 2 cm from the stem "
+      "or |dz| > 5 mm): %d.\n\n",
+      hist.c_str(), ok_unsafe);
   std::printf(
       "Pipeline time per frame on these scenes (ms, one thread, this machine):\n\n"
       "| stage | p50 | p95 |\n|---|---|---|\n");
@@ -262,6 +290,66 @@ int sweep(int scenes, std::uint64_t seed, bool noise) {
   }
   std::printf("\n");
   return 0;
+}
+
+/// Fig. 2 and Fig. 4 of the paper for our scenes: docs/perception-bins.png and
+/// docs/perception-estimates.png (the scatter from a sweep of `scenes`).
+int figures(const std::string& dir, int scenes, std::uint64_t seed) {
+  camera::SceneParams s;  // the Table I scene
+  s.seed = 7;
+  const auto truth = camera::SimRenderer::truth(s);
+  const Eigen::Vector3d look(s.pot_center.x(), s.pot_center.y(), truth.soil_center.z());
+  std::mt19937_64 rng(seed);
+  const auto T = random_view(rng, look);
+  camera::NoiseParams n;
+  const camera::SimRenderer r(camera::Intrinsics::d435(640, 480), n);
+  const auto f = r.render(s, T, 100);
+  const auto view =
+      soil_surface::CloudView::from_points(f.cloud.xyz, f.cloud.width, f.cloud.height);
+  const soil_surface::PipelineSettings ps;
+  const soil_surface::SoilSurfacePipeline pipe{ps};
+  const soil_surface::PotContext pot{s.table_z, s.pot.height_m, s.pot.top_diameter_m};
+  const auto det = pipe.detect(view, T, pot);
+  auto cs = ps.crop;
+  cs.table_z = s.table_z;
+  cs.pot_height_m = s.pot.height_m;
+  const auto cropped = soil_surface::CropFilter(cs).apply(view, T);
+  const auto filtered = soil_surface::OctreeFilter(ps.octree).apply(cropped.points);
+  perception_eval::BinsFigure bf;
+  const double z_top = s.table_z + s.pot.height_m;
+  for (const auto& p : filtered.kept) {
+    if (p.z() < z_top - ps.bins.below_top_m) bf.points.push_back(p);
+  }
+  bf.bins = det.bins;
+  bf.true_soil_z = truth.soil_center.z();
+  bf.rim_z = z_top;
+  bf.table_z = s.table_z;
+  const std::string bins_png = dir + "/perception-bins.png";
+  const bool ok1 = perception_eval::write_bins_png(bins_png, bf);
+
+  perception_eval::TopViewFigure tv;
+  for (const auto& p : cropped.points) {
+    const bool soil = std::abs(soil_surface::plane_distance(det.plane, p.cast<double>())) <=
+                      ps.plane.distance_threshold_m;
+    (soil ? tv.soil : tv.other).push_back(p);
+  }
+  tv.true_center = truth.soil_center.head<2>();
+  tv.true_radius = truth.soil_radius_m;
+  tv.true_gmin_y = truth.g_min.y();
+  tv.paper_center = det.paper.center.head<2>();
+  tv.paper_gmin_y = det.paper.g_min.y();
+  tv.rim_center = det.improved.center.head<2>();
+  tv.rim_radius = det.improved.soil_radius_m;
+  tv.rim_gmin_y = det.improved.g_min.y();
+  tv.target = det.target.head<2>();
+  g_scatter = {};
+  sweep(scenes, seed, true);
+  const std::string est_png = dir + "/perception-estimates.png";
+  const bool ok2 = perception_eval::write_estimates_png(est_png, tv, g_scatter);
+  std::printf("figures: %s %s, %s %s (status of the shown scene: %s)\n", bins_png.c_str(),
+              ok1 ? "written" : "FAILED", est_png.c_str(), ok2 ? "written" : "FAILED",
+              soil_surface::to_string(det.status));
+  return ok1 && ok2 ? 0 : 1;
 }
 
 }  // namespace
@@ -280,5 +368,12 @@ int main(int argc, char** argv) {
     sweep(n > 0 ? n : 200, seed, true);
   }
   if (mode == "sweep-clean") sweep(n > 0 ? n : 200, seed, false);
+  if (mode == "figures") {
+    std::string dir = "docs";
+    for (int i = 2; i + 1 < argc; i += 2) {
+      if (!std::strcmp(argv[i], "--out")) dir = argv[i + 1];
+    }
+    return figures(dir, n > 0 ? n : 200, seed);
+  }
   return 0;
 }

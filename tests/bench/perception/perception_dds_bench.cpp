@@ -1,0 +1,192 @@
+// End-to-end latency over DDS (issue 3, evaluation 5): this process plays the camera (it
+// publishes CaptureRequest, Image and PointCloud at a fixed rate, every frame a fresh noise
+// draw of the simulated D435 on the observation pose) and a real `iwm_soil_surface` process
+// detects the soil surface. Latency: from just before the frame's Image is written to the
+// SoilSurface of its request id arriving here (same host, same clock). Lost: frames without
+// a SoilSurface within 2 s of the last frame.
+//
+//   perception_dds_bench --soil-surface EXE [--resolution 640x480|848x480] [--rate 30]
+//                        [--seconds 20] [--domain 231] [--config FILE] [--profile FILE]
+// Prints one markdown row (and the per-frame pipeline time the service reported).
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "adapter/convert.hpp"
+#include "iwm/camera/sim_renderer.hpp"
+#include "iwm/common/workstation.hpp"
+#include "iwm/dds/convert.hpp"
+#include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/participant.hpp"
+
+extern char** environ;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double pct(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double k = q * static_cast<double>(v.size() - 1);
+  const auto i = static_cast<std::size_t>(k);
+  const auto j = std::min(v.size() - 1, i + 1);
+  return v[i] + (k - static_cast<double>(i)) * (v[j] - v[i]);
+}
+
+/// The service under test as a child process; SIGTERM and reaped on destruction.
+class Child {
+ public:
+  explicit Child(const std::vector<std::string>& argv) {
+    std::vector<char*> a;
+    for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
+    a.push_back(nullptr);
+    if (posix_spawn(&pid_, a[0], nullptr, nullptr, a.data(), environ) != 0) pid_ = -1;
+  }
+  ~Child() {
+    if (pid_ <= 0) return;
+    kill(pid_, SIGTERM);
+    int st = 0;
+    waitpid(pid_, &st, 0);
+  }
+  bool running() const { return pid_ > 0; }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace dds = iwm::dds;
+  namespace camera = iwm::camera;
+  namespace common = iwm::common;
+  namespace msg = iwm::msg;
+  CLI::App app{"perception_dds_bench: capture -> SoilSurface latency over DDS"};
+  std::string exe, resolution = "640x480", config, profile;
+  double rate = 30.0, seconds = 20.0;
+  int domain = 231;
+  app.add_option("--soil-surface", exe, "iwm_soil_surface executable")->required();
+  app.add_option("--resolution", resolution, "640x480 or 848x480");
+  app.add_option("--rate", rate, "frames per second")->check(CLI::Range(0.5, 120.0));
+  app.add_option("--seconds", seconds, "how long to stream")->check(CLI::Range(0.5, 600.0));
+  app.add_option("--domain", domain, "DDS domain (231-232 are this bench's)");
+  app.add_option("--config", config, "iwm.yaml for the service and the workstation");
+  app.add_option("--profile", profile, "Fast DDS profile XML (default: loopback)");
+  CLI11_PARSE(app, argc, argv);
+
+  const common::Workstation ws = common::load_workstation(config);
+  const camera::Intrinsics K = camera::Intrinsics::d435(resolution == "848x480" ? 848 : 640, 480);
+  camera::SceneParams scene;
+  scene.table_z = ws.table_z;
+  scene.pot_center = ws.pot_center;
+  const Eigen::Isometry3d T = common::look_at(ws.observe_camera_position, ws.observe_look_at);
+  const camera::SimRenderer renderer(K, camera::NoiseParams{});
+  const camera::CleanFrame clean = renderer.render_clean(scene, T);
+  // Distinct noise draws, prepared up front so the publishing loop only publishes.
+  constexpr std::size_t kDistinct = 16;
+  std::vector<std::pair<msg::Image, msg::PointCloud>> frames;
+  for (std::size_t k = 0; k < kDistinct; ++k) {
+    const camera::Frame f = renderer.add_noise(clean, scene.seed, k + 1);
+    msg::PointCloud c = camera::to_cloud_msg(f);
+    c.T_base_camera(dds::to_msg(T));
+    c.container_id("bench");
+    msg::Image im = camera::to_image_msg(f);
+    im.container_id("bench");
+    frames.emplace_back(std::move(im), std::move(c));
+  }
+
+  std::vector<std::string> cargs{exe, "--domain", std::to_string(domain), "--log-level", "warn"};
+  if (!config.empty()) cargs.insert(cargs.end(), {"--config", config});
+  if (!profile.empty()) cargs.insert(cargs.end(), {"--profile", profile});
+  Child child(cargs);
+  if (!child.running()) {
+    std::fprintf(stderr, "cannot start %s\n", exe.c_str());
+    return 1;
+  }
+
+  dds::Participant p({domain, "perception_dds_bench", profile});
+  dds::Writer<msg::CaptureRequest> requests(p, dds::topics::kCaptureRequest);
+  dds::Writer<msg::Image> images(p, dds::topics::kImage);
+  dds::Writer<msg::PointCloud> clouds(p, dds::topics::kPointCloud);
+  std::mutex mutex;
+  std::map<std::string, Clock::time_point> sent, received;
+  std::vector<double> service_ms;
+  std::map<std::string, int> statuses;
+  dds::Reader<msg::SoilSurface> surfaces(
+      p, dds::topics::kSoilSurface, [&](const msg::SoilSurface& s) {
+        const auto now = Clock::now();
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!sent.count(s.request_id()) || !received.emplace(s.request_id(), now).second) return;
+        ++statuses[s.status()];
+        for (const auto& t : s.timings()) {
+          if (t.stage() == "total") service_ms.push_back(t.ms());
+        }
+      });
+  using namespace std::chrono_literals;
+  if (!requests.wait_for_matched(1, 20s) || !images.wait_for_matched(1, 20s) ||
+      !clouds.wait_for_matched(1, 20s) || !surfaces.wait_for_matched(1, 20s)) {
+    std::fprintf(stderr, "the soil-surface service did not match within 20 s\n");
+    return 1;
+  }
+  std::this_thread::sleep_for(500ms);  // its readers match our writers too
+
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate));
+  const auto n = static_cast<std::size_t>(seconds * rate);
+  auto next = Clock::now();
+  std::size_t late = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::this_thread::sleep_until(next);
+    if (Clock::now() - next > period / 2) ++late;
+    next += period;
+    const std::string id = "bench-" + std::to_string(i);
+    msg::CaptureRequest q;
+    q.request_id(id);
+    q.container_id("bench");
+    q.frames(1);
+    q.pot_height_m(scene.pot.height_m);
+    q.pot_top_diameter_m(scene.pot.top_diameter_m);
+    auto& [im, c] = frames[i % kDistinct];
+    im.request_id(id);
+    c.request_id(id);
+    msg::Header h;
+    h.seq(i + 1);
+    h.frame_id("camera_optical");
+    c.header(h);
+    im.header(h);
+    requests.write(q);
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      sent[id] = Clock::now();
+    }
+    images.write(im);
+    clouds.write(c);
+  }
+  std::this_thread::sleep_for(2s);
+
+  std::lock_guard<std::mutex> lock(mutex);
+  std::vector<double> lat;
+  for (const auto& [id, t] : received) {
+    lat.push_back(std::chrono::duration<double, std::milli>(t - sent[id]).count());
+  }
+  std::string st;
+  for (const auto& [k, v] : statuses) st += (st.empty() ? "" : ", ") + k + " " + std::to_string(v);
+  std::printf("| %s | %.0f Hz | %zu | %zu | %zu | %.2f | %.2f | %.2f | %.2f | %s |\n",
+              resolution.c_str(), rate, n, received.size(), n - received.size(), pct(lat, 0.5),
+              pct(lat, 0.99), lat.empty() ? NAN : *std::max_element(lat.begin(), lat.end()),
+              pct(service_ms, 0.5), st.c_str());
+  std::fprintf(stderr, "publishing slots late by > half a period: %zu of %zu\n", late, n);
+  return received.size() == n ? 0 : 3;
+}
