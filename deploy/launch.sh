@@ -11,6 +11,9 @@
 #   --config FILE     iwm config (default config/iwm.yaml)
 #   --profile FILE    Fast DDS profile (default config/dds/loopback.xml: loopback only)
 #   --log-dir DIR     one log per service (default a new temp dir)
+#   --state-dir DIR   the services' persistent state, e.g. the probe's executed requests
+#                     (XDG_STATE_HOME; default LOG_DIR/state: each run starts clean, as its
+#                     scheduler database usually does; give the same DIR to continue one)
 #   --services LIST   space-separated services to start (default: sim ugv camera soil_surface arm probe)
 #   --bin-dir DIR     where the iwm_* executables are (default build/services/*)
 #   --ready-timeout S seconds to wait for every service's "ready" (default 60)
@@ -24,17 +27,19 @@ domain="${IWM_DOMAIN:-0}"
 config="$root/config/iwm.yaml"
 profile="$root/config/dds/loopback.xml"
 log_dir=""
+state_dir=""
 services="sim ugv camera soil_surface arm probe"
 bin_dir=""
 ready_timeout=60
 
-usage() { sed -n '2,20p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --domain) domain="$2"; shift 2 ;;
     --config) config="$2"; shift 2 ;;
     --profile) profile="$2"; shift 2 ;;
     --log-dir) log_dir="$2"; shift 2 ;;
+    --state-dir) state_dir="$2"; shift 2 ;;
     --services) services="$2"; shift 2 ;;
     --bin-dir) bin_dir="$2"; shift 2 ;;
     --ready-timeout) ready_timeout="$2"; shift 2 ;;
@@ -48,6 +53,11 @@ done
 [ -f "$profile" ] || { echo "launch: DDS profile '$profile' not found" >&2; exit 2; }
 [ -n "$log_dir" ] || log_dir="$(mktemp -d /tmp/iwm-logs.XXXXXX)"
 mkdir -p "$log_dir"
+# Request ids are unique within one scheduler database, not across databases: a probe that
+# remembered another run's ids would replay that run's readings. One state per run.
+[ -n "$state_dir" ] || state_dir="$log_dir/state"
+mkdir -p "$state_dir"
+export XDG_STATE_HOME="$state_dir"
 
 find_bin() {
   local name="iwm_$1"

@@ -9,12 +9,19 @@ harness="$1"; seeds="$2"; work="$3"; seconds="$4"; generator="${5:-}"
 rm -rf "$work"
 mkdir -p "$work/corpus"
 cp "$seeds"/* "$work/corpus/"
+# Inputs that once crashed this harness (tests/fuzz/crashes/<harness>_*) run first, every time.
+name="$(basename "$seeds")"
+for f in "$(dirname "$(dirname "$seeds")")/crashes/${name}"_*; do
+  [ -f "$f" ] && cp "$f" "$work/corpus/"
+done
 [ -n "$generator" ] && "$generator" "$work/corpus"
 cd "$work"
 # -rss_limit_mb: a sample that makes the code allocate gigabytes is a finding too. PCL's readers
 # complain on stderr about every malformed file; those lines are dropped from the log.
 set +e
-"$harness" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+# A fixed seed (IWM_FUZZ_SEED, default 1) keeps CI reproducible; IWM_FUZZ_SEED=0 explores
+# with a random one.
+"$harness" -seed="${IWM_FUZZ_SEED:-1}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
   -artifact_prefix="$work/" "$work/corpus" 2>&1 | grep -av '^\[pcl::'
 rc=${PIPESTATUS[0]}
 ls "$work"/crash-* "$work"/leak-* "$work"/timeout-* "$work"/oom-* 2>/dev/null && rc=1

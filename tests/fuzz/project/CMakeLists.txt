@@ -47,10 +47,6 @@ target_include_directories(pointcloud_fuzz PRIVATE "${src}/soil_surface/include"
                            "${src}/soil_surface/src/adapter")
 target_include_directories(pointcloud_fuzz SYSTEM PRIVATE "${gen}")
 target_link_libraries(pointcloud_fuzz PRIVATE fastrtps fastcdr Eigen3::Eigen)
-option(IWM_FUZZ_REPORT_KNOWN "let pointcloud_fuzz hit the known soil_surface offset bug" OFF)
-if(IWM_FUZZ_REPORT_KNOWN)
-  target_compile_definitions(pointcloud_fuzz PRIVATE IWM_FUZZ_REPORT_KNOWN)
-endif()
 
 # Serialized PointCloud seeds written by the real type support (not a fuzzer).
 add_executable(pointcloud_seeds pointcloud_seeds.cpp "${gen}/common.cxx" "${gen}/camera.cxx"

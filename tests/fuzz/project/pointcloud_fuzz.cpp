@@ -32,16 +32,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   const iwm::soil_surface::CloudMsgView v = iwm::soil_surface::view_of(msg);
   if (!v.error.empty()) return 0;
-#ifndef IWM_FUZZ_REPORT_KNOWN
-  // Known bug, reported, not ours to fix (services/soil_surface is another helper's):
-  // CloudView::check() (services/soil_surface/src/core/types.cpp) computes `off + 4` in 32 bits,
-  // so an x/y/z offset near 2^32 wraps, passes, and the crop stage reads 4 GB past the
-  // sample (tests/fuzz/crashes/pointcloud_x_offset_wraps). Skipped here until it is fixed;
-  // build with -DIWM_FUZZ_REPORT_KNOWN=ON to see it.
-  for (std::uint32_t off : {v.view.x_offset, v.view.y_offset, v.view.z_offset}) {
-    if (static_cast<std::uint64_t>(off) + 4 > v.view.point_step) return 0;
-  }
-#endif
   const iwm::soil_surface::CropFilter crop;
   const auto out = crop.apply(v.view, Eigen::Isometry3d::Identity());
   if (out.input_points != static_cast<std::size_t>(msg.width()) * msg.height()) __builtin_trap();

@@ -74,6 +74,17 @@ TEST(CloudIo, BadFilesThrowCloudIoError) {
   save_pcd(full, c, false);
   std::filesystem::resize_file(full, std::filesystem::file_size(full) - 40);
   EXPECT_THROW(load_cloud(full), CloudIoError);
+  // A well-formed header with no points (found by tests/fuzz: PCL's conversion of an empty
+  // cloud is undefined behaviour).
+  const auto none = tmp("none.ply");
+  std::ofstream(none) << "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n"
+                         "property float y\nproperty float z\nend_header\n";
+  try {
+    load_cloud(none);
+    ADD_FAILURE() << "an empty cloud was accepted";
+  } catch (const CloudIoError& e) {
+    EXPECT_NE(std::string(e.what()).find("no points"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

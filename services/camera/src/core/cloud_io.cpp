@@ -171,7 +171,10 @@ OrganizedCloud load_cloud(const std::string& path) {
     throw CloudIoError("cloud has no x/y/z fields: " + path);
   }
   const std::size_t n = static_cast<std::size_t>(blob.width) * blob.height;
-  if (blob.data.size() < n * blob.point_step) {
+  // An empty cloud is refused here: PCL's fromPCLPointCloud2 takes &cloud[0] of an empty vector
+  // (undefined behaviour, found by tests/fuzz).
+  if (n == 0) throw CloudIoError("cloud has no points (width*height is 0): " + path);
+  if (blob.point_step == 0 || n > blob.data.size() / blob.point_step) {
     throw CloudIoError("cloud data shorter than width*height*point_step: " + path);
   }
   OrganizedCloud out;

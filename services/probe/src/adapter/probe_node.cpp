@@ -180,6 +180,9 @@ msg::ProbeReading ProbeNode::handle(const msg::ProbeRequest& r) {
   if (!std::isfinite(r.insertion_depth_m()) || !std::isfinite(r.window_s())) {
     return rejected(r, "insertion_depth_m or window_s is not finite");
   }
+  if (r.window_s() < 0.0) {  // 0 asks for the default window; below that is a broken request
+    return rejected(r, "window_s " + std::to_string(r.window_s()) + " is negative");
+  }
   if (r.window_s() > config_.max_window_s) {
     return rejected(r, "window_s " + std::to_string(r.window_s()) + " exceeds max_window_s " +
                            std::to_string(config_.max_window_s));

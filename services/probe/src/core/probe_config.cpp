@@ -60,7 +60,7 @@ const common::Schema& probe_schema() {
                  "from this many uses on, readings are flagged drift_suspected")
         .add_double("sampling.rate_hz", 50.0, "Hz", 1.0, 10000.0, "ADC conversions per second")
         .add_double("sampling.default_window_s", 1.0, "s", 0.0, 60.0,
-                    "window when a request asks for <= 0")
+                    "window when a request asks for 0 (a negative one is refused)")
         .add_double("sampling.max_window_s", 10.0, "s", 0.0, 600.0,
                     "longer requested windows are refused")
         .add_bool("sampling.pace_realtime", true,
