@@ -30,6 +30,7 @@ done
 build="${IWM_BUILD_DIR:-$root/build}"
 mkdir -p "$out"
 rm -f "$out/iwm.db" "$out/iwm.db-wal" "$out/iwm.db-shm" "$out/report.md" "$out/report-water.png"
+rm -rf "$out/logs/state"  # a fresh database: the services start without an earlier run's state
 
 echo
 echo "demo: starting the graph (sim, ugv, camera, soil_surface, arm, probe) and the scheduler"
