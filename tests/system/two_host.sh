@@ -135,6 +135,11 @@ if [ -n "$no_probe" ]; then
   [ "$case_name" = cut ] || sys_fail "visits without a probe reading: $no_probe"
   sys_log "visits completed without a probe reading (cut during the hold): $no_probe"
 fi
+# Every soil surface the workstation published reached the scheduler's database.
+published="$(sed -n 's/.* soil_surface request=\([^ ]*\) container=.*/\1/p' "$SYS_DIR/ws/soil_surface.log" | sort -u)"
+received="$(q "SELECT request_id FROM measurements WHERE kind='soil_surface'" | sort -u)"
+unreceived="$(comm -23 <(echo "$published") <(echo "$received"))"
+[ -z "$unreceived" ] || sys_fail "soil surfaces published on the workstation but not in the database: $unreceived"
 dup_meas="$(q "SELECT request_id FROM measurements GROUP BY kind, request_id HAVING COUNT(*)>1")"
 [ -z "$dup_meas" ] || sys_fail "measurements stored twice: $dup_meas"
 surfaces="$(q "SELECT COUNT(*) FROM measurements WHERE kind='soil_surface' AND status='ok'")"
