@@ -331,18 +331,19 @@ probe:
     fine: [[167.4, 0.4745], [220.3, 0.3969], [325.7, 0.3062], [474.7, 0.2364], [704.2, 0.1777], [987.2, 0.1365], [1309.7, 0.1070], [1711.6, 0.0823], [2129.4, 0.0638], [2614.4, 0.0471], [2855.4, 0.0399], [3176.8, 0.0310]]
   assessment:
     # [stiffness at WP N/m, stiffness at FC N/m, L* dry, L* drop dry->FC, sigma ln k, sigma L*],
-    # fitted by `iwm_assessment_bench --fit --seed 1 --fit-seeds 5` (docs/assessment.md)
+    # fitted by `iwm_assessment_bench --fit --seed 1 --fit-seeds 20` (docs/assessment.md)
     texture:
-      coarse: [8139.0, 2054.0, 62.06, 20.32, 0.191, 1.33]
-      moderately_coarse: [12474.0, 1559.0, 54.91, 17.80, 0.160, 1.30]
-      medium: [20306.0, 1239.0, 48.07, 16.04, 0.171, 1.84]
-      fine: [38875.0, 773.0, 42.10, 14.11, 0.133, 1.85]
+      coarse: [8030.0, 2004.0, 62.04, 20.11, 0.180, 1.55]
+      moderately_coarse: [12318.0, 1532.0, 55.05, 17.83, 0.154, 1.60]
+      medium: [20155.0, 1211.0, 47.93, 15.97, 0.160, 1.63]
+      fine: [39983.0, 792.0, 42.12, 14.10, 0.164, 1.55]
     probe_sigma_vwc: 0.0001
-    probe_sigma_rel: 0.0373
+    probe_sigma_rel: 0.0366
     drift_sigma_factor: 2.0
     robot_compliance_m_per_n: 1.0e-5
     min_soil_compliance_m_per_n: 2.0e-6
     reference_white_l: 95.0
+    exposure_sigma_log: 0.152
     min_lightness: 8.0
     min_soil_pixels: 200
     outlier_sigma: 3.5

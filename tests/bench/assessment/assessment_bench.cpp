@@ -2,7 +2,7 @@
 // (world_visits.hpp): RMSE of available water per modality alone and fused, NRCS band
 // confusion, degradation with pad corrosion drift, temperature error, the white patch and
 // missing modalities. `--fit` instead calibrates the inverse models on the given seed and
-// prints the YAML (the shipped defaults come from `--fit --seed 1 --fit-seeds 5`; evaluation on
+// prints the YAML (the shipped defaults come from `--fit --seed 1 --fit-seeds 20`; evaluation on
 // seed 2026). Prints a Markdown report (stdout or --md FILE) and a PNG scatter (--png FILE).
 
 #include <CLI/CLI.hpp>
@@ -25,6 +25,9 @@
 namespace {
 
 using namespace iwm::probe;
+
+/// The shipped coefficients came from `--fit --seed 1 --fit-seeds 20` (config/sections/probe.yaml).
+constexpr std::uint32_t kFitSeedsLast = 20;
 using eval::WorldVisit;
 
 struct Stats {
@@ -45,6 +48,7 @@ struct Run {
   Stats near_edge;  // truth within 5 pp of a band edge
   std::vector<std::pair<double, double>> scatter;  // true, estimated (fused)
   std::vector<int> scatter_texture;
+  std::vector<double> confidence;  // per visit (fused)
   double probe_flagged = 0.0;
 };
 
@@ -95,6 +99,7 @@ Run evaluate(const std::vector<WorldVisit>& visits, const AssessmentParams& para
     r.confusion[nrcs_band_index(t)][band_of(a)]++;
     r.scatter.emplace_back(t, a.available_water_pct);
     r.scatter_texture.push_back(static_cast<int>(v.texture));
+    r.confidence.push_back(a.confidence);
     if (f.probe && f.probe->quality != "ok") ++flagged;
     for (int m = 0; m < 4; ++m) {
       VisitFeatures only = f;
@@ -144,7 +149,7 @@ void draw_scatter(const Run& r, const std::string& title, const std::string& pat
     cv::line(img, px(0, v), px(100, v), cv::Scalar(200, 200, 200), 1);
     cv::putText(img, std::to_string(static_cast<int>(v)), px(v, 0) + cv::Point(-10, 20),
                 cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1);
-    cv::putText(img, std::to_string(static_cast<int>(v)), px(0, v) + cv::Point(-38, 5),
+    cv::putText(img, std::to_string(static_cast<int>(v)), px(0, v) + cv::Point(-30, 5),
                 cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1);
   }
   cv::line(img, px(0, 0), px(100, 100), cv::Scalar(120, 120, 120), 1);
@@ -187,6 +192,7 @@ int main(int argc, char** argv) {
   std::string md_path, png_path;
   bool fit = false, quick = false;
   int fit_seeds = 5;
+  int eval_seeds = 5;
   app.add_option("--seed", wp.seed, "world and noise seed (the shipped fit: 1; evaluation: 2026)");
   app.add_option("--days", wp.days, "season length, days (one visit per container and day)")
       ->check(CLI::Range(1.0, 365.0));
@@ -196,6 +202,10 @@ int main(int argc, char** argv) {
                "fit the inverse models on seeds seed .. seed+fit-seeds-1 and print their YAML");
   app.add_option("--fit-seeds", fit_seeds, "number of world seeds pooled by --fit")
       ->check(CLI::Range(1, 100));
+  app.add_option("--eval-seeds", eval_seeds,
+                 "held-out world seeds seed .. seed+eval-seeds-1 summarised in one table (the "
+                 "detailed tables are for --seed)")
+      ->check(CLI::Range(1, 100));
   app.add_flag("--quick", quick, "smoke run: 6 days, 2 containers per texture");
   app.add_option("--md", md_path, "write the Markdown report here (default stdout)");
   app.add_option("--png", png_path, "write the estimated-vs-true scatter PNG here");
@@ -203,6 +213,7 @@ int main(int argc, char** argv) {
   if (quick) {
     wp.days = 6;
     wp.containers_per_texture = 2;
+    eval_seeds = 2;
   }
 
   const ProbeConfig cfg = probe_config_from(probe_schema().defaults());
@@ -257,7 +268,7 @@ int main(int argc, char** argv) {
         "hold); appearance: soil_models L* under a camera gain on linear light with the white "
         "patch; prior: the scheduler's water balance (scheduler::WaterBalance). What is "
         "simulated and what is assumed: docs/assessment.md section 5. Inverse models fitted on "
-        "world seeds 1..5 (`iwm_assessment_bench --fit --seed 1 --fit-seeds 5`), evaluated on "
+        "world seeds 1.." << kFitSeedsLast << " (`iwm_assessment_bench --fit --seed 1 --fit-seeds " << kFitSeedsLast << "`), evaluated on "
         "seed "
      << wp.seed << ". These are simulations, not measurements of real soil.\n\n";
   {
@@ -314,6 +325,55 @@ int main(int argc, char** argv) {
     }
     md << "\n";
   };
+  {
+    // The same season on other held-out seeds: how much the headline numbers move with the
+    // world (weather, initial state, soil-to-soil variation) and the sensor noise.
+    md << "## Held-out world seeds\n\n";
+    md << "The shipped inverse models were fitted on world seeds 1.." << kFitSeedsLast << "; ";
+    const std::uint32_t last = wp.seed + static_cast<std::uint32_t>(eval_seeds) - 1;
+    if (wp.seed <= kFitSeedsLast) {
+      md << "**these seeds overlap the fit seeds: not an independent evaluation.**\n\n";
+    } else {
+      md << "seeds " << wp.seed << ".." << last << " were not used by the fit.\n\n";
+    }
+    md << "| seed | visits | fused RMSE with prior (pp) | band | fused RMSE, no prior (pp) | band "
+          "| best single modality RMSE (pp) | which |\n|---|---|---|---|---|---|---|---|\n";
+    std::vector<double> rmse_g, band_g, rmse_n, band_n, best_s;
+    const char* mod_names[3] = {"probe", "feel", "appearance"};
+    for (int k = 0; k < eval_seeds; ++k) {
+      eval::WorldEvalParams w = wp;
+      w.seed = wp.seed + static_cast<std::uint32_t>(k);
+      const auto vs = k == 0 ? visits : eval::make_world_visits(w, cfg, shipped);
+      const Run rn = k == 0 ? nominal : evaluate(vs, shipped, measured);
+      const Run rg = k == 0 ? graph : evaluate(vs, shipped, with_prior);
+      int best = 0;
+      for (int m = 1; m < 3; ++m) {
+        if (rn.single[m].rmse < rn.single[best].rmse) best = m;
+      }
+      rmse_g.push_back(rg.fused.rmse);
+      band_g.push_back(rg.fused.band_acc);
+      rmse_n.push_back(rn.fused.rmse);
+      band_n.push_back(rn.fused.band_acc);
+      best_s.push_back(rn.single[best].rmse);
+      md << "| " << w.seed << " | " << vs.size() << " | " << f2(rg.fused.rmse) << " | "
+         << pct(rg.fused.band_acc) << " | " << f2(rn.fused.rmse) << " | "
+         << pct(rn.fused.band_acc) << " | " << f2(rn.single[best].rmse) << " | "
+         << mod_names[best] << " |\n";
+    }
+    auto median = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      const std::size_t h = v.size() / 2;
+      return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+    };
+    auto lo = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
+    auto hi = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
+    md << "| **median** (min-max) | | **" << f2(median(rmse_g)) << "** (" << f2(lo(rmse_g)) << "-"
+       << f2(hi(rmse_g)) << ") | **" << pct(median(band_g)) << "** (" << f1(100 * lo(band_g))
+       << "-" << pct(hi(band_g)) << ") | " << f2(median(rmse_n)) << " (" << f2(lo(rmse_n)) << "-"
+       << f2(hi(rmse_n)) << ") | " << pct(median(band_n)) << " (" << f1(100 * lo(band_n)) << "-"
+       << pct(hi(band_n)) << ") | " << f2(median(best_s)) << " | |\n\n";
+  }
+
   md << "## As the scheduler runs it: probe, feel, appearance and the water-balance prior\n\n";
   table(graph, true);
   md << "## Measurements only (no prior)\n\n";
@@ -345,10 +405,25 @@ int main(int argc, char** argv) {
 
   md << "## White patch, missing and bad modalities\n\n";
   md << "| scenario | fused RMSE, no prior (pp) | right band | fused RMSE with prior (pp) | "
-        "right band | mean confidence (with prior) |\n|---|---|---|---|---|---|\n";
+        "right band | mean confidence (with prior) | confidence below nominal (visits changed) "
+        "|\n|---|---|---|---|---|---|---|\n";
   struct Sc {
     std::string name;
     std::function<void(VisitFeatures&, const WorldVisit&, std::size_t)> edit;
+  };
+  // Of the visits whose confidence the scenario changed, the share where it went down (the
+  // assessment should be less sure when it falls back).
+  auto lower_confidence = [&](const Run& r) -> std::string {
+    int changed = 0, lower = 0;
+    for (std::size_t i = 0; i < r.confidence.size(); ++i) {
+      const double d = r.confidence[i] - graph.confidence[i];
+      if (std::abs(d) > 1e-12) {
+        ++changed;
+        if (d < 0.0) ++lower;
+      }
+    }
+    if (changed == 0) return "-";
+    return pct(static_cast<double>(lower) / changed) + " (" + std::to_string(changed) + ")";
   };
   std::vector<Sc> scs = {
       {"all present, white patch seen (nominal)", [](VisitFeatures&, const WorldVisit&,
@@ -366,11 +441,14 @@ int main(int argc, char** argv) {
        [](VisitFeatures& f, const WorldVisit&, std::size_t i) {
          if ((i * 2654435761u) % 10 < 3) f.feel->status = "rigid_obstacle";
        }},
-      {"image too dark in 30 % of visits (L* x 0.15)",
+      {"image too dark in 30 % of visits (light x 0.01, white patch in the image)",
        [](VisitFeatures& f, const WorldVisit&, std::size_t i) {
          if ((i * 40503u + 7u) % 10 < 3) {
-           f.appearance->lightness *= 0.15;
-           f.appearance->reference_lightness *= 0.15;
+           auto dim = [](double l) {
+             return lightness_from_luminance(0.01 * luminance_from_lightness(l));
+           };
+           f.appearance->lightness = dim(f.appearance->lightness);
+           f.appearance->reference_lightness = dim(f.appearance->reference_lightness);
          }
        }},
       {"only the probe", [](VisitFeatures& f, const WorldVisit&, std::size_t) {
@@ -391,7 +469,7 @@ int main(int argc, char** argv) {
     });
     md << "| " << sc.name << " | " << f2(a.fused.rmse) << " | " << pct(a.fused.band_acc) << " | "
        << f2(b.fused.rmse) << " | " << pct(b.fused.band_acc) << " | " << f2(b.fused.confidence)
-       << " |\n";
+       << " | " << lower_confidence(b) << " |\n";
   }
   {
     std::vector<ProbeFeature> re;
@@ -411,7 +489,7 @@ int main(int argc, char** argv) {
     });
     md << "| soil 8 degC warmer than the reader assumes | " << f2(a.fused.rmse) << " | "
        << pct(a.fused.band_acc) << " | " << f2(b.fused.rmse) << " | " << pct(b.fused.band_acc)
-       << " | " << f2(b.fused.confidence) << " |\n\n";
+       << " | " << f2(b.fused.confidence) << " | " << lower_confidence(b) << " |\n\n";
   }
 
   if (!png_path.empty()) {

@@ -251,6 +251,22 @@ AssessmentParams fit_params(const std::vector<WorldVisit>& visits, AssessmentPar
       m.appearance_sigma_l = sd;
     }
   }
+  // Exposure without the white patch: the same images' L* about the fitted lines has the extra
+  // variance ((L + 16)/3)^2 s_g^2 (s_g: sigma of ln gain); s_g^2 by least squares.
+  {
+    double num = 0.0, den = 0.0;
+    for (const auto& v : visits) {
+      const auto& f = v.features;
+      if (!f.appearance) continue;
+      const TextureModel& m = p.texture[static_cast<std::size_t>(v.texture)];
+      const double a = v.true_available_water_pct / 100.0;
+      const double e = v.lightness_no_patch - (m.lightness_dry - m.lightness_drop_fc * a);
+      const double s = (v.lightness_no_patch + 16.0) / 3.0;
+      num += s * s * (e * e - m.appearance_sigma_l * m.appearance_sigma_l);
+      den += s * s * s * s;
+    }
+    if (den > 0.0) p.exposure_sigma_log = std::sqrt(std::max(0.0, num / den));
+  }
   // Probe: r^2 = s_abs^2 + s_rel^2 theta^2 (least squares in theta^2), r = vwc - truth.
   std::vector<double> th2, r2;
   for (const auto& v : visits) {
@@ -280,8 +296,9 @@ std::string params_yaml(const AssessmentParams& p) {
                   m.lightness_drop_fc, m.feel_sigma_log, m.appearance_sigma_l);
     os << buf;
   }
-  std::snprintf(buf, sizeof buf, "    probe_sigma_vwc: %.4f\n    probe_sigma_rel: %.4f\n",
-                p.probe_sigma_vwc, p.probe_sigma_rel);
+  std::snprintf(buf, sizeof buf,
+                "    probe_sigma_vwc: %.4f\n    probe_sigma_rel: %.4f\n    exposure_sigma_log: %.3f\n",
+                p.probe_sigma_vwc, p.probe_sigma_rel, p.exposure_sigma_log);
   os << buf;
   return os.str();
 }

@@ -63,7 +63,8 @@ ProbeFeature reread_probe(const WorldVisit& v, const ProbeConfig& probe, std::ui
 
 /// Least-squares calibration of the inverse models and their scatter from visits with known
 /// truth (the fit seed range): per texture ln k = ln k_WP - beta a and L* = L_dry - dL a
-/// (0 <= a <= 1), the residual sigmas, and the probe's absolute/relative sigma.
+/// (0 <= a <= 1), the residual sigmas, the probe's absolute/relative sigma and the camera's
+/// exposure sigma (from the same images without the white patch).
 AssessmentParams fit_params(const std::vector<WorldVisit>& visits, AssessmentParams start);
 
 /// YAML of the fitted assessment keys (to paste under `probe:` and into the defaults).

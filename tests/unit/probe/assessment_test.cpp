@@ -118,6 +118,24 @@ TEST(Assessment, MissingOrBadModalityLowersConfidenceAndSaysSo) {
   EXPECT_LT(d.confidence, nf.confidence);
   EXPECT_NE(d.modalities[2].note.find("too dark"), std::string::npos);
 
+  // A dark exposure (a gain of 0.01 on linear light) with the white patch in the same image:
+  // the patch would rescale it to a normal L*, but the image itself is too dark to use.
+  VisitFeatures dim = no_feel;
+  const double gain = 0.01;
+  dim.appearance->lightness =
+      lightness_from_luminance(gain * luminance_from_lightness(expected_lightness(t, a)));
+  dim.appearance->reference_lightness =
+      lightness_from_luminance(gain * luminance_from_lightness(95.0));
+  ASSERT_LT(dim.appearance->lightness, AssessmentParams().min_lightness);
+  ASSERT_GT(normalise_lightness(dim.appearance->lightness, dim.appearance->reference_lightness,
+                                95.0),
+            AssessmentParams().min_lightness);
+  const Assessment dm = assess(dim);
+  EXPECT_FALSE(dm.modalities[2].valid);
+  EXPECT_NE(dm.modalities[2].note.find("too dark"), std::string::npos) << dm.modalities[2].note;
+  EXPECT_NE(dm.note.find("appearance dropped"), std::string::npos) << dm.note;
+  EXPECT_LT(dm.confidence, nf.confidence);
+
   VisitFeatures flagged = dark;
   flagged.probe->quality = "not_inserted";
   const Assessment none = assess(flagged);
@@ -151,6 +169,56 @@ TEST(Assessment, InconsistentSourceIsDropped) {
   EXPECT_FALSE(r.modalities[2].valid);
   EXPECT_NE(r.modalities[2].note.find("inconsistent"), std::string::npos);
   EXPECT_NEAR(r.available_water_pct, 30.0, 5.0);
+}
+
+// Sources within their sigmas of each other: the full set is at least as sure as any subset
+// (only a chi2 beyond its 95 % quantile costs confidence); sources that disagree, but not by
+// enough to drop one, lower it and the note says so.
+TEST(Assessment, ConsistentSourcesDoNotCostConfidence) {
+  const Texture t = Texture::Medium;
+  const double a = 0.45;
+  VisitFeatures f = base(t);
+  const AssessmentParams p;
+  // Each source about 1 of its own sigma off the truth, in different directions.
+  f.probe = ProbeFeature{vwc_from_available_water(a + 0.05, f.field_capacity, f.wilting_point)};
+  f.feel = FeelFeature{1.0 / expected_stiffness_n_per_m(t, a - 0.07) + p.robot_compliance_m_per_n};
+  AppearanceFeature ap;
+  ap.lightness = expected_lightness(t, a) + 1.6;
+  ap.reference_lightness = 95.0;  // the patch at its reference: the model's own sigma
+  f.appearance = ap;
+  const Assessment all = assess(f, p);
+  ASSERT_EQ(all.note, "all modalities used");
+  EXPECT_GT(all.chi2, 2.0);  // above its dof (2): the old rule would have cut confidence
+  for (int drop = 0; drop < 3; ++drop) {
+    VisitFeatures g = f;
+    if (drop == 0) g.probe.reset();
+    if (drop == 1) g.feel.reset();
+    if (drop == 2) g.appearance.reset();
+    EXPECT_LT(assess(g, p).confidence, all.confidence) << drop;
+  }
+  VisitFeatures bad = f;  // appearance 3 sigma wet of the others: kept, but they disagree
+  bad.appearance->lightness = expected_lightness(t, a) - 3.0 * p.texture[2].appearance_sigma_l;
+  const Assessment b = assess(bad, p);
+  EXPECT_TRUE(b.modalities[2].valid) << b.modalities[2].note;
+  EXPECT_LT(b.confidence, all.confidence);
+  EXPECT_NE(b.note.find("sources disagree"), std::string::npos) << b.note;
+}
+
+TEST(Assessment, NoWhitePatchWidensTheAppearanceSigma) {
+  VisitFeatures f = base(Texture::Coarse);
+  AppearanceFeature ap;
+  ap.lightness = 50.0;
+  ap.reference_lightness = 95.0;  // patch seen at its reference: no correction
+  f.appearance = ap;
+  const ModalityEstimate with = estimate_appearance(f, AssessmentParams());
+  f.appearance->reference_lightness = 0.0;
+  const ModalityEstimate without = estimate_appearance(f, AssessmentParams());
+  EXPECT_NEAR(without.raw_pct, with.raw_pct, 1e-9);
+  EXPECT_GT(without.sigma_pct, with.sigma_pct * 1.3);
+  EXPECT_NE(without.note.find("no white patch"), std::string::npos) << without.note;
+  AssessmentParams exact;
+  exact.exposure_sigma_log = 0.0;
+  EXPECT_NEAR(estimate_appearance(f, exact).sigma_pct, with.sigma_pct, 1e-9);
 }
 
 TEST(Assessment, SourcesAgreeingOnDryAreNotInconsistent) {

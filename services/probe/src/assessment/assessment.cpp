@@ -75,15 +75,25 @@ void combine(const std::vector<Source>& s, bool clipped, double& mu, double& sig
   }
 }
 
+/// 95 % quantile of chi-square with `dof` degrees of freedom (table to 4, Wilson-Hilferty
+/// beyond; at most 3 are used: 4 sources).
+double chi2_quantile_95(int dof) {
+  static const double kTable[5] = {0.0, 3.841, 5.991, 7.815, 9.488};
+  if (dof <= 0) return 0.0;
+  if (dof <= 4) return kTable[dof];
+  const double k = static_cast<double>(dof), c = 2.0 / (9.0 * k);
+  return k * std::pow(1.0 - c + 1.6449 * std::sqrt(c), 3);
+}
+
 }  // namespace
 
 AssessmentParams::AssessmentParams() {
-  // Fitted by `iwm_assessment_bench --fit --seed 1 --fit-seeds 5` (10080 simulated visits of
-  // world seeds 1..5; the evaluation uses seed 2026). Order: Texture enum.
-  texture[texture_index(Texture::Coarse)] = {8139.0, 2054.0, 62.06, 20.32, 0.191, 1.33};
-  texture[texture_index(Texture::ModeratelyCoarse)] = {12474.0, 1559.0, 54.91, 17.80, 0.160, 1.30};
-  texture[texture_index(Texture::Medium)] = {20306.0, 1239.0, 48.07, 16.04, 0.171, 1.84};
-  texture[texture_index(Texture::Fine)] = {38875.0, 773.0, 42.10, 14.11, 0.133, 1.85};
+  // Fitted by `iwm_assessment_bench --fit --seed 1 --fit-seeds 20` (40320 simulated visits of
+  // world seeds 1..20; the evaluation uses seeds 2026..). Order: Texture enum.
+  texture[texture_index(Texture::Coarse)] = {8030.0, 2004.0, 62.04, 20.11, 0.180, 1.55};
+  texture[texture_index(Texture::ModeratelyCoarse)] = {12318.0, 1532.0, 55.05, 17.83, 0.154, 1.60};
+  texture[texture_index(Texture::Medium)] = {20155.0, 1211.0, 47.93, 15.97, 0.160, 1.63};
+  texture[texture_index(Texture::Fine)] = {39983.0, 792.0, 42.12, 14.10, 0.164, 1.55};
 }
 
 void add_assessment_keys(common::Schema& schema, const std::string& prefix) {
@@ -113,6 +123,9 @@ void add_assessment_keys(common::Schema& schema, const std::string& prefix) {
                   0.0, 1e-2, "below this the contact is rigid (stone), not soil")
       .add_double(prefix + ".reference_white_l", d.reference_white_l, "L*", 50.0, 100.0,
                   "L* of the white patch under the reference illumination")
+      .add_double(prefix + ".exposure_sigma_log", d.exposure_sigma_log, "", 0.0, 2.0,
+                  "sigma of ln(camera gain) when no white patch normalises the image "
+                  "(widens the appearance sigma)")
       .add_double(prefix + ".min_lightness", d.min_lightness, "L*", 0.0, 100.0,
                   "darker soil images are too dark to use")
       .add_int(prefix + ".min_soil_pixels", static_cast<std::int64_t>(d.min_soil_pixels), "px", 0,
@@ -145,6 +158,7 @@ AssessmentParams assessment_params_from(const common::Params& p, const std::stri
   a.robot_compliance_m_per_n = p.get_double(prefix + ".robot_compliance_m_per_n");
   a.min_soil_compliance_m_per_n = p.get_double(prefix + ".min_soil_compliance_m_per_n");
   a.reference_white_l = p.get_double(prefix + ".reference_white_l");
+  a.exposure_sigma_log = p.get_double(prefix + ".exposure_sigma_log");
   a.min_lightness = p.get_double(prefix + ".min_lightness");
   a.min_soil_pixels = static_cast<std::size_t>(p.get_int(prefix + ".min_soil_pixels"));
   a.outlier_sigma = p.get_double(prefix + ".outlier_sigma");
@@ -305,18 +319,32 @@ ModalityEstimate estimate_appearance(const VisitFeatures& f, const AssessmentPar
   if (!std::isfinite(ap.lightness) || ap.lightness < 0.0 || ap.lightness > 100.0) {
     return invalid(kName, "lightness " + fmt(ap.lightness) + " outside 0-100");
   }
+  // Too dark is a property of the image as taken: the white patch rescales a dark image to a
+  // plausible L*, but not the quantisation and noise it was measured with.
+  if (ap.lightness < p.min_lightness) {
+    return invalid(kName, "image too dark (L*=" + fmt(ap.lightness) + ")");
+  }
   double l = ap.lightness;
   std::string note;
+  bool normalised = false;
   if (std::isfinite(ap.reference_lightness) && ap.reference_lightness >= 99.5) {
     note = "white patch saturated (L*=" + fmt(ap.reference_lightness) + "): not normalised";
   } else if (std::isfinite(ap.reference_lightness) && ap.reference_lightness > 1.0) {
     l = normalise_lightness(l, ap.reference_lightness, p.reference_white_l);
     note = "normalised by white patch L*=" + fmt(ap.reference_lightness);
+    normalised = true;
+  } else {
+    note = "no white patch: exposure not corrected";
   }
-  if (l < p.min_lightness) return invalid(kName, "image too dark (L*=" + fmt(l) + ")");
+  if (l < p.min_lightness) {
+    return invalid(kName, "image too dark after normalisation (L*=" + fmt(l) + ")");
+  }
   const TextureModel& m = p.texture[texture_index(f.texture)];
+  // Without the patch the camera's exposure error stays in L*: a gain g on linear light moves
+  // L* + 16 by the factor g^(1/3), so d L* = (L* + 16)/3 d ln g.
+  const double exposure_l = normalised ? 0.0 : (l + 16.0) / 3.0 * p.exposure_sigma_log;
   return make(kName, (m.lightness_dry - l) / m.lightness_drop_fc,
-              m.appearance_sigma_l / m.lightness_drop_fc, p, note);
+              std::hypot(m.appearance_sigma_l, exposure_l) / m.lightness_drop_fc, p, note);
 }
 
 ModalityEstimate estimate_prior(const VisitFeatures& f, const AssessmentParams& p) {
@@ -397,8 +425,12 @@ Assessment assess(const VisitFeatures& f, const AssessmentParams& p) {
     a.band_probabilities = band_probabilities(mu, sigma);
     a.chi2 = chi2;
     const double dof = static_cast<double>(used.size() - 1);
+    // Sources that agree within their sigmas cost nothing: only chi2 beyond its 95 % quantile
+    // (a 5 % test) lowers the confidence, so a consistent full set is not less sure than a
+    // subset of it.
     double consistency = 1.0;
-    if (dof > 0.0 && chi2 > dof) consistency = std::exp(-0.5 * (chi2 / dof - 1.0));
+    const double q95 = chi2_quantile_95(static_cast<int>(dof));
+    if (dof > 0.0 && chi2 > q95) consistency = std::exp(-0.5 * (chi2 - q95) / dof);
     a.confidence = std::clamp((1.0 - sigma / kUniformSigmaPct) * consistency, 0.0, 1.0);
     a.note = dropped.empty() ? "all modalities used" : dropped;
     if (consistency < 0.999) a.note += "; sources disagree (chi2 " + fmt(chi2, 3) + ")";

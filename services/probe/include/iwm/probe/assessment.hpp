@@ -88,11 +88,14 @@ struct TextureModel {
 struct AssessmentParams {
   std::array<TextureModel, 4> texture{};      ///< indexed by Texture
   double probe_sigma_vwc = 0.0001;            ///< absolute probe error, m3/m3 (1 sigma)
-  double probe_sigma_rel = 0.0373;            ///< relative probe error (sigma / VWC)
+  double probe_sigma_rel = 0.0366;            ///< relative probe error (sigma / VWC)
   double drift_sigma_factor = 2.0;            ///< probe sigma multiplier when drift_suspected
   double robot_compliance_m_per_n = 1e-5;     ///< subtracted from the arm's estimate
   double min_soil_compliance_m_per_n = 2e-6;  ///< below: rigid (a stone), not soil
   double reference_white_l = 95.0;            ///< L* the white patch has under reference light
+  /// 1-sigma of ln(camera gain on linear light) left when no white patch normalises the image:
+  /// adds (L* + 16)/3 times it in quadrature to the appearance sigma (dL* = (L*+16)/3 d ln g).
+  double exposure_sigma_log = 0.152;
   double min_lightness = 8.0;                 ///< darker: image too dark to use
   std::size_t min_soil_pixels = 200;
   double outlier_sigma = 3.5;  ///< a source this far from the others is dropped
