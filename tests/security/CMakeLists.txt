@@ -13,6 +13,7 @@ target_link_libraries(iwm_security_test PRIVATE iwm_dds SQLite::SQLite3 nlohmann
 target_compile_definitions(iwm_security_test PRIVATE
   IWM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" IWM_BINARY_DIR="${PROJECT_BINARY_DIR}"
   IWM_SECURITY_DIR="${iwm_security_dir}")
+target_include_directories(iwm_security_test PRIVATE "${PROJECT_SOURCE_DIR}/tests/integration")
 iwm_target_defaults(iwm_security_test)
 add_dependencies(iwm_security_test iwm_security_intruder)
 

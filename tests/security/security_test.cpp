@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "background_graph.hpp"
+#include "graph_test_util.hpp"
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/dds/topics.hpp"
@@ -33,17 +34,7 @@ const std::string kSrc = IWM_SOURCE_DIR;
 const std::string kBin = IWM_BINARY_DIR;
 const fs::path kPki = IWM_SECURITY_DIR;  // tests/security/setup_pki.sh output
 
-int sql_count(sqlite3* db, const std::string& sql) {
-  sqlite3_stmt* st = nullptr;
-  if (sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr) != SQLITE_OK) {
-    ADD_FAILURE() << sqlite3_errmsg(db) << " in " << sql;
-    return -1;
-  }
-  int n = -1;
-  if (sqlite3_step(st) == SQLITE_ROW) n = sqlite3_column_int(st, 0);
-  sqlite3_finalize(st);
-  return n;
-}
+using testing::sql_count;
 
 /// What the read-only monitor identity saw.
 struct Seen {
