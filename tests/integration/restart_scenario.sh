@@ -27,6 +27,12 @@ run_and_kill() {
   kill -KILL "$pid"
   wait "$pid" 2>/dev/null
   echo "scenario: scheduler killed (SIGKILL) after '$pattern' #$nth"
+  # What systemd does before it starts the unit again (deploy/systemd: RestartSec=2,
+  # ExecStartPre=fastdds shm clean): Fast DDS 2.9.1 does not always reconnect a participant
+  # that starts at once on the killed one's shared-memory port (seen once in CI: the restarted
+  # scheduler matched nothing for 60 s).
+  command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1
+  sleep 2
 }
 
 run_and_kill "$out/run1.out" "is at the workstation" 1 2 || exit 1
