@@ -74,6 +74,17 @@ TEST(CloudIo, BadFilesThrowCloudIoError) {
   save_pcd(full, c, false);
   std::filesystem::resize_file(full, std::filesystem::file_size(full) - 40);
   EXPECT_THROW(load_cloud(full), CloudIoError);
+  // ASCII rows that disagree with COUNT, and a control byte inside a header line (found by
+  // tests/fuzz: PCL's reader crashed on the first).
+  const auto rows = tmp("rows.pcd");
+  std::ofstream(rows) << "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+                         "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n0.1 0.2 0.5\n0.1 0.2\n";
+  EXPECT_THROW(load_cloud(rows), CloudIoError);
+  const auto ctl = tmp("ctl.pcd");
+  std::ofstream(ctl) << "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+                        "WIDTH 1\nHEIGHT 1\x02VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n"
+                        "0.1 0.2 0.5\n";
+  EXPECT_THROW(load_cloud(ctl), CloudIoError);
   // A well-formed header with no points (found by tests/fuzz: PCL's conversion of an empty
   // cloud is undefined behaviour).
   const auto none = tmp("none.ply");

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -44,6 +45,14 @@ void validate_pcd_header(const std::string& path) {
     if (++lines > 64) break;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
+    // PCL and this check must read the same header: a control byte inside a line (e.g.
+    // 'HEIGHT 2\x02VIEWPOINT 0') tokenises differently in each.
+    if (std::any_of(line.begin(), line.end(), [](char c) {
+          const auto u = static_cast<unsigned char>(c);
+          return (u < 0x20 && c != '\t') || u >= 0x7f;
+        })) {
+      throw CloudIoError("PCD header line has control or non-ASCII bytes: " + path);
+    }
     std::istringstream ls(line);
     std::string key;
     ls >> key;
@@ -99,6 +108,37 @@ void validate_pcd_header(const std::string& path) {
   if (points < 0) points = width * height;
   if (width * height != points || points <= 0 || points > 100'000'000) {
     throw CloudIoError("PCD WIDTH*HEIGHT != POINTS or no points: " + path);
+  }
+  if (data == "ascii") {
+    // PCL's ASCII reader crashed on rows whose token count disagrees with COUNT (found by
+    // tests/fuzz): every row must have exactly sum(COUNT) numbers, and there must be POINTS rows.
+    long per_row = 0;
+    for (long c : counts) per_row += c;
+    long rows = 0;
+    while (rows < points && std::getline(in, line)) {
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (line.empty()) continue;
+      std::istringstream ls(line);
+      long tokens = 0;
+      for (std::string tok; ls >> tok; ++tokens) {
+        char* end = nullptr;
+        std::strtod(tok.c_str(), &end);
+        if (end == tok.c_str() || *end != '\0') {
+          throw CloudIoError("PCD ascii row " + std::to_string(rows + 1) + " has a non-number '" +
+                             tok.substr(0, 20) + "': " + path);
+        }
+      }
+      if (tokens != per_row) {
+        throw CloudIoError("PCD ascii row " + std::to_string(rows + 1) + " has " +
+                           std::to_string(tokens) + " values, COUNT says " +
+                           std::to_string(per_row) + ": " + path);
+      }
+      ++rows;
+    }
+    if (rows < points) {
+      throw CloudIoError("PCD ascii data has " + std::to_string(rows) + " rows, POINTS says " +
+                         std::to_string(points) + ": " + path);
+    }
   }
   if (data == "binary") {
     long step = 0;
