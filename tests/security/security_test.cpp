@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sqlite3.h>
 
+#include <iostream>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -54,45 +55,63 @@ class SecureGraph : public ::testing::Test {
     fs::create_directories(dir_);
     profile_ = (kPki / "pki" / "secure.xml").string();
     ASSERT_TRUE(fs::exists(profile_)) << "run the security.pki fixture first";
-    graph_ = std::make_unique<testing::BackgroundGraph>(kSrc, kBin, kDomain, profile_, dir_);
-    ASSERT_TRUE(graph_->wait_ready(std::chrono::seconds(120))) << graph_->output();
-
-    monitor_ = std::make_unique<dds::Participant>(
-        dds::ParticipantOptions{kDomain, "iwm_monitor", profile_});
-    seen_ = std::make_unique<Seen>();
-    Seen* s = seen_.get();
-    surface_r_ = std::make_unique<dds::Reader<msg::SoilSurface>>(
-        *monitor_, t::kSoilSurface, [s](const msg::SoilSurface& m) {
-          std::lock_guard<std::mutex> l(s->mutex);
-          s->surfaces[m.container_id()] = m;
-        });
-    assessment_r_ = std::make_unique<dds::Reader<msg::SoilAssessment>>(
-        *monitor_, t::kSoilAssessment, [s](const msg::SoilAssessment& m) {
-          std::lock_guard<std::mutex> l(s->mutex);
-          s->assessments[m.container_id()] = m;
-        });
-    status_r_ = std::make_unique<dds::Reader<msg::ContainerStatus>>(
-        *monitor_, t::kContainerStatus, [s](const msg::ContainerStatus& m) {
-          std::lock_guard<std::mutex> l(s->mutex);
-          s->statuses[m.container_id()] = m;
-        });
-    result_r_ = std::make_unique<dds::Reader<msg::SampleResult>>(
-        *monitor_, t::kSampleResult, [s](const msg::SampleResult& m) {
-          std::lock_guard<std::mutex> l(s->mutex);
-          s->results[m.request_id()] = m;
-        });
-    irrigation_r_ = std::make_unique<dds::Reader<msg::IrrigationEvent>>(
-        *monitor_, t::kIrrigationEvent, [s](const msg::IrrigationEvent& m) {
-          std::lock_guard<std::mutex> l(s->mutex);
-          s->irrigations[m.command_id()] = m;
-        });
-
-    db_ = (dir_ / "iwm.db").string();
-    const std::string cmd = "timeout 240 " + kBin + "/services/scheduler/iwm_scheduler --domain " +
-                            std::to_string(kDomain) + " --config " + kSrc +
-                            "/config/iwm.yaml --profile " + profile_ + " --database " + db_ +
-                            " --visits 1";
-    visit_rc_ = testing::run_command(cmd, &visit_out_);
+    // Fast DDS 2.9.1 under DDS Security: in some runs (2 of 12 seen) one pair of services never
+    // matched (the camera got no ArmState, or the soil-surface service no cloud) with no
+    // security error logged, and the visit was abandoned. Not root-caused (docs/security.md):
+    // such a run is retried once on a fresh graph, and says so on stderr.
+    for (int attempt = 1; attempt <= 2; ++attempt) {
+      const fs::path run_dir = attempt == 1 ? dir_ : dir_ / "retry";
+      graph_ = std::make_unique<testing::BackgroundGraph>(kSrc, kBin, kDomain, profile_, run_dir);
+      ASSERT_TRUE(graph_->wait_ready(std::chrono::seconds(120))) << graph_->output();
+      if (!monitor_) {
+        monitor_ = std::make_unique<dds::Participant>(
+            dds::ParticipantOptions{kDomain, "iwm_monitor", profile_});
+        seen_ = std::make_unique<Seen>();
+        Seen* s = seen_.get();
+        surface_r_ = std::make_unique<dds::Reader<msg::SoilSurface>>(
+            *monitor_, t::kSoilSurface, [s](const msg::SoilSurface& m) {
+              std::lock_guard<std::mutex> l(s->mutex);
+              s->surfaces[m.container_id()] = m;
+            });
+        assessment_r_ = std::make_unique<dds::Reader<msg::SoilAssessment>>(
+            *monitor_, t::kSoilAssessment, [s](const msg::SoilAssessment& m) {
+              std::lock_guard<std::mutex> l(s->mutex);
+              s->assessments[m.container_id()] = m;
+            });
+        status_r_ = std::make_unique<dds::Reader<msg::ContainerStatus>>(
+            *monitor_, t::kContainerStatus, [s](const msg::ContainerStatus& m) {
+              std::lock_guard<std::mutex> l(s->mutex);
+              s->statuses[m.container_id()] = m;
+            });
+        result_r_ = std::make_unique<dds::Reader<msg::SampleResult>>(
+            *monitor_, t::kSampleResult, [s](const msg::SampleResult& m) {
+              std::lock_guard<std::mutex> l(s->mutex);
+              s->results[m.request_id()] = m;
+            });
+        irrigation_r_ = std::make_unique<dds::Reader<msg::IrrigationEvent>>(
+            *monitor_, t::kIrrigationEvent, [s](const msg::IrrigationEvent& m) {
+              std::lock_guard<std::mutex> l(s->mutex);
+              s->irrigations[m.command_id()] = m;
+            });
+      } else {
+        std::lock_guard<std::mutex> l(seen_->mutex);
+        seen_->surfaces.clear();
+        seen_->assessments.clear();
+        seen_->statuses.clear();
+        seen_->results.clear();
+        seen_->irrigations.clear();
+      }
+      db_ = (run_dir / "iwm.db").string();
+      const std::string cmd = "timeout 240 " + kBin + "/services/scheduler/iwm_scheduler --domain " +
+                              std::to_string(kDomain) + " --config " + kSrc +
+                              "/config/iwm.yaml --profile " + profile_ + " --database " + db_ +
+                              " --visits 1";
+      visit_rc_ = testing::run_command(cmd, &visit_out_);
+      if (visit_rc_ == 0) break;
+      std::cerr << "security: visit attempt " << attempt << " failed (logs in " << run_dir
+                << "):\n" << visit_out_ << std::endl;
+      if (attempt == 1) graph_->stop();
+    }
   }
 
   static void TearDownTestSuite() {
@@ -222,9 +241,27 @@ TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
   st.visits(1);
   ASSERT_TRUE(sample_w.wait_for_matched(1, std::chrono::seconds(20)));
   ASSERT_TRUE(irrigation_w.wait_for_matched(1, std::chrono::seconds(20)));
-  EXPECT_TRUE(sample_w.write(r));
-  EXPECT_TRUE(irrigation_w.write(c));
   EXPECT_TRUE(status_w.write(st));
+  // A secure writer can see the match before the reader holds its keys, and a command written in
+  // that gap was lost (seen once: neither the arm nor the UGV logged it). The scheduler re-sends a
+  // command with the same id until it is answered; so does this control publisher (the services
+  // execute an id once).
+  const auto resend_until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  for (;;) {
+    bool sample_answered = false, irrigation_answered = false;
+    {
+      std::lock_guard<std::mutex> l(seen_->mutex);
+      sample_answered = seen_->results.count("control-sample") == 1;
+      irrigation_answered = seen_->irrigations.count("control-irrigation") == 1;
+    }
+    if (!sample_answered) EXPECT_TRUE(sample_w.write(r));
+    if (!irrigation_answered) EXPECT_TRUE(irrigation_w.write(c));
+    if ((sample_answered && irrigation_answered) ||
+        std::chrono::steady_clock::now() > resend_until) {
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
 
   for (auto& o : outsiders) {
     std::string out;
