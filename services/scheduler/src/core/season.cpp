@@ -10,21 +10,25 @@ namespace iwm::scheduler {
 namespace {
 
 // Measurements of one visit from the truth, with the scatter of the simulated sensors.
+// The arm reports the compliance it adapted to, the soil's plus its own (robot compliance); the
+// probe's error through its reader and calibration is about proportional to the VWC
+// (docs/assessment.md: fitted on simulated world visits).
 VisitFindings measure(const sim::ContainerTruth& t, const common::ContainerSpec& spec,
-                      std::mt19937& rng) {
+                      const probe::AssessmentParams& ap, std::mt19937& rng) {
   std::normal_distribution<double> n01(0.0, 1.0);
   const double a = (t.vwc - t.wilting_point) / (t.field_capacity - t.wilting_point);
   VisitFindings f;
   ProbeEvent p;
   p.quality = "ok";
-  p.vwc = std::max(0.0, t.vwc + 0.008 * n01(rng));
+  p.vwc = std::max(0.0, t.vwc * (1.0 + ap.probe_sigma_rel * n01(rng)) +
+                            ap.probe_sigma_vwc * n01(rng));
   p.vwc_std = 0.003;
   f.probe = p;
   SampleEvent s;
   s.status = "ok";
   const double k = probe::expected_stiffness_n_per_m(spec.texture, a) * std::exp(0.15 * n01(rng));
-  s.compliance_m_per_n = 1.0 / k;
-  s.soil_compliance_m_per_n = s.compliance_m_per_n;
+  s.soil_compliance_m_per_n = 1.0 / k;
+  s.compliance_m_per_n = s.soil_compliance_m_per_n + ap.robot_compliance_m_per_n;
   f.sample = s;
   SurfaceEvent v;
   v.status = "ok";
@@ -81,7 +85,7 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
           const std::string vid = "v" + std::to_string(++serial);
           sched.begin_visit(vid, *id, now);
           const auto truth = world.truth(*id);
-          const VisitFindings f = measure(truth, spec, rng);
+          const VisitFindings f = measure(truth, spec, params.assessment, rng);
           const VisitRecord rec = sched.assess_and_decide(vid, *id, f, now);
           se += std::pow(rec.assessment.available_water_pct - truth.available_water_pct, 2);
           ++n_assessed;
