@@ -41,6 +41,11 @@
           <max_samples_per_instance>1</max_samples_per_instance>
         </resourceLimitsQos>
       </topic>
+      <!-- Heartbeat every 250 ms (Fast DDS default 3 s): a sample lost on a lossy Wi-Fi link is
+           repaired within a fraction of a second; only sent while something is unacknowledged. -->
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>250000000</nanosec></heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="iwm_state_reader">
@@ -74,6 +79,11 @@
           <max_samples_per_instance>1</max_samples_per_instance>
         </resourceLimitsQos>
       </topic>
+      <!-- Heartbeat every 250 ms (Fast DDS default 3 s): a sample lost on a lossy Wi-Fi link is
+           repaired within a fraction of a second; only sent while something is unacknowledged. -->
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>250000000</nanosec></heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="iwm_command_reader">
@@ -105,6 +115,11 @@
           <max_samples_per_instance>1</max_samples_per_instance>
         </resourceLimitsQos>
       </topic>
+      <!-- Heartbeat every 250 ms (Fast DDS default 3 s): a sample lost on a lossy Wi-Fi link is
+           repaired within a fraction of a second; only sent while something is unacknowledged. -->
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>250000000</nanosec></heartbeatPeriod>
+      </times>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="iwm_event_reader">
