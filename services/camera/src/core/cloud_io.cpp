@@ -9,10 +9,13 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -29,7 +32,42 @@ std::string lower_extension(const std::string& path) {
 /// PCL's readers trust their input (a junk header can crash PCDReader), so the header is
 /// checked here first: known keys, consistent FIELDS/SIZE/TYPE/COUNT, WIDTH*HEIGHT == POINTS,
 /// x/y/z present and, for binary data, enough bytes after the header.
-void validate_pcd_header(const std::string& path) {
+/// The integers of a PCD header line after its key; a token that is not an integer in
+/// [0, 10^9] is refused (operator>> would stop silently, or saturate, where PCL reads on).
+std::vector<long> header_ints(std::istringstream& ls, const std::string& key,
+                              const std::string& path) {
+  std::vector<long> out;
+  for (std::string tok; ls >> tok;) {
+    char* end = nullptr;
+    errno = 0;
+    const long v = std::strtol(tok.c_str(), &end, 10);
+    if (end == tok.c_str() || *end != '\0' || errno == ERANGE || v < 0 || v > 1'000'000'000) {
+      throw CloudIoError("PCD " + key + " value '" + tok.substr(0, 20) + "' is not a count: " +
+                         path);
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
+/// The single integer of a PCD header line (WIDTH, HEIGHT, POINTS).
+long header_int(std::istringstream& ls, const std::string& key, const std::string& path) {
+  const auto v = header_ints(ls, key, path);
+  if (v.size() != 1) throw CloudIoError("PCD " + key + " needs one value: " + path);
+  return v[0];
+}
+
+long per_row_of(const std::vector<long>& counts) {
+  long n = 0;
+  for (long c : counts) n += c;
+  return n;
+}
+
+/// Reads a PCD file itself (ascii and binary; every byte checked), or, for binary_compressed,
+/// validates the header and returns nothing so PCL decompresses it. pcl::PCDReader (1.13) crashed
+/// on many malformed files tests/fuzz made (tests/fuzz/crashes/cloud_io_pcd_*), so untrusted
+/// ascii/binary files never reach it.
+std::optional<OrganizedCloud> read_pcd(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CloudIoError("cannot open " + path);
   std::vector<std::string> fields;
@@ -44,15 +82,17 @@ void validate_pcd_header(const std::string& path) {
     header_bytes += line.size() + 1;
     if (++lines > 64) break;
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
+    if (line.empty()) continue;
     // PCL and this check must read the same header: a control byte inside a line (e.g.
-    // 'HEIGHT 2\x02VIEWPOINT 0') tokenises differently in each.
+    // 'HEIGHT 2\x02VIEWPOINT 0'), even in a comment, tokenises differently in each, and PCL's
+    // reader dereferenced null on such files (found by tests/fuzz). A PCD header is plain text.
     if (std::any_of(line.begin(), line.end(), [](char c) {
           const auto u = static_cast<unsigned char>(c);
           return (u < 0x20 && c != '\t') || u >= 0x7f;
         })) {
       throw CloudIoError("PCD header line has control or non-ASCII bytes: " + path);
     }
+    if (line[0] == '#') continue;
     std::istringstream ls(line);
     std::string key;
     ls >> key;
@@ -60,17 +100,17 @@ void validate_pcd_header(const std::string& path) {
     if (key == "FIELDS") {
       for (std::string f; ls >> f;) fields.push_back(f);
     } else if (key == "SIZE") {
-      for (long v; ls >> v;) sizes.push_back(v);
+      sizes = header_ints(ls, key, path);
     } else if (key == "TYPE") {
       for (std::string t; ls >> t;) types.push_back(t);
     } else if (key == "COUNT") {
-      for (long v; ls >> v;) counts.push_back(v);
+      counts = header_ints(ls, key, path);
     } else if (key == "WIDTH") {
-      ls >> width;
+      width = header_int(ls, key, path);
     } else if (key == "HEIGHT") {
-      ls >> height;
+      height = header_int(ls, key, path);
     } else if (key == "POINTS") {
-      ls >> points;
+      points = header_int(ls, key, path);
     } else if (key == "DATA") {
       ls >> data;
       break;
@@ -95,7 +135,17 @@ void validate_pcd_header(const std::string& path) {
     if (types[i] != "F" && types[i] != "I" && types[i] != "U") {
       throw CloudIoError("PCD TYPE invalid: " + path);
     }
-    if (counts[i] < 1 || counts[i] > 1024) throw CloudIoError("PCD COUNT invalid: " + path);
+    // PCL knows float32/float64 only; an 'F' of another size has no PCL datatype and its reader
+    // dereferenced null on it (found by tests/fuzz).
+    if (types[i] == "F" && sizes[i] != 4 && sizes[i] != 8) {
+      throw CloudIoError("PCD field '" + fields[i] + "': TYPE F needs SIZE 4 or 8: " + path);
+    }
+    // Point clouds of a camera have scalar fields; PCL's reader dereferenced null on files
+    // with COUNT > 1 that the fuzzer made (tests/fuzz/crashes), so array fields are refused.
+    if (counts[i] != 1) {
+      throw CloudIoError("PCD field '" + fields[i] + "' has COUNT " + std::to_string(counts[i]) +
+                         " (only scalar fields, COUNT 1, are read): " + path);
+    }
   }
   for (const char* f : {"x", "y", "z"}) {
     if (std::find(fields.begin(), fields.end(), f) == fields.end()) {
@@ -104,16 +154,23 @@ void validate_pcd_header(const std::string& path) {
   }
   if (width < 0 || (height < 0 && points < 0))
     throw CloudIoError("PCD WIDTH/HEIGHT missing: " + path);
+  // Bounded before they are multiplied (a header value of 10^60 reads as LONG_MAX).
+  constexpr long kMaxPoints = 100'000'000;
+  if (width > kMaxPoints || height > kMaxPoints || points > kMaxPoints) {
+    throw CloudIoError("PCD WIDTH/HEIGHT/POINTS above " + std::to_string(kMaxPoints) + ": " + path);
+  }
   if (height < 0) height = 1;
   if (points < 0) points = width * height;
-  if (width * height != points || points <= 0 || points > 100'000'000) {
+  if (width * height != points || points <= 0 || points > kMaxPoints) {
     throw CloudIoError("PCD WIDTH*HEIGHT != POINTS or no points: " + path);
   }
+  std::vector<double> values;  // ascii: row-major, sum(COUNT) per point
   if (data == "ascii") {
     // PCL's ASCII reader crashed on rows whose token count disagrees with COUNT (found by
     // tests/fuzz): every row must have exactly sum(COUNT) numbers, and there must be POINTS rows.
     long per_row = 0;
     for (long c : counts) per_row += c;
+    values.reserve(static_cast<std::size_t>(points * per_row));
     long rows = 0;
     while (rows < points && std::getline(in, line)) {
       if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -122,7 +179,8 @@ void validate_pcd_header(const std::string& path) {
       long tokens = 0;
       for (std::string tok; ls >> tok; ++tokens) {
         char* end = nullptr;
-        std::strtod(tok.c_str(), &end);
+        const double v = std::strtod(tok.c_str(), &end);
+        values.push_back(v);
         if (end == tok.c_str() || *end != '\0') {
           throw CloudIoError("PCD ascii row " + std::to_string(rows + 1) + " has a non-number '" +
                              tok.substr(0, 20) + "': " + path);
@@ -139,15 +197,82 @@ void validate_pcd_header(const std::string& path) {
       throw CloudIoError("PCD ascii data has " + std::to_string(rows) + " rows, POINTS says " +
                          std::to_string(points) + ": " + path);
     }
+    for (char c; in.get(c);) {
+      if (!std::isspace(static_cast<unsigned char>(c))) {
+        throw CloudIoError("PCD ascii data goes on after its POINTS rows: " + path);
+      }
+    }
   }
+  std::vector<std::uint8_t> bytes;
+  long step = 0;
+  for (std::size_t i = 0; i < fields.size(); ++i) step += sizes[i] * counts[i];
   if (data == "binary") {
-    long step = 0;
-    for (std::size_t i = 0; i < fields.size(); ++i) step += sizes[i] * counts[i];
     const auto fsize = std::filesystem::file_size(path);
     if (fsize < header_bytes + static_cast<std::size_t>(points * step)) {
       throw CloudIoError("PCD binary data truncated: " + path);
     }
+    bytes.resize(static_cast<std::size_t>(points * step));
+    std::ifstream body(path, std::ios::binary);
+    body.seekg(static_cast<std::streamoff>(header_bytes));
+    if (!body.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()))) {
+      throw CloudIoError("PCD binary data truncated: " + path);
+    }
   }
+  if (data == "binary_compressed") return std::nullopt;  // PCL decompresses (header checked)
+
+  // Column (ascii) / byte offset (binary) of each field; x, y, z must be floats.
+  auto index_of = [&](const std::string& name) -> long {
+    const auto it = std::find(fields.begin(), fields.end(), name);
+    return it == fields.end() ? -1 : static_cast<long>(it - fields.begin());
+  };
+  std::vector<long> offset(fields.size(), 0);
+  for (std::size_t i = 1; i < fields.size(); ++i) offset[i] = offset[i - 1] + sizes[i - 1];
+  const long xi = index_of("x"), yi = index_of("y"), zi = index_of("z");
+  for (long i : {xi, yi, zi}) {
+    if (types[i] != "F") throw CloudIoError("PCD x/y/z must be TYPE F: " + path);
+  }
+  long ci = index_of("rgb");
+  if (ci < 0) ci = index_of("rgba");
+  if (ci >= 0 && sizes[ci] != 4) throw CloudIoError("PCD rgb must be 4 bytes: " + path);
+  auto float_at = [&](long point, long field) -> float {
+    if (data == "ascii") return static_cast<float>(values[point * per_row_of(counts) + field]);
+    const std::uint8_t* b = bytes.data() + point * step + offset[field];
+    if (sizes[field] == 8) {
+      double d;
+      std::memcpy(&d, b, 8);
+      return static_cast<float>(d);
+    }
+    float f;
+    std::memcpy(&f, b, 4);
+    return f;
+  };
+  auto rgb_at = [&](long point) -> Rgb {
+    std::uint32_t packed = 0;
+    if (data == "ascii") {
+      const double v = values[point * per_row_of(counts) + ci];
+      if (types[ci] == "F") {
+        const float f = static_cast<float>(v);
+        std::memcpy(&packed, &f, 4);
+      } else {
+        packed = static_cast<std::uint32_t>(std::clamp(v, 0.0, 4294967295.0));
+      }
+    } else {
+      std::memcpy(&packed, bytes.data() + point * step + offset[ci], 4);
+    }
+    return {static_cast<std::uint8_t>((packed >> 16) & 0xff),
+            static_cast<std::uint8_t>((packed >> 8) & 0xff),
+            static_cast<std::uint8_t>(packed & 0xff)};
+  };
+  OrganizedCloud out;
+  out.width = static_cast<std::uint32_t>(width);
+  out.height = static_cast<std::uint32_t>(height);
+  out.xyz.resize(static_cast<std::size_t>(points));
+  if (ci >= 0) out.rgb.resize(static_cast<std::size_t>(points));
+  for (long p = 0; p < points; ++p) {
+    out.xyz[p] = Eigen::Vector3f(float_at(p, xi), float_at(p, yi), float_at(p, zi));
+    if (ci >= 0) out.rgb[p] = rgb_at(p);
+  }
+  return out;
 }
 
 /// Minimal PLY sanity check before PCL parses it.
@@ -160,7 +285,35 @@ void validate_ply_header(const std::string& path) {
   bool end = false, x = false, y = false, z = false, vertex = false;
   for (int i = 0; i < 200 && std::getline(in, line); ++i) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.rfind("element vertex", 0) == 0) vertex = true;
+    // Plain-text lines of the known keywords only: PCL's PLY parser aborts (assert) on some
+    // malformed ones, e.g. an obj_info line (found by tests/fuzz).
+    if (std::any_of(line.begin(), line.end(), [](char c) {
+          const auto u = static_cast<unsigned char>(c);
+          return (u < 0x20 && c != '\t') || u >= 0x7f;
+        })) {
+      throw CloudIoError("PLY header line has control or non-ASCII bytes: " + path);
+    }
+    {
+      std::istringstream ks(line);
+      std::string key;
+      ks >> key;
+      if (key != "format" && key != "comment" && key != "element" && key != "property" &&
+          key != "end_header") {
+        throw CloudIoError("PLY header line '" + line.substr(0, 40) + "' is not understood: " +
+                           path);
+      }
+    }
+    if (line.rfind("element vertex", 0) == 0) {
+      // PCL allocates the vertex count it reads: bound it by what the file can hold (a vertex
+      // has x, y and z, at least 3 bytes in any format), so a tiny file cannot claim billions.
+      std::istringstream ls(line.substr(14));
+      const long n = header_int(ls, "element vertex", path);
+      if (n > 100'000'000 || 3 * n > static_cast<long>(std::filesystem::file_size(path))) {
+        throw CloudIoError("PLY claims " + std::to_string(n) + " vertices, more than the file holds: " +
+                           path);
+      }
+      vertex = true;
+    }
     if (line == "property float x" || line == "property double x") x = true;
     if (line == "property float y" || line == "property double y") y = true;
     if (line == "property float z" || line == "property double z") z = true;
@@ -191,8 +344,8 @@ OrganizedCloud load_cloud(const std::string& path) {
   int rc = -1;
   try {
     if (ext == ".pcd") {
-      validate_pcd_header(path);
-      pcl::PCDReader reader;
+      if (auto own = read_pcd(path)) return *std::move(own);
+      pcl::PCDReader reader;  // binary_compressed, header already checked
       rc = reader.read(path, blob);
     } else if (ext == ".ply") {
       validate_ply_header(path);
