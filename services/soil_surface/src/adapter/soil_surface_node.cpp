@@ -28,7 +28,7 @@ SoilSurfaceNode::SoilSurfaceNode(dds::Participant& participant, NodeOptions opti
   image_reader_ = std::make_unique<dds::Reader<msg::Image>>(
       participant, dds::topics::kImage, [this](const msg::Image& i) { on_image(i); });
   cloud_reader_ = std::make_unique<dds::Reader<msg::PointCloud>>(
-      participant, dds::topics::kPointCloud, [this](const msg::PointCloud& c) { on_cloud(c); });
+      participant, dds::topics::kPointCloud, [this](msg::PointCloud& c) { on_cloud(c); });
 }
 
 SoilSurfaceNode::~SoilSurfaceNode() { stop(); }
@@ -82,14 +82,14 @@ void SoilSurfaceNode::on_image(const msg::Image& i) {
   cv_.notify_all();
 }
 
-void SoilSurfaceNode::on_cloud(const msg::PointCloud& c) {
+void SoilSurfaceNode::on_cloud(msg::PointCloud& c) {
   if (c.request_id().empty()) return;  // streaming frames are not asked for
   std::lock_guard<std::mutex> lock(mutex_);
   if (clouds_.size() >= kMaxQueuedClouds) {
     IWM_LOG_WARN("cloud_dropped", "request={} reason=worker_busy", clouds_.front().request_id());
     clouds_.pop_front();
   }
-  clouds_.push_back(c);
+  clouds_.push_back(std::move(c));
   cv_.notify_all();
 }
 

@@ -43,7 +43,7 @@ class SoilSurfaceNode {
     double pot_top_diameter_m = 0.0;
   };
   void on_request(const msg::CaptureRequest& r);
-  void on_cloud(const msg::PointCloud& c);
+  void on_cloud(msg::PointCloud& c);  ///< moves from `c`
   void on_image(const msg::Image& i);
   void worker();
   void process(const msg::PointCloud& c);

@@ -100,7 +100,9 @@ class Writer {
 template <class T>
 class Reader {
  public:
-  using Callback = std::function<void(const T&)>;
+  /// Takes the sample by non-const reference: a callback that keeps it (a 5 MB cloud) may move
+  /// from it instead of copying; one taking `const T&` works as well.
+  using Callback = std::function<void(T&)>;
 
   /// With a callback, every valid sample goes to it (listener thread); without, samples queue
   /// (at most `queue_limit`, oldest dropped) for take().
