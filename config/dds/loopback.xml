@@ -51,5 +51,33 @@
       </rtps>
     </participant>
 
+    <!-- The scheduler moves only small samples, so it talks UDP on loopback, not shared memory.
+         A scheduler restarted after a SIGKILL once matched nothing for 60 s (2 of ~8 restarts
+         here): Fast DDS 2.9.1 does not always reconnect the shared-memory port a killed
+         participant held (TOOLCHAIN.md). The other services keep SHM for the clouds. -->
+    <participant profile_name="iwm_participant.iwm_scheduler">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>iwm_udp_loopback</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>5</count>
+              <period><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+          <initialPeersList>
+            <locator>
+              <udpv4><address>127.0.0.1</address></udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+
   </profiles>
 </dds>
