@@ -57,10 +57,12 @@ long header_int(std::istringstream& ls, const std::string& key, const std::strin
   return v[0];
 }
 
-long per_row_of(const std::vector<long>& counts) {
-  long n = 0;
-  for (long c : counts) n += c;
-  return n;
+/// A header line of plain text: no control byte but tab, nothing above ASCII.
+bool plain_text(const std::string& line) {
+  return std::none_of(line.begin(), line.end(), [](char c) {
+    const auto u = static_cast<unsigned char>(c);
+    return (u < 0x20 && c != '\t') || u >= 0x7f;
+  });
 }
 
 /// Reads a PCD file itself (ascii and binary; every byte checked), or, for binary_compressed,
@@ -86,10 +88,7 @@ std::optional<OrganizedCloud> read_pcd(const std::string& path) {
     // PCL and this check must read the same header: a control byte inside a line (e.g.
     // 'HEIGHT 2\x02VIEWPOINT 0'), even in a comment, tokenises differently in each, and PCL's
     // reader dereferenced null on such files (found by tests/fuzz). A PCD header is plain text.
-    if (std::any_of(line.begin(), line.end(), [](char c) {
-          const auto u = static_cast<unsigned char>(c);
-          return (u < 0x20 && c != '\t') || u >= 0x7f;
-        })) {
+    if (!plain_text(line)) {
       throw CloudIoError("PCD header line has control or non-ASCII bytes: " + path);
     }
     if (line[0] == '#') continue;
@@ -164,12 +163,12 @@ std::optional<OrganizedCloud> read_pcd(const std::string& path) {
   if (width * height != points || points <= 0 || points > kMaxPoints) {
     throw CloudIoError("PCD WIDTH*HEIGHT != POINTS or no points: " + path);
   }
-  std::vector<double> values;  // ascii: row-major, sum(COUNT) per point
+  // Every COUNT is 1 (checked above): a point has one value per field.
+  const long per_row = static_cast<long>(fields.size());
+  std::vector<double> values;  // ascii: row-major, per_row values per point
   if (data == "ascii") {
     // PCL's ASCII reader crashed on rows whose token count disagrees with COUNT (found by
-    // tests/fuzz): every row must have exactly sum(COUNT) numbers, and there must be POINTS rows.
-    long per_row = 0;
-    for (long c : counts) per_row += c;
+    // tests/fuzz): every row must have one number per field, and there must be POINTS rows.
     values.reserve(static_cast<std::size_t>(points * per_row));
     long rows = 0;
     while (rows < points && std::getline(in, line)) {
@@ -235,7 +234,7 @@ std::optional<OrganizedCloud> read_pcd(const std::string& path) {
   if (ci < 0) ci = index_of("rgba");
   if (ci >= 0 && sizes[ci] != 4) throw CloudIoError("PCD rgb must be 4 bytes: " + path);
   auto float_at = [&](long point, long field) -> float {
-    if (data == "ascii") return static_cast<float>(values[point * per_row_of(counts) + field]);
+    if (data == "ascii") return static_cast<float>(values[point * per_row + field]);
     const std::uint8_t* b = bytes.data() + point * step + offset[field];
     if (sizes[field] == 8) {
       double d;
@@ -249,7 +248,7 @@ std::optional<OrganizedCloud> read_pcd(const std::string& path) {
   auto rgb_at = [&](long point) -> Rgb {
     std::uint32_t packed = 0;
     if (data == "ascii") {
-      const double v = values[point * per_row_of(counts) + ci];
+      const double v = values[point * per_row + ci];
       if (types[ci] == "F") {
         const float f = static_cast<float>(v);
         std::memcpy(&packed, &f, 4);
@@ -287,10 +286,7 @@ void validate_ply_header(const std::string& path) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     // Plain-text lines of the known keywords only: PCL's PLY parser aborts (assert) on some
     // malformed ones, e.g. an obj_info line (found by tests/fuzz).
-    if (std::any_of(line.begin(), line.end(), [](char c) {
-          const auto u = static_cast<unsigned char>(c);
-          return (u < 0x20 && c != '\t') || u >= 0x7f;
-        })) {
+    if (!plain_text(line)) {
       throw CloudIoError("PLY header line has control or non-ASCII bytes: " + path);
     }
     {
