@@ -179,10 +179,11 @@ make_permissions() {  # name
 
 make_governance() {
   [ -f "$out/governance.p7s" ] && return 0
-  # Only authenticated participants join; discovery and liveliness are encrypted (who is on the
-  # graph is not public); every RTPS message is signed (GMAC), so nothing can be injected or
-  # replayed; the payload of every topic (soil data, commands, clouds) is AES-GCM encrypted
-  # with per-writer keys, and every submessage is signed (origin authentication per reader).
+  # Only authenticated participants join; every RTPS message after the handshake (discovery,
+  # liveliness, every topic's data) is AES-GCM encrypted and authenticated with the keys of the
+  # participant pair; every reader and writer needs a permission for its topic. No per-writer
+  # keys: with Fast DDS 2.9.1 their per-pair token exchange now and then left a writer/reader
+  # pair unmatched for good (docs/security.md, "Why participant-level").
   cat >"$out/governance.xml" <<'EOF'
 <?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
@@ -192,18 +193,18 @@ make_governance() {
       <domains><id_range><min>0</min><max>232</max></id_range></domains>
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
-      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
-      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
-      <rtps_protection_kind>SIGN</rtps_protection_kind>
+      <discovery_protection_kind>NONE</discovery_protection_kind>
+      <liveliness_protection_kind>NONE</liveliness_protection_kind>
+      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>
       <topic_access_rules>
         <topic_rule>
           <topic_expression>*</topic_expression>
-          <enable_discovery_protection>true</enable_discovery_protection>
-          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_discovery_protection>false</enable_discovery_protection>
+          <enable_liveliness_protection>false</enable_liveliness_protection>
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>SIGN</metadata_protection_kind>
-          <data_protection_kind>ENCRYPT</data_protection_kind>
+          <metadata_protection_kind>NONE</metadata_protection_kind>
+          <data_protection_kind>NONE</data_protection_kind>
         </topic_rule>
       </topic_access_rules>
     </domain_rule>

@@ -55,10 +55,10 @@ class SecureGraph : public ::testing::Test {
     fs::create_directories(dir_);
     profile_ = (kPki / "pki" / "secure.xml").string();
     ASSERT_TRUE(fs::exists(profile_)) << "run the security.pki fixture first";
-    // Fast DDS 2.9.1 under DDS Security: in some runs (2 of 12 seen) one pair of services never
-    // matched (the camera got no ArmState, or the soil-surface service no cloud) with no
-    // security error logged, and the visit was abandoned. Not root-caused (docs/security.md):
-    // such a run is retried once on a fresh graph, and says so on stderr.
+    // Fast DDS 2.9.1 with per-writer protection left, in some graph starts, one writer/reader
+    // pair unmatched for good (docs/security.md); the governance now protects at the RTPS
+    // level (0 such starts in 8 runs). A failed visit is still retried once on a fresh graph,
+    // and says so on stderr.
     for (int attempt = 1; attempt <= 2; ++attempt) {
       const fs::path run_dir = attempt == 1 ? dir_ : dir_ / "retry";
       graph_ = std::make_unique<testing::BackgroundGraph>(kSrc, kBin, kDomain, profile_, run_dir);
