@@ -25,6 +25,7 @@
 
 #include "adapter/convert.hpp"
 #include "iwm/camera/sim_renderer.hpp"
+#include "iwm/common/clock.hpp"
 #include "iwm/common/workstation.hpp"
 #include "iwm/dds/convert.hpp"
 #include "iwm/dds/endpoint.hpp"
@@ -122,7 +123,7 @@ int main(int argc, char** argv) {
   dds::Writer<msg::PointCloud> clouds(p, dds::topics::kPointCloud);
   std::mutex mutex;
   std::map<std::string, Clock::time_point> sent, received;
-  std::vector<double> service_ms;
+  std::vector<double> service_ms, arrival_ms, queue_ms, write_ms;
   std::map<std::string, int> statuses;
   dds::Reader<msg::SoilSurface> surfaces(
       p, dds::topics::kSoilSurface, [&](const msg::SoilSurface& s) {
@@ -132,6 +133,8 @@ int main(int argc, char** argv) {
         ++statuses[s.status()];
         for (const auto& t : s.timings()) {
           if (t.stage() == "total") service_ms.push_back(t.ms());
+          if (t.stage() == "arrival_age") arrival_ms.push_back(t.ms());
+          if (t.stage() == "queue") queue_ms.push_back(t.ms());
         }
       });
   using namespace std::chrono_literals;
@@ -145,6 +148,7 @@ int main(int argc, char** argv) {
   const auto period =
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate));
   const auto n = static_cast<std::size_t>(seconds * rate);
+  const iwm::common::WallClock wall;
   auto next = Clock::now();
   std::size_t late = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -161,18 +165,21 @@ int main(int argc, char** argv) {
     auto& [im, c] = frames[i % kDistinct];
     im.request_id(id);
     c.request_id(id);
+    requests.write(q);
+    const auto t0 = Clock::now();
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      sent[id] = t0;
+    }
     msg::Header h;
     h.seq(i + 1);
     h.frame_id("camera_optical");
+    h.stamp(dds::to_msg_time(wall.now()));  // the service reports the cloud's age on arrival
     c.header(h);
     im.header(h);
-    requests.write(q);
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      sent[id] = Clock::now();
-    }
     images.write(im);
     clouds.write(c);
+    write_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
   }
   std::this_thread::sleep_for(2s);
 
@@ -187,6 +194,13 @@ int main(int argc, char** argv) {
               resolution.c_str(), rate, n, received.size(), n - received.size(), pct(lat, 0.5),
               pct(lat, 0.99), lat.empty() ? NAN : *std::max_element(lat.begin(), lat.end()),
               pct(service_ms, 0.5), st.c_str());
+  // Where the time goes (p50 / p99, ms): writing Image + PointCloud here, the cloud's age when
+  // the service received it (stamped just before the writes), its wait for the worker, the
+  // request and the image, and the pipeline.
+  std::printf("breakdown: write %.2f / %.2f | arrival %.2f / %.2f | queue %.2f / %.2f | "
+              "pipeline %.2f / %.2f\n",
+              pct(write_ms, 0.5), pct(write_ms, 0.99), pct(arrival_ms, 0.5), pct(arrival_ms, 0.99),
+              pct(queue_ms, 0.5), pct(queue_ms, 0.99), pct(service_ms, 0.5), pct(service_ms, 0.99));
   std::fprintf(stderr, "publishing slots late by > half a period: %zu of %zu\n", late, n);
   return received.size() == n ? 0 : 3;
 }

@@ -13,6 +13,24 @@ namespace iwm::soil_surface {
 
 namespace {
 constexpr std::size_t kMaxQueuedClouds = 4;
+
+const common::WallClock& wall_clock() {
+  static const common::WallClock clock;
+  return clock;
+}
+
+/// Two stages outside the pipeline, so a subscriber sees where a frame's time went:
+/// "arrival_age", the cloud's capture stamp to its arrival here (meaningful only where the
+/// camera's clock is this host's; left out when the stamp is unset or not in the last minute),
+/// and "queue", arrival to the start of the pipeline (waiting for the worker, the request and
+/// the image).
+void add_delivery_timings(Detection& d, const msg::PointCloud& c, common::TimeNs received,
+                          common::TimeNs started) {
+  const common::TimeNs stamp = dds::from_msg_time(c.header().stamp());
+  const double age_ms = static_cast<double>(received - stamp) * 1e-6;
+  if (stamp > 0 && age_ms >= 0.0 && age_ms < 60e3) d.timings.push_back({"arrival_age", age_ms});
+  d.timings.push_back({"queue", static_cast<double>(started - received) * 1e-6});
+}
 constexpr std::size_t kMaxImages = 8;
 constexpr std::size_t kMaxSeen = 1024;
 }  // namespace
@@ -84,18 +102,20 @@ void SoilSurfaceNode::on_image(const msg::Image& i) {
 
 void SoilSurfaceNode::on_cloud(msg::PointCloud& c) {
   if (c.request_id().empty()) return;  // streaming frames are not asked for
+  const common::TimeNs received = wall_clock().now();
   std::lock_guard<std::mutex> lock(mutex_);
   if (clouds_.size() >= kMaxQueuedClouds) {
-    IWM_LOG_WARN("cloud_dropped", "request={} reason=worker_busy", clouds_.front().request_id());
+    IWM_LOG_WARN("cloud_dropped", "request={} reason=worker_busy",
+                 clouds_.front().cloud.request_id());
     clouds_.pop_front();
   }
-  clouds_.push_back(std::move(c));
+  clouds_.push_back(QueuedCloud{std::move(c), received});
   cv_.notify_all();
 }
 
 void SoilSurfaceNode::worker() {
   for (;;) {
-    msg::PointCloud c;
+    QueuedCloud c;
     std::optional<msg::SoilSurface> again;
     {
       std::unique_lock<std::mutex> lock(mutex_);
@@ -122,11 +142,10 @@ void SoilSurfaceNode::worker() {
 
 void SoilSurfaceNode::publish(const Detection& d, const std::string& container,
                               const std::string& request) {
-  static const common::WallClock clock;
   msg::SoilSurface m = to_msg(d, container, request);
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    m.header(dds::make_header(clock.now(), "base", seq_));
+    m.header(dds::make_header(wall_clock().now(), "base", seq_));
     // Kept and counted before it is written: a subscriber that sees it may repeat the request
     // at once, and the repeat must find it.
     if (requests_.count(request)) results_[request] = m;
@@ -137,7 +156,9 @@ void SoilSurfaceNode::publish(const Detection& d, const std::string& container,
   }
 }
 
-void SoilSurfaceNode::process(const msg::PointCloud& c) {
+void SoilSurfaceNode::process(const QueuedCloud& q) {
+  const msg::PointCloud& c = q.cloud;
+  const common::TimeNs started = wall_clock().now();
   const std::string& rid = c.request_id();
   const auto key = std::make_pair(rid, c.header().seq());
   Request req;
@@ -202,8 +223,9 @@ void SoilSurfaceNode::process(const msg::PointCloud& c) {
       iv.reset();
     }
   }
-  const Detection d =
+  Detection d =
       pipeline_.detect(cv.view, dds::from_msg(c.T_base_camera()), pot, iv ? &iv->view : nullptr);
+  add_delivery_timings(d, c, q.received, started);
   double total = 0.0;
   for (const auto& t : d.timings) {
     if (t.stage == "total") total = t.ms;

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "iwm/common/workstation.hpp"
+#include "iwm/common/clock.hpp"
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/soil_surface/pipeline.hpp"
 
@@ -42,11 +43,16 @@ class SoilSurfaceNode {
     double pot_height_m = 0.0;
     double pot_top_diameter_m = 0.0;
   };
+  /// A cloud waiting for the worker, with the wall-clock time it was received.
+  struct QueuedCloud {
+    msg::PointCloud cloud;
+    common::TimeNs received = 0;
+  };
   void on_request(const msg::CaptureRequest& r);
   void on_cloud(msg::PointCloud& c);  ///< moves from `c`
   void on_image(const msg::Image& i);
   void worker();
-  void process(const msg::PointCloud& c);
+  void process(const QueuedCloud& q);
   void publish(const Detection& d, const std::string& container, const std::string& request);
 
   NodeOptions opt_;
@@ -62,7 +68,7 @@ class SoilSurfaceNode {
   std::deque<std::string> request_order_;
   std::map<std::string, msg::Image> images_;  // request_id -> latest image
   std::deque<std::string> image_order_;
-  std::deque<msg::PointCloud> clouds_;
+  std::deque<QueuedCloud> clouds_;
   /// The last SoilSurface published per request id (same bound as requests_): a repeated
   /// CaptureRequest gets it again instead of a second detection.
   std::map<std::string, msg::SoilSurface> results_;
