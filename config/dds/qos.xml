@@ -28,6 +28,56 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
+    <!-- Camera clouds and images (5-15 MB a second at 30 Hz). Their types are bounded
+         (idl/camera.idl), so between the processes of one host Fast DDS delivers them by
+         data-sharing: the writer serialises a frame once into a shared-memory pool and the
+         reader deserialises it from there, instead of copying it through the shared-memory
+         transport in 64 KB fragments. The pool holds max_samples + extra_samples frames of the
+         type's maximum size (mapped, touched only as used); a pool slot is reused once every
+         reader has taken it, and a write waits at most max_blocking_time for one, so a stuck
+         local reader costs the camera a frame, never its loop. Readers on other hosts get the
+         frames through the transports; so does every participant under DDS Security (the
+         services switch data-sharing off there: it would bypass the encrypted RTPS messages). -->
+    <data_writer profile_name="iwm_stream_writer">
+      <qos>
+        <reliability>
+          <kind>BEST_EFFORT</kind>
+          <max_blocking_time><sec>0</sec><nanosec>20000000</nanosec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>2</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>2</max_samples_per_instance>
+          <allocated_samples>2</allocated_samples>
+          <extra_samples>4</extra_samples>
+        </resourceLimitsQos>
+      </topic>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="iwm_stream_reader">
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>2</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>2</max_samples_per_instance>
+          <allocated_samples>2</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
     <data_writer profile_name="iwm_state_writer">
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>

@@ -50,6 +50,7 @@ struct Seen {
 class SecureGraph : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
+    start_ = fs::file_time_type::clock::now();
     dir_ = fs::path(kBin) / "tests" / "security" / ("run-" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
@@ -129,6 +130,7 @@ class SecureGraph : public ::testing::Test {
     graph_.reset();
   }
 
+  static fs::file_time_type start_;
   static fs::path dir_;
   static std::string profile_;
   static std::string db_;
@@ -144,6 +146,7 @@ class SecureGraph : public ::testing::Test {
   static std::unique_ptr<dds::Reader<msg::IrrigationEvent>> irrigation_r_;
 };
 
+fs::file_time_type SecureGraph::start_;
 fs::path SecureGraph::dir_;
 std::string SecureGraph::profile_;
 std::string SecureGraph::db_;
@@ -186,6 +189,23 @@ TEST_F(SecureGraph, VisitCompletesAndIsPersisted) {
   EXPECT_NEAR(s.center().y(), 0.55, 0.05);
   EXPECT_EQ(seen_->statuses.size(), 4u);
   EXPECT_EQ(seen_->statuses[a.container_id()].visits(), 1u);
+}
+
+// Data-sharing would hand clouds and images over in plaintext shared memory, outside the
+// encrypted RTPS messages: under DDS Security no writer or reader of this graph may create a
+// data-sharing segment (security.graph runs serially, so any segment made since the suite
+// started is the graph's).
+TEST_F(SecureGraph, CameraStreamsDoNotBypassEncryption) {
+  ASSERT_EQ(visit_rc_, 0) << visit_out_;
+  std::vector<std::string> segments;
+  for (const auto& e : fs::directory_iterator("/dev/shm")) {
+    const std::string name = e.path().filename().string();
+    std::error_code ec;
+    const auto t = fs::last_write_time(e.path(), ec);
+    if (name.rfind("fast_datasharing_", 0) == 0 && !ec && t >= start_) segments.push_back(name);
+  }
+  EXPECT_TRUE(segments.empty()) << segments.size() << " data-sharing segments, e.g. "
+                                << (segments.empty() ? "" : segments.front());
 }
 
 struct Outsider {
@@ -252,8 +272,12 @@ TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
         graph_->log("arm").find("request=control-sample") != std::string::npos;
     const bool irrigation_answered =
         graph_->log("ugv").find("command=control-irrigation") != std::string::npos;
-    if (!sample_answered) EXPECT_TRUE(sample_w.write(r));
-    if (!irrigation_answered) EXPECT_TRUE(irrigation_w.write(c));
+    if (!sample_answered) {
+      EXPECT_TRUE(sample_w.write(r));
+    }
+    if (!irrigation_answered) {
+      EXPECT_TRUE(irrigation_w.write(c));
+    }
     if ((sample_answered && irrigation_answered) ||
         std::chrono::steady_clock::now() > resend_until) {
       break;

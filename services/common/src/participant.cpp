@@ -42,6 +42,9 @@ class GuardedType : public fdds::TopicDataType {
   std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
     return inner_->getSerializedSizeProvider(data);
   }
+  // A bounded type (iwm/dds/topics.hpp: the camera streams) stays bounded, so Fast DDS may use
+  // data-sharing for it.
+  bool is_bounded() const override { return inner_->is_bounded(); }
   void* createData() override { return inner_->createData(); }
   void deleteData(void* data) override { inner_->deleteData(data); }
   bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle,
@@ -95,6 +98,9 @@ Participant::Participant(ParticipantOptions options) : options_(std::move(option
                    options_.profile_file + "'");
   }
   qos.name(options_.name);
+  for (const auto& prop : qos.properties().properties()) {
+    if (prop.name() == "dds.sec.auth.plugin" && !prop.value().empty()) secure_ = true;
+  }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), qos);
   if (participant_ == nullptr) {
     throw DdsError("cannot create participant '" + options_.name + "' on domain " +

@@ -9,6 +9,7 @@ using eprosima::fastrtps::types::ReturnCode_t;
 const char* qos_class_name(QosClass c) {
   switch (c) {
     case QosClass::Sensor: return "sensor";
+    case QosClass::Stream: return "stream";
     case QosClass::State: return "state";
     case QosClass::Command: return "command";
     case QosClass::Event: return "event";
@@ -26,6 +27,9 @@ eprosima::fastdds::dds::DataWriterQos writer_qos(const Participant& p, QosClass 
     throw DdsError("data_writer profile '" + writer_profile_name(c) + "' not found (" +
                    qos_profile_file() + ")");
   }
+  // Data-sharing hands samples over in shared memory, outside the RTPS messages that DDS
+  // Security encrypts: a secure participant sends everything through its transports.
+  if (p.secure()) qos.data_sharing().off();
   return qos;
 }
 
@@ -36,6 +40,7 @@ eprosima::fastdds::dds::DataReaderQos reader_qos(const Participant& p, QosClass 
     throw DdsError("data_reader profile '" + reader_profile_name(c) + "' not found (" +
                    qos_profile_file() + ")");
   }
+  if (p.secure()) qos.data_sharing().off();
   return qos;
 }
 

@@ -137,6 +137,53 @@ TEST(Endpoints, LargeCloudCrossesProcessesBoundaryFree) {
   EXPECT_EQ(got.load(), 640u * 480u * 16u);
 }
 
+// The camera streams are declared bounded: that is what lets Fast DDS deliver them between
+// processes of one host by data-sharing (config/dds/qos.xml, iwm_stream_*). Losing the bound
+// would silently fall back to copying 5 MB per frame through the transport.
+TEST(Topics, CameraStreamsAreBoundedForDataSharing) {
+  PubSubOf<msg::PointCloud>::type cloud;
+  PubSubOf<msg::Image>::type image;
+  EXPECT_TRUE(cloud.is_bounded());
+  EXPECT_TRUE(image.is_bounded());
+  EXPECT_FALSE(cloud.m_isGetKeyDefined);  // data-sharing needs unkeyed topics
+  EXPECT_FALSE(image.m_isGetKeyDefined);
+  EXPECT_EQ(cloud.m_typeSize, 8u + kMaxPointCloudDataBytes + kStreamMetadataBytes);
+  EXPECT_EQ(image.m_typeSize, 8u + kMaxImageDataBytes + kStreamMetadataBytes);
+  EXPECT_STREQ(cloud.getName(), "iwm::msg::PointCloud");  // same type for every DDS tool
+  EXPECT_EQ(topics::kPointCloud.qos, QosClass::Stream);
+  EXPECT_EQ(topics::kImage.qos, QosClass::Stream);
+}
+
+TEST(Qos, StreamClassUsesDataSharingWithASmallPool) {
+  Participant p(opts(150, "qos_stream"));
+  const auto w = writer_qos(p, QosClass::Stream);
+  const auto r = reader_qos(p, QosClass::Stream);
+  EXPECT_EQ(w.reliability().kind, fdds::BEST_EFFORT_RELIABILITY_QOS);
+  EXPECT_EQ(w.data_sharing().kind(), fdds::AUTO);
+  EXPECT_EQ(r.data_sharing().kind(), fdds::AUTO);
+  // The pool is max_samples + extra_samples frames of the type's maximum size.
+  EXPECT_EQ(w.resource_limits().max_samples, 2);
+  EXPECT_EQ(w.resource_limits().extra_samples, 4);
+  EXPECT_LE(r.history().depth, w.history().depth);
+  EXPECT_EQ(w.endpoint().history_memory_policy,
+            eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
+  EXPECT_LE(w.reliability().max_blocking_time.seconds, 0);
+}
+
+TEST(Endpoints, ACloudBeyondItsBoundIsRefusedNotSent) {
+  Participant pub(opts(154, "pub"));
+  Writer<msg::PointCloud> writer(pub, topics::kPointCloud);
+  msg::PointCloud c;
+  c.width(1);
+  c.height(1);
+  c.point_step(16);
+  c.row_step(16);
+  c.data().assign(kMaxPointCloudDataBytes + kStreamMetadataBytes, 1);
+  EXPECT_FALSE(writer.write(c));
+  c.data().assign(kMaxPointCloudDataBytes, 1);  // the largest cloud still goes
+  EXPECT_TRUE(writer.write(c));
+}
+
 TEST(Convert, TimeAndTransformsRoundTrip) {
   for (common::TimeNs t : {0LL, 1LL, 1500000000LL, -1LL, -1500000001LL}) {
     EXPECT_EQ(from_msg_time(to_msg_time(t)), t);

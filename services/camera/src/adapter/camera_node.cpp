@@ -215,6 +215,10 @@ bool CameraNode::capture_and_publish(const std::string& request_id, const std::s
   cloud.joint_positions(arm.q);
   image.request_id(request_id);
   image.container_id(container_id);
+  if (const std::string err = bounds_error(cloud, image); !err.empty()) {
+    IWM_LOG_ERROR("frame_not_published", "request={} reason={}", request_id, err);
+    return false;
+  }
   // Kept and counted before it is written, so that whoever sees it and repeats the request
   // finds it.
   if (!request_id.empty()) remember(request_id, Answer{std::make_pair(image, cloud), ""});

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "iwm/dds/convert.hpp"
+#include "iwm/dds/topics.hpp"
 
 namespace iwm::camera {
 
@@ -58,6 +59,28 @@ msg::Image to_image_msg(const Frame& f) {
   data.assign(static_cast<std::size_t>(3) * c.size(), 0);
   if (c.has_rgb()) std::memcpy(data.data(), c.rgb.data(), data.size());
   return m;
+}
+
+std::string bounds_error(const msg::PointCloud& cloud, const msg::Image& image) {
+  using CloudType = dds::PubSubOf<msg::PointCloud>::type;
+  using ImageType = dds::PubSubOf<msg::Image>::type;
+  if (cloud.data().size() > dds::kMaxPointCloudDataBytes) {
+    return "cloud of " + std::to_string(cloud.width()) + "x" + std::to_string(cloud.height()) +
+           " points has " + std::to_string(cloud.data().size()) + " bytes, more than the " +
+           std::to_string(dds::kMaxPointCloudDataBytes) +
+           " its topic carries; downsample it or use a smaller depth mode";
+  }
+  if (image.data().size() > dds::kMaxImageDataBytes) {
+    return "image has " + std::to_string(image.data().size()) + " bytes, more than the " +
+           std::to_string(dds::kMaxImageDataBytes) + " its topic carries";
+  }
+  // 4 bytes of CDR encapsulation on top of the members.
+  if (msg::PointCloud::getCdrSerializedSize(cloud) + 4 > CloudType::kMaxSerializedBytes ||
+      msg::Image::getCdrSerializedSize(image) + 4 > ImageType::kMaxSerializedBytes) {
+    return "ids, point fields and joint positions of the frame exceed the " +
+           std::to_string(dds::kStreamMetadataBytes) + " bytes its topics allow";
+  }
+  return {};
 }
 
 msg::CameraInfo to_info_msg(const Intrinsics& k, const Eigen::Isometry3d& T_flange_camera,

@@ -47,6 +47,8 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   const ParticipantOptions& options() const { return options_; }
+  /// True when the participant's profile enables DDS Security (an authentication plugin).
+  bool secure() const { return secure_; }
 
   /// Registers the type (once) and returns the topic of that name (created once).
   eprosima::fastdds::dds::Topic* topic(const std::string& name,
@@ -54,6 +56,7 @@ class Participant {
 
  private:
   ParticipantOptions options_;
+  bool secure_ = false;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

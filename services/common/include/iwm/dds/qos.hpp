@@ -3,7 +3,9 @@
 // config/dds/*.xml ("iwm_<class>_writer", "iwm_<class>_reader"); these functions read them
 // from the loaded profiles and throw DdsError when a profile is missing.
 //
-//   sensor : best effort, volatile, keep last (depth 1-5)      camera clouds, arm state, feedback
+//   sensor : best effort, volatile, keep last (depth 1-5)      arm state, feedback
+//   stream : best effort, volatile, keep last 2, bounded pool   camera clouds and images: bounded
+//            types, so between processes of one host Fast DDS delivers them by data-sharing
 //   state  : reliable, transient local, keep last 1 per key    soil surface, assessments, status
 //   command: reliable, transient local, keep last per key      requests, missions (ids dedupe)
 //   event  : reliable, transient local, keep last per key      results, readings, events
@@ -15,7 +17,7 @@
 
 namespace iwm::dds {
 
-enum class QosClass { Sensor, State, Command, Event };
+enum class QosClass { Sensor, Stream, State, Command, Event };
 
 class Participant;
 

@@ -11,11 +11,34 @@
 #include "greenhouse.h"
 #include "greenhousePubSubTypes.h"
 
+#include <cstdint>
+
 #include "iwm/dds/qos.hpp"
 
 namespace iwm::dds {
 
-/// Maps a generated message type to its generated PubSubType.
+/// Largest cloud and image payload the camera topics carry: 1280x720 (the D435's largest depth
+/// mode) at 16 bytes per point (xyz + packed rgb, float32), and its rgb8 image.
+inline constexpr std::uint32_t kMaxPointCloudDataBytes = 1280u * 720u * 16u;
+inline constexpr std::uint32_t kMaxImageDataBytes = 1280u * 720u * 3u;
+/// Room for everything else in a sample (header, ids, point fields, joint positions).
+inline constexpr std::uint32_t kStreamMetadataBytes = 64u * 1024u;
+
+/// A generated PubSubType declared bounded: at most `MaxBytes` serialised. The IDL keeps its
+/// members unbounded (plain std::string / std::vector, the same wire format for every DDS
+/// tool); declaring the bound lets Fast DDS deliver the type between processes of one host by
+/// data-sharing (the reader deserialises straight from the writer's shared-memory pool)
+/// instead of copying megabytes through the shared-memory transport in 64 KB fragments.
+/// A larger sample fails to serialise, so write() returns false: check the size first.
+template <class Base, std::uint32_t MaxBytes>
+class BoundedPubSubType : public Base {
+ public:
+  static constexpr std::uint32_t kMaxSerializedBytes = MaxBytes;
+  BoundedPubSubType() { this->m_typeSize = MaxBytes; }
+  bool is_bounded() const override { return true; }
+};
+
+/// Maps a generated message type to the PubSubType its topics use.
 template <class T>
 struct PubSubOf;
 
@@ -25,8 +48,6 @@ struct PubSubOf;
     using type = ::iwm::msg::T##PubSubType;     \
   };
 IWM_DDS_PUBSUB(CameraInfo)
-IWM_DDS_PUBSUB(PointCloud)
-IWM_DDS_PUBSUB(Image)
 IWM_DDS_PUBSUB(CaptureRequest)
 IWM_DDS_PUBSUB(ArmState)
 IWM_DDS_PUBSUB(SampleRequest)
@@ -45,6 +66,17 @@ IWM_DDS_PUBSUB(IrrigationEvent)
 IWM_DDS_PUBSUB(SimClock)
 IWM_DDS_PUBSUB(SimTruth)
 #undef IWM_DDS_PUBSUB
+// CDR encapsulation (4 bytes) + sequence length (4) + data + the rest.
+template <>
+struct PubSubOf<::iwm::msg::PointCloud> {
+  using type = BoundedPubSubType<::iwm::msg::PointCloudPubSubType,
+                                 4u + 4u + kMaxPointCloudDataBytes + kStreamMetadataBytes>;
+};
+template <>
+struct PubSubOf<::iwm::msg::Image> {
+  using type = BoundedPubSubType<::iwm::msg::ImagePubSubType,
+                                 4u + 4u + kMaxImageDataBytes + kStreamMetadataBytes>;
+};
 
 /// A topic: name, type T and QoS class.
 template <class T>
@@ -58,8 +90,8 @@ namespace topics {
 using namespace ::iwm::msg;
 // camera (workstation)
 inline constexpr Topic<CameraInfo> kCameraInfo{"iwm/camera/info", QosClass::State};
-inline constexpr Topic<PointCloud> kPointCloud{"iwm/camera/points", QosClass::Sensor};
-inline constexpr Topic<Image> kImage{"iwm/camera/image", QosClass::Sensor};
+inline constexpr Topic<PointCloud> kPointCloud{"iwm/camera/points", QosClass::Stream};
+inline constexpr Topic<Image> kImage{"iwm/camera/image", QosClass::Stream};
 inline constexpr Topic<CaptureRequest> kCaptureRequest{"iwm/camera/capture_request",
                                                        QosClass::Command};
 // arm (workstation)
