@@ -1,7 +1,9 @@
-# iwm_assessment: the feel-and-appearance fusion and the forward soil models
-# (iwm/probe/soil_models.hpp, header-only). Pure; the scheduler, sim and camera link it.
+# iwm_assessment: the feel-and-appearance fusion, the per-container history offsets
+# (iwm/probe/history.hpp) and the forward soil models (iwm/probe/soil_models.hpp, header-only).
+# Pure; the scheduler, sim and camera link it.
 add_library(iwm_assessment STATIC
-  src/assessment/assessment.cpp)
+  src/assessment/assessment.cpp
+  src/assessment/history.cpp)
 add_library(iwm::assessment ALIAS iwm_assessment)
 target_include_directories(iwm_assessment PUBLIC include)
 target_link_libraries(iwm_assessment PUBLIC iwm_common)

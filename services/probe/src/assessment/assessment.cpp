@@ -17,14 +17,36 @@ void require_finite(double v, const char* name) {
   if (!std::isfinite(v)) throw std::invalid_argument(std::string(name) + " is not finite");
 }
 
+std::string fmt(double v, int prec = 3);
+
 ModalityEstimate make(const char* modality, double frac, double sigma_frac,
-                      const AssessmentParams& p, std::string note = {}) {
+                      const AssessmentParams& p, std::string note = {},
+                      const ModalityCorrection* c = nullptr) {
   ModalityEstimate e;
   e.modality = modality;
   e.valid = true;
   e.raw_pct = 100.0 * frac;
-  e.available_water_pct = std::clamp(e.raw_pct, 0.0, 100.0);
   e.sigma_pct = std::max(p.min_sigma_pct, 100.0 * sigma_frac);
+  if (c != nullptr && c->active && std::isfinite(c->offset_pct) &&
+      std::isfinite(c->variance_pct2) && c->variance_pct2 >= 0.0) {
+    // The fitted sigma holds the between-container variance; this container's offset is now
+    // known to variance_pct2 instead (ModalityCorrection). The part taken out is at most what
+    // leaves the per-visit floor, and what is put back at most what was taken out.
+    const double floor2 = c->min_visit_sigma_pct * c->min_visit_sigma_pct;
+    const double s2 = e.sigma_pct * e.sigma_pct;
+    const double persistent2 = std::clamp(std::min(c->prior_variance_pct2, s2 - floor2), 0.0, s2);
+    e.raw_pct -= c->offset_pct;
+    const double scale = std::isfinite(c->visit_scale) ? std::max(1.0, c->visit_scale) : 1.0;
+    e.sigma_pct = std::max(p.min_sigma_pct,
+                           std::sqrt(std::min(s2, (s2 - persistent2) * scale +
+                                                      std::min(c->variance_pct2, persistent2))));
+    if (c->updates > 0) {
+      note += (note.empty() ? "" : "; ") + std::string("container offset ") +
+              fmt(c->offset_pct, 2) + " +- " + fmt(std::sqrt(c->variance_pct2), 2) +
+              " pp removed (learned from " + std::to_string(c->updates) + " visits)";
+    }
+  }
+  e.available_water_pct = std::clamp(e.raw_pct, 0.0, 100.0);
   if (e.raw_pct > 100.0 + e.sigma_pct) {
     note += (note.empty() ? "" : "; ") + std::string("wetter than field capacity");
   } else if (e.raw_pct < -e.sigma_pct) {
@@ -42,7 +64,7 @@ ModalityEstimate invalid(const char* modality, std::string note) {
   return e;
 }
 
-std::string fmt(double v, int prec = 3) {
+std::string fmt(double v, int prec) {
   std::ostringstream os;
   os.precision(prec);
   os << v;
@@ -290,7 +312,8 @@ ModalityEstimate estimate_probe(const VisitFeatures& f, const AssessmentParams& 
   return make(kName, (pr.vwc - f.wilting_point) / awc, sigma_vwc / awc, p, note);
 }
 
-ModalityEstimate estimate_feel(const VisitFeatures& f, const AssessmentParams& p) {
+ModalityEstimate estimate_feel(const VisitFeatures& f, const AssessmentParams& p,
+                               const ModalityCorrection* c) {
   constexpr const char* kName = "feel";
   if (!f.feel) return invalid(kName, "no compliance estimate");
   const FeelFeature& fe = *f.feel;
@@ -306,10 +329,12 @@ ModalityEstimate estimate_feel(const VisitFeatures& f, const AssessmentParams& p
   const TextureModel& m = p.texture[texture_index(f.texture)];
   const double beta = std::log(m.stiffness_dry_n_per_m / m.stiffness_fc_n_per_m);
   const double k = 1.0 / c_soil;
-  return make(kName, std::log(m.stiffness_dry_n_per_m / k) / beta, m.feel_sigma_log / beta, p);
+  return make(kName, std::log(m.stiffness_dry_n_per_m / k) / beta, m.feel_sigma_log / beta, p, {},
+              c);
 }
 
-ModalityEstimate estimate_appearance(const VisitFeatures& f, const AssessmentParams& p) {
+ModalityEstimate estimate_appearance(const VisitFeatures& f, const AssessmentParams& p,
+                                     const ModalityCorrection* c) {
   constexpr const char* kName = "appearance";
   if (!f.appearance) return invalid(kName, "no soil image");
   const AppearanceFeature& ap = *f.appearance;
@@ -344,7 +369,7 @@ ModalityEstimate estimate_appearance(const VisitFeatures& f, const AssessmentPar
   // L* + 16 by the factor g^(1/3), so d L* = (L* + 16)/3 d ln g.
   const double exposure_l = normalised ? 0.0 : (l + 16.0) / 3.0 * p.exposure_sigma_log;
   return make(kName, (m.lightness_dry - l) / m.lightness_drop_fc,
-              std::hypot(m.appearance_sigma_l, exposure_l) / m.lightness_drop_fc, p, note);
+              std::hypot(m.appearance_sigma_l, exposure_l) / m.lightness_drop_fc, p, note, c);
 }
 
 ModalityEstimate estimate_prior(const VisitFeatures& f, const AssessmentParams& p) {
@@ -360,7 +385,8 @@ ModalityEstimate estimate_prior(const VisitFeatures& f, const AssessmentParams& 
   return e;
 }
 
-Assessment assess(const VisitFeatures& f, const AssessmentParams& p) {
+Assessment assess(const VisitFeatures& f, const AssessmentParams& p,
+                  const HistoryCorrection* history) {
   require_finite(f.field_capacity, "field_capacity");
   require_finite(f.wilting_point, "wilting_point");
   if (f.field_capacity <= f.wilting_point || f.wilting_point < 0.0 || f.field_capacity > 1.0) {
@@ -369,7 +395,9 @@ Assessment assess(const VisitFeatures& f, const AssessmentParams& p) {
                                 " within 0..1");
   }
   Assessment a;
-  a.modalities = {estimate_probe(f, p), estimate_feel(f, p), estimate_appearance(f, p),
+  a.modalities = {estimate_probe(f, p),
+                  estimate_feel(f, p, history != nullptr ? &history->feel : nullptr),
+                  estimate_appearance(f, p, history != nullptr ? &history->appearance : nullptr),
                   estimate_prior(f, p)};
 
   std::vector<Source> used;

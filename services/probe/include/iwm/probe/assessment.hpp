@@ -74,6 +74,31 @@ struct Assessment {
   std::string note;                          ///< summary of dropped modalities
 };
 
+/// A container's learned persistent offset of one modality (iwm/probe/history.hpp learns it
+/// from the container's own visits): the modality's estimate minus the truth, in pp of AWC.
+/// Applied: raw' = raw - offset_pct and sigma'^2 = min(sigma^2, (sigma^2 - q) visit_scale +
+/// min(variance_pct2, q)) with q = min(prior_variance_pct2, sigma^2 - min_visit_sigma_pct^2)
+/// (>= 0): the persistent part of the fitted sigma (the between-container variance) is replaced
+/// by what is still unknown about this container's offset. On a container's first visit
+/// offset 0, variance_pct2 = prior_variance_pct2 and visit_scale 1, so nothing changes.
+struct ModalityCorrection {
+  bool active = false;
+  double offset_pct = 0.0;
+  double variance_pct2 = 0.0;        ///< of the offset estimate, pp^2
+  double prior_variance_pct2 = 0.0;  ///< between-container variance the fitted sigma contains
+  double min_visit_sigma_pct = 1.0;  ///< floor of the per-visit sigma left
+  /// >= 1: the per-visit variance (sigma^2 - q) as this container's visits scatter about
+  /// their offset, relative to the model's (the sigma' never exceeds the uncorrected sigma).
+  double visit_scale = 1.0;
+  int updates = 0;                   ///< visits the offset was learned from
+};
+
+/// The corrections of one visit (probe: none; it is the anchor, docs/assessment.md section 3a).
+struct HistoryCorrection {
+  ModalityCorrection feel;
+  ModalityCorrection appearance;
+};
+
 /// Inverse-model coefficients of one texture and the scatter about them (as calibrated on
 /// simulated visits of other seeds than the evaluation's; not the world's truth).
 struct TextureModel {
@@ -129,12 +154,17 @@ const char* nrcs_description(Texture t, int band_index);
 
 /// Per-modality inverse models (exposed for tests and the bench).
 ModalityEstimate estimate_probe(const VisitFeatures& f, const AssessmentParams& p);
-ModalityEstimate estimate_feel(const VisitFeatures& f, const AssessmentParams& p);
-ModalityEstimate estimate_appearance(const VisitFeatures& f, const AssessmentParams& p);
+/// `c` (optional): the container's learned offset, applied as ModalityCorrection says.
+ModalityEstimate estimate_feel(const VisitFeatures& f, const AssessmentParams& p,
+                               const ModalityCorrection* c = nullptr);
+ModalityEstimate estimate_appearance(const VisitFeatures& f, const AssessmentParams& p,
+                                     const ModalityCorrection* c = nullptr);
 ModalityEstimate estimate_prior(const VisitFeatures& f, const AssessmentParams& p);
 
 /// The fused assessment. Throws std::invalid_argument naming the field for non-finite inputs
-/// or field_capacity <= wilting_point.
-Assessment assess(const VisitFeatures& f, const AssessmentParams& p = AssessmentParams());
+/// or field_capacity <= wilting_point. `history` (optional): the container's learned
+/// per-modality offsets (none: exactly the assessment without history).
+Assessment assess(const VisitFeatures& f, const AssessmentParams& p = AssessmentParams(),
+                  const HistoryCorrection* history = nullptr);
 
 }  // namespace iwm::probe
