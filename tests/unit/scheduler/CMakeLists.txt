@@ -1,5 +1,7 @@
 add_executable(iwm_scheduler_test visit_test.cpp resume_test.cpp water_balance_test.cpp store_test.cpp planner_test.cpp
+                                  assessment_history_test.cpp
                                   season_test.cpp)
-target_link_libraries(iwm_scheduler_test PRIVATE iwm_scheduler_core iwm_season GTest::gtest_main)
+target_link_libraries(iwm_scheduler_test PRIVATE iwm_scheduler_core iwm_season nlohmann_json::nlohmann_json
+                                                 GTest::gtest_main)
 iwm_target_defaults(iwm_scheduler_test)
 gtest_discover_tests(iwm_scheduler_test PROPERTIES LABELS unit)

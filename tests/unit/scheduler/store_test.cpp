@@ -45,6 +45,67 @@ TEST(Store, SurvivesReopenAndKeepsExistingRows) {
   ASSERT_EQ(s.irrigations("c0001").size(), 1u);
 }
 
+TEST(Store, OffsetsAreUpsertedPerModalityAndSurviveReopen) {
+  const std::string path = temp_db("iwm_store_offsets_test.db");
+  const auto gh = common::make_greenhouse(2, 1);
+  {
+    Store s(path);
+    s.register_containers(gh, WaterState{5.0, 4.0, 0.0});
+    EXPECT_TRUE(s.offsets("c0001").empty());
+    s.save_offset({"c0001", "feel", 3.0, 9.0, 1, 10.0});
+    s.save_offset({"c0001", "feel", 4.5, 6.0, 2, 20.0, 1.75});  // the same row, updated
+    s.save_offset({"c0001", "appearance", -2.0, 30.0, 2, 20.0});
+    // An unknown container violates the foreign key.
+    EXPECT_THROW(s.save_offset({"ghost", "feel", 0.0, 1.0, 1, 0.0}), StoreError);
+  }
+  Store s(path);
+  const auto rows = s.offsets("c0001");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].modality, "appearance");
+  EXPECT_DOUBLE_EQ(rows[0].offset_pct, -2.0);
+  EXPECT_EQ(rows[1].modality, "feel");
+  EXPECT_DOUBLE_EQ(rows[1].offset_pct, 4.5);
+  EXPECT_DOUBLE_EQ(rows[1].variance_pct2, 6.0);
+  EXPECT_EQ(rows[1].updates, 2);
+  EXPECT_DOUBLE_EQ(rows[1].time_s, 20.0);
+  EXPECT_DOUBLE_EQ(rows[1].scatter_ratio_sum, 1.75);
+  EXPECT_TRUE(s.offsets("c0002").empty());
+}
+
+// A database written by a version-1 scheduler (before the history offsets) is migrated in
+// place: its rows are kept, the version becomes 2 and the offsets table exists.
+TEST(Store, MigratesAVersion1DatabaseKeepingItsRows) {
+  const std::string path = temp_db("iwm_store_v1_test.db");
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    const char* v1 = R"SQL(
+CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE containers(
+  id TEXT PRIMARY KEY, slot TEXT NOT NULL, texture TEXT NOT NULL, location TEXT NOT NULL,
+  depletion_mm REAL NOT NULL, variance_mm2 REAL NOT NULL, belief_time_s REAL NOT NULL,
+  last_visit_s REAL NOT NULL, last_irrigation_l REAL NOT NULL, visits INTEGER NOT NULL);
+CREATE TABLE visits(
+  id TEXT PRIMARY KEY, container_id TEXT NOT NULL REFERENCES containers(id),
+  started_s REAL NOT NULL, ended_s REAL NOT NULL, status TEXT NOT NULL, reason TEXT NOT NULL);
+INSERT INTO containers VALUES('c0001', 's1', 'medium', 'slot', 7.5, 4.0, 3.0, 2.0, 0.0, 4);
+INSERT INTO visits VALUES('v1', 'c0001', 1.0, 2.0, 'completed', '');
+INSERT INTO meta VALUES('schema_version', '1');
+)SQL";
+    ASSERT_EQ(sqlite3_exec(db, v1, nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  Store s(path);
+  EXPECT_EQ(s.schema_version(), 2);
+  ASSERT_TRUE(s.container("c0001"));
+  EXPECT_DOUBLE_EQ(s.container("c0001")->water.depletion_mm, 7.5);
+  EXPECT_EQ(s.container("c0001")->visits, 4);
+  EXPECT_EQ(s.visits("c0001").size(), 1u);
+  EXPECT_TRUE(s.offsets("c0001").empty());
+  s.save_offset({"c0001", "feel", 1.0, 2.0, 3, 4.0});
+  EXPECT_EQ(s.offsets("c0001").size(), 1u);
+}
+
 TEST(Store, RejectsUpdatesOfUnknownContainers) {
   Store s(":memory:");
   ContainerRow r;

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -64,6 +65,7 @@ common::Schema scheduler_schema() {
                "The timer policy's depth per irrigation (0: a generous fixed schedule, the "
                "plan ET0 x Kc_mid x interval x 1.3)");
   probe::add_assessment_keys(s, "assessment");
+  probe::add_history_keys(s, "assessment.history");
   return s;
 }
 
@@ -102,6 +104,7 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
   o.timer_interval_s = p.get_double("timer_interval_h") * 3600.0;
   o.timer_volume_mm = p.get_double("timer_volume_mm");
   o.assessment = probe::assessment_params_from(p, "assessment");
+  o.history = probe::history_params_from(p, "assessment.history");
   return o;
 }
 
@@ -120,7 +123,22 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
     if (!row) throw StoreError("container '" + c.id + "' missing after registration");
     beliefs_.emplace(c.id, WaterBalance(c, params_.water, row->water));
     rows_.emplace(c.id, *row);
+    probe::ContainerOffsets off;
+    for (const auto& o : store_.offsets(c.id)) {
+      probe::OffsetState* st = o.modality == "feel"         ? &off.feel
+                               : o.modality == "appearance" ? &off.appearance
+                                                            : nullptr;
+      if (st != nullptr) {
+        *st = probe::OffsetState{o.offset_pct, o.variance_pct2, o.updates, o.time_s,
+                                 o.scatter_ratio_sum};
+      }
+    }
+    offsets_.emplace(c.id, off);
   }
+}
+
+const probe::ContainerOffsets& Scheduler::offsets(const std::string& id) const {
+  return offsets_.at(id);
 }
 
 void Scheduler::advance(double now_s) {
@@ -178,6 +196,33 @@ nlohmann::json modalities_json(const probe::Assessment& a) {
   }
   return m;
 }
+
+/// What the history removed on this visit (offset and its sigma, visits learned from) and
+/// whether this visit taught it (else why not).
+nlohmann::json history_json(const probe::HistoryCorrection& c, const probe::OffsetsUpdate& u,
+                            const probe::PopulationOffsets& pop, bool enabled) {
+  auto one = [](const probe::ModalityCorrection& m, const probe::OffsetUpdate& x) {
+    nlohmann::json j{{"offset_pct", m.offset_pct},
+                     {"sigma_pct", std::sqrt(std::max(0.0, m.variance_pct2))},
+                     {"visit_scale", m.visit_scale},
+                     {"learned_from_visits", m.updates},
+                     {"updated", x.updated}};
+    if (x.updated) {
+      j["residual_pct"] = x.residual_pct;
+      j["clipped"] = x.clipped;
+    } else {
+      j["why_not"] = x.note;
+    }
+    return j;
+  };
+  return {{"enabled", enabled},
+          {"feel", one(c.feel, u.feel)},
+          {"appearance", one(c.appearance, u.appearance)},
+          {"population", {{"feel_mean_pct", pop.feel_pct},
+                          {"feel_containers", pop.feel_n},
+                          {"appearance_mean_pct", pop.appearance_pct},
+                          {"appearance_containers", pop.appearance_n}}}};
+}
 }  // namespace
 
 VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
@@ -207,10 +252,20 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   // that also drops a modality inconsistent with the rest): its result is the posterior, so the
   // belief becomes exactly what is published. The measurement-only estimate is kept for the
   // record.
-  const probe::Assessment measured = probe::assess(feat, params_.assessment);
+  // The container's own history: its learned feel/appearance offsets (from the visits before
+  // this one) are removed from both assessments; then this visit's measurements teach it.
+  probe::ContainerOffsets& off = offsets_.at(container_id);
+  std::vector<probe::TexturedOffsets> all;
+  for (const auto& c : gh_.containers) all.push_back({c.texture, &offsets_.at(c.id)});
+  const probe::PopulationOffsets pop = probe::population_offsets(all, params_.history, now_s);
+  const probe::HistoryCorrection hc =
+      probe::history_correction(off, spec->texture, params_.history, now_s, &pop);
+  const probe::Assessment measured = probe::assess(feat, params_.assessment, &hc);
   const double taw = spec->taw_mm();
+  const probe::OffsetsUpdate learned =
+      probe::update_offsets(off, feat, params_.assessment, params_.history, now_s);
   feat.prior = probe::PriorFeature{b.available_water_pct(), 100.0 * b.sigma_mm() / taw};
-  rec.assessment = probe::assess(feat, params_.assessment);
+  rec.assessment = probe::assess(feat, params_.assessment, &hc);
   if (measured.valid && rec.assessment.valid) {
     b.set_estimate(rec.assessment.available_water_pct, rec.assessment.sigma_pct);
   }
@@ -235,12 +290,18 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
                         {"note", rec.assessment.note},
                         {"modalities", modalities_json(rec.assessment)},
                         {"measured_only_pct", measured.available_water_pct},
-                        {"measured_only_valid", measured.valid}};
+                        {"measured_only_valid", measured.valid},
+                        {"history", history_json(hc, learned, pop, params_.history.enabled)}};
   store_.add_assessment({visit_id, container_id, now_s, rec.assessment.available_water_pct,
                          rec.assessment.band, rec.assessment.confidence, detail.dump()});
   store_.add_decision(visit_id, container_id, now_s, rec.decision.volume_l > 0,
                       rec.decision.volume_l, b.state().depletion_mm, rec.decision.reason);
   persist(container_id);
+  for (const auto& [name, st] : {std::pair<const char*, const probe::OffsetState*>{"feel", &off.feel},
+                                 {"appearance", &off.appearance}}) {
+    store_.save_offset({container_id, name, st->offset_pct, st->variance_pct2, st->updates,
+                        st->time_s, st->scatter_ratio_sum});
+  }
   return rec;
 }
 

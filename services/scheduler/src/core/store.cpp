@@ -87,6 +87,14 @@ CREATE INDEX IF NOT EXISTS visits_container ON visits(container_id);
 CREATE INDEX IF NOT EXISTS assessments_container ON assessments(container_id);
 )SQL";
 
+// Version 2: each container's learned per-modality offsets of the assessment (history).
+const char* kSchemaV2 = R"SQL(
+CREATE TABLE IF NOT EXISTS modality_offsets(
+  container_id TEXT NOT NULL REFERENCES containers(id), modality TEXT NOT NULL,
+  offset_pct REAL NOT NULL, variance_pct2 REAL NOT NULL, updates INTEGER NOT NULL,
+  time_s REAL NOT NULL, scatter_ratio_sum REAL NOT NULL, PRIMARY KEY(container_id, modality));
+)SQL";
+
 ContainerRow row_from(const Stmt& s) {
   ContainerRow r;
   r.id = s.text(0);
@@ -148,9 +156,14 @@ void Store::migrate() {
       throw StoreError("database schema version " + std::to_string(version) +
                        " is newer than this scheduler (" + std::to_string(kSchemaVersion) + ")");
     }
+    // Each step brings the schema one version forward, in the same transaction.
     if (version < 1) {
       exec(kSchemaV1);
       exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '1');");
+    }
+    if (version < 2) {
+      exec(kSchemaV2);
+      exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '2');");
     }
     exec("COMMIT;");
   } catch (...) {
@@ -355,6 +368,29 @@ std::vector<IrrigationRow> Store::irrigations(const std::string& container_id) c
 double Store::applied_litres() const {
   Stmt s(db_, "SELECT COALESCE(SUM(volume_l), 0) FROM irrigations WHERE status='applied'");
   return s.step() ? s.real(0) : 0.0;
+}
+
+void Store::save_offset(const OffsetRow& r) {
+  Stmt s(db_, "INSERT INTO modality_offsets(container_id, modality, offset_pct, variance_pct2, "
+              "updates, time_s, scatter_ratio_sum) VALUES(?,?,?,?,?,?,?) ON CONFLICT("
+              "container_id, modality) DO UPDATE SET offset_pct=excluded.offset_pct, "
+              "variance_pct2=excluded.variance_pct2, updates=excluded.updates, "
+              "time_s=excluded.time_s, scatter_ratio_sum=excluded.scatter_ratio_sum");
+  s.bind(1, r.container_id).bind(2, r.modality).bind(3, r.offset_pct).bind(4, r.variance_pct2);
+  s.bind(5, r.updates).bind(6, r.time_s).bind(7, r.scatter_ratio_sum);
+  s.run();
+}
+
+std::vector<OffsetRow> Store::offsets(const std::string& container_id) const {
+  Stmt s(db_, "SELECT container_id, modality, offset_pct, variance_pct2, updates, time_s, "
+              "scatter_ratio_sum FROM modality_offsets WHERE container_id=? ORDER BY modality");
+  s.bind(1, container_id);
+  std::vector<OffsetRow> out;
+  while (s.step()) {
+    out.push_back(
+        {s.text(0), s.text(1), s.real(2), s.real(3), s.integer(4), s.real(5), s.real(6)});
+  }
+  return out;
 }
 
 void Store::add_water_sample(const std::string& container_id, const WaterSample& w) {

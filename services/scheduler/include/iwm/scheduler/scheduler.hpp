@@ -12,6 +12,7 @@
 #include "iwm/common/config.hpp"
 #include "iwm/common/greenhouse.hpp"
 #include "iwm/probe/assessment.hpp"
+#include "iwm/probe/history.hpp"
 #include "iwm/scheduler/planner.hpp"
 #include "iwm/scheduler/store.hpp"
 #include "iwm/scheduler/visit.hpp"
@@ -24,6 +25,9 @@ struct SchedulerParams {
   PlannerParams planner;
   VisitParams visit;
   probe::AssessmentParams assessment;
+  /// Each container's learned feel/appearance offsets (`assessment.history.*`), persisted in
+  /// the store's modality_offsets.
+  probe::HistoryParams history;
   double initial_depletion_raw_frac = 0.5;  ///< belief of a new container: D_r = this x RAW
   double initial_sigma_raw_frac = 0.8;      ///< and its sigma: unknown, so visited first
   double irrigate_above_raw_frac = 0.3;     ///< irrigate when D_r exceeds this x RAW
@@ -35,7 +39,7 @@ struct SchedulerParams {
 };
 
 /// The scheduler's config schema (section `scheduler`); the visit and planner keys and the
-/// assessment's (prefix `assessment`) are in it.
+/// assessment's (prefix `assessment`, its history `assessment.history`) are in it.
 common::Schema scheduler_schema();
 SchedulerParams scheduler_params_from(const common::Params& p);
 
@@ -62,7 +66,9 @@ class Scheduler {
   std::vector<PlannedVisit> plan(double now_s, double horizon_s) const;
 
   /// Assessment and decision for a visit's findings; assimilates the assessment into the
-  /// belief and records both. Throws std::out_of_range for an unknown container.
+  /// belief and records both. The assessment removes the container's learned feel/appearance
+  /// offsets (from its earlier visits), then learns from this visit's measurements and
+  /// persists them. Throws std::out_of_range for an unknown container.
   VisitRecord assess_and_decide(const std::string& visit_id, const std::string& container_id,
                                 const VisitFindings& f, double now_s);
   /// Irrigation the executor confirmed (status "applied") lowers the belief's depletion.
@@ -73,6 +79,8 @@ class Scheduler {
   void set_location(const std::string& container_id, const std::string& location);
 
   const WaterBalance& belief(const std::string& id) const;
+  /// The container's learned offsets (as of its last assessed visit).
+  const probe::ContainerOffsets& offsets(const std::string& id) const;
   const ContainerRow& row(const std::string& id) const;
   /// Duration of a visit of `id` in the plan (travel at ugv_speed plus service), s.
   double visit_duration_s(const std::string& id) const;
@@ -84,6 +92,7 @@ class Scheduler {
   Store& store_;
   Planner planner_;
   std::map<std::string, WaterBalance> beliefs_;
+  std::map<std::string, probe::ContainerOffsets> offsets_;
   std::map<std::string, ContainerRow> rows_;
 };
 

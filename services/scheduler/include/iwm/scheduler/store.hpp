@@ -77,9 +77,23 @@ struct DecisionRow {
   std::string reason;
 };
 
+/// A container's learned offset of one modality (iwm/probe/history.hpp's OffsetState), so a
+/// restart keeps what its visits taught (schema version 2).
+struct OffsetRow {
+  std::string container_id;
+  std::string modality;  ///< "feel", "appearance"
+  double offset_pct = 0;
+  double variance_pct2 = -1;  ///< < 0: never updated
+  int updates = 0;
+  double time_s = 0;
+  double scatter_ratio_sum = 0;
+};
+
 class Store {
  public:
-  static constexpr int kSchemaVersion = 1;
+  /// 1: the registry, visits, measurements, assessments, decisions, missions, irrigations,
+  /// water log. 2: + modality_offsets (the assessment's per-container history offsets).
+  static constexpr int kSchemaVersion = 2;
 
   /// Opens (creating when needed) the database at `path` (":memory:" for tests).
   explicit Store(const std::string& path);
@@ -127,6 +141,11 @@ class Store {
   std::vector<IrrigationRow> irrigations(const std::string& container_id = "") const;
   /// Sum of applied litres.
   double applied_litres() const;
+
+  /// Inserts or replaces the row of (container_id, modality).
+  void save_offset(const OffsetRow& r);
+  /// The learned offsets of one container (none before its first assessed visit).
+  std::vector<OffsetRow> offsets(const std::string& container_id) const;
 
   /// The belief over time, for the report's plots.
   struct WaterSample {

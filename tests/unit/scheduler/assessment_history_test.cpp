@@ -1,0 +1,126 @@
+// The scheduler's use of the assessment's per-container history (iwm/probe/history.hpp): it
+// learns each container's feel/appearance offset from its own visits, and the store keeps it
+// over a restart.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "iwm/scheduler/scheduler.hpp"
+
+namespace iwm::scheduler {
+namespace {
+
+std::string temp_db(const char* name) {
+  const std::string p = ::testing::TempDir() + "/" + name;
+  std::remove(p.c_str());
+  std::remove((p + "-wal").c_str());
+  std::remove((p + "-shm").c_str());
+  return p;
+}
+
+// Findings of a container whose feel reads `feel_bias` pp of AWC wetter than the truth, with
+// a probe and appearance that read the truth (each with a small deterministic scatter).
+VisitFindings findings(const common::ContainerSpec& c, double truth_pct, double feel_bias, int i) {
+  const probe::AssessmentParams p;
+  const probe::TextureModel& m = p.texture[static_cast<std::size_t>(c.texture)];
+  const double wiggle = 2.0 * std::sin(1.7 * i);
+  VisitFindings f;
+  ProbeEvent pr;
+  pr.request_id = "probe";
+  pr.quality = "ok";
+  pr.vwc = c.wilting_point + (c.field_capacity - c.wilting_point) * (truth_pct + wiggle) / 100.0;
+  f.probe = pr;
+  SampleEvent s;
+  s.request_id = "sample";
+  s.status = "ok";
+  const double beta = std::log(m.stiffness_dry_n_per_m / m.stiffness_fc_n_per_m);
+  const double feel_pct = truth_pct + feel_bias - wiggle;
+  s.compliance_m_per_n = 1.0 / (m.stiffness_dry_n_per_m * std::exp(-beta * feel_pct / 100.0)) +
+                         p.robot_compliance_m_per_n;
+  f.sample = s;
+  SurfaceEvent sf;
+  sf.status = "ok";
+  sf.lightness = m.lightness_dry - m.lightness_drop_fc * (truth_pct + 0.5 * wiggle) / 100.0;
+  sf.reference_lightness = p.reference_white_l;
+  sf.soil_pixels = 5000;
+  f.surface = sf;
+  return f;
+}
+
+TEST(SchedulerHistory, LearnsAContainersFeelOffsetAndKeepsItOverARestart) {
+  const std::string path = temp_db("iwm_scheduler_history_test.db");
+  const auto gh = common::make_greenhouse(2, 3);
+  const common::ContainerSpec c = gh.containers.at(0);
+  probe::ContainerOffsets learned;
+  {
+    Store store(path);
+    Scheduler s(gh, SchedulerParams{}, store);
+    EXPECT_EQ(s.offsets(c.id).feel.updates, 0);
+    for (int i = 0; i < 25; ++i) {
+      const double t = 100.0 + 86400.0 * i;
+      const std::string visit = "v" + std::to_string(i);
+      s.begin_visit(visit, c.id, t);
+      s.assess_and_decide(visit, c.id, findings(c, 30.0 + 2.0 * i, 12.0, i), t);
+      s.end_visit(visit, c.id, t + 60.0, "completed", "");
+    }
+    learned = s.offsets(c.id);
+    EXPECT_EQ(learned.feel.updates, 25);
+    EXPECT_NEAR(learned.feel.offset_pct, 12.0, 3.0);
+    EXPECT_NEAR(learned.appearance.offset_pct, 0.0, 3.0);
+    // The other container was never visited: nothing learned.
+    EXPECT_EQ(s.offsets(gh.containers.at(1).id).feel.updates, 0);
+    // The record says what was removed.
+    const auto rows = store.assessments(c.id);
+    ASSERT_EQ(rows.size(), 25u);
+    const auto first = nlohmann::json::parse(rows.front().detail_json);
+    EXPECT_EQ(first["history"]["feel"]["learned_from_visits"], 0);
+    EXPECT_TRUE(first["history"]["feel"]["updated"].get<bool>());
+    const auto last = nlohmann::json::parse(rows.back().detail_json);
+    EXPECT_EQ(last["history"]["feel"]["learned_from_visits"], 24);
+    EXPECT_GT(last["history"]["feel"]["offset_pct"].get<double>(), 8.0);
+  }
+  // Restart: a new scheduler on the same database resumes with what was learned.
+  Store store(path);
+  EXPECT_EQ(store.schema_version(), 2);
+  Scheduler s(gh, SchedulerParams{}, store);
+  const probe::ContainerOffsets& again = s.offsets(c.id);
+  EXPECT_DOUBLE_EQ(again.feel.offset_pct, learned.feel.offset_pct);
+  EXPECT_DOUBLE_EQ(again.feel.variance_pct2, learned.feel.variance_pct2);
+  EXPECT_EQ(again.feel.updates, learned.feel.updates);
+  EXPECT_DOUBLE_EQ(again.feel.time_s, learned.feel.time_s);
+  EXPECT_DOUBLE_EQ(again.feel.scatter_ratio_sum, learned.feel.scatter_ratio_sum);
+  EXPECT_DOUBLE_EQ(again.appearance.offset_pct, learned.appearance.offset_pct);
+  EXPECT_EQ(again.appearance.updates, learned.appearance.updates);
+}
+
+TEST(SchedulerHistory, TheCorrectionBringsTheMeasuredEstimateOfABiasedContainerCloser) {
+  const auto gh = common::make_greenhouse(1, 5);
+  const common::ContainerSpec c = gh.containers.at(0);
+  Store with_store(":memory:"), without_store(":memory:");
+  SchedulerParams off;
+  off.history.enabled = false;
+  Scheduler with(gh, SchedulerParams{}, with_store), without(gh, off, without_store);
+  double se_with = 0.0, se_without = 0.0;
+  for (int i = 0; i < 30; ++i) {
+    const double t = 100.0 + 86400.0 * i, truth = 30.0 + 2.0 * i;
+    const std::string visit = "v" + std::to_string(i);
+    const VisitFindings f = findings(c, truth, 15.0, i);
+    const auto a = with.assess_and_decide(visit, c.id, f, t);
+    const auto b = without.assess_and_decide(visit, c.id, f, t);
+    if (i == 0) {
+      EXPECT_DOUBLE_EQ(a.assessment.available_water_pct, b.assessment.available_water_pct);
+    }
+    if (i >= 10) {
+      se_with += std::pow(a.assessment.modalities[1].raw_pct - truth, 2);
+      se_without += std::pow(b.assessment.modalities[1].raw_pct - truth, 2);
+    }
+  }
+  EXPECT_LT(std::sqrt(se_with / 20), 5.0);
+  EXPECT_GT(std::sqrt(se_without / 20), 12.0);
+  EXPECT_EQ(without.offsets(c.id).feel.updates, 0);
+}
+
+}  // namespace
+}  // namespace iwm::scheduler
