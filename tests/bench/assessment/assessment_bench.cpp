@@ -13,13 +13,16 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "iwm/probe/assessment.hpp"
+#include "iwm/probe/history.hpp"
 #include "world_visits.hpp"
 
 namespace {
@@ -46,10 +49,15 @@ struct Run {
   std::array<std::array<int, 4>, 4> confusion{};  // [true band][estimated band]
   std::array<Stats, 4> fused_by_texture;
   Stats near_edge;  // truth within 5 pp of a band edge
+  Stats late;       // visits from day 14 on (a container's history has >= 14 visits)
   std::vector<std::pair<double, double>> scatter;  // true, estimated (fused)
   std::vector<int> scatter_texture;
   std::vector<double> confidence;  // per visit (fused)
   double probe_flagged = 0.0;
+  // History runs: RMS over containers of the drawn persistent offsets and of (learned - drawn)
+  // at the end of the season, [feel, appearance], pp.
+  std::array<double, 2> offset_rms_true{};
+  std::array<double, 2> offset_rms_error{};
 };
 
 int band_of(const Assessment& a) {
@@ -82,20 +90,39 @@ void finish(Stats& s) {
 
 using Variant = std::function<VisitFeatures(const WorldVisit&, std::size_t)>;
 
+/// `history`: remove each container's learned offsets, learning them visit by visit in the
+/// visits' (time) order from the variant's own measurements, as the scheduler does.
 Run evaluate(const std::vector<WorldVisit>& visits, const AssessmentParams& params,
-             const Variant& variant) {
+             const Variant& variant, const HistoryParams* history = nullptr) {
   Run r;
   int flagged = 0;
+  std::map<std::string, ContainerOffsets> offsets;
+  std::map<std::string, Texture> textures;
+  double last_t = -1e300;
   for (std::size_t i = 0; i < visits.size(); ++i) {
     const WorldVisit& v = visits[i];
     const VisitFeatures f = variant(v, i);
-    const Assessment a = assess(f, params);
+    const double t_s = v.day * 86400.0;
+    if (t_s < last_t) throw std::logic_error("visits are not in time order");
+    last_t = t_s;
+    HistoryCorrection hc;
+    const HistoryCorrection* hcp = nullptr;
+    if (history != nullptr) {
+      textures[v.container_id] = v.texture;
+      std::vector<TexturedOffsets> all;
+      for (const auto& [id, o] : offsets) all.push_back({textures.at(id), &o});
+      const PopulationOffsets pop = population_offsets(all, *history, t_s);
+      hc = history_correction(offsets[v.container_id], v.texture, *history, t_s, &pop);
+      hcp = &hc;
+    }
+    const Assessment a = assess(f, params, hcp);
     const double t = v.true_available_water_pct;
     add(r.fused, a, t);
     add(r.fused_by_texture[static_cast<int>(v.texture)], a, t);
     double edge_dist = 100.0;
     for (double e : {25.0, 50.0, 75.0}) edge_dist = std::min(edge_dist, std::abs(t - e));
     if (edge_dist < 5.0) add(r.near_edge, a, t);
+    if (v.day >= 14.0) add(r.late, a, t);
     r.confusion[nrcs_band_index(t)][band_of(a)]++;
     r.scatter.emplace_back(t, a.available_water_pct);
     r.scatter_texture.push_back(static_cast<int>(v.texture));
@@ -107,12 +134,35 @@ Run evaluate(const std::vector<WorldVisit>& visits, const AssessmentParams& para
       if (m != 1) only.feel.reset();
       if (m != 2) only.appearance.reset();
       if (m != 3) only.prior.reset();
-      const Assessment s = assess(only, params);
+      const Assessment s = assess(only, params, hcp);
       if (s.valid) add(r.single[m], s, t);
     }
+    if (history != nullptr) {
+      VisitFeatures measured = f;
+      measured.prior.reset();
+      update_offsets(offsets[v.container_id], measured, params, *history, t_s);
+    }
+  }
+  if (history != nullptr) {
+    // What was learned by the end, against the offsets the bench drew (never used above).
+    double se_f = 0, se_a = 0, s0_f = 0, s0_a = 0;
+    std::map<std::string, const WorldVisit*> last;
+    for (const auto& v : visits) last[v.container_id] = &v;
+    for (const auto& [id, v] : last) {
+      const auto it = offsets.find(id);
+      if (it == offsets.end()) continue;
+      se_f += std::pow(it->second.feel.offset_pct - v->true_feel_offset_pct, 2);
+      se_a += std::pow(it->second.appearance.offset_pct - v->true_appearance_offset_pct, 2);
+      s0_f += v->true_feel_offset_pct * v->true_feel_offset_pct;
+      s0_a += v->true_appearance_offset_pct * v->true_appearance_offset_pct;
+    }
+    const double nc = std::max<std::size_t>(1, last.size());
+    r.offset_rms_true = {std::sqrt(s0_f / nc), std::sqrt(s0_a / nc)};
+    r.offset_rms_error = {std::sqrt(se_f / nc), std::sqrt(se_a / nc)};
   }
   finish(r.fused);
   finish(r.near_edge);
+  finish(r.late);
   for (auto& s : r.single) finish(s);
   for (auto& s : r.fused_by_texture) finish(s);
   r.probe_flagged = visits.empty() ? 0.0 : static_cast<double>(flagged) / visits.size();
@@ -206,6 +256,10 @@ int main(int argc, char** argv) {
                  "held-out world seeds seed .. seed+eval-seeds-1 summarised in one table (the "
                  "detailed tables are for --seed)")
       ->check(CLI::Range(1, 100));
+  HistoryParams hist;  // shipped defaults (scheduler.assessment.history)
+  app.add_option("--history-centre", hist.centre_on_population,
+                 "history: centre the learned offsets on the greenhouse mean (default true; "
+                 "false is the ablation)");
   app.add_flag("--quick", quick, "smoke run: 6 days, 2 containers per texture");
   app.add_option("--md", md_path, "write the Markdown report here (default stdout)");
   app.add_option("--png", png_path, "write the estimated-vs-true scatter PNG here");
@@ -229,13 +283,18 @@ int main(int argc, char** argv) {
                     std::make_move_iterator(v.end()));
     }
     const AssessmentParams fitted = eval::fit_params(visits, shipped);
+    // The history prior about the shipped models (what the assessment runs with).
+    const HistoryParams hist = eval::fit_history(visits, shipped, HistoryParams());
     std::cout << "# fitted on " << visits.size() << " visits of world seeds " << wp.seed << ".."
               << wp.seed + static_cast<std::uint32_t>(fit_seeds) - 1 << "\n"
-              << eval::params_yaml(fitted);
+              << eval::params_yaml(fitted)
+              << "# scheduler.assessment.history (about the shipped models above; defaults in "
+                 "history.cpp)\n"
+              << eval::history_yaml(hist);
     return 0;
   }
 
-  const auto visits = eval::make_world_visits(wp, cfg, shipped);
+  const auto visits = eval::make_world_visits(wp, cfg, shipped, hist);
   const std::size_t n = visits.size();
   std::ostringstream md;
 
@@ -245,8 +304,16 @@ int main(int argc, char** argv) {
     f.prior = v.prior;
     return f;
   };
+  // With history the scheduler's belief was updated by the corrected assessments.
+  const Variant with_prior_h = [](const WorldVisit& v, std::size_t) {
+    VisitFeatures f = v.features;
+    f.prior = v.prior_history;
+    return f;
+  };
   const Run nominal = evaluate(visits, shipped, measured);
   const Run graph = evaluate(visits, shipped, with_prior);
+  const Run nominal_h = evaluate(visits, shipped, measured, &hist);
+  const Run graph_h = evaluate(visits, shipped, with_prior_h, &hist);
 
   std::string cmd = "iwm_assessment_bench --seed " + std::to_string(wp.seed);
   if (!quick) {
@@ -278,15 +345,22 @@ int main(int argc, char** argv) {
     best_g = std::min(best_g, graph.single[3].rmse);
     auto met = [](bool b) { return b ? "met" : "NOT met"; };
     md << "Issue 5 targets (fused RMSE <= 5 pp and below the best single source; right NRCS band "
-          ">= 90 %):\n\n";
-    md << "- as the scheduler runs it (measurements + water-balance prior): RMSE "
-       << f2(graph.fused.rmse) << " pp (best single source " << f2(best_g) << "): "
-       << met(graph.fused.rmse <= 5.0 && graph.fused.rmse < best_g) << "; band "
-       << pct(graph.fused.band_acc) << ": " << met(graph.fused.band_acc >= 0.9) << ".\n";
-    md << "- measurements only (no prior): RMSE " << f2(nominal.fused.rmse)
-       << " pp (best single modality " << f2(best)
-       << "): " << met(nominal.fused.rmse <= 5.0 && nominal.fused.rmse < best) << "; band "
-       << pct(nominal.fused.band_acc) << ": " << met(nominal.fused.band_acc >= 0.9) << ".\n\n";
+          ">= 90 %), seed "
+       << wp.seed << ". \"History\": each container's persistent feel and appearance offsets "
+          "learned from its own earlier visits and removed (scheduler.assessment.history, "
+          "docs/assessment.md section 3a; the shipped default); \"no history\": the "
+          "assessment alone. Both on the same visits in the same run.\n\n";
+    auto line = [&](const char* what, const Run& r, double best_single) {
+      md << "- " << what << ": RMSE " << f2(r.fused.rmse) << " pp (best single source "
+         << f2(best_single) << "): " << met(r.fused.rmse <= 5.0 && r.fused.rmse < best_single)
+         << "; band " << pct(r.fused.band_acc) << ": " << met(r.fused.band_acc >= 0.9) << ".\n";
+    };
+    line("as the scheduler runs it, with history (measurements + water-balance prior)", graph_h,
+         best_g);
+    line("as the scheduler runs it, no history", graph, best_g);
+    line("measurements only (no prior), with history", nominal_h, best);
+    line("measurements only (no prior), no history", nominal, best);
+    md << "\nBest single source: the uncorrected modalities and the prior alone.\n\n";
   }
 
   auto table = [&](const Run& r, bool prior_row) {
@@ -336,16 +410,24 @@ int main(int argc, char** argv) {
     } else {
       md << "seeds " << wp.seed << ".." << last << " were not used by the fit.\n\n";
     }
-    md << "| seed | visits | fused RMSE with prior (pp) | band | fused RMSE, no prior (pp) | band "
-          "| best single modality RMSE (pp) | which |\n|---|---|---|---|---|---|---|---|\n";
-    std::vector<double> rmse_g, band_g, rmse_n, band_n, best_s;
+    md << "As the scheduler runs it (measurements + water-balance prior), without and with the "
+          "history correction, on the same visits (ratio: with / without):\n\n";
+    md << "| seed | visits | RMSE no history (pp) | RMSE history (pp) | RMSE ratio | band no "
+          "history | band history | band from day 14, history | wrong-band visits ratio | "
+          "best single modality RMSE (pp) | which |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    std::vector<double> rmse_g, band_g, rmse_n, band_n, best_s, rmse_gh, band_gh, rmse_nh,
+        band_nh, late_gh;
+    std::vector<std::string> rows_n;
     const char* mod_names[3] = {"probe", "feel", "appearance"};
     for (int k = 0; k < eval_seeds; ++k) {
       eval::WorldEvalParams w = wp;
       w.seed = wp.seed + static_cast<std::uint32_t>(k);
-      const auto vs = k == 0 ? visits : eval::make_world_visits(w, cfg, shipped);
+      const auto vs = k == 0 ? visits : eval::make_world_visits(w, cfg, shipped, hist);
       const Run rn = k == 0 ? nominal : evaluate(vs, shipped, measured);
       const Run rg = k == 0 ? graph : evaluate(vs, shipped, with_prior);
+      const Run rnh = k == 0 ? nominal_h : evaluate(vs, shipped, measured, &hist);
+      const Run rgh = k == 0 ? graph_h : evaluate(vs, shipped, with_prior_h, &hist);
       int best = 0;
       for (int m = 1; m < 3; ++m) {
         if (rn.single[m].rmse < rn.single[best].rmse) best = m;
@@ -354,11 +436,23 @@ int main(int argc, char** argv) {
       band_g.push_back(rg.fused.band_acc);
       rmse_n.push_back(rn.fused.rmse);
       band_n.push_back(rn.fused.band_acc);
+      rmse_gh.push_back(rgh.fused.rmse);
+      band_gh.push_back(rgh.fused.band_acc);
+      rmse_nh.push_back(rnh.fused.rmse);
+      band_nh.push_back(rnh.fused.band_acc);
+      late_gh.push_back(rgh.late.band_acc);
       best_s.push_back(rn.single[best].rmse);
       md << "| " << w.seed << " | " << vs.size() << " | " << f2(rg.fused.rmse) << " | "
-         << pct(rg.fused.band_acc) << " | " << f2(rn.fused.rmse) << " | "
-         << pct(rn.fused.band_acc) << " | " << f2(rn.single[best].rmse) << " | "
-         << mod_names[best] << " |\n";
+         << f2(rgh.fused.rmse) << " | " << f2(rgh.fused.rmse / rg.fused.rmse) << " | "
+         << pct(rg.fused.band_acc) << " | " << pct(rgh.fused.band_acc) << " | "
+         << pct(rgh.late.band_acc) << " | "
+         << f2((1.0 - rgh.fused.band_acc) / std::max(1e-9, 1.0 - rg.fused.band_acc)) << " | "
+         << f2(rn.single[best].rmse) << " | " << mod_names[best] << " |\n";
+      rows_n.push_back("| " + std::to_string(w.seed) + " | " + f2(rn.fused.rmse) + " | " +
+                       f2(rnh.fused.rmse) + " | " + f2(rnh.fused.rmse / rn.fused.rmse) + " | " +
+                       pct(rn.fused.band_acc) + " | " + pct(rnh.fused.band_acc) + " | " +
+                       f1(rgh.offset_rms_true[0]) + " / " + f1(rgh.offset_rms_error[0]) + " | " +
+                       f1(rgh.offset_rms_true[1]) + " / " + f1(rgh.offset_rms_error[1]) + " |\n");
     }
     auto median = [](std::vector<double> v) {
       std::sort(v.begin(), v.end());
@@ -367,24 +461,58 @@ int main(int argc, char** argv) {
     };
     auto lo = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
     auto hi = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
-    md << "| **median** (min-max) | | **" << f2(median(rmse_g)) << "** (" << f2(lo(rmse_g)) << "-"
-       << f2(hi(rmse_g)) << ") | **" << pct(median(band_g)) << "** (" << f1(100 * lo(band_g))
-       << "-" << pct(hi(band_g)) << ") | " << f2(median(rmse_n)) << " (" << f2(lo(rmse_n)) << "-"
-       << f2(hi(rmse_n)) << ") | " << pct(median(band_n)) << " (" << f1(100 * lo(band_n)) << "-"
-       << pct(hi(band_n)) << ") | " << f2(median(best_s)) << " | |\n\n";
+    auto mr = [&](const std::vector<double>& v) {
+      return f2(median(v)) + " (" + f2(lo(v)) + "-" + f2(hi(v)) + ")";
+    };
+    auto mp = [&](const std::vector<double>& v) {
+      return pct(median(v)) + " (" + f1(100 * lo(v)) + "-" + pct(hi(v)) + ")";
+    };
+    md << "| **median** (min-max) | | " << mr(rmse_g) << " | **" << mr(rmse_gh) << "** | | "
+       << mp(band_g) << " | **" << mp(band_gh) << "** | " << mp(late_gh) << " | | "
+       << f2(median(best_s)) << " | |\n\n";
+    int below = 0;
+    for (double b : band_gh) below += b < 0.9 ? 1 : 0;
+    md << "With history the band target (>= 90 %) is "
+       << (below == 0 ? "met on every one of these seeds"
+                      : "missed on " + std::to_string(below) + " of " +
+                            std::to_string(band_gh.size()) + " seeds")
+       << " (lowest " << pct(lo(band_gh)) << "); without history on "
+       << [&] {
+            int b0 = 0;
+            for (double b : band_g) b0 += b < 0.9 ? 1 : 0;
+            return std::to_string(b0);
+          }()
+       << " of " << band_g.size() << " it is missed (lowest " << pct(lo(band_g)) << ").\n\n";
+    md << "Measurements only (no prior), same visits; and what the history learned: RMS over the "
+          "containers of the persistent offset the bench drew / of the learned minus the drawn "
+          "offset at the end of the season (pp):\n\n";
+    md << "| seed | RMSE no history (pp) | RMSE history (pp) | RMSE ratio | band no history | "
+          "band history | feel offset: drawn / error | appearance offset: drawn / error |\n"
+          "|---|---|---|---|---|---|---|---|\n";
+    for (const auto& r : rows_n) md << r;
+    md << "| **median** (min-max) | " << mr(rmse_n) << " | **" << mr(rmse_nh) << "** | | "
+       << mp(band_n) << " | **" << mp(band_nh) << "** | | |\n\n";
   }
 
-  md << "## As the scheduler runs it: probe, feel, appearance and the water-balance prior\n\n";
+  md << "## As the scheduler runs it, with history: probe, feel, appearance and the "
+        "water-balance prior\n\n";
+  md << "Each modality alone with its learned container offset removed (the probe is the anchor "
+        "and has none).\n\n";
+  table(graph_h, true);
+  md << "## As the scheduler runs it, no history\n\n";
   table(graph, true);
-  md << "## Measurements only (no prior)\n\n";
+  md << "## Measurements only (no prior), with history\n\n";
+  table(nominal_h, false);
+  md << "## Measurements only (no prior), no history\n\n";
   table(nominal, false);
 
   md << "## Pad corrosion drift\n\n";
   md << "Every visit read again with pads already used U times (resistance x (1 + 0.0005 U)); "
         "flagged drift_suspected from 400 uses (the assessment then doubles the probe sigma). "
         "Fused with the prior.\n\n";
-  md << "| uses | probe alone RMSE | probe bias | fused RMSE | fused band | flagged |\n";
-  md << "|---|---|---|---|---|---|\n";
+  md << "| uses | probe alone RMSE | probe bias | fused RMSE | fused band | fused RMSE, history "
+        "| fused band, history | flagged |\n";
+  md << "|---|---|---|---|---|---|---|---|\n";
   for (std::uint64_t uses : {0ull, 200ull, 399ull, 800ull, 1600ull}) {
     std::vector<ProbeFeature> re;
     re.reserve(n);
@@ -397,16 +525,30 @@ int main(int argc, char** argv) {
       f.probe = re[i];
       return f;
     });
+    // The prior of the history run was assimilated with fresh pads: an approximation.
+    const Run rh = evaluate(
+        visits, shipped,
+        [&](const WorldVisit& v, std::size_t i) {
+          VisitFeatures f = v.features;
+          f.prior = v.prior_history;
+          f.probe = re[i];
+          return f;
+        },
+        &hist);
     md << "| " << uses << " | " << f2(r.single[0].rmse) << " | " << f2(r.single[0].bias) << " | "
-       << f2(r.fused.rmse) << " | " << pct(r.fused.band_acc) << " | " << pct(r.probe_flagged)
-       << " |\n";
+       << f2(r.fused.rmse) << " | " << pct(r.fused.band_acc) << " | " << f2(rh.fused.rmse)
+       << " | " << pct(rh.fused.band_acc) << " | " << pct(r.probe_flagged) << " |\n";
   }
   md << "\n";
 
   md << "## White patch, missing and bad modalities\n\n";
+  md << "Without history unless the column says so; the history columns learn the offsets "
+        "from the scenario's own measurements (a missing modality learns nothing), with the "
+        "history run's prior (assimilated from the nominal measurements: an approximation).\n\n";
   md << "| scenario | fused RMSE, no prior (pp) | right band | fused RMSE with prior (pp) | "
         "right band | mean confidence (with prior) | confidence below nominal (visits changed) "
-        "|\n|---|---|---|---|---|---|---|\n";
+        "| with prior and history: RMSE (pp) | right band |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
   struct Sc {
     std::string name;
     std::function<void(VisitFeatures&, const WorldVisit&, std::size_t)> edit;
@@ -467,9 +609,19 @@ int main(int argc, char** argv) {
       sc.edit(f, v, i);
       return f;
     });
+    const Run c = evaluate(
+        visits, shipped,
+        [&](const WorldVisit& v, std::size_t i) {
+          VisitFeatures f = v.features;
+          f.prior = v.prior_history;
+          sc.edit(f, v, i);
+          return f;
+        },
+        &hist);
     md << "| " << sc.name << " | " << f2(a.fused.rmse) << " | " << pct(a.fused.band_acc) << " | "
        << f2(b.fused.rmse) << " | " << pct(b.fused.band_acc) << " | " << f2(b.fused.confidence)
-       << " | " << lower_confidence(b) << " |\n";
+       << " | " << lower_confidence(b) << " | " << f2(c.fused.rmse) << " | "
+       << pct(c.fused.band_acc) << " |\n";
   }
   {
     std::vector<ProbeFeature> re;
@@ -487,15 +639,26 @@ int main(int argc, char** argv) {
       f.probe = re[i];
       return f;
     });
+    const Run c = evaluate(
+        visits, shipped,
+        [&](const WorldVisit& v, std::size_t i) {
+          VisitFeatures f = v.features;
+          f.prior = v.prior_history;
+          f.probe = re[i];
+          return f;
+        },
+        &hist);
     md << "| soil 8 degC warmer than the reader assumes | " << f2(a.fused.rmse) << " | "
        << pct(a.fused.band_acc) << " | " << f2(b.fused.rmse) << " | " << pct(b.fused.band_acc)
-       << " | " << f2(b.fused.confidence) << " | " << lower_confidence(b) << " |\n\n";
+       << " | " << f2(b.fused.confidence) << " | " << lower_confidence(b) << " | "
+       << f2(c.fused.rmse) << " | " << pct(c.fused.band_acc) << " |\n\n";
   }
 
   if (!png_path.empty()) {
-    draw_scatter(graph,
-                 "assessment vs truth, " + std::to_string(n) + " world visits: RMSE " +
-                     f2(graph.fused.rmse) + " pp, band " + pct(graph.fused.band_acc),
+    draw_scatter(graph_h,
+                 "with history, " + std::to_string(n) + " world visits: RMSE " +
+                     f2(graph_h.fused.rmse) + " pp, band " + pct(graph_h.fused.band_acc) +
+                     " (none: " + f2(graph.fused.rmse) + ", " + pct(graph.fused.band_acc) + ")",
                  png_path);
   }
   if (md_path.empty()) {

@@ -54,7 +54,8 @@ ProbeFeature to_feature(const ProbeReading& r) {
 }  // namespace
 
 std::vector<WorldVisit> make_world_visits(const WorldEvalParams& wp, const ProbeConfig& cfg,
-                                          const AssessmentParams& params) {
+                                          const AssessmentParams& params,
+                                          const HistoryParams& history) {
   const common::Greenhouse gh = make_greenhouse(wp.containers_per_texture);
   sim::WorldParams world_params;
   world_params.stone_probability = wp.stone_probability;
@@ -76,6 +77,9 @@ std::vector<WorldVisit> make_world_visits(const WorldEvalParams& wp, const Probe
     double k_var;
     double l_var;
     std::unique_ptr<scheduler::WaterBalance> belief;
+    // A second scheduler whose assessment removes the learned offsets (history enabled).
+    std::unique_ptr<scheduler::WaterBalance> belief_history;
+    ContainerOffsets offsets;
   };
   std::map<std::string, Box> boxes;
   for (const auto& c : gh.containers) {
@@ -84,7 +88,9 @@ std::vector<WorldVisit> make_world_visits(const WorldEvalParams& wp, const Probe
     init.variance_mm2 = std::pow(0.8 * c.raw_mm(), 2);
     init.time_s = 0.0;
     Box b{wp.stiffness_container_sigma_log * gauss(rng), wp.lightness_container_sigma * gauss(rng),
-          std::make_unique<scheduler::WaterBalance>(c, scheduler::WaterBalanceParams{}, init)};
+          std::make_unique<scheduler::WaterBalance>(c, scheduler::WaterBalanceParams{}, init),
+          std::make_unique<scheduler::WaterBalance>(c, scheduler::WaterBalanceParams{}, init),
+          ContainerOffsets{}};
     boxes.emplace(c.id, std::move(b));
   }
 
@@ -104,6 +110,7 @@ std::vector<WorldVisit> make_world_visits(const WorldEvalParams& wp, const Probe
       world.advance_to(t);
       const sim::ContainerTruth truth = world.truth(spec.id);
       WorldVisit v;
+      v.world_seed = wp.seed;
       v.container_id = spec.id;
       v.texture = spec.texture;
       v.day = t / kDay;
@@ -165,6 +172,31 @@ std::vector<WorldVisit> make_world_visits(const WorldEvalParams& wp, const Probe
       with_prior.prior = v.prior;
       const Assessment post = assess(with_prior, params);
       if (post.valid) box.belief->set_estimate(post.available_water_pct, post.sigma_pct);
+      // The same with history: the correction from the visits before, then learn from this one.
+      box.belief_history->predict(t);
+      v.prior_history =
+          PriorFeature{box.belief_history->available_water_pct(),
+                       std::max(1.0, 100.0 * box.belief_history->sigma_mm() / spec.taw_mm())};
+      {
+        std::vector<TexturedOffsets> all;
+        for (const auto& c : gh.containers) all.push_back({c.texture, &boxes.at(c.id).offsets});
+        const PopulationOffsets pop = population_offsets(all, history, t);
+        const HistoryCorrection hc =
+            history_correction(box.offsets, spec.texture, history, t, &pop);
+        VisitFeatures fh = f;
+        fh.prior = v.prior_history;
+        const Assessment post_h = assess(fh, params, &hc);
+        if (post_h.valid) {
+          box.belief_history->set_estimate(post_h.available_water_pct, post_h.sigma_pct);
+        }
+        update_offsets(box.offsets, f, params, history, t);
+      }
+      {
+        const TextureModel& m = params.texture[static_cast<std::size_t>(spec.texture)];
+        v.true_feel_offset_pct =
+            -100.0 * box.k_var / std::log(m.stiffness_dry_n_per_m / m.stiffness_fc_n_per_m);
+        v.true_appearance_offset_pct = -100.0 * box.l_var / m.lightness_drop_fc;
+      }
 
       // Irrigation from the truth with random thresholds (coverage of 0-100 %).
       if (truth.available_water_pct < 45.0 * uni(rng)) {
@@ -173,6 +205,7 @@ std::vector<WorldVisit> make_world_visits(const WorldEvalParams& wp, const Probe
         const double litres = spec.litres_for_mm(mm);
         world.apply_irrigation(spec.id, litres);
         box.belief->irrigate_mm(mm);
+        box.belief_history->irrigate_mm(mm);
       }
       out.push_back(std::move(v));
     }
@@ -282,6 +315,80 @@ AssessmentParams fit_params(const std::vector<WorldVisit>& visits, AssessmentPar
     p.probe_sigma_rel = std::sqrt(std::max(0.0, c1));
   }
   return p;
+}
+
+HistoryParams fit_history(const std::vector<WorldVisit>& visits, const AssessmentParams& params,
+                          HistoryParams h) {
+  // [modality][texture]: per container sum, sum of squares, count of (estimate - truth).
+  struct Acc {
+    double s = 0.0, s2 = 0.0;
+    int n = 0;
+  };
+  std::map<std::string, Acc> acc[3];  // feel, appearance, probe
+  std::map<std::string, int> texture_of;
+  for (const auto& v : visits) {
+    const std::string key = std::to_string(v.world_seed) + "/" + v.container_id;
+    texture_of[key] = static_cast<int>(v.texture);
+    const ModalityEstimate e[3] = {estimate_feel(v.features, params),
+                                   estimate_appearance(v.features, params),
+                                   estimate_probe(v.features, params)};
+    for (int m = 0; m < 3; ++m) {
+      if (!e[m].valid || (m == 2 && v.features.probe->quality != "ok")) continue;
+      const double r = e[m].raw_pct - v.true_available_water_pct;
+      Acc& a = acc[m][key];
+      a.s += r;
+      a.s2 += r * r;
+      ++a.n;
+    }
+  }
+  for (int m = 0; m < 3; ++m) {
+    for (int ti = 0; ti < 4; ++ti) {
+      std::vector<double> means;
+      double within = 0.0;  // mean of (within-container variance / n)
+      for (const auto& [id, a] : acc[m]) {
+        if (texture_of[id] != ti || a.n < 3) continue;
+        const double mean = a.s / a.n;
+        means.push_back(mean);
+        within += (a.s2 - a.n * mean * mean) / (a.n - 1) / a.n;
+      }
+      if (means.size() < 3) continue;
+      within /= static_cast<double>(means.size());
+      double mm = 0.0;
+      for (double x : means) mm += x;
+      mm /= static_cast<double>(means.size());
+      double var = 0.0, ms = 0.0;
+      for (double x : means) {
+        var += (x - mm) * (x - mm);
+        ms += x * x;
+      }
+      var /= static_cast<double>(means.size() - 1);
+      ms /= static_cast<double>(means.size());
+      const auto t = static_cast<std::size_t>(ti);
+      if (m == 2) {
+        // The probe's persistent error about the truth, its texture-wide bias included.
+        h.anchor_sigma_pct[t] = std::sqrt(std::max(0.0, ms - within));
+      } else {
+        (m == 0 ? h.feel_container_sigma_pct : h.appearance_container_sigma_pct)[t] =
+            std::sqrt(std::max(0.0, var - within));
+      }
+    }
+  }
+  return h;
+}
+
+std::string history_yaml(const HistoryParams& h) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "    history:\n      feel_container_sigma_pct: [%.2f, %.2f, %.2f, %.2f]\n"
+                "      appearance_container_sigma_pct: [%.2f, %.2f, %.2f, %.2f]\n"
+                "      anchor_sigma_pct: [%.2f, %.2f, %.2f, %.2f]\n",
+                h.feel_container_sigma_pct[0], h.feel_container_sigma_pct[1],
+                h.feel_container_sigma_pct[2], h.feel_container_sigma_pct[3],
+                h.appearance_container_sigma_pct[0], h.appearance_container_sigma_pct[1],
+                h.appearance_container_sigma_pct[2], h.appearance_container_sigma_pct[3],
+                h.anchor_sigma_pct[0], h.anchor_sigma_pct[1], h.anchor_sigma_pct[2],
+                h.anchor_sigma_pct[3]);
+  return buf;
 }
 
 std::string params_yaml(const AssessmentParams& p) {

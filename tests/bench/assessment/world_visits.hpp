@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "iwm/probe/assessment.hpp"
+#include "iwm/probe/history.hpp"
 #include "iwm/probe/probe.hpp"
 
 namespace iwm::probe::eval {
@@ -36,6 +37,7 @@ struct WorldEvalParams {
 
 /// One visit with everything the variants of the bench need.
 struct WorldVisit {
+  std::uint32_t world_seed = 0;  ///< containers of different seeds are different containers
   std::string container_id;
   Texture texture = Texture::Medium;
   double day = 0.0;
@@ -47,6 +49,14 @@ struct WorldVisit {
   double lightness_no_patch = 0.0;  ///< the same image's L* (the patch is not used)
   /// The scheduler's water-balance belief predicted to the visit (before its update).
   PriorFeature prior;
+  /// The same with the belief updated by the history-corrected assessment (a scheduler with
+  /// assessment.history enabled): the per-container offsets learned causally, visit by visit.
+  PriorFeature prior_history;
+  /// The container's persistent feel / appearance offsets the bench drew, in pp of AWC of the
+  /// shipped inverse models (for the report's check of what the history learned; never given
+  /// to the assessment).
+  double true_feel_offset_pct = 0.0;
+  double true_appearance_offset_pct = 0.0;
 };
 
 /// Runs the season. The water-balance prior is updated with the assessment of `params`
@@ -54,7 +64,8 @@ struct WorldVisit {
 /// random thresholds so the visits cover 0-100 % (this evaluates the assessment, not the
 /// irrigation policy).
 std::vector<WorldVisit> make_world_visits(const WorldEvalParams& wp, const ProbeConfig& probe,
-                                          const AssessmentParams& params);
+                                          const AssessmentParams& params,
+                                          const HistoryParams& history = HistoryParams());
 
 /// Reads the probe again for a visit with pads already used `pad_uses` times (drift), the soil
 /// `temperature_offset_c` warmer than in the visit.
@@ -66,6 +77,13 @@ ProbeFeature reread_probe(const WorldVisit& v, const ProbeConfig& probe, std::ui
 /// (0 <= a <= 1), the residual sigmas, the probe's absolute/relative sigma and the camera's
 /// exposure sigma (from the same images without the white patch).
 AssessmentParams fit_params(const std::vector<WorldVisit>& visits, AssessmentParams start);
+
+/// The between-container standard deviation of feel's and appearance's error about the truth
+/// per texture (pp of AWC, the history filter's prior): per container the mean error, their
+/// variance less the mean within-container variance / visits. Fit seeds only.
+HistoryParams fit_history(const std::vector<WorldVisit>& visits, const AssessmentParams& params,
+                          HistoryParams start);
+std::string history_yaml(const HistoryParams& h);
 
 /// YAML of the fitted assessment keys (to paste under `probe:` and into the defaults).
 std::string params_yaml(const AssessmentParams& p);
