@@ -656,9 +656,9 @@ int main(int argc, char** argv) {
 
   if (!png_path.empty()) {
     draw_scatter(graph_h,
-                 "with history, " + std::to_string(n) + " world visits: RMSE " +
-                     f2(graph_h.fused.rmse) + " pp, band " + pct(graph_h.fused.band_acc) +
-                     " (none: " + f2(graph.fused.rmse) + ", " + pct(graph.fused.band_acc) + ")",
+                 std::to_string(n) + " visits, history: " + f2(graph_h.fused.rmse) + " pp, " +
+                     pct(graph_h.fused.band_acc) + " (none: " + f2(graph.fused.rmse) + ", " +
+                     pct(graph.fused.band_acc) + ")",
                  png_path);
   }
   if (md_path.empty()) {
