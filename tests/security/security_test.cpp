@@ -45,6 +45,10 @@ struct Seen {
   std::map<std::string, msg::ContainerStatus> statuses;
   std::map<std::string, msg::SampleResult> results;  // by request id
   std::map<std::string, msg::IrrigationEvent> irrigations;  // by command id
+  std::size_t count_assessments() {
+    std::lock_guard<std::mutex> l(mutex);
+    return assessments.size();
+  }
 };
 
 class SecureGraph : public ::testing::Test {
@@ -56,72 +60,85 @@ class SecureGraph : public ::testing::Test {
     fs::create_directories(dir_);
     profile_ = (kPki / "pki" / "secure.xml").string();
     ASSERT_TRUE(fs::exists(profile_)) << "run the security.pki fixture first";
-    // Fast DDS 2.9.1 with per-writer protection left, in some graph starts, one writer/reader
-    // pair unmatched for good (docs/security.md); the governance now protects at the RTPS
-    // level (0 such starts in 8 runs). A failed visit is still retried once on a fresh graph,
-    // and says so on stderr.
+    // Fast DDS 2.9.1 under DDS Security now and then leaves a pair of participants or of
+    // endpoints unmatched for good (docs/security.md: far less often since the governance
+    // protects at the RTPS level, not per writer). A visit that fails, or whose assessment the
+    // monitor never gets, is retried once on a fresh graph and monitor, and says so on stderr.
     for (int attempt = 1; attempt <= 2; ++attempt) {
       const fs::path run_dir = attempt == 1 ? dir_ : dir_ / "retry";
       graph_ = std::make_unique<testing::BackgroundGraph>(kSrc, kBin, kDomain, profile_, run_dir);
       ASSERT_TRUE(graph_->wait_ready(std::chrono::seconds(120))) << graph_->output();
-      if (!monitor_) {
-        monitor_ = std::make_unique<dds::Participant>(
-            dds::ParticipantOptions{kDomain, "iwm_monitor", profile_});
-        seen_ = std::make_unique<Seen>();
-        Seen* s = seen_.get();
-        surface_r_ = std::make_unique<dds::Reader<msg::SoilSurface>>(
-            *monitor_, t::kSoilSurface, [s](const msg::SoilSurface& m) {
-              std::lock_guard<std::mutex> l(s->mutex);
-              s->surfaces[m.container_id()] = m;
-            });
-        assessment_r_ = std::make_unique<dds::Reader<msg::SoilAssessment>>(
-            *monitor_, t::kSoilAssessment, [s](const msg::SoilAssessment& m) {
-              std::lock_guard<std::mutex> l(s->mutex);
-              s->assessments[m.container_id()] = m;
-            });
-        status_r_ = std::make_unique<dds::Reader<msg::ContainerStatus>>(
-            *monitor_, t::kContainerStatus, [s](const msg::ContainerStatus& m) {
-              std::lock_guard<std::mutex> l(s->mutex);
-              s->statuses[m.container_id()] = m;
-            });
-        result_r_ = std::make_unique<dds::Reader<msg::SampleResult>>(
-            *monitor_, t::kSampleResult, [s](const msg::SampleResult& m) {
-              std::lock_guard<std::mutex> l(s->mutex);
-              s->results[m.request_id()] = m;
-            });
-        irrigation_r_ = std::make_unique<dds::Reader<msg::IrrigationEvent>>(
-            *monitor_, t::kIrrigationEvent, [s](const msg::IrrigationEvent& m) {
-              std::lock_guard<std::mutex> l(s->mutex);
-              s->irrigations[m.command_id()] = m;
-            });
-      } else {
-        std::lock_guard<std::mutex> l(seen_->mutex);
-        seen_->surfaces.clear();
-        seen_->assessments.clear();
-        seen_->statuses.clear();
-        seen_->results.clear();
-        seen_->irrigations.clear();
-      }
+      make_monitor();
       db_ = (run_dir / "iwm.db").string();
       const std::string cmd = "timeout 240 " + kBin + "/services/scheduler/iwm_scheduler --domain " +
                               std::to_string(kDomain) + " --config " + kSrc +
                               "/config/iwm.yaml --profile " + profile_ + " --database " + db_ +
                               " --visits 1";
       visit_rc_ = testing::run_command(cmd, &visit_out_);
-      if (visit_rc_ == 0) break;
+      if (visit_rc_ == 0) {
+        // The scheduler waited for the monitor's acknowledgement before it exited; a monitor
+        // without the assessment was never matched with the scheduler.
+        const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+        while (seen_->count_assessments() == 0 && std::chrono::steady_clock::now() < until) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        }
+        if (seen_->count_assessments() > 0) break;
+        visit_out_ += "\n(the visit completed but the monitor received no assessment: the "
+                      "scheduler/monitor pair was not matched)";
+        if (attempt == 2) break;  // VisitCompletesAndIsPersisted reports it
+      }
       std::cerr << "security: visit attempt " << attempt << " failed (logs in " << run_dir
                 << "):\n" << visit_out_ << std::endl;
       if (attempt == 1) graph_->stop();
     }
   }
 
-  static void TearDownTestSuite() {
+  /// A fresh read-only monitor participant with its readers (one per graph attempt: a pair
+  /// that Fast DDS left unmatched stays unmatched for the participant's life).
+  static void make_monitor() {
+    drop_monitor();
+    monitor_ = std::make_unique<dds::Participant>(
+        dds::ParticipantOptions{kDomain, "iwm_monitor", profile_});
+    seen_ = std::make_unique<Seen>();
+    Seen* s = seen_.get();
+    surface_r_ = std::make_unique<dds::Reader<msg::SoilSurface>>(
+        *monitor_, t::kSoilSurface, [s](const msg::SoilSurface& m) {
+          std::lock_guard<std::mutex> l(s->mutex);
+          s->surfaces[m.container_id()] = m;
+        });
+    assessment_r_ = std::make_unique<dds::Reader<msg::SoilAssessment>>(
+        *monitor_, t::kSoilAssessment, [s](const msg::SoilAssessment& m) {
+          std::lock_guard<std::mutex> l(s->mutex);
+          s->assessments[m.container_id()] = m;
+        });
+    status_r_ = std::make_unique<dds::Reader<msg::ContainerStatus>>(
+        *monitor_, t::kContainerStatus, [s](const msg::ContainerStatus& m) {
+          std::lock_guard<std::mutex> l(s->mutex);
+          s->statuses[m.container_id()] = m;
+        });
+    result_r_ = std::make_unique<dds::Reader<msg::SampleResult>>(
+        *monitor_, t::kSampleResult, [s](const msg::SampleResult& m) {
+          std::lock_guard<std::mutex> l(s->mutex);
+          s->results[m.request_id()] = m;
+        });
+    irrigation_r_ = std::make_unique<dds::Reader<msg::IrrigationEvent>>(
+        *monitor_, t::kIrrigationEvent, [s](const msg::IrrigationEvent& m) {
+          std::lock_guard<std::mutex> l(s->mutex);
+          s->irrigations[m.command_id()] = m;
+        });
+  }
+
+  static void drop_monitor() {
     surface_r_.reset();
     assessment_r_.reset();
     status_r_.reset();
     result_r_.reset();
     irrigation_r_.reset();
     monitor_.reset();
+  }
+
+  static void TearDownTestSuite() {
+    drop_monitor();
     if (graph_) {
       graph_->stop();
       // Logs stay in dir_ for a failed run; a passing run leaves nothing behind.
@@ -217,6 +234,22 @@ struct Outsider {
   nlohmann::json report;
 };
 
+/// The outsider tool's command line: 12 s of trying, a JSON report on stdout.
+std::string outsider_command(const Outsider& o) {
+  return kBin + "/tests/security/iwm_security_intruder --domain " + std::to_string(kDomain) +
+         " --profile " + o.profile + " --name " + o.name + " --tag " + o.tag + " --window 12";
+}
+
+/// Fast DDS logs to stdout too: the report is the last line that is a JSON object.
+nlohmann::json last_json_line(const std::string& out) {
+  std::string last;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) {
+    if (!line.empty() && line.front() == '{') last = line;
+  }
+  return nlohmann::json::parse(last, nullptr, false);
+}
+
 TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
   ASSERT_EQ(visit_rc_, 0) << visit_out_;
   std::vector<Outsider> outsiders = {
@@ -228,10 +261,7 @@ TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
       {"not permitted on the topics", profile_, "iwm_intruder", "intruder", nullptr, {}},
   };
   for (auto& o : outsiders) {
-    const std::string cmd = kBin + "/tests/security/iwm_security_intruder --domain " +
-                            std::to_string(kDomain) + " --profile " + o.profile + " --name " +
-                            o.name + " --tag " + o.tag + " --window 12 2>" +
-                            (dir_ / (o.tag + ".err")).string();
+    const std::string cmd = outsider_command(o) + " 2>" + (dir_ / (o.tag + ".err")).string();
     o.pipe = ::popen(cmd.c_str(), "r");
     ASSERT_NE(o.pipe, nullptr);
   }
@@ -290,14 +320,18 @@ TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
     char buf[8192];
     while (std::fgets(buf, sizeof buf, o.pipe) != nullptr) out += buf;
     const int rc = ::pclose(o.pipe);
-    ASSERT_EQ(rc, 0) << o.what << ": " << out << testing::read_text(dir_ / (o.tag + ".err"));
-    // Fast DDS logs to stdout too: the report is the last line that is a JSON object.
-    std::string last;
-    std::istringstream lines(out);
-    for (std::string line; std::getline(lines, line);) {
-      if (!line.empty() && line.front() == '{') last = line;
+    if (rc != 0) {
+      // Seen once: the forged-permissions outsider aborted inside Fast DDS 2.9.1 (assertion in
+      // StatelessWriter::matched_reader_add) while the graph was rejecting it. The outsider's own
+      // crash proves nothing either way, so it gets one more try; what it managed is then
+      // checked as for the others (the soil surfaces and commands are transient local, so a
+      // second try would still read or deliver them if it could).
+      std::cerr << "security: outsider '" << o.what << "' exited with status " << rc << ":\n"
+                << out << testing::read_text(dir_ / (o.tag + ".err")) << "trying it once more"
+                << std::endl;
+      ASSERT_EQ(testing::run_command(outsider_command(o), &out), 0) << o.what << ": " << out;
     }
-    o.report = nlohmann::json::parse(last, nullptr, false);
+    o.report = last_json_line(out);
     ASSERT_FALSE(o.report.is_discarded()) << o.what << ": " << out;
   }
 
@@ -343,8 +377,21 @@ TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
     EXPECT_EQ(graph_->log("ugv").find(o.tag + "-irrigation"), std::string::npos);
   }
   // The identity that is valid but permitted only container status: its own participant
-  // refuses the other endpoints, and what it is permitted works.
+  // refuses the other endpoints, and what it is permitted works. That positive control needs
+  // its pair with the control publisher matched; one that Fast DDS left unmatched (seen once in
+  // ~10 runs) gets one more try with a new participant, and says so.
+  if (outsiders.back().report.value("status_reader", false) &&
+      outsiders.back().report.value("statuses", 0) == 0) {
+    std::cerr << "security: the status-only intruder received no status; trying it once more"
+              << std::endl;
+    Outsider& o = outsiders.back();
+    std::string out;
+    ASSERT_EQ(testing::run_command(outsider_command(o), &out), 0) << out;
+    o.report = last_json_line(out);
+    ASSERT_FALSE(o.report.is_discarded()) << out;
+  }
   const auto& intruder = outsiders.back().report;
+  SCOPED_TRACE("intruder: " + intruder.dump());
   EXPECT_FALSE(intruder.value("surface_reader", true));
   EXPECT_FALSE(intruder.value("sample_writer", true));
   EXPECT_FALSE(intruder.value("irrigation_writer", true));
