@@ -284,13 +284,13 @@ int main(int argc, char** argv) {
     }
     const AssessmentParams fitted = eval::fit_params(visits, shipped);
     // The history prior about the shipped models (what the assessment runs with).
-    const HistoryParams hist = eval::fit_history(visits, shipped, HistoryParams());
+    const HistoryParams fitted_history = eval::fit_history(visits, shipped, HistoryParams());
     std::cout << "# fitted on " << visits.size() << " visits of world seeds " << wp.seed << ".."
               << wp.seed + static_cast<std::uint32_t>(fit_seeds) - 1 << "\n"
               << eval::params_yaml(fitted)
               << "# scheduler.assessment.history (about the shipped models above; defaults in "
                  "history.cpp)\n"
-              << eval::history_yaml(hist);
+              << eval::history_yaml(fitted_history);
     return 0;
   }
 

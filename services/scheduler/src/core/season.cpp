@@ -1,6 +1,7 @@
 #include "iwm/scheduler/season.hpp"
 
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "iwm/probe/soil_models.hpp"
@@ -9,12 +10,27 @@ namespace iwm::scheduler {
 
 namespace {
 
+// The simulated sensors' scatter, as in the assessment's world visits
+// (tests/bench/assessment/world_visits.hpp, from which docs/assessment.md fits the model): part
+// of each container's feel and appearance differs persistently (its soil is a little stiffer or
+// darker than its texture's, for the whole season), part from visit to visit.
+constexpr double kStiffnessContainerSigmaLog = 0.15;
+constexpr double kStiffnessVisitSigmaLog = 0.08;
+constexpr double kLightnessContainerSigma = 1.5;  // L*
+constexpr double kLightnessVisitSigma = 1.0;      // L*
+
+struct ContainerVariation {
+  double stiffness_log = 0.0;
+  double lightness = 0.0;
+};
+
 // Measurements of one visit from the truth, with the scatter of the simulated sensors.
 // The arm reports the compliance it adapted to, the soil's plus its own (robot compliance); the
 // probe's error through its reader and calibration is about proportional to the VWC
 // (docs/assessment.md: fitted on simulated world visits).
 VisitFindings measure(const sim::ContainerTruth& t, const common::ContainerSpec& spec,
-                      const probe::AssessmentParams& ap, std::mt19937& rng) {
+                      const ContainerVariation& var, const probe::AssessmentParams& ap,
+                      std::mt19937& rng) {
   std::normal_distribution<double> n01(0.0, 1.0);
   const double a = (t.vwc - t.wilting_point) / (t.field_capacity - t.wilting_point);
   VisitFindings f;
@@ -26,13 +42,15 @@ VisitFindings measure(const sim::ContainerTruth& t, const common::ContainerSpec&
   f.probe = p;
   SampleEvent s;
   s.status = "ok";
-  const double k = probe::expected_stiffness_n_per_m(spec.texture, a) * std::exp(0.15 * n01(rng));
+  const double k = probe::expected_stiffness_n_per_m(spec.texture, a) *
+                   std::exp(var.stiffness_log + kStiffnessVisitSigmaLog * n01(rng));
   s.soil_compliance_m_per_n = 1.0 / k;
   s.compliance_m_per_n = s.soil_compliance_m_per_n + ap.robot_compliance_m_per_n;
   f.sample = s;
   SurfaceEvent v;
   v.status = "ok";
-  v.lightness = probe::expected_lightness(spec.texture, a) + 1.5 * n01(rng);
+  v.lightness =
+      probe::expected_lightness(spec.texture, a) + var.lightness + kLightnessVisitSigma * n01(rng);
   v.soil_pixels = 5000;
   f.surface = v;
   return f;
@@ -60,6 +78,15 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
   Store store(":memory:");
   Scheduler sched(gh, params, store);
   std::mt19937 rng(o.seed * 7919u + 17u);
+  // Each container's persistent variation, from its own stream: the same for every policy.
+  std::map<std::string, ContainerVariation> variation;
+  {
+    std::mt19937 vrng(o.seed * 104729u + 3u);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    for (const auto& c : gh.containers) {
+      variation[c.id] = {kStiffnessContainerSigmaLog * n01(vrng), kLightnessContainerSigma * n01(vrng)};
+    }
+  }
 
   SeasonResult r;
   r.policy = o.policy;
@@ -85,7 +112,7 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
           const std::string vid = "v" + std::to_string(++serial);
           sched.begin_visit(vid, *id, now);
           const auto truth = world.truth(*id);
-          const VisitFindings f = measure(truth, spec, params.assessment, rng);
+          const VisitFindings f = measure(truth, spec, variation.at(*id), params.assessment, rng);
           const VisitRecord rec = sched.assess_and_decide(vid, *id, f, now);
           se += std::pow(rec.assessment.available_water_pct - truth.available_water_pct, 2);
           ++n_assessed;
