@@ -24,3 +24,12 @@ if(TARGET iwm_camera_adapter AND TARGET iwm_soil_surface)
                    --domain 231)
   set_tests_properties(perception_dds_bench_smoke PROPERTIES TIMEOUT 60)
 endif()
+
+if(TARGET iwm_camera AND TARGET iwm_dds)
+  # The camera service's own sustained streaming rate over DDS against a real iwm_camera
+  # process (domain 166); the 30 Hz runs are in docs/perception-results.md. Not a ctest: a
+  # rate is a measurement for a quiet machine, not a pass/fail on a loaded CI runner.
+  add_executable(camera_stream_bench camera_stream_bench.cpp)
+  target_link_libraries(camera_stream_bench PRIVATE iwm_dds CLI11::CLI11)
+  iwm_target_defaults(camera_stream_bench)
+endif()

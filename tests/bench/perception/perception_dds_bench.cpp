@@ -8,10 +8,6 @@
 //   perception_dds_bench --soil-surface EXE [--resolution 640x480|848x480] [--rate 30]
 //                        [--seconds 20] [--domain 231] [--config FILE] [--profile FILE]
 // Prints one markdown row (and the per-frame pipeline time the service reported).
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
@@ -24,6 +20,7 @@
 #include <vector>
 
 #include "adapter/convert.hpp"
+#include "bench_util.hpp"
 #include "iwm/camera/sim_renderer.hpp"
 #include "iwm/common/clock.hpp"
 #include "iwm/common/workstation.hpp"
@@ -31,41 +28,12 @@
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/participant.hpp"
 
-extern char** environ;
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double pct(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const double k = q * static_cast<double>(v.size() - 1);
-  const auto i = static_cast<std::size_t>(k);
-  const auto j = std::min(v.size() - 1, i + 1);
-  return v[i] + (k - static_cast<double>(i)) * (v[j] - v[i]);
-}
-
-/// The service under test as a child process; SIGTERM and reaped on destruction.
-class Child {
- public:
-  explicit Child(const std::vector<std::string>& argv) {
-    std::vector<char*> a;
-    for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
-    a.push_back(nullptr);
-    if (posix_spawn(&pid_, a[0], nullptr, nullptr, a.data(), environ) != 0) pid_ = -1;
-  }
-  ~Child() {
-    if (pid_ <= 0) return;
-    kill(pid_, SIGTERM);
-    int st = 0;
-    waitpid(pid_, &st, 0);
-  }
-  bool running() const { return pid_ > 0; }
-
- private:
-  pid_t pid_ = -1;
-};
+using iwm::bench::Child;
+using iwm::bench::pct;
 
 }  // namespace
 
