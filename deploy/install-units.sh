@@ -96,6 +96,7 @@ if [ -n "$build_dir" ]; then
   done
 fi
 install -m 0755 "$here/gen-profile.sh" "$root$lib_dir/gen-profile.sh"
+install -m 0755 "$here/shm-clean.sh" "$root$lib_dir/shm-clean.sh"
 install -m 0644 "$src/docs/deploy.md" "$root$doc_dir/deploy.md"
 install -m 0644 "$src/config/dds/qos.xml" "$root$etc_dir/dds/qos.xml"
 install -m 0644 "$src/config/dds/loopback.xml" "$root$etc_dir/dds/loopback.xml"

@@ -92,7 +92,7 @@ stop_all() {
     fi
   done
   # Segments of processes that are gone (a killed service leaves its own behind).
-  command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1 || true
+  "$root/deploy/shm-clean.sh" >/dev/null 2>&1 || true
 }
 trap 'stop_all' EXIT
 trap 'stop_all; exit 130' INT
@@ -102,9 +102,9 @@ export IWM_DOMAIN="$domain" IWM_CONFIG="$config" IWM_DDS_PROFILE="$profile" IWM_
 export IWM_CONFIG_DIR="${IWM_CONFIG_DIR:-$root/config}"
 
 echo "launch: domain $domain, config $config, logs in $log_dir"
-# Segments left by processes killed outright earlier (fastdds removes only those no live
-# process holds, so graphs running beside this one keep theirs).
-command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1 || true
+# Shared-memory files left by processes killed outright earlier (deploy/shm-clean.sh removes
+# only those no live process holds, so graphs running beside this one keep theirs).
+"$root/deploy/shm-clean.sh" >/dev/null 2>&1 || true
 for svc in $services; do
   bin="$(find_bin "$svc")"
   [ -x "$bin" ] || { echo "launch: $bin is missing: build first (deploy/build.sh)" >&2; exit 2; }

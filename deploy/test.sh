@@ -7,7 +7,7 @@ root="$(dirname "$here")"
 build="${IWM_BUILD_DIR:-$root/build}"
 
 "$here/build.sh"
-# Stale Fast DDS shared-memory segments of killed processes would confuse new participants.
-command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1 || true
+# Stale Fast DDS shared-memory files of killed processes would confuse new participants.
+"$here/shm-clean.sh" || true
 cd "$build"
 ctest --output-on-failure --timeout 600 -j "${IWM_TEST_JOBS:-2}" "$@"

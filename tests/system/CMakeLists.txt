@@ -12,6 +12,9 @@ add_test(NAME system.installer
          COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/installer_test.sh" "${PROJECT_BINARY_DIR}")
 set_tests_properties(system.installer PROPERTIES LABELS "unit;system" TIMEOUT 60)
 
+add_test(NAME system.shm_clean COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/shm_clean_test.sh")
+set_tests_properties(system.shm_clean PROPERTIES LABELS "unit;system" TIMEOUT 60)
+
 add_test(NAME system.two_host.loss10
          COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/two_host.sh" --case loss --domain 200 --visits 3
                  --build-dir "${PROJECT_BINARY_DIR}")

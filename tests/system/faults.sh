@@ -103,7 +103,7 @@ for i in "${!kill_list[@]}"; do
     sqlite3 "$db" "SELECT kind||' '||request_id||' '||status FROM measurements ORDER BY 1" >"$SYS_DIR/stored_before.txt"
     sqlite3 "$db" "SELECT visit_id||' '||container_id FROM assessments ORDER BY 1" >>"$SYS_DIR/stored_before.txt"
     sys_log "visit $v: killed the scheduler (SIGKILL) with $(wc -l <"$SYS_DIR/stored_before.txt") rows stored"
-    [ "$shm_clean" = on ] && fastdds shm clean >/dev/null 2>&1
+    [ "$shm_clean" = on ] && "$root/deploy/shm-clean.sh" >/dev/null 2>&1
     sched_log="$SYS_DIR/scheduler.2.log"
     start_scheduler 1 "$sched_log"
     sys_wait_for "$sched_log" "visit_resumed|visit_interrupted|container_recovery" 90 "$sched"
@@ -115,7 +115,7 @@ for i in "${!kill_list[@]}"; do
     wait "${pid[$svc]}" 2>/dev/null
   done
   sys_log "visit $v: killed ${group//+/ } (SIGKILL); $(ls /dev/shm | grep -c fastrtps) Fast DDS shm files"
-  [ "$shm_clean" = on ] && fastdds shm clean >/dev/null 2>&1
+  [ "$shm_clean" = on ] && "$root/deploy/shm-clean.sh" >/dev/null 2>&1
   t0=$SECONDS
   for svc in ${group//+/ }; do start_service "$svc"; done
   sys_log "visit $v: ${group//+/ } restarted, ready after $((SECONDS - t0)) s"

@@ -42,7 +42,8 @@ sys_cleanup() {
   done
   # nft tables live in the namespaces and went with them; the veth pair too.
   ip link del "${SYS_VETH_WS:-none}" 2>/dev/null
-  command -v fastdds >/dev/null && fastdds shm clean >/dev/null 2>&1
+  # Every process of the test is gone (system tests run serially): no age limit needed.
+  "$(dirname "${BASH_SOURCE[0]}")/../../deploy/shm-clean.sh" --min-age 0 >/dev/null 2>&1
   if [ $rc -ne 0 ] && [ -n "${SYS_DIR:-}" ]; then
     echo "--- logs of the failed run (${SYS_DIR}) ---" >&2
     local f
