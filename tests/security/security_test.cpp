@@ -11,6 +11,7 @@
 #include <sqlite3.h>
 
 #include <iostream>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -29,7 +30,10 @@ namespace {
 
 namespace t = dds::topics;
 namespace fs = std::filesystem;
-constexpr int kDomain = 223;
+// One domain per graph attempt (docs/testing.md: 223, 225, 226): a retry does not reuse the
+// ports, and so the shared-memory port files, of the attempt before.
+constexpr int kDomains[] = {223, 225, 226};
+int g_domain = kDomains[0];  // of the attempt whose graph the tests run against
 
 const std::string kSrc = IWM_SOURCE_DIR;
 const std::string kBin = IWM_BINARY_DIR;
@@ -63,15 +67,18 @@ class SecureGraph : public ::testing::Test {
     // Fast DDS 2.9.1 under DDS Security now and then leaves a pair of participants or of
     // endpoints unmatched for good (docs/security.md: far less often since the governance
     // protects at the RTPS level, not per writer). A visit that fails, or whose assessment the
-    // monitor never gets, is retried once on a fresh graph and monitor, and says so on stderr.
-    for (int attempt = 1; attempt <= 2; ++attempt) {
-      const fs::path run_dir = attempt == 1 ? dir_ : dir_ / "retry";
-      graph_ = std::make_unique<testing::BackgroundGraph>(kSrc, kBin, kDomain, profile_, run_dir);
+    // monitor never gets, is retried on a fresh graph and monitor on another domain (at most
+    // three attempts), and says so on stderr.
+    constexpr int kAttempts = static_cast<int>(std::size(kDomains));
+    for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+      g_domain = kDomains[attempt - 1];
+      const fs::path run_dir = attempt == 1 ? dir_ : dir_ / ("retry-" + std::to_string(attempt));
+      graph_ = std::make_unique<testing::BackgroundGraph>(kSrc, kBin, g_domain, profile_, run_dir);
       ASSERT_TRUE(graph_->wait_ready(std::chrono::seconds(120))) << graph_->output();
       make_monitor();
       db_ = (run_dir / "iwm.db").string();
       const std::string cmd = "timeout 240 " + kBin + "/services/scheduler/iwm_scheduler --domain " +
-                              std::to_string(kDomain) + " --config " + kSrc +
+                              std::to_string(g_domain) + " --config " + kSrc +
                               "/config/iwm.yaml --profile " + profile_ + " --database " + db_ +
                               " --visits 1";
       visit_rc_ = testing::run_command(cmd, &visit_out_);
@@ -85,11 +92,11 @@ class SecureGraph : public ::testing::Test {
         if (seen_->count_assessments() > 0) break;
         visit_out_ += "\n(the visit completed but the monitor received no assessment: the "
                       "scheduler/monitor pair was not matched)";
-        if (attempt == 2) break;  // VisitCompletesAndIsPersisted reports it
+        if (attempt == kAttempts) break;  // VisitCompletesAndIsPersisted reports it
       }
       std::cerr << "security: visit attempt " << attempt << " failed (logs in " << run_dir
                 << "):\n" << visit_out_ << std::endl;
-      if (attempt == 1) graph_->stop();
+      if (attempt < kAttempts) graph_->stop();
     }
   }
 
@@ -98,7 +105,7 @@ class SecureGraph : public ::testing::Test {
   static void make_monitor() {
     drop_monitor();
     monitor_ = std::make_unique<dds::Participant>(
-        dds::ParticipantOptions{kDomain, "iwm_monitor", profile_});
+        dds::ParticipantOptions{g_domain, "iwm_monitor", profile_});
     seen_ = std::make_unique<Seen>();
     Seen* s = seen_.get();
     surface_r_ = std::make_unique<dds::Reader<msg::SoilSurface>>(
@@ -236,7 +243,7 @@ struct Outsider {
 
 /// The outsider tool's command line: 12 s of trying, a JSON report on stdout.
 std::string outsider_command(const Outsider& o) {
-  return kBin + "/tests/security/iwm_security_intruder --domain " + std::to_string(kDomain) +
+  return kBin + "/tests/security/iwm_security_intruder --domain " + std::to_string(g_domain) +
          " --profile " + o.profile + " --name " + o.name + " --tag " + o.tag + " --window 12";
 }
 
@@ -268,7 +275,7 @@ TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
 
   // Meanwhile a permitted publisher (the scheduler's identity) sends the same commands and a
   // container status the status-only intruder may read.
-  dds::Participant control(dds::ParticipantOptions{kDomain, "iwm_scheduler", profile_});
+  dds::Participant control(dds::ParticipantOptions{g_domain, "iwm_scheduler", profile_});
   dds::Writer<msg::SampleRequest> sample_w(control, t::kSampleRequest);
   dds::Writer<msg::IrrigationCommand> irrigation_w(control, t::kIrrigationCommand);
   dds::Writer<msg::ContainerStatus> status_w(control, t::kContainerStatus);
