@@ -4,6 +4,7 @@ target_link_libraries(iwm_probe_test PRIVATE iwm_probe_core iwm_assessment nlohm
                                              GTest::gtest_main)
 target_compile_definitions(iwm_probe_test PRIVATE
   IWM_PROBE_SECTION="${PROJECT_SOURCE_DIR}/config/sections/probe.yaml")
+target_include_directories(iwm_probe_test PRIVATE "${PROJECT_SOURCE_DIR}/tests/unit")
 iwm_target_defaults(iwm_probe_test)
 gtest_discover_tests(iwm_probe_test PROPERTIES LABELS unit)
 
@@ -16,6 +17,7 @@ endif()
 
 add_executable(iwm_probe_node_test probe_node_test.cpp)
 target_link_libraries(iwm_probe_node_test PRIVATE iwm_probe_adapter GTest::gtest_main)
+target_include_directories(iwm_probe_node_test PRIVATE "${PROJECT_SOURCE_DIR}/tests/unit")
 iwm_target_defaults(iwm_probe_node_test)
 # Its tests share DDS domain 164: under ctest -j one test's reader sees the other's readings.
 gtest_discover_tests(iwm_probe_node_test PROPERTIES LABELS unit RESOURCE_LOCK dds_domain_164

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "temp_db.hpp"
+
 #include <unistd.h>
 
 #include <chrono>
@@ -41,14 +43,7 @@ msg::ProbeRequest request(const std::string& id, const std::string& container, d
   return q;
 }
 
-std::string temp_db(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("iwm-probe-node-test-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  const auto p = (dir / name).string();
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(p + suffix);
-  return p;
-}
+using iwm::testing::temp_db;
 
 ProbeConfig test_config(const std::string& db) {
   ProbeConfig cfg = probe_config_from(probe_schema().defaults());

@@ -2,6 +2,8 @@
 #include "iwm/probe/reading_store.hpp"
 
 #include <gtest/gtest.h>
+
+#include "temp_db.hpp"
 #include <sqlite3.h>
 #include <unistd.h>
 
@@ -12,16 +14,7 @@
 namespace iwm::probe {
 namespace {
 
-std::string temp_db(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("iwm-probe-store-test-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  const auto p = dir / name;
-  std::filesystem::remove(p);
-  std::filesystem::remove(p.string() + "-wal");
-  std::filesystem::remove(p.string() + "-shm");
-  return p.string();
-}
+using iwm::testing::temp_db;
 
 StoredReading reading(const std::string& id) {
   StoredReading r;

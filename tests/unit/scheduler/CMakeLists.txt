@@ -3,5 +3,6 @@ add_executable(iwm_scheduler_test visit_test.cpp resume_test.cpp water_balance_t
                                   season_test.cpp)
 target_link_libraries(iwm_scheduler_test PRIVATE iwm_scheduler_core iwm_season nlohmann_json::nlohmann_json
                                                  GTest::gtest_main)
+target_include_directories(iwm_scheduler_test PRIVATE "${PROJECT_SOURCE_DIR}/tests/unit")
 iwm_target_defaults(iwm_scheduler_test)
 gtest_discover_tests(iwm_scheduler_test PROPERTIES LABELS unit)

@@ -3,6 +3,8 @@
 // over a restart.
 #include <gtest/gtest.h>
 
+#include "temp_db.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -12,13 +14,7 @@
 namespace iwm::scheduler {
 namespace {
 
-std::string temp_db(const char* name) {
-  const std::string p = ::testing::TempDir() + "/" + name;
-  std::remove(p.c_str());
-  std::remove((p + "-wal").c_str());
-  std::remove((p + "-shm").c_str());
-  return p;
-}
+using iwm::testing::temp_db;
 
 // Findings of a container whose feel reads `feel_bias` pp of AWC wetter than the truth, with
 // a probe and appearance that read the truth (each with a small deterministic scatter).

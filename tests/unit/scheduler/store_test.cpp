@@ -2,18 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include "temp_db.hpp"
+
 #include <cstdio>
 
 namespace iwm::scheduler {
 namespace {
 
-std::string temp_db(const char* name) {
-  const std::string p = ::testing::TempDir() + "/" + name;
-  std::remove(p.c_str());
-  std::remove((p + "-wal").c_str());
-  std::remove((p + "-shm").c_str());
-  return p;
-}
+using iwm::testing::temp_db;
 
 TEST(Store, SurvivesReopenAndKeepsExistingRows) {
   const std::string path = temp_db("iwm_store_test.db");
