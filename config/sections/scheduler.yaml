@@ -11,7 +11,7 @@ scheduler:
   refill_k_sigma: 0.5
   ugv_speed_m_s: 0.5
   planner:
-    k_sigma: 2.25
+    k_sigma: 2.0
     lead_h: 9.0
     max_sigma_mm: 6.0
     service_s: 900.0

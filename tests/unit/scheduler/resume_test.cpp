@@ -219,5 +219,36 @@ TEST(SchedulerInput, MalformedMeasurementsAreNeverAssimilatedAsNaN) {
   EXPECT_THROW(s.assess_and_decide("v1", "no-such-container", f, 100.0), std::out_of_range);
 }
 
+// The irrigation decision looks ahead: a container below the refill threshold is refilled
+// anyway when its forecast reaches RAW before the planner may bring it back (min_revisit) with
+// its lead; the same reading on a slowly drying day is left alone.
+TEST(SchedulerDecision, RefillsBelowTheThresholdWhenRawComesBeforeARevisit) {
+  const common::Greenhouse gh = common::make_greenhouse(2, 3);
+  const common::ContainerSpec& c = gh.containers.at(0);
+  auto decide = [&](double eto_mm_per_day) {
+    Store store(":memory:");
+    SchedulerParams params;
+    params.water.eto_mm_per_day = eto_mm_per_day;
+    Scheduler s(gh, params, store);
+    VisitFindings f;
+    ProbeEvent probe;
+    probe.request_id = "v1/probe-1";
+    probe.quality = "ok";
+    // 90 % of the available water: a depletion of 20 % of RAW, below the 30 % threshold.
+    probe.vwc = c.wilting_point + 0.9 * (c.field_capacity - c.wilting_point);
+    f.probe = probe;
+    s.begin_visit("v1", c.id, 100.0);
+    return s.assess_and_decide("v1", c.id, f, 100.0);
+  };
+  const VisitRecord slow = decide(0.5);
+  EXPECT_EQ(slow.decision.volume_l, 0.0) << slow.decision.reason;
+  EXPECT_NE(slow.decision.reason.find("below"), std::string::npos) << slow.decision.reason;
+  const VisitRecord fast = decide(20.0);
+  EXPECT_GT(fast.decision.volume_l, 0.0) << fast.decision.reason;
+  EXPECT_NE(fast.decision.reason.find("before a revisit"), std::string::npos)
+      << fast.decision.reason;
+  EXPECT_LT(fast.depletion_after_mm, SchedulerParams{}.irrigate_above_raw_frac * c.raw_mm());
+}
+
 }  // namespace
 }  // namespace iwm::scheduler

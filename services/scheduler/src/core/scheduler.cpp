@@ -24,7 +24,8 @@ common::Schema scheduler_schema() {
   s.add_double("initial_sigma_raw_frac", d.initial_sigma_raw_frac, "", 0.0, 2.0,
                "Belief of a new container: 1-sigma of the depletion as a fraction of RAW");
   s.add_double("irrigate_above_raw_frac", d.irrigate_above_raw_frac, "", 0.0, 1.0,
-               "Irrigate when the assessed depletion exceeds this fraction of RAW");
+               "Irrigate when the assessed depletion exceeds this fraction of RAW (or, below "
+               "it, when the forecast reaches RAW before min_revisit_h + lead_h)");
   s.add_double("refill_k_sigma", d.refill_k_sigma, "", 0.0, 3.0,
                "Refill to field capacity less this many sigma of the depletion (never overfill)");
   s.add_double("ugv_speed_m_s", d.ugv_speed_m_s, "m/s", 0.01, 5.0, "UGV speed for plan durations");
@@ -277,9 +278,19 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   why << "depletion " << b.state().depletion_mm << " +- " << b.sigma_mm() << " mm, RAW "
       << spec->raw_mm() << " mm";
   if (!measured.valid) why << ", no usable measurement: water balance only";
+  // A container that dries fast (small pot, hot day) can reach RAW before the planner may
+  // bring it back (min_revisit) with the lead it wants: then refill now, even below the
+  // threshold, rather than leave it to the next visit.
+  const double reach_s = b.time_reaching_raw_s(params_.planner.k_sigma);
+  const double next_visit_s = now_s + params_.planner.min_revisit_s;
   if (b.state().depletion_mm > threshold) {
     rec.decision.volume_l = b.refill_litres(params_.refill_k_sigma);
     why << ", above " << threshold << " mm: refill to field capacity";
+  } else if (b.state().depletion_mm > 0.0 && reach_s < next_visit_s + params_.planner.lead_s) {
+    rec.decision.volume_l = b.refill_litres(params_.refill_k_sigma);
+    why << ", below " << threshold << " mm but the forecast reaches RAW at day "
+        << reach_s / 86400.0 << ", before a revisit (day " << next_visit_s / 86400.0
+        << ") with " << params_.planner.lead_s / 3600.0 << " h lead: refill to field capacity";
   } else {
     why << ", below " << threshold << " mm";
   }

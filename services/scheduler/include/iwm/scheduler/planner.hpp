@@ -15,7 +15,7 @@
 namespace iwm::scheduler {
 
 struct PlannerParams {
-  double k_sigma = 2.25;             ///< pessimism of the forecast (docs/BENCHMARKS.md, issue 6)
+  double k_sigma = 2.0;              ///< pessimism of the forecast (docs/BENCHMARKS.md, issue 6)
   double lead_s = 9 * 3600.0;        ///< visit this long before the forecast reaches RAW
   double max_sigma_mm = 6.0;         ///< a belief more uncertain than this is due now
   double service_s = 900.0;          ///< workstation time of one visit (capture..irrigate)
