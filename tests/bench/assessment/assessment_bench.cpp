@@ -90,6 +90,20 @@ void finish(Stats& s) {
 
 using Variant = std::function<VisitFeatures(const WorldVisit&, std::size_t)>;
 
+/// Which water-balance prior a variant fuses with.
+enum class PriorOf { None, Measured, History };
+
+/// The visits with their probe read again (`reread[i]` for visit i) and the given prior.
+Variant with_probe(const std::vector<ProbeFeature>& reread, PriorOf prior) {
+  return [&reread, prior](const WorldVisit& v, std::size_t i) {
+    VisitFeatures f = v.features;
+    if (prior == PriorOf::Measured) f.prior = v.prior;
+    if (prior == PriorOf::History) f.prior = v.prior_history;
+    f.probe = reread[i];
+    return f;
+  };
+}
+
 /// `history`: remove each container's learned offsets, learning them visit by visit in the
 /// visits' (time) order from the variant's own measurements, as the scheduler does.
 Run evaluate(const std::vector<WorldVisit>& visits, const AssessmentParams& params,
@@ -519,22 +533,9 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < n; ++i) {
       re.push_back(eval::reread_probe(visits[i], cfg, uses, 977u * static_cast<unsigned>(i) + 3u));
     }
-    const Run r = evaluate(visits, shipped, [&](const WorldVisit& v, std::size_t i) {
-      VisitFeatures f = v.features;
-      f.prior = v.prior;
-      f.probe = re[i];
-      return f;
-    });
+    const Run r = evaluate(visits, shipped, with_probe(re, PriorOf::Measured));
     // The prior of the history run was assimilated with fresh pads: an approximation.
-    const Run rh = evaluate(
-        visits, shipped,
-        [&](const WorldVisit& v, std::size_t i) {
-          VisitFeatures f = v.features;
-          f.prior = v.prior_history;
-          f.probe = re[i];
-          return f;
-        },
-        &hist);
+    const Run rh = evaluate(visits, shipped, with_probe(re, PriorOf::History), &hist);
     md << "| " << uses << " | " << f2(r.single[0].rmse) << " | " << f2(r.single[0].bias) << " | "
        << f2(r.fused.rmse) << " | " << pct(r.fused.band_acc) << " | " << f2(rh.fused.rmse)
        << " | " << pct(rh.fused.band_acc) << " | " << pct(r.probe_flagged) << " |\n";
@@ -628,26 +629,9 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < n; ++i) {
       re.push_back(eval::reread_probe(visits[i], cfg, 0, 131u * static_cast<unsigned>(i) + 5u, 8.0));
     }
-    const Run a = evaluate(visits, shipped, [&](const WorldVisit& v, std::size_t i) {
-      VisitFeatures f = v.features;
-      f.probe = re[i];
-      return f;
-    });
-    const Run b = evaluate(visits, shipped, [&](const WorldVisit& v, std::size_t i) {
-      VisitFeatures f = v.features;
-      f.prior = v.prior;
-      f.probe = re[i];
-      return f;
-    });
-    const Run c = evaluate(
-        visits, shipped,
-        [&](const WorldVisit& v, std::size_t i) {
-          VisitFeatures f = v.features;
-          f.prior = v.prior_history;
-          f.probe = re[i];
-          return f;
-        },
-        &hist);
+    const Run a = evaluate(visits, shipped, with_probe(re, PriorOf::None));
+    const Run b = evaluate(visits, shipped, with_probe(re, PriorOf::Measured));
+    const Run c = evaluate(visits, shipped, with_probe(re, PriorOf::History), &hist);
     md << "| soil 8 degC warmer than the reader assumes | " << f2(a.fused.rmse) << " | "
        << pct(a.fused.band_acc) << " | " << f2(b.fused.rmse) << " | " << pct(b.fused.band_acc)
        << " | " << f2(b.fused.confidence) << " | " << lower_confidence(b) << " | "

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_util.hpp"
 #include "figures.hpp"
 #include "iwm/camera/sim_renderer.hpp"
 #include "iwm/common/workstation.hpp"
@@ -43,14 +44,7 @@ double stdev(const std::vector<double>& v) {
   for (double x : v) s += (x - m) * (x - m);
   return std::sqrt(s / (v.size() - 1));
 }
-double pct(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const double k = q * (v.size() - 1);
-  const auto i = static_cast<std::size_t>(std::floor(k));
-  const auto j = std::min(v.size() - 1, i + 1);
-  return v[i] + (k - i) * (v[j] - v[i]);
-}
+using iwm::bench::pct;
 
 Eigen::Isometry3d random_view(std::mt19937_64& rng, const Eigen::Vector3d& look) {
   std::uniform_real_distribution<double> dist(0.48, 0.62), elev(50.0, 70.0), az(-20.0, 20.0),
