@@ -109,6 +109,33 @@ TEST(OctreeFilter, RemovesIsolatedPointsAndDownsamples) {
   EXPECT_EQ(OctreeFilter(off).apply(p).points.size(), p.size());
 }
 
+// A stray point 1 m away stretches the octree's box to millions of cells while only a few
+// thousand are occupied; the points at the box's lowest corner have key 0 in some axis.
+TEST(OctreeFilter, FarStrayPointsAreRemovedAndEveryKeptPointBelongsToAKeptVoxel) {
+  Points p = disk(0.0, 0.5, 0.1, 0.05, 0.001);
+  const std::size_t dense = p.size();
+  p.emplace_back(-0.9f, -0.4f, -0.6f);  // the lowest corner, alone
+  p.emplace_back(-0.9f, -0.4f, -0.6f);  // twice: enough points, no neighbours
+  for (int i = 0; i < 20; ++i) p.emplace_back(0.5f + 0.01f * i, 0.9f, 0.5f);  // a sparse line
+  const auto f = OctreeFilter().apply(p);
+  // The disk (less the odd edge voxel with a single point) and nothing else.
+  EXPECT_LE(f.kept.size(), dense);
+  EXPECT_GT(f.kept.size(), dense * 99 / 100);
+  for (const auto& q : f.kept) EXPECT_NEAR(q.z(), 0.1f, 1e-6);
+  EXPECT_GE(f.removed_voxels, 21u);
+  // Each centroid is near the kept points of its voxel, so within a voxel's diagonal of one.
+  for (const auto& c : f.points) {
+    float best = 1e9f;
+    for (const auto& q : f.kept) best = std::min(best, (q - c).norm());
+    EXPECT_LT(best, 0.005f * 1.74f);
+  }
+  // Grouped by voxel: consecutive kept points are in one voxel or start another, so the
+  // same input gives the same output, in the same order.
+  const auto again = OctreeFilter().apply(p);
+  EXPECT_EQ(again.kept, f.kept);
+  EXPECT_EQ(again.points, f.points);
+}
+
 TEST(BinSegmentation, ScoresFollowEq2) {
   const auto s = BinSegmentation::scores({10, 100, 20});
   // c = 1: s1 = 90/111*100, s2 = 80/121*100

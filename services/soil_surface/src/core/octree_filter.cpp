@@ -1,8 +1,9 @@
-#include <pcl/octree/octree_pointcloud_pointvector.h>
+#include <pcl/octree/octree_pointcloud_density.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
-#include <unordered_map>
+#include <cstdint>
+#include <vector>
 
 #include "iwm/soil_surface/stages.hpp"
 
@@ -12,8 +13,52 @@ namespace {
 std::uint64_t pack(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
   return (static_cast<std::uint64_t>(x) << 42) | (static_cast<std::uint64_t>(y) << 21) | z;
 }
+
+/// Voxel key -> voxel number, open addressing with linear probing, at most 1/4 full. The
+/// occupied voxels are few (thousands) but spread over a box of millions of cells (a stray
+/// point far out stretches it), so neither a dense grid nor a node-based map is fast here.
+class VoxelIndex {
+ public:
+  explicit VoxelIndex(std::size_t entries) {
+    std::size_t cap = 64;
+    while (cap < 4 * entries) cap *= 2;
+    shift_ = 64 - static_cast<int>(__builtin_ctzll(cap));
+    mask_ = cap - 1;
+    keys_.assign(cap, kEmpty);
+    values_.resize(cap);
+  }
+  void insert(std::uint64_t key, std::int32_t value) {
+    std::size_t i = home(key);
+    while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask_;
+    keys_[i] = key;
+    values_[i] = value;
+  }
+  /// The value, or -1 when the key is absent.
+  std::int32_t find(std::uint64_t key) const {
+    for (std::size_t i = home(key);; i = (i + 1) & mask_) {
+      if (keys_[i] == key) return values_[i];
+      if (keys_[i] == kEmpty) return -1;
+    }
+  }
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  // no key packs to this
+  std::size_t home(std::uint64_t key) const {
+    return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_);
+  }
+  int shift_ = 58;
+  std::size_t mask_ = 63;
+  std::vector<std::uint64_t> keys_;
+  std::vector<std::int32_t> values_;
+};
 }  // namespace
 
+// The PCL octree holds a point counter per leaf (OctreePointCloudDensity), not a vector of
+// point indices: per-leaf index vectors cost an allocation per voxel to build and to free, and
+// were a third of this stage. The octree decides which voxels are occupied and how full;
+// each point's voxel is found again with the octree's own key formula (same bounding box,
+// same resolution, same arithmetic), so sums, centroids and the order of the output are those
+// of the index-vector version.
 FilteredCloud OctreeFilter::apply(const Points& points) const {
   FilteredCloud out;
   if (!s_.enabled) {
@@ -26,7 +71,7 @@ FilteredCloud OctreeFilter::apply(const Points& points) const {
   auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   cloud->resize(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) (*cloud)[i].getVector3fMap() = points[i];
-  pcl::octree::OctreePointCloudPointVector<pcl::PointXYZ> octree(s_.resolution_m);
+  pcl::octree::OctreePointCloudDensity<pcl::PointXYZ> octree(s_.resolution_m);
   // A bounding box up front spares the octree growing level by level while points arrive.
   Eigen::Vector3f lo = points.front(), hi = points.front();
   for (const auto& p : points) {
@@ -38,47 +83,50 @@ FilteredCloud OctreeFilter::apply(const Points& points) const {
                            hi.z() + pad);
   octree.setInputCloud(cloud);
   octree.addPointsFromInputCloud();
+  // The box as the octree centred it on a power-of-two grid: the origin of its keys.
+  double bx, by, bz, ex, ey, ez;
+  octree.getBoundingBox(bx, by, bz, ex, ey, ez);
+  const double res = octree.getResolution();
 
   struct Voxel {
     std::uint32_t x, y, z;
-    Eigen::Vector3f centroid;
-    int n;
-    const std::vector<pcl::index_t>* idx;
+    int n;      ///< the octree's point counter
+    int m = 0;  ///< points found in it again here (equal to n; the layout below uses m)
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+    std::size_t first = 0;  ///< where its points start in `kept`
+    bool keep = false;
   };
   std::vector<Voxel> voxels;
-  voxels.reserve(points.size() / 4 + 1);
-  std::uint32_t mx = 0, my = 0, mz = 0;
+  voxels.reserve(octree.getLeafCount());
   for (auto it = octree.leaf_depth_begin(); it != octree.leaf_depth_end(); ++it) {
     const auto& key = it.getCurrentOctreeKey();
-    const auto& idx = it.getLeafContainer().getPointIndicesVector();
-    Eigen::Vector3f c = Eigen::Vector3f::Zero();
-    for (auto i : idx) c += points[static_cast<std::size_t>(i)];
-    const int n = static_cast<int>(idx.size());
-    voxels.push_back({key.x, key.y, key.z, c / static_cast<float>(std::max(1, n)), n, &idx});
-    mx = std::max(mx, key.x);
-    my = std::max(my, key.y);
-    mz = std::max(mz, key.z);
+    const int n = static_cast<int>(it.getLeafContainer().getPointCounter());
+    voxels.push_back({key.x, key.y, key.z, n});
   }
   out.voxels = voxels.size();
-  // Occupancy of the leaf keys in a dense grid (keys are small: the box was defined above),
-  // one cell of padding on each side so that the 26 neighbours never leave it.
-  const std::size_t nx = mx + 3, ny = my + 3, nz = mz + 3;
-  // Dense only while small: zeroing a large grid per frame costs more than hashing.
-  const bool dense = nx * ny * nz <= 256u * 1024u;
-  std::vector<std::uint8_t> grid;
-  std::unordered_map<std::uint64_t, int> occupied;
-  auto cell = [&](std::uint32_t x, std::uint32_t y, std::uint32_t z) {
-    return (static_cast<std::size_t>(x) * ny + y) * nz + z;
-  };
-  if (dense) {
-    grid.assign(nx * ny * nz, 0);
-    for (const auto& v : voxels) grid[cell(v.x + 1, v.y + 1, v.z + 1)] = 1;
-  } else {
-    for (const auto& v : voxels) occupied.emplace(pack(v.x + 1, v.y + 1, v.z + 1), v.n);
+  VoxelIndex index(voxels.size());
+  for (std::size_t i = 0; i < voxels.size(); ++i) {
+    index.insert(pack(voxels[i].x, voxels[i].y, voxels[i].z), static_cast<std::int32_t>(i));
   }
+  // Each point's voxel, by OctreePointCloud::genOctreeKeyforPoint's formula; sums in point
+  // order, as the index vectors held them.
+  std::vector<std::int32_t> voxel_of(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto& p = points[i];
+    const auto kx = static_cast<std::uint32_t>((p.x() - bx) / res);
+    const auto ky = static_cast<std::uint32_t>((p.y() - by) / res);
+    const auto kz = static_cast<std::uint32_t>((p.z() - bz) / res);
+    const std::int32_t id = index.find(pack(kx, ky, kz));
+    voxel_of[i] = id;
+    if (id >= 0) {
+      voxels[static_cast<std::size_t>(id)].sum += p;
+      ++voxels[static_cast<std::size_t>(id)].m;
+    }
+  }
+
   out.points.reserve(voxels.size());
-  out.kept.reserve(points.size());
-  for (const auto& v : voxels) {
+  std::size_t n_kept = 0;
+  for (auto& v : voxels) {
     bool keep = v.n >= s_.min_points_per_voxel;
     if (keep && s_.min_neighbours > 0) {
       int nb = 0;
@@ -86,19 +134,29 @@ FilteredCloud OctreeFilter::apply(const Points& points) const {
         for (int dy = 0; dy <= 2 && nb < s_.min_neighbours; ++dy) {
           for (int dz = 0; dz <= 2; ++dz) {
             if (dx == 1 && dy == 1 && dz == 1) continue;
-            const std::uint32_t x = v.x + dx, y = v.y + dy, z = v.z + dz;
-            nb += dense ? grid[cell(x, y, z)] : (occupied.count(pack(x, y, z)) ? 1 : 0);
+            // No voxel lies below key 0 (and unsigned keys must not wrap there).
+            if ((v.x == 0 && dx == 0) || (v.y == 0 && dy == 0) || (v.z == 0 && dz == 0)) continue;
+            nb += index.find(pack(v.x + dx - 1, v.y + dy - 1, v.z + dz - 1)) >= 0 ? 1 : 0;
           }
         }
       }
       keep = nb >= s_.min_neighbours;
     }
+    v.keep = keep;
     if (keep) {
-      out.points.push_back(v.centroid);
-      for (auto i : *v.idx) out.kept.push_back(points[static_cast<std::size_t>(i)]);
+      out.points.push_back(v.sum / static_cast<float>(std::max(1, v.m)));
+      v.first = n_kept;
+      n_kept += static_cast<std::size_t>(v.m);
     } else {
       ++out.removed_voxels;
     }
+  }
+  // The kept points grouped by voxel in the octree's leaf order, each voxel's in input order.
+  out.kept.resize(n_kept);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (voxel_of[i] < 0) continue;
+    Voxel& v = voxels[static_cast<std::size_t>(voxel_of[i])];
+    if (v.keep) out.kept[v.first++] = points[i];
   }
   return out;
 }
