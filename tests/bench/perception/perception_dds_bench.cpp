@@ -6,12 +6,18 @@
 // a SoilSurface within 2 s of the last frame.
 //
 //   perception_dds_bench --soil-surface EXE [--resolution 640x480|848x480] [--rate 30]
-//                        [--seconds 20] [--domain 231] [--config FILE] [--profile FILE]
-// Prints one markdown row (and the per-frame pipeline time the service reported).
+//                        [--seconds 20] [--warmup 1] [--domain 231] [--config FILE]
+//                        [--profile FILE] [--csv FILE]
+// Prints one markdown row (and the per-frame pipeline time the service reported). The first
+// --warmup seconds of frames are sent and answered like the others but not counted: they fault
+// in the data-sharing pools and the service's buffers, a start-up cost a long-running service
+// pays once. --csv writes one line per counted frame (where the time of each went).
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -44,12 +50,16 @@ int main(int argc, char** argv) {
   namespace msg = iwm::msg;
   CLI::App app{"perception_dds_bench: capture -> SoilSurface latency over DDS"};
   std::string exe, resolution = "640x480", config, profile;
-  double rate = 30.0, seconds = 20.0;
+  double rate = 30.0, seconds = 20.0, warmup = 1.0;
+  std::string csv;
   int domain = 231;
   app.add_option("--soil-surface", exe, "iwm_soil_surface executable")->required();
   app.add_option("--resolution", resolution, "640x480 or 848x480");
   app.add_option("--rate", rate, "frames per second")->check(CLI::Range(0.5, 120.0));
   app.add_option("--seconds", seconds, "how long to stream")->check(CLI::Range(0.5, 600.0));
+  app.add_option("--warmup", warmup, "seconds of frames sent first and not counted")
+      ->check(CLI::Range(0.0, 60.0));
+  app.add_option("--csv", csv, "per-frame breakdown (ms) of the counted frames");
   app.add_option("--domain", domain, "DDS domain (231-232 are this bench's)");
   app.add_option("--config", config, "iwm.yaml for the service and the workstation");
   app.add_option("--profile", profile, "Fast DDS profile XML (default: loopback)");
@@ -89,20 +99,31 @@ int main(int argc, char** argv) {
   dds::Writer<msg::CaptureRequest> requests(p, dds::topics::kCaptureRequest);
   dds::Writer<msg::Image> images(p, dds::topics::kImage);
   dds::Writer<msg::PointCloud> clouds(p, dds::topics::kPointCloud);
+  // One record per frame, indexed by its number in the request id "bench-<i>".
+  struct FrameRecord {
+    Clock::time_point sent{}, received{};
+    bool answered = false;
+    std::string status;
+    double write = NAN, arrival = NAN, queue = NAN, pipeline = NAN;
+  };
   std::mutex mutex;
-  std::map<std::string, Clock::time_point> sent, received;
-  std::vector<double> service_ms, arrival_ms, queue_ms, write_ms;
-  std::map<std::string, int> statuses;
+  std::vector<FrameRecord> records;
   dds::Reader<msg::SoilSurface> surfaces(
       p, dds::topics::kSoilSurface, [&](const msg::SoilSurface& s) {
         const auto now = Clock::now();
+        const std::string& id = s.request_id();
+        if (id.rfind("bench-", 0) != 0) return;
+        const std::size_t i = std::strtoul(id.c_str() + 6, nullptr, 10);
         std::lock_guard<std::mutex> lock(mutex);
-        if (!sent.count(s.request_id()) || !received.emplace(s.request_id(), now).second) return;
-        ++statuses[s.status()];
+        if (i >= records.size() || records[i].answered) return;
+        FrameRecord& r = records[i];
+        r.answered = true;
+        r.received = now;
+        r.status = s.status();
         for (const auto& t : s.timings()) {
-          if (t.stage() == "total") service_ms.push_back(t.ms());
-          if (t.stage() == "arrival_age") arrival_ms.push_back(t.ms());
-          if (t.stage() == "queue") queue_ms.push_back(t.ms());
+          if (t.stage() == "total") r.pipeline = t.ms();
+          if (t.stage() == "arrival_age") r.arrival = t.ms();
+          if (t.stage() == "queue") r.queue = t.ms();
         }
       });
   using namespace std::chrono_literals;
@@ -115,7 +136,12 @@ int main(int argc, char** argv) {
 
   const auto period =
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate));
-  const auto n = static_cast<std::size_t>(seconds * rate);
+  const auto n_warm = static_cast<std::size_t>(warmup * rate);
+  const auto n = n_warm + static_cast<std::size_t>(seconds * rate);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    records.resize(n);  // before the first write: the reader indexes it
+  }
   const iwm::common::WallClock wall;
   auto next = Clock::now();
   std::size_t late = 0;
@@ -135,10 +161,6 @@ int main(int argc, char** argv) {
     c.request_id(id);
     requests.write(q);
     const auto t0 = Clock::now();
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      sent[id] = t0;
-    }
     msg::Header h;
     h.seq(i + 1);
     h.frame_id("camera_optical");
@@ -147,19 +169,44 @@ int main(int argc, char** argv) {
     im.header(h);
     images.write(im);
     clouds.write(c);
-    write_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    const double write = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    std::lock_guard<std::mutex> lock(mutex);
+    records[i].sent = t0;
+    records[i].write = write;
   }
   std::this_thread::sleep_for(2s);
 
   std::lock_guard<std::mutex> lock(mutex);
-  std::vector<double> lat;
-  for (const auto& [id, t] : received) {
-    lat.push_back(std::chrono::duration<double, std::milli>(t - sent[id]).count());
+  std::vector<double> lat, service_ms, arrival_ms, queue_ms, write_ms;
+  std::map<std::string, int> statuses;
+  std::size_t answered = 0;
+  FILE* out = csv.empty() ? nullptr : std::fopen(csv.c_str(), "w");
+  if (!csv.empty() && out == nullptr) std::fprintf(stderr, "cannot write %s\n", csv.c_str());
+  if (out) std::fprintf(out, "frame,latency_ms,write_ms,arrival_ms,queue_ms,pipeline_ms,status\n");
+  for (std::size_t i = n_warm; i < n; ++i) {
+    const FrameRecord& r = records[i];
+    write_ms.push_back(r.write);
+    const double l =
+        r.answered ? std::chrono::duration<double, std::milli>(r.received - r.sent).count() : NAN;
+    if (r.answered) {
+      ++answered;
+      ++statuses[r.status];
+      lat.push_back(l);
+      service_ms.push_back(r.pipeline);
+      arrival_ms.push_back(r.arrival);
+      queue_ms.push_back(r.queue);
+    }
+    if (out) {
+      std::fprintf(out, "%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", i, l, r.write, r.arrival, r.queue,
+                   r.pipeline, r.answered ? r.status.c_str() : "lost");
+    }
   }
+  if (out) std::fclose(out);
+  const std::size_t counted = n - n_warm;
   std::string st;
   for (const auto& [k, v] : statuses) st += (st.empty() ? "" : ", ") + k + " " + std::to_string(v);
   std::printf("| %s | %.0f Hz | %zu | %zu | %zu | %.2f | %.2f | %.2f | %.2f | %s |\n",
-              resolution.c_str(), rate, n, received.size(), n - received.size(), pct(lat, 0.5),
+              resolution.c_str(), rate, counted, answered, counted - answered, pct(lat, 0.5),
               pct(lat, 0.99), lat.empty() ? NAN : *std::max_element(lat.begin(), lat.end()),
               pct(service_ms, 0.5), st.c_str());
   // Where the time goes (p50 / p99, ms): writing Image + PointCloud here, the cloud's age when
@@ -169,6 +216,7 @@ int main(int argc, char** argv) {
               "pipeline %.2f / %.2f\n",
               pct(write_ms, 0.5), pct(write_ms, 0.99), pct(arrival_ms, 0.5), pct(arrival_ms, 0.99),
               pct(queue_ms, 0.5), pct(queue_ms, 0.99), pct(service_ms, 0.5), pct(service_ms, 0.99));
-  std::fprintf(stderr, "publishing slots late by > half a period: %zu of %zu\n", late, n);
-  return received.size() == n ? 0 : 3;
+  std::fprintf(stderr, "publishing slots late by > half a period: %zu of %zu (%zu warm-up)\n",
+               late, n, n_warm);
+  return answered == counted ? 0 : 3;
 }
