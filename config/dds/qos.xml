@@ -35,9 +35,16 @@
          transport in 64 KB fragments. The pool holds max_samples + extra_samples frames of the
          type's maximum size (mapped, touched only as used); a pool slot is reused once every
          reader has taken it, and a write waits at most max_blocking_time for one, so a stuck
-         local reader costs the camera a frame, never its loop. Readers on other hosts get the
-         frames through the transports; so does every participant under DDS Security (the
-         services switch data-sharing off there: it would bypass the encrypted RTPS messages). -->
+         local reader costs the camera a frame, never its loop. Participants under DDS Security
+         get the frames through the shared-memory transport (the services switch data-sharing
+         off there: it would bypass the encrypted RTPS messages).
+         Synchronous: the camera's own thread copies the frame into the pool and notifies the
+         readers; the asynchronous mode's extra thread hop made the cloud's arrival p99 about
+         twice as long (6 against 3 ms, docs/perception-results.md section 5).
+         Not for other hosts: a cloud is ~75 UDP fragments sent in one burst, more than a
+         socket's receive buffer, and best effort drops the whole sample for one lost fragment.
+         Over UDP-only loopback not one 640x480 cloud arrived, even at 1 Hz (asynchronous
+         mode too). Remote tools subscribe to the soil data, not to the raw frames. -->
     <data_writer profile_name="iwm_stream_writer">
       <qos>
         <reliability>
@@ -45,7 +52,7 @@
           <max_blocking_time><sec>0</sec><nanosec>20000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
         <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
       <topic>

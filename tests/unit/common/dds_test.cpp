@@ -168,6 +168,8 @@ TEST(Qos, StreamClassUsesDataSharingWithASmallPool) {
   EXPECT_EQ(w.endpoint().history_memory_policy,
             eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
   EXPECT_LE(w.reliability().max_blocking_time.seconds, 0);
+  // Written from the camera's thread: no hop through an asynchronous sender.
+  EXPECT_EQ(w.publish_mode().kind, fdds::SYNCHRONOUS_PUBLISH_MODE);
 }
 
 TEST(Endpoints, ACloudBeyondItsBoundIsRefusedNotSent) {
