@@ -14,6 +14,7 @@
 #include <iterator>
 #include <limits>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <sstream>
@@ -275,10 +276,6 @@ TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
 
   // Meanwhile a permitted publisher (the scheduler's identity) sends the same commands and a
   // container status the status-only intruder may read.
-  dds::Participant control(dds::ParticipantOptions{g_domain, "iwm_scheduler", profile_});
-  dds::Writer<msg::SampleRequest> sample_w(control, t::kSampleRequest);
-  dds::Writer<msg::IrrigationCommand> irrigation_w(control, t::kIrrigationCommand);
-  dds::Writer<msg::ContainerStatus> status_w(control, t::kContainerStatus);
   msg::SampleRequest r;
   r.request_id("control-sample");
   r.container_id("pepper-01");
@@ -296,8 +293,36 @@ TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
   st.container_id("pepper-01");
   st.location("slot");
   st.visits(1);
-  ASSERT_TRUE(sample_w.wait_for_matched(1, std::chrono::seconds(20)));
-  ASSERT_TRUE(irrigation_w.wait_for_matched(1, std::chrono::seconds(20)));
+  // Fast DDS 2.9.1 can leave a secure pair unmatched for good (docs/security.md): a control
+  // publisher whose commands never match the arm or the UGV gets one more try with a new
+  // participant, and says so.
+  struct Control {
+    explicit Control(const std::string& profile)
+        : participant(dds::ParticipantOptions{g_domain, "iwm_scheduler", profile}),
+          sample(participant, t::kSampleRequest),
+          irrigation(participant, t::kIrrigationCommand),
+          status(participant, t::kContainerStatus) {}
+    dds::Participant participant;
+    dds::Writer<msg::SampleRequest> sample;
+    dds::Writer<msg::IrrigationCommand> irrigation;
+    dds::Writer<msg::ContainerStatus> status;
+  };
+  auto control = std::make_unique<Control>(profile_);
+  auto matched = [&] {
+    return control->sample.wait_for_matched(1, std::chrono::seconds(20)) &&
+           control->irrigation.wait_for_matched(1, std::chrono::seconds(20));
+  };
+  if (!matched()) {
+    std::cerr << "security: the control publisher matched no arm or UGV within 20 s; trying a new "
+                 "participant once more"
+              << std::endl;
+    control.reset();
+    control = std::make_unique<Control>(profile_);
+    ASSERT_TRUE(matched()) << "the control publisher matched no arm or UGV, twice";
+  }
+  auto& sample_w = control->sample;
+  auto& irrigation_w = control->irrigation;
+  auto& status_w = control->status;
   EXPECT_TRUE(status_w.write(st));
   // A secure writer can see the match before the reader holds its keys, and a command written in
   // that gap was lost (seen once: neither the arm nor the UGV logged it). The scheduler re-sends a
