@@ -44,7 +44,7 @@ SoilSurfaceNode::SoilSurfaceNode(dds::Participant& participant, NodeOptions opti
       participant, dds::topics::kCaptureRequest,
       [this](const msg::CaptureRequest& r) { on_request(r); });
   image_reader_ = std::make_unique<dds::Reader<msg::Image>>(
-      participant, dds::topics::kImage, [this](const msg::Image& i) { on_image(i); });
+      participant, dds::topics::kImage, [this](msg::Image& i) { on_image(i); });
   cloud_reader_ = std::make_unique<dds::Reader<msg::PointCloud>>(
       participant, dds::topics::kPointCloud, [this](msg::PointCloud& c) { on_cloud(c); });
 }
@@ -88,11 +88,14 @@ void SoilSurfaceNode::on_request(const msg::CaptureRequest& r) {
   cv_.notify_all();
 }
 
-void SoilSurfaceNode::on_image(const msg::Image& i) {
+void SoilSurfaceNode::on_image(msg::Image& i) {
   if (i.request_id().empty()) return;
+  // Moved, not copied (a 640x480 image is 0.9 MB), and shared with the worker.
+  auto image = std::make_shared<const msg::Image>(std::move(i));
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!images_.count(i.request_id())) image_order_.push_back(i.request_id());
-  images_[i.request_id()] = i;
+  const std::string& rid = image->request_id();
+  if (!images_.count(rid)) image_order_.push_back(rid);
+  images_[rid] = std::move(image);
   while (image_order_.size() > kMaxImages) {
     images_.erase(image_order_.front());
     image_order_.pop_front();
@@ -163,7 +166,7 @@ void SoilSurfaceNode::process(const QueuedCloud& q) {
   const auto key = std::make_pair(rid, c.header().seq());
   Request req;
   bool known = false;
-  std::optional<msg::Image> image;
+  std::shared_ptr<const msg::Image> image;
   {
     std::unique_lock<std::mutex> lock(mutex_);
     if (seen_.count(key)) {

@@ -50,7 +50,7 @@ class SoilSurfaceNode {
   };
   void on_request(const msg::CaptureRequest& r);
   void on_cloud(msg::PointCloud& c);  ///< moves from `c`
-  void on_image(const msg::Image& i);
+  void on_image(msg::Image& i);     ///< moves from `i`
   void worker();
   void process(const QueuedCloud& q);
   void publish(const Detection& d, const std::string& container, const std::string& request);
@@ -66,7 +66,7 @@ class SoilSurfaceNode {
   std::condition_variable cv_;
   std::map<std::string, Request> requests_;
   std::deque<std::string> request_order_;
-  std::map<std::string, msg::Image> images_;  // request_id -> latest image
+  std::map<std::string, std::shared_ptr<const msg::Image>> images_;  // request_id -> latest image
   std::deque<std::string> image_order_;
   std::deque<QueuedCloud> clouds_;
   /// The last SoilSurface published per request id (same bound as requests_): a repeated
