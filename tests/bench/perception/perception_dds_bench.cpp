@@ -11,7 +11,8 @@
 // Prints one markdown row (and the per-frame pipeline time the service reported). The first
 // --warmup seconds of frames are sent and answered like the others but not counted: they fault
 // in the data-sharing pools and the service's buffers, a start-up cost a long-running service
-// pays once. --csv writes one line per counted frame (where the time of each went).
+// pays once. --csv writes one line per counted frame (where the time of each went; "back" is
+// the SoilSurface's stamp, set as the service writes it, to its arrival here).
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
@@ -99,18 +100,20 @@ int main(int argc, char** argv) {
   dds::Writer<msg::CaptureRequest> requests(p, dds::topics::kCaptureRequest);
   dds::Writer<msg::Image> images(p, dds::topics::kImage);
   dds::Writer<msg::PointCloud> clouds(p, dds::topics::kPointCloud);
+  const common::WallClock wall;
   // One record per frame, indexed by its number in the request id "bench-<i>".
   struct FrameRecord {
     Clock::time_point sent{}, received{};
     bool answered = false;
     std::string status;
-    double write = NAN, arrival = NAN, queue = NAN, pipeline = NAN;
+    double write = NAN, arrival = NAN, queue = NAN, pipeline = NAN, back = NAN;
   };
   std::mutex mutex;
   std::vector<FrameRecord> records;
   dds::Reader<msg::SoilSurface> surfaces(
       p, dds::topics::kSoilSurface, [&](const msg::SoilSurface& s) {
         const auto now = Clock::now();
+        const common::TimeNs now_wall = wall.now();
         const std::string& id = s.request_id();
         if (id.rfind("bench-", 0) != 0) return;
         const std::size_t i = std::strtoul(id.c_str() + 6, nullptr, 10);
@@ -120,6 +123,8 @@ int main(int argc, char** argv) {
         r.answered = true;
         r.received = now;
         r.status = s.status();
+        // The service stamps the SoilSurface as it writes it: the way back to this process.
+        r.back = static_cast<double>(now_wall - dds::from_msg_time(s.header().stamp())) * 1e-6;
         for (const auto& t : s.timings()) {
           if (t.stage() == "total") r.pipeline = t.ms();
           if (t.stage() == "arrival_age") r.arrival = t.ms();
@@ -142,7 +147,6 @@ int main(int argc, char** argv) {
     std::lock_guard<std::mutex> lock(mutex);
     records.resize(n);  // before the first write: the reader indexes it
   }
-  const iwm::common::WallClock wall;
   auto next = Clock::now();
   std::size_t late = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -177,12 +181,12 @@ int main(int argc, char** argv) {
   std::this_thread::sleep_for(2s);
 
   std::lock_guard<std::mutex> lock(mutex);
-  std::vector<double> lat, service_ms, arrival_ms, queue_ms, write_ms;
+  std::vector<double> lat, service_ms, arrival_ms, queue_ms, write_ms, back_ms;
   std::map<std::string, int> statuses;
   std::size_t answered = 0;
   FILE* out = csv.empty() ? nullptr : std::fopen(csv.c_str(), "w");
   if (!csv.empty() && out == nullptr) std::fprintf(stderr, "cannot write %s\n", csv.c_str());
-  if (out) std::fprintf(out, "frame,latency_ms,write_ms,arrival_ms,queue_ms,pipeline_ms,status\n");
+  if (out) std::fprintf(out, "frame,latency_ms,write_ms,arrival_ms,queue_ms,pipeline_ms,back_ms,status\n");
   for (std::size_t i = n_warm; i < n; ++i) {
     const FrameRecord& r = records[i];
     write_ms.push_back(r.write);
@@ -195,10 +199,11 @@ int main(int argc, char** argv) {
       service_ms.push_back(r.pipeline);
       arrival_ms.push_back(r.arrival);
       queue_ms.push_back(r.queue);
+      back_ms.push_back(r.back);
     }
     if (out) {
-      std::fprintf(out, "%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", i, l, r.write, r.arrival, r.queue,
-                   r.pipeline, r.answered ? r.status.c_str() : "lost");
+      std::fprintf(out, "%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", i, l, r.write, r.arrival,
+                   r.queue, r.pipeline, r.back, r.answered ? r.status.c_str() : "lost");
     }
   }
   if (out) std::fclose(out);
@@ -211,11 +216,13 @@ int main(int argc, char** argv) {
               pct(service_ms, 0.5), st.c_str());
   // Where the time goes (p50 / p99, ms): writing Image + PointCloud here, the cloud's age when
   // the service received it (stamped just before the writes), its wait for the worker, the
-  // request and the image, and the pipeline.
+  // request and the image, the pipeline, and the SoilSurface's way back (its stamp, set as the
+  // service writes it, to its arrival here).
   std::printf("breakdown: write %.2f / %.2f | arrival %.2f / %.2f | queue %.2f / %.2f | "
-              "pipeline %.2f / %.2f\n",
+              "pipeline %.2f / %.2f | back %.2f / %.2f\n",
               pct(write_ms, 0.5), pct(write_ms, 0.99), pct(arrival_ms, 0.5), pct(arrival_ms, 0.99),
-              pct(queue_ms, 0.5), pct(queue_ms, 0.99), pct(service_ms, 0.5), pct(service_ms, 0.99));
+              pct(queue_ms, 0.5), pct(queue_ms, 0.99), pct(service_ms, 0.5), pct(service_ms, 0.99),
+              pct(back_ms, 0.5), pct(back_ms, 0.99));
   std::fprintf(stderr, "publishing slots late by > half a period: %zu of %zu (%zu warm-up)\n",
                late, n, n_warm);
   return answered == counted ? 0 : 3;
