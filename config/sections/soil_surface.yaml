@@ -7,6 +7,7 @@ soil_surface:
     epsilon_m: 0.02              # m, Eq. 1: z < z_TT + z_pot + epsilon
     table_margin_m: 0.005        # m, also drop z < z_TT + margin
     pot_radius_m: 0.0            # m about workstation.pot_center, 0: off (paper)
+    threads: 2                   # threads sharing the pass over the rows (same result for any)
   octree:
     enabled: true
     resolution_m: 0.005          # m voxel

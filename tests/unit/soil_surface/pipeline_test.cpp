@@ -88,6 +88,28 @@ TEST(Pipeline, RenderedSceneWithD435Noise) {
   }
 }
 
+// crop.threads only splits the pass over the rows: any number gives the same detection.
+TEST(Pipeline, SameDetectionWithAnyNumberOfCropThreads) {
+  SceneParams s;
+  s.seed = 21;
+  PipelineSettings ps;
+  const auto one = run(s, view(0.02, 0.01, -0.01), true, 3, ps);
+  ASSERT_EQ(one.det.status, Status::Ok) << one.det.reason;
+  for (int k : {2, 3, 7}) {
+    ps.crop.threads = k;
+    const auto r = run(s, view(0.02, 0.01, -0.01), true, 3, ps);
+    SCOPED_TRACE(k);
+    EXPECT_EQ(r.det.status, one.det.status);
+    EXPECT_EQ(r.det.cropped_points, one.det.cropped_points);
+    EXPECT_EQ(r.det.finite_points, one.det.finite_points);
+    EXPECT_EQ(r.det.inliers, one.det.inliers);
+    EXPECT_EQ(r.det.plane, one.det.plane);
+    EXPECT_EQ(r.det.center, one.det.center);
+    EXPECT_EQ(r.det.target, one.det.target);
+    EXPECT_EQ(r.det.appearance.lightness, one.det.appearance.lightness);
+  }
+}
+
 TEST(Pipeline, NeighbourPotDoesNotPullTheRimEstimate) {
   SceneParams s;
   s.neighbour = true;

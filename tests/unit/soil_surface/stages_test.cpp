@@ -93,6 +93,28 @@ TEST(CropFilter, Eq1WithTransformAndPixelIndices) {
   EXPECT_EQ(CropFilter(s).apply(CloudView::from_points(xyz, 7, 1), T).points.size(), 1u);
 }
 
+TEST(CropFilter, ThreadsSplitTheRowsAndJoinThemInOrder) {
+  std::vector<Eigen::Vector3f> xyz;
+  for (int v = 0; v < 5; ++v) {
+    for (int u = 0; u < 4; ++u) {
+      const float nan = std::numeric_limits<float>::quiet_NaN();
+      xyz.emplace_back(0.01f * u, 0.5f + 0.01f * v, (u + v) % 3 == 0 ? nan : 0.1f);
+    }
+  }
+  const auto view = CloudView::from_points(xyz, 4, 5);
+  CropSettings s;
+  const auto one = CropFilter(s).apply(view, Eigen::Isometry3d::Identity());
+  ASSERT_GT(one.points.size(), 5u);
+  for (int k : {2, 3, 5, 9}) {  // 9 > rows: as many threads as rows
+    s.threads = k;
+    const auto r = CropFilter(s).apply(view, Eigen::Isometry3d::Identity());
+    EXPECT_EQ(r.points, one.points) << k;
+    EXPECT_EQ(r.pixels, one.pixels) << k;
+    EXPECT_EQ(r.finite_points, one.finite_points) << k;
+    EXPECT_EQ(r.input_points, 20u) << k;
+  }
+}
+
 TEST(OctreeFilter, RemovesIsolatedPointsAndDownsamples) {
   Points p = disk(0.0, 0.5, 0.1, 0.05, 0.001);
   const std::size_t dense = p.size();
@@ -310,7 +332,11 @@ TEST(SoilSurfaceConfig, DefaultsMatchTheShippedSection) {
     EXPECT_EQ(s->rim.inlier_threshold_m, code.rim.inlier_threshold_m);
     EXPECT_EQ(s->target.max_offset_m, code.target.max_offset_m);
     EXPECT_EQ(s->bins.initial_dz_m, code.bins.initial_dz_m);
+    // The service shares the crop's pass between 2 threads; the library, unless asked, uses
+    // the calling thread only (the one-core benchmark).
+    EXPECT_EQ(s->crop.threads, 2);
   }
+  EXPECT_EQ(code.crop.threads, 1);
   EXPECT_THROW(schema.load_string("soil_surface:\n  method: magic\n"), common::ConfigError);
   EXPECT_THROW(schema.load_string("soil_surface:\n  plane:\n    max_tilt_deg: -1\n"),
                common::ConfigError);

@@ -1,13 +1,58 @@
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <future>
+#include <system_error>
+#include <vector>
 
 #include "iwm/soil_surface/stages.hpp"
 
 namespace iwm::soil_surface {
 
+namespace {
+struct RowBand {
+  std::uint32_t v0, v1;  ///< rows [v0, v1)
+};
+}  // namespace
+
 CroppedCloud CropFilter::apply(const CloudView& cloud, const Eigen::Isometry3d& T) const {
-  CroppedCloud out;
+  const int k = std::clamp<int>(s_.threads, 1, static_cast<int>(std::max(1u, cloud.height)));
+  if (k == 1) {
+    CroppedCloud out = apply_rows(cloud, T, 0, cloud.height);
+    out.input_points = cloud.points();
+    return out;
+  }
+  // Bands of rows for k - 1 helper threads and this one; joined in row order, so the result
+  // is the single-threaded one.
+  std::vector<RowBand> bands;
+  for (int i = 0; i < k; ++i) {
+    bands.push_back({static_cast<std::uint32_t>(std::uint64_t{cloud.height} * i / k),
+                     static_cast<std::uint32_t>(std::uint64_t{cloud.height} * (i + 1) / k)});
+  }
+  auto band = [&](std::size_t i) { return apply_rows(cloud, T, bands[i].v0, bands[i].v1); };
+  std::vector<std::future<CroppedCloud>> helpers;
+  for (std::size_t i = 1; i < bands.size(); ++i) {
+    try {
+      helpers.push_back(std::async(std::launch::async, band, i));
+    } catch (const std::system_error&) {
+      // No thread to be had (a process limit): this thread does the band when it gets there.
+      helpers.push_back(std::async(std::launch::deferred, band, i));
+    }
+  }
+  CroppedCloud out = band(0);
+  for (auto& h : helpers) {
+    CroppedCloud part = h.get();
+    out.points.insert(out.points.end(), part.points.begin(), part.points.end());
+    out.pixels.insert(out.pixels.end(), part.pixels.begin(), part.pixels.end());
+    out.finite_points += part.finite_points;
+  }
   out.input_points = cloud.points();
+  return out;
+}
+
+CroppedCloud CropFilter::apply_rows(const CloudView& cloud, const Eigen::Isometry3d& T,
+                                    std::uint32_t v_begin, std::uint32_t v_end) const {
+  CroppedCloud out;
   const Eigen::Matrix3f R = T.linear().cast<float>();
   const Eigen::Vector3f t = T.translation().cast<float>();
   const float x_min = static_cast<float>(s_.x_min), x_max = static_cast<float>(s_.x_max);
@@ -19,10 +64,11 @@ CroppedCloud CropFilter::apply(const CloudView& cloud, const Eigen::Isometry3d& 
   const float pcx = static_cast<float>(s_.pot_center.x()),
               pcy = static_cast<float>(s_.pot_center.y());
   const std::uint64_t rs = cloud.effective_row_step();
-  out.points.reserve(cloud.points() / 8);
-  out.pixels.reserve(cloud.points() / 8);
+  const std::size_t rows = v_end - v_begin;
+  out.points.reserve(rows * cloud.width / 8);
+  out.pixels.reserve(rows * cloud.width / 8);
   std::size_t finite = 0;
-  for (std::uint32_t v = 0; v < cloud.height; ++v) {
+  for (std::uint32_t v = v_begin; v < v_end; ++v) {
     const std::uint8_t* row = cloud.data + static_cast<std::size_t>(v) * rs;
     for (std::uint32_t u = 0; u < cloud.width; ++u) {
       const std::uint8_t* p = row + static_cast<std::size_t>(u) * cloud.point_step;

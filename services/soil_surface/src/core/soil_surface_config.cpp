@@ -13,6 +13,8 @@ const common::Schema& soil_surface_schema() {
                     "drop z < z_TT + margin (table points with noise)")
         .add_double("crop.pot_radius_m", 0.0, "m", 0.0, 2.0,
                     "keep only points this close to workstation.pot_center; 0: off (paper)")
+        .add_int("crop.threads", 2, "", 1, 16,
+                 "threads sharing the pass over the cloud's rows (same result for any number)")
         .add_bool("octree.enabled", true, "octree downsampling and outlier removal")
         .add_double("octree.resolution_m", 0.005, "m", 0.001, 0.1, "voxel size")
         .add_int("octree.min_points_per_voxel", 2, "", 1, 1000, "sparser voxels are dropped")
@@ -86,6 +88,7 @@ PipelineSettings settings_from(const common::Params& p, const common::Workstatio
   s.crop.epsilon_m = p.get_double("crop.epsilon_m");
   s.crop.table_margin_m = p.get_double("crop.table_margin_m");
   s.crop.pot_radius_m = p.get_double("crop.pot_radius_m");
+  s.crop.threads = static_cast<int>(p.get_int("crop.threads"));
   s.octree.enabled = p.get_bool("octree.enabled");
   s.octree.resolution_m = p.get_double("octree.resolution_m");
   s.octree.min_points_per_voxel = static_cast<int>(p.get_int("octree.min_points_per_voxel"));

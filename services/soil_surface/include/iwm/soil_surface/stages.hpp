@@ -25,6 +25,9 @@ struct CropSettings {
   /// Optional horizontal radius about `pot_center` (0: off, the paper's crop).
   double pot_radius_m = 0.0;
   Eigen::Vector2d pot_center{0.0, 0.55};
+  /// Threads that share the pass over the rows (1: the calling thread only). The output is
+  /// the same for any number: each thread takes a contiguous band of rows, in order.
+  int threads = 1;
 };
 
 struct CroppedCloud {
@@ -43,6 +46,9 @@ class CropFilter {
   CroppedCloud apply(const CloudView& cloud, const Eigen::Isometry3d& T_base_camera) const;
 
  private:
+  /// Rows [v_begin, v_end) only; input_points is left 0.
+  CroppedCloud apply_rows(const CloudView& cloud, const Eigen::Isometry3d& T_base_camera,
+                          std::uint32_t v_begin, std::uint32_t v_end) const;
   CropSettings s_;
 };
 
