@@ -54,8 +54,8 @@ class VoxelIndex {
 }  // namespace
 
 // The PCL octree holds a point counter per leaf (OctreePointCloudDensity), not a vector of
-// point indices: per-leaf index vectors cost an allocation per voxel to build and to free, and
-// were a third of this stage. The octree decides which voxels are occupied and how full;
+// point indices: per-leaf index vectors cost an allocation per voxel to build and to free.
+// The octree decides which voxels are occupied and how full;
 // each point's voxel is found again with the octree's own key formula (same bounding box,
 // same resolution, same arithmetic), so sums, centroids and the order of the output are those
 // of the index-vector version.
