@@ -2,6 +2,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <bit>
 #include <cstdint>
 #include <vector>
 
@@ -22,7 +23,7 @@ class VoxelIndex {
   explicit VoxelIndex(std::size_t entries) {
     std::size_t cap = 64;
     while (cap < 4 * entries) cap *= 2;
-    shift_ = 64 - static_cast<int>(__builtin_ctzll(cap));
+    shift_ = 64 - std::countr_zero(cap);
     mask_ = cap - 1;
     keys_.assign(cap, kEmpty);
     values_.resize(cap);
@@ -55,10 +56,10 @@ class VoxelIndex {
 
 // The PCL octree holds a point counter per leaf (OctreePointCloudDensity), not a vector of
 // point indices: per-leaf index vectors cost an allocation per voxel to build and to free.
-// The octree decides which voxels are occupied and how full;
-// each point's voxel is found again with the octree's own key formula (same bounding box,
-// same resolution, same arithmetic), so sums, centroids and the order of the output are those
-// of the index-vector version.
+// The octree decides which voxels are occupied and how full; each point's voxel is found
+// again with the octree's own key formula (same bounding box, same resolution, same
+// arithmetic), so sums, centroids and the order of the output are those of the index-vector
+// version.
 FilteredCloud OctreeFilter::apply(const Points& points) const {
   FilteredCloud out;
   if (!s_.enabled) {
