@@ -39,8 +39,8 @@
          get the frames through the shared-memory transport (the services switch data-sharing
          off there: it would bypass the encrypted RTPS messages).
          Synchronous: the camera's own thread copies the frame into the pool and notifies the
-         readers; the asynchronous mode's extra thread hop made the cloud's arrival p99 about
-         twice as long (6 against 3 ms, docs/perception-results.md section 5).
+         readers; with the asynchronous mode's extra thread hop the cloud's arrival p99 was
+         1.4-1.9 times as long (5.9-6.2 against 3.1-4.3 ms, docs/perception-results.md section 5).
          Not for other hosts: a cloud is ~75 UDP fragments sent in one burst, more than a
          socket's receive buffer, and best effort drops the whole sample for one lost fragment.
          Over UDP-only loopback not one 640x480 cloud arrived, even at 1 Hz (asynchronous
