@@ -18,8 +18,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <mutex>
 #include <string>
@@ -186,7 +186,8 @@ int main(int argc, char** argv) {
   std::size_t answered = 0;
   FILE* out = csv.empty() ? nullptr : std::fopen(csv.c_str(), "w");
   if (!csv.empty() && out == nullptr) std::fprintf(stderr, "cannot write %s\n", csv.c_str());
-  if (out) std::fprintf(out, "frame,latency_ms,write_ms,arrival_ms,queue_ms,pipeline_ms,back_ms,status\n");
+  if (out)
+    std::fprintf(out, "frame,latency_ms,write_ms,arrival_ms,queue_ms,pipeline_ms,back_ms,status\n");
   for (std::size_t i = n_warm; i < n; ++i) {
     const FrameRecord& r = records[i];
     write_ms.push_back(r.write);
@@ -202,8 +203,8 @@ int main(int argc, char** argv) {
       back_ms.push_back(r.back);
     }
     if (out) {
-      std::fprintf(out, "%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", i, l, r.write, r.arrival,
-                   r.queue, r.pipeline, r.back, r.answered ? r.status.c_str() : "lost");
+      std::fprintf(out, "%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", i, l, r.write, r.arrival, r.queue,
+                   r.pipeline, r.back, r.answered ? r.status.c_str() : "lost");
     }
   }
   if (out) std::fclose(out);
@@ -218,12 +219,13 @@ int main(int argc, char** argv) {
   // the service received it (stamped just before the writes), its wait for the worker, the
   // request and the image, the pipeline, and the SoilSurface's way back (its stamp, set as the
   // service writes it, to its arrival here).
-  std::printf("breakdown: write %.2f / %.2f | arrival %.2f / %.2f | queue %.2f / %.2f | "
-              "pipeline %.2f / %.2f | back %.2f / %.2f\n",
-              pct(write_ms, 0.5), pct(write_ms, 0.99), pct(arrival_ms, 0.5), pct(arrival_ms, 0.99),
-              pct(queue_ms, 0.5), pct(queue_ms, 0.99), pct(service_ms, 0.5), pct(service_ms, 0.99),
-              pct(back_ms, 0.5), pct(back_ms, 0.99));
-  std::fprintf(stderr, "publishing slots late by > half a period: %zu of %zu (%zu warm-up)\n",
-               late, n, n_warm);
+  std::printf(
+      "breakdown: write %.2f / %.2f | arrival %.2f / %.2f | queue %.2f / %.2f | "
+      "pipeline %.2f / %.2f | back %.2f / %.2f\n",
+      pct(write_ms, 0.5), pct(write_ms, 0.99), pct(arrival_ms, 0.5), pct(arrival_ms, 0.99),
+      pct(queue_ms, 0.5), pct(queue_ms, 0.99), pct(service_ms, 0.5), pct(service_ms, 0.99),
+      pct(back_ms, 0.5), pct(back_ms, 0.99));
+  std::fprintf(stderr, "publishing slots late by > half a period: %zu of %zu (%zu warm-up)\n", late,
+               n, n_warm);
   return answered == counted ? 0 : 3;
 }

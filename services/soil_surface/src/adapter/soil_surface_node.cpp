@@ -43,8 +43,8 @@ SoilSurfaceNode::SoilSurfaceNode(dds::Participant& participant, NodeOptions opti
   request_reader_ = std::make_unique<dds::Reader<msg::CaptureRequest>>(
       participant, dds::topics::kCaptureRequest,
       [this](const msg::CaptureRequest& r) { on_request(r); });
-  image_reader_ = std::make_unique<dds::Reader<msg::Image>>(
-      participant, dds::topics::kImage, [this](msg::Image& i) { on_image(i); });
+  image_reader_ = std::make_unique<dds::Reader<msg::Image>>(participant, dds::topics::kImage,
+                                                            [this](msg::Image& i) { on_image(i); });
   cloud_reader_ = std::make_unique<dds::Reader<msg::PointCloud>>(
       participant, dds::topics::kPointCloud, [this](msg::PointCloud& c) { on_cloud(c); });
 }

@@ -50,7 +50,7 @@ class SoilSurfaceNode {
   };
   void on_request(const msg::CaptureRequest& r);
   void on_cloud(msg::PointCloud& c);  ///< moves from `c`
-  void on_image(msg::Image& i);     ///< moves from `i`
+  void on_image(msg::Image& i);       ///< moves from `i`
   void worker();
   void process(const QueuedCloud& q);
   void publish(const Detection& d, const std::string& container, const std::string& request);
