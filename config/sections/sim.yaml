@@ -24,12 +24,21 @@ sim:
     settle_per_irrigation_m: 0.001
     settle_per_day_m: 0.0005
     max_settling_m: 0.02
-    stiffness_model: probe_soil_models  # probe_soil_models (iwm/probe/soil_models.hpp) | table
-    stiffness:                          # table: [dry at WP, wet at FC], N/m, log-linear
-      coarse: [2000.0, 300.0]
-      moderately_coarse: [5000.0, 500.0]
-      medium: [10000.0, 800.0]
-      fine: [30000.0, 1500.0]
+  physics:                  # the world's own soil physics (docs/world.md)
+    colour_scale: 1.0       # x every dry reflectance (robustness runs: 0.8, 1.2)
+    stiffness_scale: 1.0    # x every stiffness (robustness runs: 0.5, 2)
+    probe_exponent_scale: 1.0  # x the Archie exponent (robustness runs: 0.85, 1.15)
+    light_gain: 0.9         # workstation illuminance (robustness runs: 0.63, 1.17)
+    light_visit_sigma: 0.03
+    organic_matter_sigma_pct: 0.6
+    bulk_density_sigma: 0.04
+    stiffness_container_sigma: 0.08
+    stiffness_visit_sigma: 0.08
+    salinity_sigma: 0.08
+    pore_water_ec_ds_per_m: 1.2
+    soil_temperature_c: 22.0
+    soil_temperature_sigma_c: 1.0
+    soil_temperature_swing_c: 2.5
   stones: {}                # container id -> stone depth below the surface, m
   stone_probability: 0.0
   stone_depth_range_m: [0.03, 0.08]

@@ -44,7 +44,10 @@ int run_world_command(const iwm::common::Params& params, const iwm::common::Serv
                      {"depletion_mm", c.depletion_mm},
                      {"raw_mm", c.raw_mm},
                      {"soil_surface_height_m", c.soil_surface_height_m},
+                     {"available_water_pct", c.available_water_pct},
                      {"soil_stiffness_n_per_m", c.soil_stiffness_n_per_m},
+                     {"soil_reflectance", c.soil_reflectance},
+                     {"probe_resistance_ohm", c.probe_resistance_ohm},
                      {"applied_l", c.applied_l},
                      {"stress_days", c.stress_days}});
     }

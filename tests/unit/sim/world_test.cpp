@@ -6,6 +6,7 @@
 #include <set>
 
 #include "iwm/sim/config.hpp"
+#include "iwm/sim/soil_physics.hpp"
 
 namespace {
 
@@ -194,39 +195,148 @@ TEST(World, DailyEt0VariesAroundTheMean) {
   EXPECT_NEAR(sum / 400.0, 4.0, 0.15);
 }
 
-TEST(SoilStiffness, FallsMonotonicallyWithMoisture) {
-  const iwm::sim::StiffnessParams s{10000.0, 800.0};
-  double prev = 1e300;
-  for (double vwc = 0.10; vwc <= 0.35; vwc += 0.01) {
-    const double k = iwm::sim::soil_stiffness(s, vwc, 0.30, 0.15);
-    EXPECT_LE(k, prev);
-    prev = k;
-  }
-  EXPECT_DOUBLE_EQ(iwm::sim::soil_stiffness(s, 0.15, 0.30, 0.15), 10000.0);
-  EXPECT_NEAR(iwm::sim::soil_stiffness(s, 0.30, 0.30, 0.15), 800.0, 1e-9);
-  EXPECT_NEAR(iwm::sim::soil_stiffness(s, 0.225, 0.30, 0.15), std::sqrt(10000.0 * 800.0), 1e-6);
-
-  for (auto model :
-       {WorldParams::StiffnessModel::ProbeSoilModels, WorldParams::StiffnessModel::Table}) {
-    WorldParams p = steady();
-    p.stiffness_model = model;
-    World w(one_container(-70.0, Texture::Fine), p, 1);
+TEST(SoilPhysics, StiffnessRisesAsTheSoilDriesAndReturnsWhenWatered) {
+  for (Texture tex : {Texture::Coarse, Texture::ModeratelyCoarse, Texture::Medium, Texture::Fine}) {
+    World w(one_container(-70.0, tex), steady(), 1);
     const double wet = w.truth("c1").soil_stiffness_n_per_m;
     double prev_k = wet;
     for (int day = 0; day < 12; ++day) {
       w.step(86400.0);
       const double k = w.truth("c1").soil_stiffness_n_per_m;
-      EXPECT_GT(k, prev_k) << "day " << day;
+      EXPECT_GE(k, prev_k) << "day " << day;
       prev_k = k;
     }
-    w.apply_irrigation("c1", 1.0);
-    EXPECT_DOUBLE_EQ(w.truth("c1").soil_stiffness_n_per_m, wet);
-    if (w.stiffness_model() == WorldParams::StiffnessModel::Table) {
-      EXPECT_NEAR(wet, 1500.0, 1e-9);  // the fine texture's wet value
-    }
+    EXPECT_GT(prev_k, 2.0 * wet) << iwm::common::texture_name(tex);
+    w.apply_irrigation("c1", 5.0);  // far beyond field capacity: back to the wet state
+    EXPECT_NEAR(w.truth("c1").soil_stiffness_n_per_m, wet, 1e-9 * wet);
     EXPECT_GE(wet, 200.0);
     EXPECT_LE(prev_k, 200000.0);
   }
+}
+
+TEST(SoilPhysics, ClaysSwingMoreInStiffnessThanSands) {
+  using iwm::sim::SoilState;
+  const iwm::sim::PhysicsParams ph;
+  auto swing = [&](Texture t) {
+    const auto h = iwm::common::typical_hydraulics(t);
+    iwm::sim::SoilProperties s;
+    s.texture = t;
+    s.bulk_density_g_cm3 = iwm::sim::texture_constants(t).bulk_density_ref_g_cm3;
+    const double dry = iwm::sim::soil_stiffness(s, ph, {h.wilting_point, h.field_capacity, h.wilting_point, 22.0});
+    const double wet = iwm::sim::soil_stiffness(s, ph, {h.field_capacity, h.field_capacity, h.wilting_point, 22.0});
+    return dry / wet;
+  };
+  EXPECT_GT(swing(Texture::Fine), swing(Texture::Medium));
+  EXPECT_GT(swing(Texture::Medium), swing(Texture::Coarse));
+  EXPECT_GT(swing(Texture::Coarse), 2.0);
+}
+
+double luminance(const std::array<double, 3>& rho) {
+  return 0.2126 * rho[0] + 0.7152 * rho[1] + 0.0722 * rho[2];
+}
+
+TEST(SoilPhysics, SoilDarkensWithWaterAndSaturatesNearFieldCapacity) {
+  const iwm::sim::PhysicsParams ph;
+  for (Texture t : {Texture::Coarse, Texture::ModeratelyCoarse, Texture::Medium, Texture::Fine}) {
+    const auto h = iwm::common::typical_hydraulics(t);
+    iwm::sim::SoilProperties s;
+    s.texture = t;
+    s.organic_matter_pct = iwm::sim::texture_constants(t).organic_matter_ref_pct;
+    double prev = 2.0;
+    for (double a = 0.0; a <= 1.0001; a += 0.1) {
+      const double vwc = h.wilting_point + a * (h.field_capacity - h.wilting_point);
+      const auto rho = iwm::sim::soil_reflectance(s, ph, {vwc, h.field_capacity, h.wilting_point, 22.0});
+      const double y = luminance(rho);
+      EXPECT_LT(y, prev) << iwm::common::texture_name(t) << " a=" << a;
+      EXPECT_GT(y, 0.02);
+      prev = y;
+    }
+    // Wetter than field capacity changes less than drying to the wilting point does.
+    const auto wp = iwm::sim::soil_reflectance(s, ph, {h.wilting_point, h.field_capacity, h.wilting_point, 22.0});
+    const auto fc = iwm::sim::soil_reflectance(s, ph, {h.field_capacity, h.field_capacity, h.wilting_point, 22.0});
+    const auto over = iwm::sim::soil_reflectance(s, ph, {1.2 * h.field_capacity, h.field_capacity, h.wilting_point, 22.0});
+    EXPECT_LT(luminance(fc) - luminance(over), 0.6 * (luminance(wp) - luminance(fc)));
+  }
+  // More organic matter: darker; a brighter world (colour_scale): brighter.
+  iwm::sim::SoilProperties s;
+  const iwm::sim::SoilState st{0.2, 0.27, 0.13, 22.0};
+  const double base = luminance(iwm::sim::soil_reflectance(s, ph, st));
+  s.organic_matter_pct += 2.0;
+  EXPECT_LT(luminance(iwm::sim::soil_reflectance(s, ph, st)), base);
+  iwm::sim::PhysicsParams bright = ph;
+  bright.colour_scale = 1.2;
+  s.organic_matter_pct -= 2.0;
+  EXPECT_NEAR(luminance(iwm::sim::soil_reflectance(s, bright, st)), 1.2 * base, 1e-9);
+}
+
+TEST(SoilPhysics, ProbeResistanceFallsWithWaterAndWarmth) {
+  const iwm::sim::PhysicsParams ph;
+  for (Texture t : {Texture::Coarse, Texture::ModeratelyCoarse, Texture::Medium, Texture::Fine}) {
+    iwm::sim::SoilProperties s;
+    s.texture = t;
+    double prev = 1e300;
+    for (double vwc = 0.02; vwc <= 0.45; vwc += 0.01) {
+      const double r = iwm::sim::probe_resistance_ohm(s, ph, {vwc, 0.3, 0.15, 22.0});
+      EXPECT_LT(r, prev);
+      EXPECT_TRUE(std::isfinite(r));
+      prev = r;
+    }
+    const double cool = iwm::sim::probe_resistance_ohm(s, ph, {0.2, 0.3, 0.15, 18.0});
+    const double warm = iwm::sim::probe_resistance_ohm(s, ph, {0.2, 0.3, 0.15, 28.0});
+    EXPECT_GT(cool / warm, 1.15);  // about 2 %/degC
+    EXPECT_LT(cool / warm, 1.30);
+    // At 25 degC and the mean salinity the texture's reference resistance holds at theta 0.25.
+    EXPECT_NEAR(iwm::sim::probe_resistance_ohm(s, ph, {0.25, 0.3, 0.15, 25.0}),
+                iwm::sim::texture_constants(t).resistance_ref_ohm, 1e-6 * iwm::sim::texture_constants(t).resistance_ref_ohm);
+  }
+  // A steeper exponent: the same resistance at theta 0.25, more change away from it.
+  iwm::sim::SoilProperties s;
+  iwm::sim::PhysicsParams steep = ph;
+  steep.probe_exponent_scale = 1.15;
+  const double r0 = iwm::sim::probe_resistance_ohm(s, ph, {0.1, 0.3, 0.15, 22.0});
+  const double r1 = iwm::sim::probe_resistance_ohm(s, steep, {0.1, 0.3, 0.15, 22.0});
+  EXPECT_GT(r1, r0 * 1.05);
+}
+
+TEST(SoilPhysics, VisitDrawsChangeOnArrivalOnly) {
+  World w(one_container(-70.0), steady(), 3);
+  const auto a = w.truth("c1");
+  EXPECT_EQ(a.arrivals, 0);
+  EXPECT_DOUBLE_EQ(w.truth("c1").light_gain, a.light_gain);
+  w.set_at_workstation("c1", true);
+  const auto b = w.truth("c1");
+  EXPECT_EQ(b.arrivals, 1);
+  w.set_at_workstation("c1", true);  // still there: the same visit
+  EXPECT_EQ(w.truth("c1").arrivals, 1);
+  EXPECT_DOUBLE_EQ(w.truth("c1").soil_stiffness_n_per_m, b.soil_stiffness_n_per_m);
+  EXPECT_NE(b.light_gain, a.light_gain);
+  EXPECT_NE(b.soil_stiffness_n_per_m, a.soil_stiffness_n_per_m);
+  w.set_at_workstation("c1", false);
+  w.set_at_workstation("c1", true);
+  EXPECT_EQ(w.truth("c1").arrivals, 2);
+  // Persistent properties stay.
+  EXPECT_DOUBLE_EQ(w.truth("c1").soil.organic_matter_pct, a.soil.organic_matter_pct);
+}
+
+TEST(SoilPhysics, ContainersOfOneTextureDiffer) {
+  Greenhouse gh;
+  for (int i = 0; i < 8; ++i) {
+    ContainerSpec c;
+    c.id = "c" + std::to_string(i);
+    c.slot = "s" + std::to_string(i);
+    gh.layout.slots[c.slot] = {1.0 * i, 0.0};
+    gh.containers.push_back(c);
+  }
+  World w(gh, steady(), 5);
+  std::set<double> om, density, ec;
+  for (const auto& t : w.truths()) {
+    om.insert(t.soil.organic_matter_pct);
+    density.insert(t.soil.bulk_density_g_cm3);
+    ec.insert(t.soil.pore_water_ec_ds_per_m);
+  }
+  EXPECT_EQ(om.size(), 8u);
+  EXPECT_EQ(density.size(), 8u);
+  EXPECT_EQ(ec.size(), 8u);
 }
 
 TEST(World, SoilSurfaceSettlesAndStaysBounded) {
@@ -283,7 +393,8 @@ TEST(SimConfig, ShippedSectionEqualsTheSchemaDefaults) {
   }
   const auto wp = iwm::sim::world_params_from(file);
   EXPECT_DOUBLE_EQ(wp.eto_mm_per_day, 4.0);
-  EXPECT_DOUBLE_EQ(wp.stiffness.at(Texture::Fine).dry_n_per_m, 30000.0);
+  EXPECT_DOUBLE_EQ(wp.physics.light_gain, 0.9);
+  EXPECT_DOUBLE_EQ(wp.physics.stiffness_scale, 1.0);
 }
 
 TEST(SimConfig, RejectsBadValuesNamingTheKey) {

@@ -112,6 +112,18 @@ std::string scene_from_truth(const msg::SimTruth& t, SceneParams& s) {
       std::isfinite(bottom) && bottom > 0.02 && bottom <= top ? bottom : 0.75 * top;
   s.soil_surface_height_m = soil;
   s.wetness = wetness_from_vwc(t.vwc(), t.field_capacity(), t.wilting_point());
+  const auto& rho = t.soil_reflectance();
+  for (double r : rho) {
+    if (!std::isfinite(r) || r < 0.0 || r > 1.0) return "soil_reflectance out of range";
+  }
+  if (!std::isfinite(t.light_gain()) || !(t.light_gain() > 0.0) || t.light_gain() > 3.0) {
+    return "light_gain out of range";
+  }
+  // A world that publishes no optics (all zero) leaves the scene's own colour model.
+  if (rho[0] + rho[1] + rho[2] > 0.0) {
+    s.soil_reflectance = std::array<double, 3>{rho[0], rho[1], rho[2]};
+    s.light_gain = t.light_gain();
+  }
   s.seed = t.seed();
   return {};
 }

@@ -348,28 +348,46 @@ double lattice_noise(double x, double y, std::uint64_t seed) {
   return static_cast<double>(h % 2001) / 1000.0 - 1.0;
 }
 
-Eigen::Vector3d base_colour(Material m, double wetness, const V3& q, std::uint64_t seed,
-                            const PotModel*, const SceneParams&) {
+/// sRGB transfer function: 8-bit-scale encoded value (0..255) <-> linear (0..1).
+double srgb_decode(double c255) {
+  const double c = c255 / 255.0;
+  return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+}
+double srgb_encode(double lin) {
+  const double c = std::clamp(lin, 0.0, 1.0);
+  return 255.0 * (c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055);
+}
+V3 decode(const V3& c255) { return {srgb_decode(c255[0]), srgb_decode(c255[1]), srgb_decode(c255[2])}; }
+
+/// Linear reflectance (0..1 per channel) of a material at point q. The soil's comes from the
+/// world (SceneParams::soil_reflectance) when the scene has it; otherwise from `wetness` as a
+/// blend of a dry and a wet colour (the render CLI and the perception benches).
+V3 reflectance(Material m, const V3& q, std::uint64_t seed, const SceneParams& s) {
   switch (m) {
     case Material::Floor:
-      return {105, 105, 110};
+      return decode({105, 105, 110});
     case Material::Table:
-      return {170, 160, 145};
+      return decode({170, 160, 145});
     case Material::Wall:
-      return {205, 205, 200};
+      return decode({205, 205, 200});
     case Material::Pot:
-      return {60, 60, 66};
+      return decode({60, 60, 66});
     case Material::Label:
-      return {240, 240, 238};
+      return decode({240, 240, 238});
     case Material::Soil: {
-      const V3 dry(150, 118, 88), wet(62, 45, 33);
-      const V3 c = dry + std::clamp(wetness, 0.0, 1.0) * (wet - dry);
-      return c * (1.0 + 0.12 * lattice_noise(q.x(), q.y(), seed));
+      V3 rho;
+      if (s.soil_reflectance) {
+        rho = V3((*s.soil_reflectance)[0], (*s.soil_reflectance)[1], (*s.soil_reflectance)[2]);
+      } else {
+        const V3 dry(150, 118, 88), wet(62, 45, 33);
+        rho = decode(dry + std::clamp(s.wetness, 0.0, 1.0) * (wet - dry));
+      }
+      return rho * (1.0 + 0.12 * lattice_noise(q.x(), q.y(), seed));  // clods and grains
     }
     case Material::Stem:
-      return {80, 125, 55};
+      return decode({80, 125, 55});
     case Material::Leaf:
-      return {45, 120, 40};
+      return decode({45, 120, 40});
     default:
       return {0, 0, 0};
   }
@@ -529,9 +547,11 @@ CleanFrame SimRenderer::render_clean(const SceneParams& scene,
       const double c = std::abs(h.n.dot(d)) / d.norm();
       cf.depth[i] = static_cast<float>(h.t);
       cf.cos_view[i] = static_cast<float>(c);
-      const V3 col = base_colour(h.m, scene.wetness, q, tex_seed, h.pot, scene) * (0.6 + 0.4 * c);
-      cf.colour[i] = {static_cast<float>(col[0]), static_cast<float>(col[1]),
-                      static_cast<float>(col[2])};
+      // Radiance in linear light: reflectance x illuminance x (ambient + light along the view),
+      // then the camera's sRGB encoding.
+      const V3 lin = reflectance(h.m, q, tex_seed, scene) * (scene.light_gain * (0.6 + 0.4 * c));
+      cf.colour[i] = {static_cast<float>(srgb_encode(lin[0])), static_cast<float>(srgb_encode(lin[1])),
+                      static_cast<float>(srgb_encode(lin[2]))};
     }
   }
   cf.truth = truth(scene);

@@ -151,7 +151,12 @@ void ProbeNode::on_truth(const msg::SimTruth& t) {
     return;
   }
   if (sim_ != nullptr) {
-    sim_->set_truth(t.container_id(), {texture, t.vwc(), config_.sim_soil_temperature_c});
+    // The world's own resistance of this soil now; a world that publishes none (0) leaves
+    // the nominal model at the configured soil temperature.
+    const double r = std::isfinite(t.probe_resistance_ohm()) && t.probe_resistance_ohm() > 0.0
+                         ? t.probe_resistance_ohm()
+                         : 0.0;
+    sim_->set_truth(t.container_id(), {texture, t.vwc(), config_.sim_soil_temperature_c, r});
   }
   std::lock_guard<std::mutex> lock(mutex_);
   textures_[t.container_id()] = texture;

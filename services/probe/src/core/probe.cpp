@@ -66,7 +66,9 @@ bool SimProbeBackend::begin(const ProbeContext& ctx, std::string& reason) {
     return true;
   }
   std::normal_distribution<double> contact(0.0, params_.contact_sigma);
-  const double r_soil = probe_resistance_ohm(t->texture, t->vwc, t->temperature_c);
+  const double r_soil = t->resistance_ohm > 0.0
+                            ? t->resistance_ohm
+                            : probe_resistance_ohm(t->texture, t->vwc, t->temperature_c);
   const double corrosion = 1.0 + params_.drift_per_use * static_cast<double>(ctx.pad_uses);
   resistance_ohm_ =
       std::min(kResistanceOpenOhm, r_soil / fraction * corrosion * std::exp(contact(rng_)));

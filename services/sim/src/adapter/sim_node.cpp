@@ -28,7 +28,13 @@ msg::SimTruth to_msg(const ContainerTruth& t, common::TimeNs stamp, std::uint64_
   m.field_capacity(t.field_capacity);
   m.wilting_point(t.wilting_point);
   m.depletion_mm(t.depletion_mm);
+  m.taw_mm(t.taw_mm);
+  m.available_water_pct(t.available_water_pct);
   m.soil_stiffness_n_per_m(t.soil_stiffness_n_per_m);
+  m.soil_reflectance(t.soil_reflectance);
+  m.light_gain(t.light_gain);
+  m.soil_temperature_c(t.soil_temperature_c);
+  m.probe_resistance_ohm(t.probe_resistance_ohm);
   m.soil_surface_height_m(t.soil_surface_height_m);
   m.pot_height_m(t.pot_height_m);
   m.pot_top_diameter_m(t.pot_top_diameter_m);

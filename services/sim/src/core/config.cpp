@@ -6,10 +6,6 @@
 
 namespace iwm::sim {
 
-namespace {
-const char* kTextureKeys[] = {"coarse", "moderately_coarse", "medium", "fine"};
-}
-
 const common::Schema& sim_schema() {
   static const common::Schema schema = [] {
     common::Schema s("sim");
@@ -43,18 +39,33 @@ const common::Schema& sim_schema() {
                     "surface settling per irrigation (bounded by max_settling_m)")
         .add_double("soil.settle_per_day_m", 0.0005, "m", 0.0, 0.1, "surface settling per day")
         .add_double("soil.max_settling_m", 0.02, "m", 0.0, 0.5, "bound of the total settling");
-    s.add_string("soil.stiffness_model", "probe_soil_models",
-                 "probe_soil_models: iwm/probe/soil_models.hpp (the assessment's truth); "
-                 "table: soil.stiffness.* below",
-                 {"probe_soil_models", "table"});
-    s.add_double_list("soil.stiffness.coarse", {2000.0, 300.0}, "N/m", 2, 1.0, 1e7,
-                      "stiffness [dry at WP, wet at FC], log-linear between")
-        .add_double_list("soil.stiffness.moderately_coarse", {5000.0, 500.0}, "N/m", 2, 1.0, 1e7,
-                         "stiffness [dry, wet]")
-        .add_double_list("soil.stiffness.medium", {10000.0, 800.0}, "N/m", 2, 1.0, 1e7,
-                         "stiffness [dry, wet]")
-        .add_double_list("soil.stiffness.fine", {30000.0, 1500.0}, "N/m", 2, 1.0, 1e7,
-                         "stiffness [dry, wet]")
+    s.add_double("physics.colour_scale", 1.0, "", 0.01, 2.0,
+                 "multiplies every dry soil reflectance (robustness runs: 0.8, 1.2)")
+        .add_double("physics.stiffness_scale", 1.0, "", 0.01, 100.0,
+                    "multiplies every soil stiffness (robustness runs: 0.5, 2)")
+        .add_double("physics.probe_exponent_scale", 1.0, "", 0.5, 2.0,
+                    "multiplies the Archie saturation exponent (robustness runs: 0.85, 1.15)")
+        .add_double("physics.light_gain", 0.9, "", 0.01, 3.0,
+                    "workstation illuminance (1: a white reflector saturates the camera)")
+        .add_double("physics.light_visit_sigma", 0.03, "", 0.0, 1.0,
+                    "relative 1-sigma of the light from visit to visit (daylight)")
+        .add_double("physics.organic_matter_sigma_pct", 0.6, "%", 0.0, 10.0,
+                    "between-container 1-sigma of soil organic matter")
+        .add_double("physics.bulk_density_sigma", 0.04, "g/cm3", 0.0, 1.0,
+                    "between-container 1-sigma of dry bulk density")
+        .add_double("physics.stiffness_container_sigma", 0.08, "", 0.0, 2.0,
+                    "ln-sigma of a container's own stiffness factor (roots, compaction)")
+        .add_double("physics.stiffness_visit_sigma", 0.08, "", 0.0, 2.0,
+                    "ln-sigma of the stiffness from insertion to insertion (where the tip lands)")
+        .add_double("physics.salinity_sigma", 0.08, "", 0.0, 2.0,
+                    "relative 1-sigma of a container's pore-water EC")
+        .add_double("physics.pore_water_ec_ds_per_m", 1.2, "dS/m", 0.01, 20.0,
+                    "mean pore-water electrical conductivity")
+        .add_double("physics.soil_temperature_c", 22.0, "degC", -4.0, 49.0, "mean soil temperature")
+        .add_double("physics.soil_temperature_sigma_c", 1.0, "degC", 0.0, 10.0,
+                    "between-container 1-sigma of the mean soil temperature")
+        .add_double("physics.soil_temperature_swing_c", 2.5, "degC", 0.0, 10.0,
+                    "amplitude of the daily soil temperature cycle (peak at 15 h)")
         .add_node("stones", "map container id -> stone depth below the surface, m",
                   YAML::Load("{}"))
         .add_double("stone_probability", 0.0, "", 0.0, 1.0,
@@ -93,13 +104,21 @@ WorldParams world_params_from(const common::Params& p) {
   w.settle_per_irrigation_m = p.get_double("soil.settle_per_irrigation_m");
   w.settle_per_day_m = p.get_double("soil.settle_per_day_m");
   w.max_settling_m = p.get_double("soil.max_settling_m");
-  w.stiffness_model = p.get_string("soil.stiffness_model") == "table"
-                          ? WorldParams::StiffnessModel::Table
-                          : WorldParams::StiffnessModel::ProbeSoilModels;
-  for (const char* key : kTextureKeys) {
-    const auto& v = p.get_double_list(std::string("soil.stiffness.") + key);
-    w.stiffness[common::texture_from_name(key)] = {v.at(0), v.at(1)};
-  }
+  PhysicsParams& ph = w.physics;
+  ph.colour_scale = p.get_double("physics.colour_scale");
+  ph.stiffness_scale = p.get_double("physics.stiffness_scale");
+  ph.probe_exponent_scale = p.get_double("physics.probe_exponent_scale");
+  ph.light_gain = p.get_double("physics.light_gain");
+  ph.light_visit_sigma = p.get_double("physics.light_visit_sigma");
+  ph.organic_matter_sigma_pct = p.get_double("physics.organic_matter_sigma_pct");
+  ph.bulk_density_sigma = p.get_double("physics.bulk_density_sigma");
+  ph.stiffness_container_sigma = p.get_double("physics.stiffness_container_sigma");
+  ph.stiffness_visit_sigma = p.get_double("physics.stiffness_visit_sigma");
+  ph.salinity_sigma = p.get_double("physics.salinity_sigma");
+  ph.pore_water_ec_ds_per_m = p.get_double("physics.pore_water_ec_ds_per_m");
+  ph.soil_temperature_c = p.get_double("physics.soil_temperature_c");
+  ph.soil_temperature_sigma_c = p.get_double("physics.soil_temperature_sigma_c");
+  ph.soil_temperature_swing_c = p.get_double("physics.soil_temperature_swing_c");
   const YAML::Node& stones = p.get_node("stones");
   if (stones && !stones.IsNull()) {
     if (!stones.IsMap()) throw common::ConfigError("sim.stones", "must be a map id -> depth_m");

@@ -5,10 +5,7 @@
 #include <numbers>
 #include <stdexcept>
 
-#if __has_include("iwm/probe/soil_models.hpp")
-#include "iwm/probe/soil_models.hpp"
-#define IWM_SIM_HAVE_PROBE_SOIL_MODELS 1
-#endif
+#include "random.hpp"
 
 namespace iwm::sim {
 
@@ -16,35 +13,10 @@ namespace {
 
 constexpr double kDay = 86400.0;
 
-/// splitmix64: a portable, well-mixed hash of a 64-bit state (identical on every platform,
-/// unlike the std distributions).
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
-
-std::uint64_t hash_string(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ULL;  // FNV-1a
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
-
-/// Counter-based uniform in [0, 1) from (key, n).
-double uniform(std::uint64_t key, std::uint64_t n) {
-  return static_cast<double>(mix(key ^ mix(n)) >> 11) * 0x1.0p-53;
-}
-
-/// Standard normal (Box-Muller) from (key, n).
-double normal(std::uint64_t key, std::uint64_t n) {
-  const double u1 = std::max(uniform(key, 2 * n), 1e-300);
-  const double u2 = uniform(key, 2 * n + 1);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-}
+using detail::hash_string;
+using detail::mix;
+using detail::normal;
+using detail::uniform;
 
 void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument("WorldParams: " + what);
@@ -73,20 +45,14 @@ void validate(const WorldParams& p) {
   require(p.stone_depth_min_m > 0.0 && p.stone_depth_min_m <= p.stone_depth_max_m,
           "need 0 < stone_depth_min_m <= stone_depth_max_m");
   require(p.max_substep_s > 0.0, "max_substep_s must be > 0");
-  for (const auto& [t, s] : p.stiffness) {
-    require(s.dry_n_per_m > 0.0 && s.wet_n_per_m > 0.0, "stiffness must be > 0");
+  try {
+    validate(p.physics);
+  } catch (const std::invalid_argument& e) {
+    require(false, e.what());
   }
 }
 
 }  // namespace
-
-std::map<common::Texture, StiffnessParams> default_stiffness() {
-  using common::Texture;
-  return {{Texture::Coarse, {2000.0, 300.0}},
-          {Texture::ModeratelyCoarse, {5000.0, 500.0}},
-          {Texture::Medium, {10000.0, 800.0}},
-          {Texture::Fine, {30000.0, 1500.0}}};
-}
 
 double crop_coefficient(const CropParams& c, double age) {
   const double l0 = c.stage_days[0];
@@ -106,21 +72,9 @@ double water_stress_coefficient(double dr, double taw, double raw) {
   return std::clamp((taw - dr) / (taw - raw), 0.0, 1.0);
 }
 
-double soil_stiffness(const StiffnessParams& s, double vwc, double fc, double wp) {
-  const double w = fc > wp ? std::clamp((vwc - wp) / (fc - wp), 0.0, 1.0) : 1.0;
-  if (w <= 0.0) return s.dry_n_per_m;
-  if (w >= 1.0) return s.wet_n_per_m;
-  return s.dry_n_per_m * std::pow(s.wet_n_per_m / s.dry_n_per_m, w);
-}
-
 World::World(const common::Greenhouse& gh, WorldParams params, std::uint64_t seed)
     : gh_(gh), params_(std::move(params)), seed_(seed) {
   validate(params_);
-  if (params_.stiffness.empty()) params_.stiffness = default_stiffness();
-  for (const auto& [t, s] : default_stiffness()) params_.stiffness.emplace(t, s);
-#ifndef IWM_SIM_HAVE_PROBE_SOIL_MODELS
-  params_.stiffness_model = WorldParams::StiffnessModel::Table;
-#endif
   start_s_ = now_s_ = params_.start_time_s;
   states_.reserve(gh_.containers.size());
   for (const auto& spec : gh_.containers) {
@@ -149,6 +103,8 @@ World::World(const common::Greenhouse& gh, WorldParams params, std::uint64_t see
     }
     if (s.stone_depth_m > 0.0) s.stone_depth_m = std::min(s.stone_depth_m, 0.9 * s.surface0_m);
     s.seed = static_cast<std::uint32_t>(mix(key ^ 0x5ce9eULL) & 0xffffffffULL);
+    s.key = key;
+    s.soil = draw_soil_properties(spec.texture, params_.physics, mix(key ^ 0x5011ULL));
     index_[spec.id] = states_.size();
     ids_.push_back(spec.id);
     states_.push_back(s);
@@ -271,7 +227,11 @@ IrrigationResult World::apply_irrigation(const std::string& id, double litres) {
   return r;
 }
 
-void World::set_at_workstation(const std::string& id, bool at) { state(id).at_workstation = at; }
+void World::set_at_workstation(const std::string& id, bool at) {
+  State& s = state(id);
+  if (at && !s.at_workstation) ++s.arrivals;  // a new visit: new light, a new spot for the tip
+  s.at_workstation = at;
+}
 
 ContainerTruth World::make_truth(const State& s) const {
   const auto& spec = spec_of(s);
@@ -287,14 +247,22 @@ ContainerTruth World::make_truth(const State& s) const {
   t.available_water_pct = t.taw_mm > 0.0 ? 100.0 * (1.0 - s.depletion_mm / t.taw_mm) : 0.0;
   t.kc = crop_coefficient(params_.crop, day() - spec.planted_day);
   t.ks = water_stress_coefficient(s.depletion_mm, t.taw_mm, t.raw_mm);
-  t.soil_stiffness_n_per_m = soil_stiffness(params_.stiffness.at(spec.texture), t.vwc,
-                                            spec.field_capacity, spec.wilting_point);
-#ifdef IWM_SIM_HAVE_PROBE_SOIL_MODELS
-  if (params_.stiffness_model == WorldParams::StiffnessModel::ProbeSoilModels) {
-    t.soil_stiffness_n_per_m = probe::expected_stiffness_n_per_m(
-        spec.texture, probe::available_water_frac(t.vwc, spec.field_capacity, spec.wilting_point));
-  }
-#endif
+  // What the sensors see of the soil: the world's own physics of this container's soil. The
+  // per-visit draws (where the tip lands, the daylight on the workstation) change on arrival.
+  const PhysicsParams& ph = params_.physics;
+  const SoilState st{t.vwc, spec.field_capacity, spec.wilting_point,
+                     soil_temperature_c(s.soil, ph, now_s_)};
+  const auto visit = static_cast<std::uint64_t>(s.arrivals);
+  const std::uint64_t vkey = mix(s.key ^ 0x7151ULL);
+  t.soil = s.soil;
+  t.arrivals = s.arrivals;
+  t.soil_temperature_c = st.temperature_c;
+  t.soil_stiffness_n_per_m =
+      soil_stiffness(s.soil, ph, st, std::exp(ph.stiffness_visit_sigma * normal(vkey, 2 * visit)));
+  t.soil_reflectance = soil_reflectance(s.soil, ph, st);
+  t.light_gain =
+      ph.light_gain * std::max(0.5, 1.0 + ph.light_visit_sigma * normal(vkey, 2 * visit + 1));
+  t.probe_resistance_ohm = probe_resistance_ohm(s.soil, ph, st);
   t.soil_surface_height_m = s.surface0_m - s.settling_m;
   t.pot_height_m = spec.pot_height_m;
   t.pot_top_diameter_m = spec.pot_top_diameter_m;

@@ -3,7 +3,9 @@
 // Base frame L_0: +y towards the container, +z up, metres.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
+#include <optional>
 
 namespace iwm::camera {
 
@@ -32,7 +34,8 @@ struct PlantParams {
   bool operator==(const PlantParams&) const = default;
 };
 
-/// \brief The whole scene. Soil colour follows `wetness` (0 dry .. 1 at field capacity).
+/// \brief The whole scene. The soil's colour is `soil_reflectance` when set (the world's truth
+/// of that container), else a dry-to-wet blend by `wetness` (0 dry .. 1 at field capacity).
 struct SceneParams {
   double table_z = 0.0;                   ///< table top z_TT
   Eigen::Vector2d pot_center{0.0, 0.55};  ///< pot axis (x, y)
@@ -40,6 +43,10 @@ struct SceneParams {
   double soil_surface_height_m = 0.14;  ///< mean soil surface above the pot bottom
   double soil_relief_m = 0.01;          ///< peak-to-peak bound of the soil relief
   double wetness = 0.5;
+  /// Linear sRGB reflectance of the soil surface, 0..1 per channel (SimTruth), if known.
+  std::optional<std::array<double, 3>> soil_reflectance;
+  /// Illuminance of the workstation: linear radiance = reflectance x this x shading.
+  double light_gain = 1.0;
   PlantParams plant;
   bool back_wall = true;
   double wall_distance_m = 0.45;       ///< wall plane y = pot_center.y + this

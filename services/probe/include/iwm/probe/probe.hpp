@@ -64,6 +64,11 @@ struct SoilTruth {
   Texture texture = Texture::Medium;
   double vwc = 0.2;             ///< m3/m3
   double temperature_c = 22.0;  ///< soil temperature, degC
+  /// > 0: the resistance of clean, fully inserted pads in this soil, ohm, as the simulated
+  /// world computes it from its own physics (SimTruth.probe_resistance_ohm); the backend uses it
+  /// as is. 0: the probe's nominal lab model (soil_models.hpp) from texture, vwc and temperature
+  /// (`iwm_probe calibrate --synthesize`, the component benches).
+  double resistance_ohm = 0.0;
 };
 
 struct SimProbeParams {
@@ -73,7 +78,7 @@ struct SimProbeParams {
   std::uint32_t seed = 1;
 };
 
-/// Simulated pads in the simulated soil of each container, through probe_resistance_ohm().
+/// Simulated pads in the simulated soil of each container (SoilTruth::resistance_ohm).
 /// Pads inserted over a fraction f < 1 of their length see R / f; not in the soil at all, an
 /// open circuit. Thread-safe: set_truth() may be called from another thread than the reads.
 class SimProbeBackend final : public ProbeBackend {

@@ -9,6 +9,7 @@
 // Time: simulated seconds since the season epoch (day 0, 00:00). Water depths in mm over the
 // pot's soil area (ContainerSpec::soil_area_m2), volumes in litres (1 mm over 1 m2 = 1 L).
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -16,6 +17,7 @@
 
 #include "iwm/common/clock.hpp"
 #include "iwm/common/greenhouse.hpp"
+#include "iwm/sim/soil_physics.hpp"
 
 namespace iwm::sim {
 
@@ -26,13 +28,6 @@ struct CropParams {
   double kc_end = 0.90;
   /// Stage lengths L_ini, L_dev, L_mid, L_late, days.
   double stage_days[4] = {25.0, 35.0, 40.0, 20.0};
-};
-
-/// Soil stiffness at the wilting point (dry) and at field capacity (wet), N/m; log-linear in
-/// the relative available water between them.
-struct StiffnessParams {
-  double dry_n_per_m;
-  double wet_n_per_m;
 };
 
 struct WorldParams {
@@ -51,14 +46,8 @@ struct WorldParams {
   double settle_per_irrigation_m = 0.001;  ///< settling per irrigation, m (before the bound)
   double settle_per_day_m = 0.0005;        ///< settling per day, m (before the bound)
   double max_settling_m = 0.02;            ///< settling approaches this bound exponentially, m
-  /// Where the soil stiffness comes from: the probe helper's forward soil physics
-  /// (iwm/probe/soil_models.hpp, expected_stiffness_n_per_m: the same truth the assessment
-  /// inverts) or this world's own per-texture [dry, wet] table below. When the build has no
-  /// probe header, ProbeSoilModels falls back to the table (World::stiffness_model()).
-  enum class StiffnessModel { ProbeSoilModels, Table };
-  StiffnessModel stiffness_model = StiffnessModel::ProbeSoilModels;
-  /// Stiffness per texture; defaults in default_stiffness().
-  std::map<common::Texture, StiffnessParams> stiffness;
+  /// The soil's optics, mechanics and electrics (soil_physics.hpp): the world's own physics.
+  PhysicsParams physics;
   /// Stones: container id -> depth below the surface, m.
   std::map<std::string, double> stones;
   double stone_probability = 0.0;  ///< other containers get a stone with this chance
@@ -67,20 +56,12 @@ struct WorldParams {
   double max_substep_s = 300.0;  ///< Ks is re-evaluated at least this often, s
 };
 
-/// Default per-texture stiffness (dry, wet), N/m: coarse 2000/300, moderately coarse 5000/500,
-/// medium 10000/800, fine 30000/1500.
-std::map<common::Texture, StiffnessParams> default_stiffness();
-
 /// FAO-56 crop coefficient for a crop age in days (piecewise linear over the four stages;
 /// Kc_ini before planting, Kc_end after the season).
 double crop_coefficient(const CropParams& crop, double age_days);
 
 /// FAO-56 Eq. 84 water stress coefficient: 1 while D_r <= RAW, then linear to 0 at TAW.
 double water_stress_coefficient(double depletion_mm, double taw_mm, double raw_mm);
-
-/// Soil stiffness from the volumetric water content, N/m: log-linear between dry (at or
-/// below theta_WP) and wet (at or above theta_FC). Monotone non-increasing in vwc.
-double soil_stiffness(const StiffnessParams& s, double vwc, double theta_fc, double theta_wp);
 
 /// Everything the simulated camera, arm and probe read about one container (the SimTruth
 /// topic), plus the balance terms.
@@ -96,7 +77,17 @@ struct ContainerTruth {
   double available_water_pct = 0.0;  ///< 100 (1 - D_r / TAW)
   double kc = 0.0;                   ///< crop coefficient now
   double ks = 1.0;                   ///< water stress coefficient now
+  /// Contact stiffness the probe tip meets on this visit (soil only, not the robot), N/m.
   double soil_stiffness_n_per_m = 0.0;
+  /// Linear sRGB reflectance of the soil surface now (0..1 per channel).
+  std::array<double, 3> soil_reflectance{0.0, 0.0, 0.0};
+  /// Illuminance at the workstation on this visit, relative (white reflector x gain = signal).
+  double light_gain = 1.0;
+  double soil_temperature_c = 22.0;
+  /// Resistance between clean, fully inserted probe pads now, ohm.
+  double probe_resistance_ohm = 0.0;
+  SoilProperties soil;  ///< the container's persistent soil properties
+  int arrivals = 0;     ///< times the container arrived at the workstation (visit draws)
   double soil_surface_height_m = 0.0;  ///< above the pot bottom, m
   double pot_height_m = 0.0;
   double pot_top_diameter_m = 0.0;
@@ -158,8 +149,6 @@ class World {
   const std::vector<std::string>& containers() const { return ids_; }
   const common::Greenhouse& greenhouse() const { return gh_; }
   const WorldParams& params() const { return params_; }
-  /// The stiffness model in use (Table when ProbeSoilModels is not compiled in).
-  WorldParams::StiffnessModel stiffness_model() const { return params_.stiffness_model; }
 
   /// Simulated time, s since day 0 00:00, and the same in ns (SimClock).
   double now_s() const { return now_s_; }
@@ -183,6 +172,9 @@ class World {
     double stone_depth_m = 0.0;
     bool at_workstation = false;
     std::uint32_t seed = 0;
+    std::uint64_t key = 0;  ///< per-container random key (visit draws)
+    SoilProperties soil;
+    int arrivals = 0;
     double applied_l = 0.0;
     double drained_l = 0.0;
     double et_actual_mm = 0.0;
