@@ -33,8 +33,12 @@ VisitFindings findings(const common::ContainerSpec& c, double truth_pct, double 
   s.status = "ok";
   const double beta = std::log(m.stiffness_dry_n_per_m / m.stiffness_fc_n_per_m);
   const double feel_pct = truth_pct + feel_bias - wiggle;
-  s.compliance_m_per_n = 1.0 / (m.stiffness_dry_n_per_m * std::exp(-beta * feel_pct / 100.0)) +
-                         p.robot_compliance_m_per_n;
+  // Feel takes the compliance after first contact (soil + robot); the final x_r / F_r also
+  // holds the surface offset and must not be used.
+  s.soil_compliance_m_per_n =
+      1.0 / (m.stiffness_dry_n_per_m * std::exp(-beta * feel_pct / 100.0)) +
+      p.robot_compliance_m_per_n;
+  s.compliance_m_per_n = s.soil_compliance_m_per_n + 0.004 / 10.0;  // 4 mm offset at 10 N
   f.sample = s;
   SurfaceEvent sf;
   sf.status = "ok";

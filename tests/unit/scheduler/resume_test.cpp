@@ -203,6 +203,7 @@ TEST(SchedulerInput, MalformedMeasurementsAreNeverAssimilatedAsNaN) {
   sample.request_id = "v1/sample-1";
   sample.status = "ok";
   sample.compliance_m_per_n = std::numeric_limits<double>::infinity();
+  sample.soil_compliance_m_per_n = std::nan("");
   f.sample = sample;
   SurfaceEvent surface;
   surface.status = "ok";

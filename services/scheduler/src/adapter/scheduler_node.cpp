@@ -203,6 +203,8 @@ struct SchedulerNode::Impl {
                        {"target", {s.target().x(), s.target().y(), s.target().z()}},
                        {"plane", s.plane()}, {"inliers", s.inliers()}, {"residual_m", s.residual_m()},
                        {"tilt_deg", s.tilt_deg()}, {"soil_lightness", s.soil_lightness()},
+                       {"soil_chroma", s.soil_chroma()},
+                       {"reference_lightness", s.reference_lightness()},
                        {"soil_pixels", s.soil_pixels()}};
       keep_raw("soil_surface", s.request_id(), s.status(), j.dump());
       events.push(event_from(s));
@@ -301,6 +303,7 @@ struct SchedulerNode::Impl {
     out.header(dds::make_header(clock().now(), "greenhouse", seq));
     out.visit_id(visit_id);
     out.available_water_pct(rec.assessment.available_water_pct);
+    out.sigma_pct(rec.assessment.sigma_pct);
     out.band(rec.assessment.band);
     out.band_description(rec.assessment.band_description);
     out.confidence(rec.assessment.confidence);
@@ -314,7 +317,7 @@ struct SchedulerNode::Impl {
       out.modalities().push_back(e);
     }
     out.vwc(f.probe ? f.probe->vwc : 0.0);
-    out.compliance_m_per_n(f.sample ? f.sample->compliance_m_per_n : 0.0);
+    out.compliance_m_per_n(f.sample ? f.sample->soil_compliance_m_per_n : 0.0);
     out.lightness(f.surface ? f.surface->lightness : 0.0);
     assessment_w->write(out);
   }
@@ -580,13 +583,27 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
             }
           }
         }
+        bool deliver = true;  // a refused irrigation report never reaches the visit
         if (const auto* ie = std::get_if<IrrigationEvent>(&*ev)) {
           if (ie->command_id.rfind(visit->id() + "/", 0) == 0) {
-            m.scheduler->record_irrigation({ie->command_id, visit->id(), visit->container().id,
-                                            ie->volume_l, ie->status, ie->reason, m.now_s()});
+            const auto intake = m.scheduler->record_irrigation(
+                {ie->command_id, visit->id(), visit->container().id, ie->volume_l, ie->status,
+                 ie->reason, m.now_s()});
+            using Intake = Scheduler::IrrigationIntake;
+            if (intake == Intake::UnknownCommand || intake == Intake::BadVolume) {
+              IWM_LOG_WARN("irrigation_report_refused",
+                           "command={} status={} volume_l={} why={} refused_total={}",
+                           ie->command_id, ie->status, ie->volume_l, to_string(intake),
+                           m.scheduler->rejected_irrigation_reports());
+              deliver = false;  // the visit waits for a valid report or times out
+            }
+            if (intake == Intake::Duplicate) {
+              IWM_LOG_INFO("irrigation_report_duplicate", "command={} (counted once)",
+                           ie->command_id);
+            }
           }
         }
-        cmds = visit->on_event(*ev, wall_s());
+        if (deliver) cmds = visit->on_event(*ev, wall_s());
       }
       auto tick = visit->on_tick(wall_s());
       cmds.insert(cmds.end(), tick.begin(), tick.end());

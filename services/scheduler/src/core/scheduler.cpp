@@ -15,6 +15,9 @@ common::Schema scheduler_schema() {
   s.add_string("clock", "sim", "Time of the water balance: the simulated clock topic or wall time",
                {"sim", "wall"});
   s.add_string("database", "iwm.db", "SQLite database (created when missing)");
+  s.add_string("calibration_file", "",
+               "YAML whose `scheduler:` values override this section (assessment models from "
+               "`iwm_scheduler calibrate`), relative to this file; empty: none");
   s.add_double("eto_mm_per_day", d.water.eto_mm_per_day, "mm/day", 0.0, 20.0,
                "Reference evapotranspiration the water balance forecasts with");
   s.add_double("process_noise_mm2_per_day", d.water.process_noise_mm2_per_day, "mm^2/day", 0.0,
@@ -241,7 +244,14 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   if (f.probe && f.probe->quality != "rejected") {
     feat.probe = probe::ProbeFeature{f.probe->vwc, f.probe->quality, f.probe->vwc_std};
   }
-  if (f.sample) feat.feel = probe::FeelFeature{f.sample->compliance_m_per_n, f.sample->status};
+  if (f.sample) {
+    // Feel is calibrated on the compliance after first contact (soil and robot in series,
+    // SampleResult.soil_compliance_m_per_n); compliance_m_per_n also holds the surface offset.
+    const double c = f.sample->soil_compliance_m_per_n;
+    std::string status = f.sample->status;
+    if (status == "ok" && !(std::isfinite(c) && c > 0.0)) status = "no_contact_compliance";
+    feat.feel = probe::FeelFeature{std::isfinite(c) ? c : 0.0, status};
+  }
   if (f.surface && f.surface->soil_pixels > 0) {
     feat.appearance = probe::AppearanceFeature{f.surface->lightness, f.surface->chroma,
                                                f.surface->reference_lightness,
@@ -316,15 +326,40 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   return rec;
 }
 
-void Scheduler::record_irrigation(const IrrigationRow& r) {
-  store_.upsert_irrigation(r);
-  if (r.status != "applied") return;
+Scheduler::IrrigationIntake Scheduler::record_irrigation(const IrrigationRow& r) {
+  const auto sent = store_.irrigation(r.command_id);
   auto it = beliefs_.find(r.container_id);
-  if (it == beliefs_.end()) return;
+  if (!sent || sent->container_id != r.container_id || it == beliefs_.end()) {
+    ++rejected_irrigation_reports_;
+    return IrrigationIntake::UnknownCommand;
+  }
+  if (sent->status == "applied") return IrrigationIntake::Duplicate;
+  // What reaches the pot cannot exceed what was commanded (a little rounding aside).
+  const double max_l = 1.01 * sent->volume_l + 1e-6;
+  if (r.status == "applied" && !(std::isfinite(r.volume_l) && r.volume_l >= 0.0 && r.volume_l <= max_l)) {
+    ++rejected_irrigation_reports_;
+    return IrrigationIntake::BadVolume;
+  }
+  IrrigationRow row = r;
+  if (r.status != "applied") row.volume_l = sent->volume_l;  // what was commanded stays on record
+  store_.upsert_irrigation(row);
+  if (r.status != "applied") return IrrigationIntake::Recorded;
   const auto* spec = gh_.find(r.container_id);
   it->second.irrigate_mm(r.volume_l / spec->soil_area_m2());
   rows_.at(r.container_id).last_irrigation_l = r.volume_l;
   persist(r.container_id);
+  return IrrigationIntake::Applied;
+}
+
+const char* to_string(Scheduler::IrrigationIntake i) {
+  switch (i) {
+    case Scheduler::IrrigationIntake::Applied: return "applied";
+    case Scheduler::IrrigationIntake::Recorded: return "recorded";
+    case Scheduler::IrrigationIntake::Duplicate: return "duplicate";
+    case Scheduler::IrrigationIntake::UnknownCommand: return "unknown_command";
+    case Scheduler::IrrigationIntake::BadVolume: return "bad_volume";
+  }
+  return "unknown";
 }
 
 void Scheduler::begin_visit(const std::string& visit_id, const std::string& container_id,
