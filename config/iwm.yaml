@@ -64,12 +64,21 @@ sim:
     settle_per_irrigation_m: 0.001
     settle_per_day_m: 0.0005
     max_settling_m: 0.02
-    stiffness_model: probe_soil_models  # probe_soil_models (iwm/probe/soil_models.hpp) | table
-    stiffness:                          # table: [dry at WP, wet at FC], N/m, log-linear
-      coarse: [2000.0, 300.0]
-      moderately_coarse: [5000.0, 500.0]
-      medium: [10000.0, 800.0]
-      fine: [30000.0, 1500.0]
+  physics:                  # the world's own soil physics (docs/world.md)
+    colour_scale: 1.0       # x every dry reflectance (robustness runs: 0.8, 1.2)
+    stiffness_scale: 1.0    # x every stiffness (robustness runs: 0.5, 2)
+    probe_exponent_scale: 1.0  # x the Archie exponent (robustness runs: 0.85, 1.15)
+    light_gain: 0.9         # workstation illuminance (robustness runs: 0.63, 1.17)
+    light_visit_sigma: 0.03
+    organic_matter_sigma_pct: 0.6
+    bulk_density_sigma: 0.04
+    stiffness_container_sigma: 0.08
+    stiffness_visit_sigma: 0.08
+    salinity_sigma: 0.08
+    pore_water_ec_ds_per_m: 1.2
+    soil_temperature_c: 22.0
+    soil_temperature_sigma_c: 1.0
+    soil_temperature_swing_c: 2.5
   stones: {}                # container id -> stone depth below the surface, m
   stone_probability: 0.0
   stone_depth_range_m: [0.03, 0.08]
@@ -285,6 +294,9 @@ arm:
 # (iwm_probe --help prints it). Calibration points: [raw counts of the 12-bit / 3.3 V / 10 kOhm
 # front end, VWC m3/m3] per NRCS texture group, from `iwm_probe calibrate`.
 probe:
+  # the probe curve and assessment models fitted on the greenhouse's own visits
+  # (`iwm_scheduler calibrate`, docs/calibration.md); its values override this section's
+  calibration_file: ""
   backend: sim
   iio:
     raw_path: /sys/bus/iio/devices/iio:device0/in_voltage0_raw
@@ -355,6 +367,7 @@ probe:
 scheduler:
   clock: sim                       # sim: follow iwm_sim's clock; wall: real time
   database: iwm.db
+  calibration_file: ""             # assessment models from `iwm_scheduler calibrate`
   eto_mm_per_day: 4.0              # the weather the water balance forecasts with
   process_noise_mm2_per_day: 3.0
   initial_depletion_raw_frac: 0.5  # a new container is believed half way to RAW...

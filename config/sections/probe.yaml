@@ -2,6 +2,9 @@
 # (iwm_probe --help prints it). Calibration points: [raw counts of the 12-bit / 3.3 V / 10 kOhm
 # front end, VWC m3/m3] per NRCS texture group, from `iwm_probe calibrate`.
 probe:
+  # the probe curve and assessment models fitted on the greenhouse's own visits
+  # (`iwm_scheduler calibrate`, docs/calibration.md); its values override this section's
+  calibration_file: ""
   backend: sim
   iio:
     raw_path: /sys/bus/iio/devices/iio:device0/in_voltage0_raw

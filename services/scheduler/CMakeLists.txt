@@ -19,6 +19,12 @@ add_library(iwm_season STATIC src/core/season.cpp)
 target_link_libraries(iwm_season PUBLIC iwm_scheduler_core iwm_sim_core)
 iwm_target_defaults(iwm_season)
 
+# calibrate: fits the probe's curve and the assessment's models from stored visits.
+add_library(iwm_calibration STATIC src/core/calibration.cpp)
+target_link_libraries(iwm_calibration PUBLIC iwm_scheduler_core iwm_probe_core
+                                      PRIVATE nlohmann_json::nlohmann_json)
+iwm_target_defaults(iwm_calibration)
+
 add_library(iwm_scheduler_adapter STATIC src/adapter/scheduler_node.cpp)
 target_include_directories(iwm_scheduler_adapter PUBLIC include)
 target_link_libraries(iwm_scheduler_adapter PUBLIC iwm_scheduler_core iwm_dds
@@ -26,5 +32,6 @@ target_link_libraries(iwm_scheduler_adapter PUBLIC iwm_scheduler_core iwm_dds
 iwm_target_defaults(iwm_scheduler_adapter)
 
 add_executable(iwm_scheduler src/main.cpp)
-target_link_libraries(iwm_scheduler PRIVATE iwm_scheduler_adapter iwm_season nlohmann_json::nlohmann_json)
+target_link_libraries(iwm_scheduler PRIVATE iwm_scheduler_adapter iwm_season iwm_calibration
+                                            nlohmann_json::nlohmann_json)
 iwm_target_defaults(iwm_scheduler)

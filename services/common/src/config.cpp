@@ -1,6 +1,8 @@
 #include "iwm/common/config.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -221,13 +223,70 @@ Params Schema::defaults() const {
   return p;
 }
 
+namespace {
+
+/// Deep merge: maps merge key by key, anything else in `src` replaces what `dst` had.
+void merge_into(YAML::Node dst, const YAML::Node& src) {
+  for (auto it = src.begin(); it != src.end(); ++it) {
+    const auto key = it->first.as<std::string>();
+    YAML::Node d = dst[key];
+    if (d.IsMap() && it->second.IsMap()) {
+      merge_into(d, it->second);
+    } else {
+      dst[key] = YAML::Clone(it->second);
+    }
+  }
+}
+
+}  // namespace
+
 Params Schema::load_file(const std::string& path) const {
   if (path.empty()) return defaults();
   std::ifstream in(path);
   if (!in) throw ConfigError(section_, "cannot open the config file", path);
   std::stringstream ss;
   ss << in.rdbuf();
-  return load_string(ss.str(), path);
+  // A section may name a calibration file (`calibration_file`, relative to this file): the
+  // values of our section in it are laid over the config's before everything is checked, so a
+  // calibration is validated like the config and named in any error.
+  const bool takes_calibration =
+      std::any_of(specs_.begin(), specs_.end(),
+                  [](const ParamSpec& s) { return s.key == "calibration_file"; });
+  if (!takes_calibration) return load_string(ss.str(), path);
+  YAML::Node root;
+  try {
+    root = YAML::Load(ss.str());
+  } catch (const YAML::Exception&) {
+    return load_string(ss.str(), path);  // reports the syntax error
+  }
+  const YAML::Node croot = root;
+  if (!croot.IsMap() || !croot[section_].IsMap() || !croot[section_]["calibration_file"] ||
+      !croot[section_]["calibration_file"].IsScalar()) {
+    return load_node(root, path);
+  }
+  const auto name = croot[section_]["calibration_file"].as<std::string>();
+  if (name.empty()) return load_node(root, path);
+  std::filesystem::path cal(name);
+  if (cal.is_relative()) cal = std::filesystem::path(path).parent_path() / cal;
+  const std::string key = section_ + ".calibration_file";
+  YAML::Node calib;
+  try {
+    calib = YAML::LoadFile(cal.string());
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(key, "cannot open the calibration file " + cal.string(), path);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(key, cal.string() + " is not valid YAML at line " +
+                               std::to_string(e.mark.line + 1) + ": " + e.msg, path);
+  }
+  const YAML::Node ccal = calib;
+  if (!ccal.IsMap()) throw ConfigError(key, cal.string() + " must be a map of sections", path);
+  if (ccal[section_]) {
+    if (!ccal[section_].IsMap()) {
+      throw ConfigError(key, cal.string() + ": section '" + section_ + "' must be a map", path);
+    }
+    merge_into(root[section_], ccal[section_]);
+  }
+  return load_node(root, path + " (with " + cal.string() + ")");
 }
 
 Params Schema::load_string(const std::string& yaml, const std::string& origin) const {

@@ -55,6 +55,12 @@ void draw_panel(cv::Mat& img, const cv::Rect& area, const Panel& p) {
                 1, cv::LINE_AA);
   }
   for (const auto& s : p.series) {
+    if (s.markers) {
+      for (std::size_t i = 0; i < s.x.size(); ++i) {
+        cv::circle(img, px(s.x[i], s.y[i]), 3, s.color, cv::FILLED, cv::LINE_AA);
+      }
+      continue;
+    }
     for (std::size_t i = 1; i < s.x.size(); ++i) {
       if (s.dashed && (i / 8) % 2 == 1) continue;
       cv::line(img, px(s.x[i - 1], s.y[i - 1]), px(s.x[i], s.y[i]), s.color, s.thickness,

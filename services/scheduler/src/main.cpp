@@ -9,11 +9,29 @@
 #include "iwm/common/cli.hpp"
 #include "iwm/common/log.hpp"
 #include "iwm/common/shutdown.hpp"
+#include "iwm/scheduler/calibration.hpp"
 #include "iwm/scheduler/report.hpp"
 #include "iwm/scheduler/scheduler_node.hpp"
 #include "iwm/scheduler/season.hpp"
 
 using namespace iwm;
+
+namespace {
+/// The report and its plot beside it (report.md -> report-water.png).
+void write_report(const common::Greenhouse& gh, const common::Params& p, const std::string& db,
+                  const std::string& path, const std::vector<scheduler::TruthPoint>& truth) {
+  scheduler::Store store(db);
+  scheduler::Scheduler s(gh, scheduler::scheduler_params_from(p), store);
+  std::string png = path;
+  const auto dot = png.rfind('.');
+  png = (dot == std::string::npos ? png : png.substr(0, dot)) + "-water.png";
+  const bool plotted = scheduler::write_water_plot(s, store, png, truth);
+  const auto slash = png.rfind('/');
+  std::ofstream(path) << scheduler::markdown_report(
+      s, store, "iwm run report",
+      plotted ? (slash == std::string::npos ? png : png.substr(slash + 1)) : "", truth);
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"iwm_scheduler: decides which containers the UGV brings and when, runs each "
@@ -51,6 +69,30 @@ int main(int argc, char** argv) {
   season_cmd->add_option("--policy", season.policy, "planner, timer or oracle")
       ->check(CLI::IsMember({"planner", "timer", "oracle"}));
   season_cmd->add_flag("--json", json, "Print one JSON object (the only output format)");
+  auto* report_cmd = app.add_subcommand(
+      "report", "Write the Markdown report (and its -water.png plot) of the database's run");
+  std::string report_out, truth_file;
+  report_cmd->add_option("--out", report_out, "Report file (the plot goes beside it)")->required();
+  report_cmd->add_option("--truth", truth_file,
+                         "Simulation only: truth.csv of iwm_graph_eval, drawn beside the belief")
+      ->check(CLI::ExistingFile);
+  auto* cal_cmd = app.add_subcommand(
+      "calibrate",
+      "Fit the probe curve and the feel/appearance models from the database's visits against "
+      "reference water contents; write the calibration file the probe and scheduler load");
+  std::string references, cal_out;
+  scheduler::CalibrationOptions cal_opts;
+  cal_cmd->add_option("--references", references,
+                      "CSV container_id,time_s,vwc: reference samples (gravimetric, or the "
+                      "simulated world's truth from iwm_graph_eval)")
+      ->required()->check(CLI::ExistingFile);
+  cal_cmd->add_option("--out", cal_out, "Calibration YAML to write (default: print it)");
+  cal_cmd->add_option("--max-gap", cal_opts.max_gap_s,
+                      "Seconds a reference may lie from its visit's assessment")
+      ->check(CLI::PositiveNumber);
+  cal_cmd->add_option("--min-points", cal_opts.min_points,
+                      "Fewer visits of a texture and modality keep the current model")
+      ->check(CLI::Range(3, 100000));
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -72,6 +114,17 @@ int main(int argc, char** argv) {
                        {"min_available_water_pct", r.min_available_water_pct}};
       std::cout << j.dump() << "\n";
       return 0;
+    }
+    if (*report_cmd) {
+      write_report(gh, *params, db, report_out,
+                   truth_file.empty() ? std::vector<scheduler::TruthPoint>{}
+                                      : scheduler::read_truth_csv(truth_file));
+      std::cout << "report: " << report_out << "\n";
+      return 0;
+    }
+    if (*cal_cmd) {
+      return scheduler::run_calibrate(opts.config_file, db, gh, *params, references, cal_out,
+                                      cal_opts);
     }
     if (*status_cmd || *plan_cmd || *history_cmd) {
       scheduler::Store store(db);
@@ -96,19 +149,7 @@ int main(int argc, char** argv) {
     p.set_string("database", db);
     scheduler::SchedulerNode node(opts, p, gh);
     const auto summary = node.run(run);
-    if (!run.report_path.empty()) {
-      scheduler::Store store(db);
-      scheduler::Scheduler s(gh, scheduler::scheduler_params_from(p), store);
-      // The plot sits beside the report: report.md -> report-water.png.
-      std::string png = run.report_path;
-      const auto dot = png.rfind('.');
-      png = (dot == std::string::npos ? png : png.substr(0, dot)) + "-water.png";
-      const bool plotted = scheduler::write_water_plot(s, store, png);
-      const auto slash = png.rfind('/');
-      std::ofstream(run.report_path) << scheduler::markdown_report(
-          s, store, "iwm run report",
-          plotted ? (slash == std::string::npos ? png : png.substr(slash + 1)) : "");
-    }
+    if (!run.report_path.empty()) write_report(gh, p, db, run.report_path, {});
     std::printf("summary: %d visit(s), %d completed, %d failed, %.3f l irrigated%s%s\n",
                 summary.visits, summary.completed, summary.failed, summary.water_l,
                 summary.first_failure.empty() ? "" : "; first failure: ",

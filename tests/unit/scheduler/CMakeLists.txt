@@ -1,7 +1,8 @@
 add_executable(iwm_scheduler_test visit_test.cpp resume_test.cpp water_balance_test.cpp store_test.cpp planner_test.cpp
                                   assessment_history_test.cpp
-                                  season_test.cpp)
-target_link_libraries(iwm_scheduler_test PRIVATE iwm_scheduler_core iwm_season nlohmann_json::nlohmann_json
+                                  season_test.cpp calibration_test.cpp)
+target_link_libraries(iwm_scheduler_test PRIVATE iwm_scheduler_core iwm_season iwm_calibration
+                                                 nlohmann_json::nlohmann_json
                                                  GTest::gtest_main)
 target_include_directories(iwm_scheduler_test PRIVATE "${PROJECT_SOURCE_DIR}/tests/unit")
 iwm_target_defaults(iwm_scheduler_test)

@@ -35,7 +35,11 @@ std::map<Texture, std::vector<CalibrationPoint>> default_calibration_points() {
 const common::Schema& probe_schema() {
   static const common::Schema schema = [] {
     common::Schema s("probe");
-    s.add_string("backend", "sim",
+    s.add_string("calibration_file", "",
+                 "YAML whose `probe:` values override this section (probe calibration and "
+                 "assessment models from `iwm_scheduler calibrate`), relative to this file; "
+                 "empty: none")
+        .add_string("backend", "sim",
                  "where raw counts come from: sim (SimTruth through the soil models) or iio "
                  "(a real ADC via Linux IIO sysfs)",
                  {"sim", "iio"})

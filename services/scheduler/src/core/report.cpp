@@ -1,8 +1,11 @@
 #include "iwm/scheduler/report.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "iwm/common/plot.hpp"
 
@@ -15,7 +18,44 @@ std::string fmt(const char* f, double v) {
   return b;
 }
 std::string day(double s) { return s < 0 ? "-" : fmt("%.2f", s / 86400.0); }
+
+/// The truth of a container at time t: the latest sample at or before t (within 30 min).
+const TruthPoint* truth_at(const std::vector<TruthPoint>& truth, const std::string& id, double t) {
+  const TruthPoint* best = nullptr;
+  for (const auto& p : truth) {
+    if (p.container_id != id || p.time_s > t + 1e-6 || t - p.time_s > 1800.0) continue;
+    if (best == nullptr || p.time_s >= best->time_s) best = &p;
+  }
+  return best;
+}
 }  // namespace
+
+std::vector<TruthPoint> read_truth_csv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the truth file");
+  std::vector<TruthPoint> out;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (line.empty() || line[0] == '#' || (n == 1 && line.rfind("container_id", 0) == 0)) continue;
+    std::stringstream ss(line);
+    std::string id, t, aw;
+    TruthPoint p;
+    try {
+      if (!std::getline(ss, id, ',') || !std::getline(ss, t, ',') || !std::getline(ss, aw, ',')) {
+        throw std::invalid_argument("fields");
+      }
+      p = {id, std::stod(t), std::stod(aw)};
+    } catch (const std::exception&) {
+      throw std::runtime_error(path + ":" + std::to_string(n) +
+                               ": expected container_id,time_s,available_water_pct");
+    }
+    if (!std::isfinite(p.time_s) || !std::isfinite(p.available_water_pct)) {
+      throw std::runtime_error(path + ":" + std::to_string(n) + ": values must be finite");
+    }
+    out.push_back(p);
+  }
+  return out;
+}
 
 std::string status_table(const Scheduler& s) {
   std::ostringstream os;
@@ -67,7 +107,8 @@ std::string plan_table(const Scheduler& s, double now_s, double horizon_s) {
   return os.str();
 }
 
-bool write_water_plot(const Scheduler& s, const Store& store, const std::string& path) {
+bool write_water_plot(const Scheduler& s, const Store& store, const std::string& path,
+                      const std::vector<TruthPoint>& truth) {
   std::vector<plot::Panel> panels;
   for (const auto& c : s.greenhouse().containers) {
     const auto log = store.water_samples(c.id);
@@ -90,6 +131,15 @@ bool write_water_plot(const Scheduler& s, const Store& store, const std::string&
     plot::Series taw{{t0, t1}, {c.taw_mm(), c.taw_mm()}, {60, 60, 60}, 1, true};
     plot::Series zero{{t0, t1}, {0.0, 0.0}, {200, 200, 200}, 1, false};
     p.series = {zero, taw, raw, hi, d};
+    plot::Series tr;
+    tr.color = {20, 20, 20};
+    tr.thickness = 1;
+    for (const auto& x : truth) {
+      if (x.container_id != c.id || x.time_s / 86400.0 < t0 || x.time_s / 86400.0 > t1) continue;
+      tr.x.push_back(x.time_s / 86400.0);
+      tr.y.push_back(c.taw_mm() * (1.0 - x.available_water_pct / 100.0));
+    }
+    if (tr.x.size() >= 2) p.series.push_back(tr);
     for (const auto& a : store.assessments(c.id)) {
       const double dep = c.taw_mm() * (1.0 - a.available_water_pct / 100.0);
       const double x = a.time_s / 86400.0, dx = 0.01 * std::max(0.5, t1 - t0);
@@ -107,7 +157,8 @@ bool write_water_plot(const Scheduler& s, const Store& store, const std::string&
 }
 
 std::string markdown_report(const Scheduler& s, const Store& store, const std::string& title,
-                            const std::string& plot_file) {
+                            const std::string& plot_file, const std::vector<TruthPoint>& truth) {
+  const bool with_truth = !truth.empty();
   std::ostringstream os;
   const auto visits = store.visits();
   int completed = 0;
@@ -121,18 +172,30 @@ std::string markdown_report(const Scheduler& s, const Store& store, const std::s
        << "Blue: the scheduler's believed root-zone depletion D_r (light dashed: D_r + 1 sigma); "
           "red dashed: readily available water (RAW, irrigate before it); grey dashed: total "
           "available water (TAW); green bars: depletion implied by each visit's assessment; "
-          "orange bars: irrigation (mm added).\n\n";
+          "orange bars: irrigation (mm added)"
+       << (with_truth ? "; black: the simulated world's true depletion (simulation only)" : "")
+       << ".\n\n";
   }
   os << "## Visits\n\n";
   os << "| visit | container | start day | end day | outcome | available water | band | "
-        "confidence | irrigated |\n|---|---|---|---|---|---|---|---|---|\n";
+        "confidence | irrigated |"
+     << (with_truth ? " true available water | error |" : "") << "\n|---|---|---|---|---|---|---|---|---|"
+     << (with_truth ? "---|---|" : "") << "\n";
+  double se = 0.0;
+  int n_err = 0;
   for (const auto& v : visits) {
-    std::string aw = "-", band = "-", conf = "-", irr = "0";
+    std::string aw = "-", band = "-", conf = "-", irr = "0", true_aw = "-", err = "-";
     for (const auto& a : store.assessments(v.container_id)) {
       if (a.visit_id == v.id) {
         aw = fmt("%.1f %%", a.available_water_pct);
         band = a.band;
         conf = fmt("%.2f", a.confidence);
+        if (const auto* t = truth_at(truth, v.container_id, a.time_s)) {
+          true_aw = fmt("%.1f %%", t->available_water_pct);
+          err = fmt("%+.1f pp", a.available_water_pct - t->available_water_pct);
+          se += std::pow(a.available_water_pct - t->available_water_pct, 2);
+          ++n_err;
+        }
       }
     }
     for (const auto& i : store.irrigations(v.container_id)) {
@@ -140,9 +203,15 @@ std::string markdown_report(const Scheduler& s, const Store& store, const std::s
     }
     os << "| " << v.id << " | " << v.container_id << " | " << day(v.started_s) << " | "
        << day(v.ended_s) << " | " << v.status << (v.reason.empty() ? "" : " (" + v.reason + ")")
-       << " | " << aw << " | " << band << " | " << conf << " | " << irr << " |\n";
+       << " | " << aw << " | " << band << " | " << conf << " | " << irr << " |";
+    if (with_truth) os << " " << true_aw << " | " << err << " |";
+    os << "\n";
   }
   os << "\n";
+  if (n_err > 0) {
+    os << "Against the simulated world's truth: " << n_err << " assessment(s), RMSE "
+       << fmt("%.1f", std::sqrt(se / n_err)) << " pp of available water.\n\n";
+  }
   return os.str();
 }
 

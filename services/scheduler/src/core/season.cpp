@@ -118,6 +118,7 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
           ++n_assessed;
           if (rec.decision.volume_l > 0) {
             world.apply_irrigation(*id, rec.decision.volume_l);
+            store.upsert_irrigation({vid + "/irrigate", vid, *id, rec.decision.volume_l, "commanded", "", now});
             sched.record_irrigation({vid + "/irrigate", vid, *id, rec.decision.volume_l, "applied", "", now});
             ++r.irrigations;
           }

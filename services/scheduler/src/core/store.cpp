@@ -275,6 +275,15 @@ int Store::count_measurements(const std::string& visit_id, const std::string& ki
   return s.step() ? s.integer(0) : 0;
 }
 
+std::vector<Store::Measurement> Store::measurements(const std::string& visit_id) const {
+  Stmt s(db_, "SELECT visit_id, kind, request_id, status, time_s, payload FROM measurements "
+              "WHERE visit_id=? ORDER BY id");
+  s.bind(1, visit_id);
+  std::vector<Measurement> out;
+  while (s.step()) out.push_back({s.text(0), s.text(1), s.text(2), s.text(3), s.real(4), s.text(5)});
+  return out;
+}
+
 void Store::add_assessment(const AssessmentRow& a) {
   Stmt s(db_, "INSERT INTO assessments(visit_id, container_id, time_s, available_water_pct, "
               "band, confidence, detail) VALUES(?,?,?,?,?,?,?)");
@@ -349,6 +358,14 @@ void Store::upsert_irrigation(const IrrigationRow& r) {
   s.bind(1, r.command_id).bind(2, r.visit_id).bind(3, r.container_id).bind(4, r.volume_l);
   s.bind(5, r.status).bind(6, r.reason).bind(7, r.time_s);
   s.run();
+}
+
+std::optional<IrrigationRow> Store::irrigation(const std::string& command_id) const {
+  Stmt s(db_, "SELECT command_id, visit_id, container_id, volume_l, status, reason, time_s "
+              "FROM irrigations WHERE command_id=?");
+  s.bind(1, command_id);
+  if (!s.step()) return std::nullopt;
+  return IrrigationRow{s.text(0), s.text(1), s.text(2), s.real(3), s.text(4), s.text(5), s.real(6)};
 }
 
 std::vector<IrrigationRow> Store::irrigations(const std::string& container_id) const {

@@ -13,6 +13,7 @@ struct Series {
   cv::Scalar color{200, 60, 20};
   int thickness = 2;
   bool dashed = false;
+  bool markers = false;  ///< draw each point as a dot instead of joining them with lines
 };
 
 struct Panel {

@@ -71,8 +71,20 @@ class Scheduler {
   /// persists them. Throws std::out_of_range for an unknown container.
   VisitRecord assess_and_decide(const std::string& visit_id, const std::string& container_id,
                                 const VisitFindings& f, double now_s);
-  /// Irrigation the executor confirmed (status "applied") lowers the belief's depletion.
-  void record_irrigation(const IrrigationRow& r);
+  /// What record_irrigation did with an executor's report.
+  enum class IrrigationIntake {
+    Applied,         ///< first "applied" report of a command: the belief took the water in
+    Recorded,        ///< another status ("rejected", "failed"), on record, no water
+    Duplicate,       ///< the command was applied before: on record once, never counted twice
+    UnknownCommand,  ///< no such command was sent (or not for this container): ignored
+    BadVolume,       ///< volume not finite, negative or above what was commanded: ignored
+  };
+  /// An executor's report of an irrigation command. The belief's depletion is lowered once per
+  /// command id, persistently (the store says which commands were applied, across restarts),
+  /// and only by a finite volume within what was commanded; anything else is refused.
+  IrrigationIntake record_irrigation(const IrrigationRow& r);
+  /// Reports refused by record_irrigation since start.
+  int rejected_irrigation_reports() const { return rejected_irrigation_reports_; }
   void begin_visit(const std::string& visit_id, const std::string& container_id, double now_s);
   void end_visit(const std::string& visit_id, const std::string& container_id, double now_s,
                  const std::string& outcome, const std::string& reason);
@@ -94,6 +106,9 @@ class Scheduler {
   std::map<std::string, WaterBalance> beliefs_;
   std::map<std::string, probe::ContainerOffsets> offsets_;
   std::map<std::string, ContainerRow> rows_;
+  int rejected_irrigation_reports_ = 0;
 };
+
+const char* to_string(Scheduler::IrrigationIntake i);
 
 }  // namespace iwm::scheduler

@@ -122,6 +122,13 @@ class Store {
                        const std::string& request_id, const std::string& status,
                        double time_s, const std::string& payload_json);
   int count_measurements(const std::string& visit_id, const std::string& kind) const;
+  struct Measurement {
+    std::string visit_id, kind, request_id, status;
+    double time_s = 0.0;
+    std::string payload_json;
+  };
+  /// The measurements of one visit in the order they arrived.
+  std::vector<Measurement> measurements(const std::string& visit_id) const;
   void add_assessment(const AssessmentRow& a);
   std::vector<AssessmentRow> assessments(const std::string& container_id) const;
   void add_decision(const std::string& visit_id, const std::string& container_id, double time_s,
@@ -137,6 +144,8 @@ class Store {
   /// The (last) irrigation decision of a visit, if one was taken.
   std::optional<DecisionRow> decision(const std::string& visit_id) const;
   void upsert_irrigation(const IrrigationRow& r);
+  /// The irrigation command of this id, if it was ever sent.
+  std::optional<IrrigationRow> irrigation(const std::string& command_id) const;
   std::vector<IrrigationRow> visit_irrigations(const std::string& visit_id) const;
   std::vector<IrrigationRow> irrigations(const std::string& container_id = "") const;
   /// Sum of applied litres.
