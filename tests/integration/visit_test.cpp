@@ -45,6 +45,13 @@ TEST(Integration, OneFullVisitOverDds) {
   std::vector<msg::SampleResult> results;
   std::vector<msg::ProbeReading> readings;
   std::vector<msg::IrrigationEvent> irrigations;
+  // The world's truth over time per container: (sim time s, available water %).
+  std::map<std::string, std::vector<std::pair<double, double>>> truth;
+  auto seconds = [](const msg::Time& t) { return t.sec() + 1e-9 * t.nanosec(); };
+  dds::Reader<msg::SimTruth> r0(observer, t::kSimTruth, [&](const msg::SimTruth& s) {
+    std::lock_guard<std::mutex> l(mutex);
+    truth[s.container_id()].emplace_back(seconds(s.header().stamp()), s.available_water_pct());
+  });
   dds::Reader<msg::SoilSurface> r1(observer, t::kSoilSurface, [&](const msg::SoilSurface& s) {
     std::lock_guard<std::mutex> l(mutex);
     surfaces[s.request_id()] = s;
@@ -115,6 +122,19 @@ TEST(Integration, OneFullVisitOverDds) {
     EXPECT_LE(a.available_water_pct(), 100.0);
     EXPECT_TRUE(std::set<std::string>({"0-25", "25-50", "50-75", "75-100"}).count(a.band()));
     EXPECT_FALSE(a.modalities().empty());
+    // Against the world's truth at the assessment's time (the latest truth at or before it).
+    const double t_a = seconds(a.header().stamp());
+    const auto& series = truth[a.container_id()];
+    const std::pair<double, double>* at = nullptr;
+    for (const auto& x : series) {
+      if (x.first <= t_a + 1e-6) at = &x;
+    }
+    ASSERT_NE(at, nullptr) << "no SimTruth of " << a.container_id() << " before the assessment";
+    EXPECT_LT(t_a - at->first, 1800.0);
+    EXPECT_NEAR(a.available_water_pct(), at->second, 12.0)
+        << "published " << a.available_water_pct() << " % at sim " << t_a << " s, truth "
+        << at->second << " % (band " << a.band() << ", confidence " << a.confidence() << ")";
+    EXPECT_GT(a.sigma_pct(), 0.0);
     EXPECT_EQ(statuses.size(), 4u);
     EXPECT_EQ(statuses[a.container_id()].visits(), 1u);
     EXPECT_EQ(statuses[a.container_id()].location(), "slot");
