@@ -3,7 +3,8 @@
 # Pure; the scheduler, sim and camera link it.
 add_library(iwm_assessment STATIC
   src/assessment/assessment.cpp
-  src/assessment/history.cpp)
+  src/assessment/history.cpp
+  src/assessment/refit.cpp)
 add_library(iwm::assessment ALIAS iwm_assessment)
 target_include_directories(iwm_assessment PUBLIC include)
 target_link_libraries(iwm_assessment PUBLIC iwm_common)

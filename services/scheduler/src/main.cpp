@@ -81,11 +81,15 @@ int main(int argc, char** argv) {
       "Fit the probe curve and the feel/appearance models from the database's visits against "
       "reference water contents; write the calibration file the probe and scheduler load");
   std::string references, cal_out;
+  std::vector<std::string> cal_runs;
   scheduler::CalibrationOptions cal_opts;
   cal_cmd->add_option("--references", references,
-                      "CSV container_id,time_s,vwc: reference samples (gravimetric, or the "
-                      "simulated world's truth from iwm_graph_eval)")
-      ->required()->check(CLI::ExistingFile);
+                      "CSV container_id,time_s,vwc: reference samples of the --database's visits "
+                      "(gravimetric, or the simulated world's truth from iwm_graph_eval)")
+      ->check(CLI::ExistingFile);
+  cal_cmd->add_option("--run", cal_runs,
+                      "DATABASE,REFERENCES of another run to pool (repeatable; same greenhouse "
+                      "layout, its containers kept apart)");
   cal_cmd->add_option("--out", cal_out, "Calibration YAML to write (default: print it)");
   cal_cmd->add_option("--max-gap", cal_opts.max_gap_s,
                       "Seconds a reference may lie from its visit's assessment")
@@ -123,8 +127,21 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*cal_cmd) {
-      return scheduler::run_calibrate(opts.config_file, db, gh, *params, references, cal_out,
-                                      cal_opts);
+      std::vector<scheduler::CalibrationRun> runs;
+      if (!references.empty()) runs.push_back({db, references});
+      for (const auto& r : cal_runs) {
+        const auto comma = r.find(',');
+        if (comma == std::string::npos || comma == 0 || comma + 1 == r.size()) {
+          std::cerr << "error: --run expects DATABASE,REFERENCES, got '" << r << "'\n";
+          return 2;
+        }
+        runs.push_back({r.substr(0, comma), r.substr(comma + 1)});
+      }
+      if (runs.empty()) {
+        std::cerr << "error: calibrate needs --references (for --database) or --run DB,CSV\n";
+        return 2;
+      }
+      return scheduler::run_calibrate(opts.config_file, runs, gh, *params, cal_out, cal_opts);
     }
     if (*status_cmd || *plan_cmd || *history_cmd) {
       scheduler::Store store(db);

@@ -49,6 +49,14 @@ VisitFindings findings(const common::ContainerSpec& c, double truth_pct, double 
   return f;
 }
 
+/// The history alone: the greenhouse-wide refit (which, with one container of a texture, would
+/// learn the same bias) is off, so the offsets are what is tested.
+SchedulerParams history_only() {
+  SchedulerParams p;
+  p.refit.enabled = false;
+  return p;
+}
+
 TEST(SchedulerHistory, LearnsAContainersFeelOffsetAndKeepsItOverARestart) {
   const std::string path = temp_db("iwm_scheduler_history_test.db");
   const auto gh = common::make_greenhouse(2, 3);
@@ -56,7 +64,7 @@ TEST(SchedulerHistory, LearnsAContainersFeelOffsetAndKeepsItOverARestart) {
   probe::ContainerOffsets learned;
   {
     Store store(path);
-    Scheduler s(gh, SchedulerParams{}, store);
+    Scheduler s(gh, history_only(), store);
     EXPECT_EQ(s.offsets(c.id).feel.updates, 0);
     for (int i = 0; i < 25; ++i) {
       const double t = 100.0 + 86400.0 * i;
@@ -83,8 +91,8 @@ TEST(SchedulerHistory, LearnsAContainersFeelOffsetAndKeepsItOverARestart) {
   }
   // Restart: a new scheduler on the same database resumes with what was learned.
   Store store(path);
-  EXPECT_EQ(store.schema_version(), 2);
-  Scheduler s(gh, SchedulerParams{}, store);
+  EXPECT_EQ(store.schema_version(), Store::kSchemaVersion);
+  Scheduler s(gh, history_only(), store);
   const probe::ContainerOffsets& again = s.offsets(c.id);
   EXPECT_DOUBLE_EQ(again.feel.offset_pct, learned.feel.offset_pct);
   EXPECT_DOUBLE_EQ(again.feel.variance_pct2, learned.feel.variance_pct2);
@@ -99,9 +107,9 @@ TEST(SchedulerHistory, TheCorrectionBringsTheMeasuredEstimateOfABiasedContainerC
   const auto gh = common::make_greenhouse(1, 5);
   const common::ContainerSpec c = gh.containers.at(0);
   Store with_store(":memory:"), without_store(":memory:");
-  SchedulerParams off;
+  SchedulerParams off = history_only();
   off.history.enabled = false;
-  Scheduler with(gh, SchedulerParams{}, with_store), without(gh, off, without_store);
+  Scheduler with(gh, history_only(), with_store), without(gh, off, without_store);
   double se_with = 0.0, se_without = 0.0;
   for (int i = 0; i < 30; ++i) {
     const double t = 100.0 + 86400.0 * i, truth = 30.0 + 2.0 * i;
@@ -120,6 +128,54 @@ TEST(SchedulerHistory, TheCorrectionBringsTheMeasuredEstimateOfABiasedContainerC
   EXPECT_LT(std::sqrt(se_with / 20), 5.0);
   EXPECT_GT(std::sqrt(se_without / 20), 12.0);
   EXPECT_EQ(without.offsets(c.id).feel.updates, 0);
+}
+
+// A greenhouse whose soils of one texture are all twice as stiff as the calibration says: the
+// per-container offsets are bounded and centred on the greenhouse (a shared bias is left
+// alone), the refit of the texture's line takes it, and persists.
+TEST(SchedulerRefit, AGreenhouseWideShiftIsLearnedIntoTheTexturesLine) {
+  const std::string path = temp_db("iwm_scheduler_refit_test.db");
+  const auto all = common::make_greenhouse(24, 7);
+  common::Greenhouse gh;
+  gh.layout = all.layout;
+  for (const auto& c : all.containers) {
+    if (c.texture == common::Texture::Medium) gh.containers.push_back(c);
+  }
+  ASSERT_EQ(gh.containers.size(), 6u);
+  const SchedulerParams base;
+  const auto& m = base.assessment.texture[static_cast<std::size_t>(common::Texture::Medium)];
+  const double beta = std::log(m.stiffness_dry_n_per_m / m.stiffness_fc_n_per_m);
+  // Twice as stiff: ln k + ln 2, which the calibrated line reads as ln2 / beta drier.
+  const double shift_pct = 100.0 * std::log(2.0) / beta;
+  SchedulerParams off = base;
+  off.refit.enabled = false;
+  double se_with = 0.0, se_without = 0.0;
+  int n = 0;
+  {
+    Store with_store(path), without_store(":memory:");
+    Scheduler with(gh, base, with_store), without(gh, off, without_store);
+    for (int day = 0; day < 12; ++day) {
+      for (std::size_t k = 0; k < gh.containers.size(); ++k) {
+        const auto& c = gh.containers[k];
+        const double t = 100.0 + 86400.0 * day + 600.0 * k, truth = 30.0 + 4.0 * day + k;
+        const std::string visit = "v" + std::to_string(day) + "-" + std::to_string(k);
+        const VisitFindings f = findings(c, truth, -shift_pct, day + static_cast<int>(k));
+        const auto a = with.assess_and_decide(visit, c.id, f, t);
+        const auto b = without.assess_and_decide(visit, c.id, f, t);
+        if (day >= 6) {
+          se_with += std::pow(a.assessment.modalities[1].raw_pct - truth, 2);
+          se_without += std::pow(b.assessment.modalities[1].raw_pct - truth, 2);
+          ++n;
+        }
+      }
+    }
+    EXPECT_LT(std::sqrt(se_with / n), 5.0);
+    EXPECT_GT(std::sqrt(se_without / n), 0.5 * shift_pct);
+    EXPECT_GT(with.refits().feel[static_cast<std::size_t>(common::Texture::Medium)].updates, 50);
+  }
+  Store store(path);
+  Scheduler again(gh, base, store);
+  EXPECT_GT(again.refits().feel[static_cast<std::size_t>(common::Texture::Medium)].updates, 50);
 }
 
 }  // namespace

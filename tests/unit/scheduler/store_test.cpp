@@ -92,7 +92,7 @@ INSERT INTO meta VALUES('schema_version', '1');
     sqlite3_close(db);
   }
   Store s(path);
-  EXPECT_EQ(s.schema_version(), 2);
+  EXPECT_EQ(s.schema_version(), Store::kSchemaVersion);
   ASSERT_TRUE(s.container("c0001"));
   EXPECT_DOUBLE_EQ(s.container("c0001")->water.depletion_mm, 7.5);
   EXPECT_EQ(s.container("c0001")->visits, 4);

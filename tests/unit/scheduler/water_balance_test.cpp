@@ -69,5 +69,46 @@ TEST(WaterBalance, ForecastOfReachingRaw) {
   EXPECT_DOUBLE_EQ(late.time_reaching_raw_s(0.0), 5.0);
 }
 
+// A greenhouse that evaporates 40 % more than the configured ET0 says: visit after visit the
+// measurements show more water lost than the forecast expected, and the container's ET scale
+// learns it (so the forecast, and the prior it makes, stop leaning wet).
+TEST(WaterBalance, LearnsTheScaleOfItsOwnEvapotranspiration) {
+  WaterBalanceParams p;
+  p.eto_mm_per_day = 4.0;
+  const auto c = spec();
+  const double taw = c.taw_mm();
+  WaterBalance b(c, p, WaterState{0.0, 1.0, 0.0});
+  b.set_estimate(100.0, 2.0);
+  double truth = 0.0;  // depletion, mm
+  for (int visit = 1; visit <= 12; ++visit) {
+    const double t = visit * 86400.0;
+    b.predict(t);
+    truth += 1.4 * 1.05 * 4.0;  // a day of the real ET
+    const double measured = 100.0 * (1.0 - truth / taw) + (visit % 2 ? 1.5 : -1.5);
+    EXPECT_TRUE(b.learn_et_scale(measured, 4.0)) << "visit " << visit;
+    b.set_estimate(measured, 4.0);
+    if (truth > 0.6 * taw) {  // refill, as the scheduler would
+      const double mm = b.state().depletion_mm;
+      b.irrigate_mm(mm);
+      truth = 0.0;
+      b.set_estimate(100.0 - 0.0, 4.0);
+    }
+  }
+  EXPECT_NEAR(b.et_scale().scale, 1.4, 0.1);
+  EXPECT_LT(b.et_scale().variance, 0.01);
+  // At a bound (clipped) or with too little ET since the last estimate nothing is learned.
+  b.set_estimate(50.0, 4.0);
+  EXPECT_FALSE(b.learn_et_scale(49.0, 4.0));  // no time has passed
+  b.predict(b.state().time_s + 86400.0);
+  EXPECT_FALSE(b.learn_et_scale(100.0, 4.0));
+  // Disabled: the scale stays 1.
+  p.learn_et_scale = false;
+  WaterBalance fixed(c, p, WaterState{0.0, 1.0, 0.0});
+  fixed.set_estimate(100.0, 2.0);
+  fixed.predict(86400.0);
+  EXPECT_FALSE(fixed.learn_et_scale(50.0, 4.0));
+  EXPECT_DOUBLE_EQ(fixed.et_scale().scale, 1.0);
+}
+
 }  // namespace
 }  // namespace iwm::scheduler

@@ -413,20 +413,32 @@ std::string calibration_report(const CalibrationResult& r) {
   return o.str();
 }
 
-int run_calibrate(const std::string& config_file, const std::string& database,
+int run_calibrate(const std::string& config_file, const std::vector<CalibrationRun>& runs,
                   const common::Greenhouse& gh, const common::Params& scheduler_params,
-                  const std::string& references, const std::string& out,
-                  const CalibrationOptions& options) {
-  const auto refs = read_references(references);
-  if (!std::filesystem::exists(database)) {
-    std::cerr << "calibrate: no database " << database << "\n";
-    return 2;
+                  const std::string& out, const CalibrationOptions& options) {
+  std::vector<CalibrationVisit> visits;
+  std::string provenance = "iwm_scheduler calibrate";
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const auto& run = runs[i];
+    const auto refs = read_references(run.references);
+    if (!std::filesystem::exists(run.database)) {
+      std::cerr << "calibrate: no database " << run.database << "\n";
+      return 2;
+    }
+    const Store store(run.database);
+    auto v = gather_visits(store, gh, refs, options.max_gap_s);
+    std::cerr << "calibrate: " << v.size() << " visits of " << run.database << " with a reference in "
+              << run.references << "\n";
+    // The same container id in two runs is two containers.
+    if (runs.size() > 1) {
+      for (auto& x : v) x.container_id = "run" + std::to_string(i + 1) + "/" + x.container_id;
+    }
+    visits.insert(visits.end(), v.begin(), v.end());
+    provenance += " --run " + run.database + "," + run.references;
   }
-  const Store store(database);
-  const auto visits = gather_visits(store, gh, refs, options.max_gap_s);
   if (visits.empty()) {
-    std::cerr << "calibrate: no assessed visit of " << database << " has a reference within "
-              << options.max_gap_s << " s in " << references << "\n";
+    std::cerr << "calibrate: no assessed visit has a reference within " << options.max_gap_s
+              << " s\n";
     return 2;
   }
   const auto probe_cfg = probe::probe_config_from(probe::probe_schema().load_file(config_file));
@@ -434,9 +446,7 @@ int run_calibrate(const std::string& config_file, const std::string& database,
   const auto history = probe::history_params_from(scheduler_params, "assessment.history");
   const auto r = fit_calibration(visits, assessment, history, probe_cfg.reader, options);
   std::cerr << calibration_report(r);
-  const std::string provenance = "iwm_scheduler calibrate --database " + database +
-                                 " --references " + references + "\n" +
-                                 std::to_string(r.visits) + " visits with a reference";
+  provenance += "\n" + std::to_string(r.visits) + " visits with a reference";
   const std::string yaml = calibration_yaml(r, provenance);
   if (out.empty()) {
     std::cout << yaml;

@@ -22,6 +22,14 @@ common::Schema scheduler_schema() {
                "Reference evapotranspiration the water balance forecasts with");
   s.add_double("process_noise_mm2_per_day", d.water.process_noise_mm2_per_day, "mm^2/day", 0.0,
                100.0, "Growth of the depletion variance per day (model error)");
+  s.add_bool("et_scale.learn", d.water.learn_et_scale,
+             "Learn each container's ET scale from the measured depletion (the forecast's bias)");
+  s.add_double("et_scale.sigma", d.water.et_scale_sigma, "", 0.01, 2.0,
+               "Prior 1-sigma of the ET scale about 1");
+  s.add_double("et_scale.drift_per_day", d.water.et_scale_drift_per_day, "1/day", 0.0, 1.0,
+               "Random-walk growth of the ET scale's variance per day");
+  s.add_double("et_scale.min_et_mm", d.water.min_et_for_learning_mm, "mm", 0.0, 100.0,
+               "ET the model expected since the last visit below which nothing is learned");
   s.add_double("initial_depletion_raw_frac", d.initial_depletion_raw_frac, "", 0.0, 2.0,
                "Belief of a new container: depletion as a fraction of RAW");
   s.add_double("initial_sigma_raw_frac", d.initial_sigma_raw_frac, "", 0.0, 2.0,
@@ -70,6 +78,7 @@ common::Schema scheduler_schema() {
                "plan ET0 x Kc_mid x interval x 1.3)");
   probe::add_assessment_keys(s, "assessment");
   probe::add_history_keys(s, "assessment.history");
+  probe::add_refit_keys(s, "assessment.refit");
   return s;
 }
 
@@ -77,6 +86,10 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
   SchedulerParams o;
   o.water.eto_mm_per_day = p.get_double("eto_mm_per_day");
   o.water.process_noise_mm2_per_day = p.get_double("process_noise_mm2_per_day");
+  o.water.learn_et_scale = p.get_bool("et_scale.learn");
+  o.water.et_scale_sigma = p.get_double("et_scale.sigma");
+  o.water.et_scale_drift_per_day = p.get_double("et_scale.drift_per_day");
+  o.water.min_et_for_learning_mm = p.get_double("et_scale.min_et_mm");
   o.initial_depletion_raw_frac = p.get_double("initial_depletion_raw_frac");
   o.initial_sigma_raw_frac = p.get_double("initial_sigma_raw_frac");
   o.irrigate_above_raw_frac = p.get_double("irrigate_above_raw_frac");
@@ -109,6 +122,7 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
   o.timer_volume_mm = p.get_double("timer_volume_mm");
   o.assessment = probe::assessment_params_from(p, "assessment");
   o.history = probe::history_params_from(p, "assessment.history");
+  o.refit = probe::refit_params_from(p, "assessment.refit");
   return o;
 }
 
@@ -125,7 +139,11 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
     store_.register_containers(one, initial);
     auto row = store_.container(c.id);
     if (!row) throw StoreError("container '" + c.id + "' missing after registration");
-    beliefs_.emplace(c.id, WaterBalance(c, params_.water, row->water));
+    WaterBalance belief(c, params_.water, row->water);
+    if (const auto e = store_.et_scale(c.id)) {
+      belief.set_et_scale({e->scale, e->variance, e->updates, e->time_s});
+    }
+    beliefs_.emplace(c.id, std::move(belief));
     rows_.emplace(c.id, *row);
     probe::ContainerOffsets off;
     for (const auto& o : store_.offsets(c.id)) {
@@ -138,6 +156,18 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
       }
     }
     offsets_.emplace(c.id, off);
+  }
+  for (const auto& r : store_.refits()) {
+    common::Texture t;
+    try {
+      t = common::texture_from_name(r.texture);
+    } catch (const std::invalid_argument&) {
+      continue;  // a texture this build does not know: left in the database
+    }
+    auto& lines = r.modality == "feel" ? refits_.feel : refits_.appearance;
+    lines[static_cast<std::size_t>(t)] = probe::LineBelief{r.j00, r.j01, r.j11, r.h0, r.h1,
+                                                           r.updates, r.residual2_sum,
+                                                           r.anchor2_sum, r.time_s};
   }
 }
 
@@ -271,12 +301,19 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   const probe::PopulationOffsets pop = probe::population_offsets(all, params_.history, now_s);
   const probe::HistoryCorrection hc =
       probe::history_correction(off, spec->texture, params_.history, now_s, &pop);
-  const probe::Assessment measured = probe::assess(feat, params_.assessment, &hc);
+  // The texture's lines as the greenhouse's own probe-anchored visits have refitted them.
+  const probe::AssessmentParams ap = probe::refitted_params(params_.assessment, refits_, params_.refit);
+  const probe::Assessment measured = probe::assess(feat, ap, &hc);
   const double taw = spec->taw_mm();
-  const probe::OffsetsUpdate learned =
-      probe::update_offsets(off, feat, params_.assessment, params_.history, now_s);
+  const probe::OffsetsUpdate learned = probe::update_offsets(off, feat, ap, params_.history, now_s);
+  const probe::RefitUpdate refit =
+      probe::update_refits(refits_, feat, params_.assessment, params_.refit, now_s);
+  // The forecast's bias: what the measurements say was lost since the last visit against what
+  // the water balance expected (before the belief takes this visit's posterior).
+  const bool et_learned =
+      measured.valid && b.learn_et_scale(measured.available_water_pct, measured.sigma_pct);
   feat.prior = probe::PriorFeature{b.available_water_pct(), 100.0 * b.sigma_mm() / taw};
-  rec.assessment = probe::assess(feat, params_.assessment, &hc);
+  rec.assessment = probe::assess(feat, ap, &hc);
   if (measured.valid && rec.assessment.valid) {
     b.set_estimate(rec.assessment.available_water_pct, rec.assessment.sigma_pct);
   }
@@ -312,7 +349,14 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
                         {"modalities", modalities_json(rec.assessment)},
                         {"measured_only_pct", measured.available_water_pct},
                         {"measured_only_valid", measured.valid},
-                        {"history", history_json(hc, learned, pop, params_.history.enabled)}};
+                        {"history", history_json(hc, learned, pop, params_.history.enabled)},
+                        {"refit", {{"feel_updated", refit.feel},
+                                   {"appearance_updated", refit.appearance},
+                                   {"note", refit.note}}},
+                        {"et_scale", {{"scale", b.et_scale().scale},
+                                      {"sigma", std::sqrt(b.et_scale().variance)},
+                                      {"updates", b.et_scale().updates},
+                                      {"updated", et_learned}}}};
   store_.add_assessment({visit_id, container_id, now_s, rec.assessment.available_water_pct,
                          rec.assessment.band, rec.assessment.confidence, detail.dump()});
   store_.add_decision(visit_id, container_id, now_s, rec.decision.volume_l > 0,
@@ -323,6 +367,9 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
     store_.save_offset({container_id, name, st->offset_pct, st->variance_pct2, st->updates,
                         st->time_s, st->scatter_ratio_sum});
   }
+  if (refit.feel || refit.appearance) persist_refit(spec->texture);
+  const auto& e = b.et_scale();
+  store_.save_et_scale({container_id, e.scale, e.variance, e.updates, e.time_s});
   return rec;
 }
 
@@ -379,6 +426,16 @@ void Scheduler::end_visit(const std::string& visit_id, const std::string& contai
 void Scheduler::set_location(const std::string& container_id, const std::string& location) {
   rows_.at(container_id).location = location;
   persist(container_id);
+}
+
+void Scheduler::persist_refit(common::Texture t) {
+  const auto i = static_cast<std::size_t>(t);
+  for (const auto& [name, b] : {std::pair<const char*, const probe::LineBelief*>{"feel", &refits_.feel[i]},
+                                {"appearance", &refits_.appearance[i]}}) {
+    if (b->j00 <= 0.0) continue;
+    store_.save_refit({common::texture_name(t), name, b->j00, b->j01, b->j11, b->h0, b->h1,
+                       b->updates, b->residual2_sum, b->anchor2_sum, b->time_s});
+  }
 }
 
 void Scheduler::persist(const std::string& id) {

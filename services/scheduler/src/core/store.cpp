@@ -95,6 +95,18 @@ CREATE TABLE IF NOT EXISTS modality_offsets(
   time_s REAL NOT NULL, scatter_ratio_sum REAL NOT NULL, PRIMARY KEY(container_id, modality));
 )SQL";
 
+// Version 3: the greenhouse-wide refitted texture lines and each container's ET scale.
+const char* kSchemaV3 = R"SQL(
+CREATE TABLE IF NOT EXISTS texture_refits(
+  texture TEXT NOT NULL, modality TEXT NOT NULL, j00 REAL NOT NULL, j01 REAL NOT NULL,
+  j11 REAL NOT NULL, h0 REAL NOT NULL, h1 REAL NOT NULL, updates INTEGER NOT NULL,
+  residual2_sum REAL NOT NULL, anchor2_sum REAL NOT NULL, time_s REAL NOT NULL,
+  PRIMARY KEY(texture, modality));
+CREATE TABLE IF NOT EXISTS et_scales(
+  container_id TEXT PRIMARY KEY REFERENCES containers(id), scale REAL NOT NULL,
+  variance REAL NOT NULL, updates INTEGER NOT NULL, time_s REAL NOT NULL);
+)SQL";
+
 ContainerRow row_from(const Stmt& s) {
   ContainerRow r;
   r.id = s.text(0);
@@ -164,6 +176,10 @@ void Store::migrate() {
     if (version < 2) {
       exec(kSchemaV2);
       exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '2');");
+    }
+    if (version < 3) {
+      exec(kSchemaV3);
+      exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '3');");
     }
     exec("COMMIT;");
   } catch (...) {
@@ -408,6 +424,42 @@ std::vector<OffsetRow> Store::offsets(const std::string& container_id) const {
         {s.text(0), s.text(1), s.real(2), s.real(3), s.integer(4), s.real(5), s.real(6)});
   }
   return out;
+}
+
+void Store::save_refit(const RefitRow& r) {
+  Stmt s(db_, "INSERT OR REPLACE INTO texture_refits(texture, modality, j00, j01, j11, h0, h1, "
+              "updates, residual2_sum, anchor2_sum, time_s) VALUES(?,?,?,?,?,?,?,?,?,?,?)");
+  s.bind(1, r.texture).bind(2, r.modality).bind(3, r.j00).bind(4, r.j01).bind(5, r.j11);
+  s.bind(6, r.h0).bind(7, r.h1).bind(8, r.updates).bind(9, r.residual2_sum);
+  s.bind(10, r.anchor2_sum).bind(11, r.time_s);
+  s.run();
+}
+
+std::vector<RefitRow> Store::refits() const {
+  Stmt s(db_, "SELECT texture, modality, j00, j01, j11, h0, h1, updates, residual2_sum, "
+              "anchor2_sum, time_s FROM texture_refits ORDER BY texture, modality");
+  std::vector<RefitRow> out;
+  while (s.step()) {
+    out.push_back({s.text(0), s.text(1), s.real(2), s.real(3), s.real(4), s.real(5), s.real(6),
+                   s.integer(7), s.real(8), s.real(9), s.real(10)});
+  }
+  return out;
+}
+
+void Store::save_et_scale(const EtScaleRow& r) {
+  Stmt s(db_, "INSERT OR REPLACE INTO et_scales(container_id, scale, variance, updates, time_s) "
+              "VALUES(?,?,?,?,?)");
+  s.bind(1, r.container_id).bind(2, r.scale).bind(3, r.variance).bind(4, r.updates);
+  s.bind(5, r.time_s);
+  s.run();
+}
+
+std::optional<EtScaleRow> Store::et_scale(const std::string& container_id) const {
+  Stmt s(db_, "SELECT container_id, scale, variance, updates, time_s FROM et_scales "
+              "WHERE container_id=?");
+  s.bind(1, container_id);
+  if (!s.step()) return std::nullopt;
+  return EtScaleRow{s.text(0), s.real(1), s.real(2), s.integer(3), s.real(4)};
 }
 
 void Store::add_water_sample(const std::string& container_id, const WaterSample& w) {

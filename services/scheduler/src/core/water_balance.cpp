@@ -23,7 +23,9 @@ double CropCurve::kc(double d) const {
 
 WaterBalance::WaterBalance(const common::ContainerSpec& spec, WaterBalanceParams params,
                            WaterState initial)
-    : spec_(spec), params_(params), state_(initial) {}
+    : spec_(spec), params_(params), state_(initial) {
+  et_.variance = params_.et_scale_sigma * params_.et_scale_sigma;
+}
 
 double WaterBalance::etc_mm_per_day(double time_s) const {
   const double kc = params_.crop.kc(time_s / kDay - spec_.planted_day);
@@ -32,7 +34,7 @@ double WaterBalance::etc_mm_per_day(double time_s) const {
   const double raw = spec_.raw_mm();
   double ks = 1.0;
   if (state_.depletion_mm > raw) ks = std::max(0.0, (taw - state_.depletion_mm) / (taw - raw));
-  return kc * ks * params_.eto_mm_per_day;
+  return kc * ks * params_.eto_mm_per_day * et_.scale;
 }
 
 void WaterBalance::predict(double time_s) {
@@ -41,8 +43,9 @@ void WaterBalance::predict(double time_s) {
   while (state_.time_s < time_s) {
     const double dt = std::min(3600.0, time_s - state_.time_s);
     const double days = dt / kDay;
-    state_.depletion_mm = std::clamp(state_.depletion_mm + etc_mm_per_day(state_.time_s) * days,
-                                     0.0, spec_.taw_mm());
+    const double et = etc_mm_per_day(state_.time_s) * days;
+    state_.depletion_mm = std::clamp(state_.depletion_mm + et, 0.0, spec_.taw_mm());
+    if (et_.scale > 0.0) et_since_mm_ += et / et_.scale;
     state_.variance_mm2 += params_.process_noise_mm2_per_day * days;
     state_.time_s += dt;
   }
@@ -52,11 +55,39 @@ void WaterBalance::set_estimate(double available_water_pct, double sigma_pct) {
   const double taw = spec_.taw_mm();
   state_.depletion_mm = std::clamp(taw * (1.0 - available_water_pct / 100.0), 0.0, taw);
   state_.variance_mm2 = std::pow(taw * std::max(sigma_pct, 0.1) / 100.0, 2);
+  anchor_depletion_mm_ = state_.depletion_mm;
+  anchor_variance_mm2_ = state_.variance_mm2;
+  et_since_mm_ = 0.0;
+}
+
+bool WaterBalance::learn_et_scale(double aw_pct, double sigma_pct) {
+  if (!params_.learn_et_scale || anchor_variance_mm2_ < 0.0) return false;
+  if (!std::isfinite(aw_pct) || !std::isfinite(sigma_pct) || !(sigma_pct > 0.0)) return false;
+  if (et_since_mm_ < params_.min_et_for_learning_mm) return false;
+  // At the bounds the estimate is clipped (wetter than FC, drier than WP): no scale in it.
+  if (aw_pct < 5.0 || aw_pct > 95.0) return false;
+  const double taw = spec_.taw_mm();
+  const double measured_mm = taw * (1.0 - aw_pct / 100.0);
+  const double var_measured = std::pow(taw * sigma_pct / 100.0, 2);
+  // Observed scale: the water lost over the ET the model expected at scale 1.
+  const double z = (measured_mm - anchor_depletion_mm_) / et_since_mm_;
+  const double var_z = (var_measured + anchor_variance_mm2_) / (et_since_mm_ * et_since_mm_);
+  const double days = std::max(0.0, (state_.time_s - et_.time_s) / kDay);
+  const double p = std::min(params_.et_scale_sigma * params_.et_scale_sigma,
+                            et_.variance + params_.et_scale_drift_per_day * days);
+  const double k = p / (p + var_z);
+  et_.scale = std::clamp(et_.scale + k * (z - et_.scale), 0.3, 3.0);
+  et_.variance = (1.0 - k) * p;
+  ++et_.updates;
+  et_.time_s = state_.time_s;
+  return true;
 }
 
 double WaterBalance::irrigate_mm(double mm) {
   const double stored = std::clamp(mm, 0.0, state_.depletion_mm);
   state_.depletion_mm -= stored;
+  // The water added since the last estimate is not ET: the anchor moves with it.
+  anchor_depletion_mm_ = std::max(0.0, anchor_depletion_mm_ - stored);
   return stored;
 }
 
@@ -73,7 +104,7 @@ double WaterBalance::time_reaching_raw_s(double k_sigma) const {
   double left = margin;
   for (int i = 0; i < 3650; ++i) {
     const double kc = params_.crop.kc(t / kDay - spec_.planted_day);
-    const double rate = kc * params_.eto_mm_per_day;  // mm/day, Ks = 1 below RAW
+    const double rate = kc * params_.eto_mm_per_day * et_.scale;  // mm/day, Ks = 1 below RAW
     if (rate <= 0) return std::numeric_limits<double>::infinity();
     if (rate >= left) return t + left / rate * kDay;
     left -= rate;

@@ -104,13 +104,19 @@ std::string calibration_yaml(const CalibrationResult& r, const std::string& prov
 /// A table of the fit's residuals for people.
 std::string calibration_report(const CalibrationResult& r);
 
-/// `iwm_scheduler calibrate`: reads the references and the database, fits with the current
-/// models of `scheduler_params` and the probe section of `config_file` as the starting point,
-/// prints the residuals to stderr and writes the file (`out`, or stdout when empty). Returns
-/// the exit code (2: nothing to fit, with the reason on stderr).
-int run_calibrate(const std::string& config_file, const std::string& database,
+/// One database with the reference samples of its visits.
+struct CalibrationRun {
+  std::string database;
+  std::string references;
+};
+
+/// `iwm_scheduler calibrate`: reads the references and the databases (visits of several runs
+/// or greenhouses of the same layout are pooled; their containers are kept apart), fits with
+/// the current models of `scheduler_params` and the probe section of `config_file` as the
+/// starting point, prints the residuals to stderr and writes the file (`out`, or stdout when
+/// empty). Returns the exit code (2: nothing to fit, with the reason on stderr).
+int run_calibrate(const std::string& config_file, const std::vector<CalibrationRun>& runs,
                   const common::Greenhouse& gh, const common::Params& scheduler_params,
-                  const std::string& references, const std::string& out,
-                  const CalibrationOptions& options);
+                  const std::string& out, const CalibrationOptions& options);
 
 }  // namespace iwm::scheduler

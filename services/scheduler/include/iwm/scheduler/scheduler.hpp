@@ -13,6 +13,7 @@
 #include "iwm/common/greenhouse.hpp"
 #include "iwm/probe/assessment.hpp"
 #include "iwm/probe/history.hpp"
+#include "iwm/probe/refit.hpp"
 #include "iwm/scheduler/planner.hpp"
 #include "iwm/scheduler/store.hpp"
 #include "iwm/scheduler/visit.hpp"
@@ -28,6 +29,9 @@ struct SchedulerParams {
   /// Each container's learned feel/appearance offsets (`assessment.history.*`), persisted in
   /// the store's modality_offsets.
   probe::HistoryParams history;
+  /// The greenhouse-wide refit of each texture's lines (`assessment.refit.*`), persisted in the
+  /// store's texture_refits.
+  probe::RefitParams refit;
   double initial_depletion_raw_frac = 0.5;  ///< belief of a new container: D_r = this x RAW
   double initial_sigma_raw_frac = 0.8;      ///< and its sigma: unknown, so visited first
   double irrigate_above_raw_frac = 0.3;     ///< irrigate when D_r exceeds this x RAW
@@ -83,6 +87,8 @@ class Scheduler {
   /// command id, persistently (the store says which commands were applied, across restarts),
   /// and only by a finite volume within what was commanded; anything else is refused.
   IrrigationIntake record_irrigation(const IrrigationRow& r);
+  /// The greenhouse-wide refitted texture lines (iwm/probe/refit.hpp).
+  const probe::TextureRefits& refits() const { return refits_; }
   /// Reports refused by record_irrigation since start.
   int rejected_irrigation_reports() const { return rejected_irrigation_reports_; }
   void begin_visit(const std::string& visit_id, const std::string& container_id, double now_s);
@@ -99,6 +105,7 @@ class Scheduler {
 
  private:
   void persist(const std::string& id);
+  void persist_refit(common::Texture t);
   common::Greenhouse gh_;
   SchedulerParams params_;
   Store& store_;
@@ -106,6 +113,7 @@ class Scheduler {
   std::map<std::string, WaterBalance> beliefs_;
   std::map<std::string, probe::ContainerOffsets> offsets_;
   std::map<std::string, ContainerRow> rows_;
+  probe::TextureRefits refits_;
   int rejected_irrigation_reports_ = 0;
 };
 

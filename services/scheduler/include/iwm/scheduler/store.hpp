@@ -89,11 +89,29 @@ struct OffsetRow {
   double scatter_ratio_sum = 0;
 };
 
+/// A texture's refitted feel or appearance line (iwm/probe/refit.hpp, information form).
+struct RefitRow {
+  std::string texture;
+  std::string modality;  ///< "feel", "appearance"
+  double j00 = 0, j01 = 0, j11 = 0, h0 = 0, h1 = 0;
+  int updates = 0;
+  double residual2_sum = 0, anchor2_sum = 0, time_s = 0;
+};
+
+/// A container's learned scale of its evapotranspiration (the water balance's bias).
+struct EtScaleRow {
+  std::string container_id;
+  double scale = 1.0;
+  double variance = 0.0;
+  int updates = 0;
+  double time_s = 0;
+};
+
 class Store {
  public:
   /// 1: the registry, visits, measurements, assessments, decisions, missions, irrigations,
   /// water log. 2: + modality_offsets (the assessment's per-container history offsets).
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   /// Opens (creating when needed) the database at `path` (":memory:" for tests).
   explicit Store(const std::string& path);
@@ -155,6 +173,11 @@ class Store {
   void save_offset(const OffsetRow& r);
   /// The learned offsets of one container (none before its first assessed visit).
   std::vector<OffsetRow> offsets(const std::string& container_id) const;
+
+  void save_refit(const RefitRow& r);
+  std::vector<RefitRow> refits() const;
+  void save_et_scale(const EtScaleRow& r);
+  std::optional<EtScaleRow> et_scale(const std::string& container_id) const;
 
   /// The belief over time, for the report's plots.
   struct WaterSample {

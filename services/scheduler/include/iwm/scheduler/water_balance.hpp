@@ -29,6 +29,21 @@ struct WaterBalanceParams {
   double process_noise_mm2_per_day = 3.0;  ///< growth of the depletion variance per day
   double initial_sigma_mm = 5.0;
   CropCurve crop;
+  /// The forecast's own bias: each container's ET is scaled by a factor learned from the
+  /// measured depletion visit after visit (a configured ET0 or Kc that the greenhouse does not
+  /// follow). Prior 1-sigma of the factor about 1, and its random-walk growth per day.
+  bool learn_et_scale = true;
+  double et_scale_sigma = 0.3;
+  double et_scale_drift_per_day = 0.0004;  ///< variance per day (0.02 per day in sigma^2 terms)
+  double min_et_for_learning_mm = 1.0;     ///< less ET since the last visit teaches nothing
+};
+
+/// The learned ET scale of one container.
+struct EtScale {
+  double scale = 1.0;
+  double variance = 0.09;  ///< of the scale
+  int updates = 0;
+  double time_s = 0.0;
 };
 
 /// Belief of one container.
@@ -49,6 +64,14 @@ class WaterBalance {
   /// Replaces the belief by a posterior computed elsewhere (the assessment fuses this belief as
   /// its prior with the visit's measurements): available water % and its 1-sigma.
   void set_estimate(double available_water_pct, double sigma_pct);
+  /// Learns the ET scale from a measurement-only estimate of the depletion now (call after
+  /// predict() to now, before set_estimate()): the water lost since the last estimate against
+  /// the ET the model integrated since, as a scalar Kalman step on the scale. Returns false
+  /// (nothing learned) when disabled, too little ET has passed, or the measurement sits at a
+  /// bound of the available water (clipped: no information on the scale).
+  bool learn_et_scale(double measured_available_water_pct, double measured_sigma_pct);
+  const EtScale& et_scale() const { return et_; }
+  void set_et_scale(const EtScale& e) { et_ = e; }
   /// Water applied: lowers the depletion (never below 0: the rest drains). Returns the mm that
   /// went into storage.
   double irrigate_mm(double mm);
@@ -68,6 +91,12 @@ class WaterBalance {
   common::ContainerSpec spec_;
   WaterBalanceParams params_;
   WaterState state_;
+  EtScale et_;
+  // Since the last estimate: its depletion (lowered by irrigation) and variance, and the ET
+  // the model integrated at scale 1 (all mm).
+  double anchor_depletion_mm_ = 0.0;
+  double anchor_variance_mm2_ = -1.0;  ///< < 0: no estimate yet
+  double et_since_mm_ = 0.0;
 };
 
 }  // namespace iwm::scheduler
