@@ -34,9 +34,27 @@ rm -rf "$out/logs/state"  # a fresh database: the services start without an earl
 
 echo
 echo "demo: starting the graph (sim, ugv, camera, soil_surface, arm, probe) and the scheduler"
-"$here/launch.sh" --domain "$domain" --log-dir "$out/logs" -- \
-  "$build/services/scheduler/iwm_scheduler" --domain "$domain" --config "$root/config/iwm.yaml" \
-  --database "$out/iwm.db" --visits "$visits" --days "$days" --report "$out/report.md"
+# iwm_graph_eval listens beside the graph as any outside DDS tool would: it records every
+# published assessment and the simulated world's truth, so that the report can show how far the
+# graph was from the truth (the scheduler never sees the truth).
+eval_bin="$build/tests/bench/graph/iwm_graph_eval"
+"$here/launch.sh" --domain "$domain" --log-dir "$out/logs" -- bash -c '
+  if [ -x "$0" ]; then "$0" --domain "$1" --out "$2/truth" --label demo > "$2/logs/graph_eval.log" 2>&1 & ev=$!; sleep 2; fi
+  "$3" --domain "$1" --config "$4" --database "$2/iwm.db" --visits "$5" --days "$6"
+  rc=$?
+  if [ -n "${ev:-}" ]; then kill -TERM "$ev"; wait "$ev"; fi
+  exit $rc' "$eval_bin" "$domain" "$out" "$build/services/scheduler/iwm_scheduler" \
+  "$root/config/iwm.yaml" "$visits" "$days"
+truth=()
+[ -f "$out/truth/truth.csv" ] && truth=(--truth "$out/truth/truth.csv")
+"$build/services/scheduler/iwm_scheduler" --config "$root/config/iwm.yaml" --log-level warn \
+  --database "$out/iwm.db" report --out "$out/report.md" "${truth[@]}" > /dev/null
+if [ -f "$out/truth/summary.md" ]; then
+  { echo; echo "## The graph against the simulated world's truth"; echo
+    echo "Every SoilAssessment the graph published, paired with the world's available water at"
+    echo "its time by an outside DDS subscriber (iwm_graph_eval; docs/graph-eval.md)."; echo
+    sed '1,2d' "$out/truth/summary.md"; } >> "$out/report.md"
+fi
 echo
 echo "demo: report $out/report.md (plot $out/report-water.png), database $out/iwm.db, logs $out/logs/"
 echo

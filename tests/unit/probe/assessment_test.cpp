@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -171,9 +173,10 @@ TEST(Assessment, InconsistentSourceIsDropped) {
   EXPECT_NEAR(r.available_water_pct, 30.0, 5.0);
 }
 
-// Sources within their sigmas of each other: the full set is at least as sure as any subset
-// (only a chi2 beyond its 95 % quantile costs confidence); sources that disagree, but not by
-// enough to drop one, lower it and the note says so.
+// Sources within their sigmas of each other cost no confidence: only a chi2 beyond its 95 %
+// quantile does. The confidence is then the posterior mass of the stated band, and the full
+// set is surer (smaller sigma) than any subset; sources that disagree, but not by enough to drop
+// one, lower the confidence below that mass and the note says so.
 TEST(Assessment, ConsistentSourcesDoNotCostConfidence) {
   const Texture t = Texture::Medium;
   const double a = 0.45;
@@ -189,17 +192,24 @@ TEST(Assessment, ConsistentSourcesDoNotCostConfidence) {
   const Assessment all = assess(f, p);
   ASSERT_EQ(all.note, "all modalities used");
   EXPECT_GT(all.chi2, 2.0);  // above its dof (2): the old rule would have cut confidence
+  auto band_mass = [](const Assessment& x) {
+    return *std::max_element(x.band_probabilities.begin(), x.band_probabilities.end());
+  };
+  EXPECT_DOUBLE_EQ(all.confidence, band_mass(all));
   for (int drop = 0; drop < 3; ++drop) {
     VisitFeatures g = f;
     if (drop == 0) g.probe.reset();
     if (drop == 1) g.feel.reset();
     if (drop == 2) g.appearance.reset();
-    EXPECT_LT(assess(g, p).confidence, all.confidence) << drop;
+    const Assessment sub = assess(g, p);
+    EXPECT_GT(sub.sigma_pct, all.sigma_pct) << drop;
+    EXPECT_DOUBLE_EQ(sub.confidence, band_mass(sub)) << drop;
   }
   VisitFeatures bad = f;  // appearance 3 sigma wet of the others: kept, but they disagree
   bad.appearance->lightness = expected_lightness(t, a) - 3.0 * p.texture[2].appearance_sigma_l;
   const Assessment b = assess(bad, p);
   EXPECT_TRUE(b.modalities[2].valid) << b.modalities[2].note;
+  EXPECT_LT(b.confidence, band_mass(b));
   EXPECT_LT(b.confidence, all.confidence);
   EXPECT_NE(b.note.find("sources disagree"), std::string::npos) << b.note;
 }

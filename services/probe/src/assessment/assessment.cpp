@@ -459,7 +459,10 @@ Assessment assess(const VisitFeatures& f, const AssessmentParams& p,
     double consistency = 1.0;
     const double q95 = chi2_quantile_95(static_cast<int>(dof));
     if (dof > 0.0 && chi2 > q95) consistency = std::exp(-0.5 * (chi2 - q95) / dof);
-    a.confidence = std::clamp((1.0 - sigma / kUniformSigmaPct) * consistency, 0.0, 1.0);
+    // The confidence is the chance that the stated band is right: the posterior mass of the
+    // most probable band (below), times the consistency. It falls with sigma, near a band
+    // edge and when the sources disagree, and it is honest when sigma is.
+    a.confidence = consistency;
     a.note = dropped.empty() ? "all modalities used" : dropped;
     if (consistency < 0.999) a.note += "; sources disagree (chi2 " + fmt(chi2, 3) + ")";
   }
@@ -470,6 +473,10 @@ Assessment assess(const VisitFeatures& f, const AssessmentParams& p,
         a.band_probabilities[static_cast<std::size_t>(band)]) {
       band = i;
     }
+  }
+  if (a.valid) {
+    a.confidence =
+        std::clamp(a.band_probabilities[static_cast<std::size_t>(band)] * a.confidence, 0.0, 1.0);
   }
   static const char* kBands[4] = {"0-25", "25-50", "50-75", "75-100"};
   a.band = kBands[band];
