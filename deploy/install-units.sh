@@ -102,6 +102,10 @@ install -m 0644 "$src/config/dds/qos.xml" "$root$etc_dir/dds/qos.xml"
 install -m 0644 "$src/config/dds/loopback.xml" "$root$etc_dir/dds/loopback.xml"
 [ -f "$root$etc_dir/iwm.yaml" ] && [ "$force" = 0 ] ||
   install -m 0644 "$src/config/iwm.yaml" "$root$etc_dir/iwm.yaml"
+# The calibration the config names (calibration_file, beside it): a greenhouse's own fit
+# (iwm_scheduler calibrate) is kept like the config.
+[ -f "$root$etc_dir/calibration.yaml" ] && [ "$force" = 0 ] ||
+  install -m 0644 "$src/config/calibration.yaml" "$root$etc_dir/calibration.yaml"
 env "${gen_env[@]}" "$here/gen-profile.sh" --output "$root$profile"
 
 env_file="$root$etc_dir/iwm.env"

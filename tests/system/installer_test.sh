@@ -53,6 +53,7 @@ check "workstation profile is a discovery client" has "$p" "<discoveryProtocol>C
 check "workstation profile has shared memory" has "$p" "<type>SHM</type>"
 check "qos classes installed" test -f "$ws/etc/iwm/dds/qos.xml"
 check "config installed" cmp "$ws/etc/iwm/iwm.yaml" "$src/config/iwm.yaml"
+check "calibration installed beside it" cmp "$ws/etc/iwm/calibration.yaml" "$src/config/calibration.yaml"
 
 u="$ugv/etc/systemd/system"
 for svc in ugv scheduler profile; do check "ugv has iwm-$svc.service" test -f "$u/iwm-$svc.service"; done
