@@ -296,7 +296,7 @@ arm:
 probe:
   # the probe curve and assessment models fitted on the greenhouse's own visits
   # (`iwm_scheduler calibrate`, docs/calibration.md); its values override this section's
-  calibration_file: ""
+  calibration_file: calibration.yaml
   backend: sim
   iio:
     raw_path: /sys/bus/iio/devices/iio:device0/in_voltage0_raw
@@ -367,7 +367,7 @@ probe:
 scheduler:
   clock: sim                       # sim: follow iwm_sim's clock; wall: real time
   database: iwm.db
-  calibration_file: ""             # assessment models from `iwm_scheduler calibrate`
+  calibration_file: calibration.yaml  # assessment models from `iwm_scheduler calibrate`
   eto_mm_per_day: 4.0              # the weather the water balance forecasts with
   process_noise_mm2_per_day: 3.0
   initial_depletion_raw_frac: 0.5  # a new container is believed half way to RAW...

@@ -4,7 +4,7 @@
 probe:
   # the probe curve and assessment models fitted on the greenhouse's own visits
   # (`iwm_scheduler calibrate`, docs/calibration.md); its values override this section's
-  calibration_file: ""
+  calibration_file: calibration.yaml
   backend: sim
   iio:
     raw_path: /sys/bus/iio/devices/iio:device0/in_voltage0_raw

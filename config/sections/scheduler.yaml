@@ -3,7 +3,7 @@
 scheduler:
   clock: sim                       # sim: follow iwm_sim's clock; wall: real time
   database: iwm.db
-  calibration_file: ""             # assessment models from `iwm_scheduler calibrate`
+  calibration_file: calibration.yaml  # assessment models from `iwm_scheduler calibrate`
   eto_mm_per_day: 4.0              # the weather the water balance forecasts with
   process_noise_mm2_per_day: 3.0
   initial_depletion_raw_frac: 0.5  # a new container is believed half way to RAW...

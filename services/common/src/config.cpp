@@ -1,5 +1,7 @@
 #include "iwm/common/config.hpp"
 
+#include "iwm/common/cli.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -266,8 +268,14 @@ Params Schema::load_file(const std::string& path) const {
   }
   const auto name = croot[section_]["calibration_file"].as<std::string>();
   if (name.empty()) return load_node(root, path);
+  // Relative: beside this config file, else the shipped config directory (config_dir(): a
+  // section file such as config/sections/probe.yaml names the shipped calibration too).
   std::filesystem::path cal(name);
-  if (cal.is_relative()) cal = std::filesystem::path(path).parent_path() / cal;
+  if (cal.is_relative()) {
+    const auto beside = std::filesystem::path(path).parent_path() / cal;
+    const auto shipped = std::filesystem::path(config_dir()) / cal;
+    cal = std::filesystem::exists(beside) || !std::filesystem::exists(shipped) ? beside : shipped;
+  }
   const std::string key = section_ + ".calibration_file";
   YAML::Node calib;
   try {

@@ -46,3 +46,5 @@ for p in "${pids[@]}"; do wait "$p"; done
 first=$(echo $seeds | awk '{print $1}')
 "$build/services/scheduler/iwm_scheduler" --config "$build/graph-eval/calib-$first/config.yaml" \
   --log-level warn calibrate "${runs[@]}" --out "$out"
+# The provenance in the file's header: paths relative to the checkout.
+sed -i "s|$root/||g" "$out"

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <sstream>
 
 #include <cmath>
 #include <fstream>
@@ -271,8 +272,15 @@ TEST(IioAdcBackend, ReadsCountsFromAFileAndRejectsWhenAbsent) {
   EXPECT_NE(bad.reason.find("/nonexistent"), std::string::npos);
 }
 
+// The section file documents the defaults; the one key it sets otherwise is
+// calibration_file (the shipped fitted models, laid over the section when it is loaded as a
+// file): here the section is read as it is written.
 TEST(ProbeConfig, SectionFileEqualsSchemaDefaults) {
-  const auto file = probe_schema().load_file(IWM_PROBE_SECTION);
+  std::ifstream in(IWM_PROBE_SECTION);
+  std::stringstream text;
+  text << in.rdbuf();
+  const auto file = probe_schema().load_string(text.str(), IWM_PROBE_SECTION);
+  EXPECT_EQ(file.get_string("calibration_file"), "calibration.yaml");
   const auto def = probe_schema().defaults();
   const ProbeConfig a = probe_config_from(file), b = probe_config_from(def);
   ASSERT_TRUE(file.is_set("calibration"));
@@ -292,13 +300,19 @@ TEST(ProbeConfig, SectionFileEqualsSchemaDefaults) {
       EXPECT_EQ(file.get_int(spec.key), def.get_int(spec.key)) << spec.key;
     } else if (spec.type == common::ParamType::DoubleList) {
       EXPECT_EQ(file.get_double_list(spec.key), def.get_double_list(spec.key)) << spec.key;
-    } else if (spec.type == common::ParamType::String) {
+    } else if (spec.type == common::ParamType::String && spec.key != "calibration_file") {
       EXPECT_EQ(file.get_string(spec.key), def.get_string(spec.key)) << spec.key;
     } else if (spec.type == common::ParamType::Bool) {
       EXPECT_EQ(file.get_bool(spec.key), def.get_bool(spec.key)) << spec.key;
     }
   }
   EXPECT_NO_THROW(fit_calibrations(a));
+  // Loaded as a file, the shipped calibration replaces the built-in points and still fits.
+  const ProbeConfig shipped = probe_config_from(probe_schema().load_file(IWM_PROBE_SECTION));
+  EXPECT_NE(shipped.calibration_points.at(Texture::Medium).size(), 0u);
+  EXPECT_NE(shipped.calibration_points.at(Texture::Medium).front().raw,
+            b.calibration_points.at(Texture::Medium).front().raw);
+  EXPECT_NO_THROW(fit_calibrations(shipped));
 }
 
 TEST(ProbeConfig, BadCalibrationNamesTheKey) {

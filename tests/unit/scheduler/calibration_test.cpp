@@ -109,7 +109,12 @@ TEST(Calibration, RecoversTheModelsOfTheVisitsItIsGiven) {
   // The probe's curve from the binned points reproduces the references within their scatter.
   EXPECT_LT(tf.probe.rmse_pct, 4.0);
   EXPECT_NEAR(tf.probe.bias_pct, 0.0, 1.5);
-  EXPECT_LE(tf.probe_points.size(), 16u);
+  // 16 bins, plus the fitted curve's points at 0.8 WP and 1.15 FC (the reader's range).
+  EXPECT_LE(tf.probe_points.size(), 18u);
+  EXPECT_GE(tf.probe_points.size(), 17u);
+  const auto h = gh.containers.front();
+  EXPECT_NEAR(tf.probe_points.back().vwc, 0.8 * h.wilting_point, 0.02);
+  EXPECT_NEAR(tf.probe_points.front().vwc, 1.15 * h.field_capacity, 0.03);
   EXPECT_TRUE(r.probe_sigma_fitted);
   EXPECT_DOUBLE_EQ(r.calibration_temperature_c, 22.0);
   // The other textures keep the current models.

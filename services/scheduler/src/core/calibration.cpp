@@ -244,6 +244,23 @@ CalibrationResult fit_calibration(const std::vector<CalibrationVisit>& visits,
         tf.probe_points.push_back({median(raw), median(vwc)});
       }
       try {
+        // The reader flags readings outside the calibrated resistance range; the references
+        // rarely reach the wilting point or field capacity exactly, so the range is carried
+        // along the fitted power law to 0.8 theta_WP .. 1.15 theta_FC of these containers.
+        const auto fitted = probe::Calibration::fit(tf.probe_points, fe, probe::Calibration::Model::kPowerLaw);
+        double wp = 1.0, fc = 0.0;
+        for (const auto* v : pv) {
+          wp = std::min(wp, v->wilting_point);
+          fc = std::max(fc, v->field_capacity);
+        }
+        for (const double theta : {0.8 * wp, 1.15 * fc}) {
+          const double r_ohm = fitted.power_law_r_ref_ohm() *
+                               std::pow(theta / 0.25, -fitted.power_law_exponent());
+          const double raw = fe.counts(r_ohm);
+          if (!std::isfinite(raw) || raw <= 0.0 || raw >= fe.full_scale()) continue;
+          if (raw < tf.probe_points.front().raw) tf.probe_points.insert(tf.probe_points.begin(), {raw, theta});
+          if (raw > tf.probe_points.back().raw) tf.probe_points.push_back({raw, theta});
+        }
         const auto cal = probe::Calibration::fit(tf.probe_points, fe, probe::Calibration::Model::kPowerLaw);
         std::vector<Residual> res;
         for (const auto* v : pv) {
