@@ -3,11 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <random>
 
 namespace iwm::probe {
 namespace {
+
+constexpr std::array<int, 4> kMany{10, 10, 10, 10};  // containers per texture
 
 /// A visit of a medium soil whose true stiffness is `k_factor` x the calibrated line's and whose
 /// normalised L* is `l_shift` above it, with per-visit scatter; the probe reads the truth.
@@ -43,13 +46,16 @@ TEST(Refit, LearnsAGreenhouseWideShiftOfBothLines) {
     EXPECT_TRUE(up.feel);
     EXPECT_TRUE(up.appearance);
   }
-  const auto fitted = refitted_params(base, r, rp);
+  const auto fitted = refitted_params(base, r, rp, kMany);
   const TextureModel m0 = base.texture[static_cast<std::size_t>(Texture::Medium)];
   const TextureModel m1 = fitted.texture[static_cast<std::size_t>(Texture::Medium)];
   EXPECT_NEAR(m1.stiffness_dry_n_per_m / m0.stiffness_dry_n_per_m, 2.0, 0.2);
   EXPECT_NEAR(m1.stiffness_fc_n_per_m / m0.stiffness_fc_n_per_m, 2.0, 0.2);
   EXPECT_NEAR(m1.lightness_dry, m0.lightness_dry - 4.0, 0.8);
   EXPECT_NEAR(m1.lightness_drop_fc, m0.lightness_drop_fc, 1.0);
+  // From too few containers the line is not used (their probes' own errors would be in it).
+  EXPECT_EQ(refitted_params(base, r, rp, {10, 10, 3, 10}).texture[2].stiffness_dry_n_per_m,
+            m0.stiffness_dry_n_per_m);
   // The other textures are untouched.
   EXPECT_EQ(fitted.texture[0].stiffness_dry_n_per_m, base.texture[0].stiffness_dry_n_per_m);
   // A feel estimate of a new visit now reads the truth.
@@ -79,7 +85,7 @@ TEST(Refit, NeedsTheAnchorAndSkipsOutliersAndSaturatedAnchors) {
   EXPECT_NE(u.note.find("too far"), std::string::npos) << u.note;
   rp.enabled = false;
   EXPECT_FALSE(update_refits(r, visit(0.5, 1.0, 0.0, rng), base, rp, 0.0).feel);
-  EXPECT_EQ(refitted_params(base, r, rp).texture[2].stiffness_dry_n_per_m,
+  EXPECT_EQ(refitted_params(base, r, rp, kMany).texture[2].stiffness_dry_n_per_m,
             base.texture[2].stiffness_dry_n_per_m);
 }
 
@@ -94,8 +100,8 @@ TEST(Refit, ScatterBeyondTheCalibratedSigmaRaisesTheSigmaNeverLowersIt) {
     update_refits(quiet, visit(u(rng), 1.0, 0.0, rng, 0.1), base, rp, i);
   }
   const TextureModel m0 = base.texture[2];
-  const TextureModel mn = refitted_params(base, noisy, rp).texture[2];
-  const TextureModel mq = refitted_params(base, quiet, rp).texture[2];
+  const TextureModel mn = refitted_params(base, noisy, rp, kMany).texture[2];
+  const TextureModel mq = refitted_params(base, quiet, rp, kMany).texture[2];
   // 4 x 0.08 = 0.32 in ln k and 4 x 0.8 = 3.2 in L* scatter about the line (less the part the
   // probe's assumed error explains).
   EXPECT_GT(mn.feel_sigma_log, 0.25);

@@ -70,7 +70,9 @@ void add_refit_keys(common::Schema& schema, const std::string& prefix) {
       .add_double(prefix + ".max_anchor_frac", d.max_anchor_frac, "", 0.5, 2.0,
                   "anchors (probe available water fraction) above this are not learned from")
       .add_int(prefix + ".min_updates_for_sigma", d.min_updates_for_sigma, "visits", 1, 100000,
-               "visits before the scatter about the line may raise the model's sigma");
+               "visits before the scatter about the line may raise the model's sigma")
+      .add_int(prefix + ".min_containers", d.min_containers, "containers", 1, 100000,
+               "containers of a texture with anchored visits before its line is refitted");
 }
 
 RefitParams refit_params_from(const common::Params& p, const std::string& prefix) {
@@ -84,14 +86,16 @@ RefitParams refit_params_from(const common::Params& p, const std::string& prefix
   r.gate_sigma = p.get_double(prefix + ".gate_sigma");
   r.max_anchor_frac = p.get_double(prefix + ".max_anchor_frac");
   r.min_updates_for_sigma = static_cast<int>(p.get_int(prefix + ".min_updates_for_sigma"));
+  r.min_containers = static_cast<int>(p.get_int(prefix + ".min_containers"));
   return r;
 }
 
 AssessmentParams refitted_params(const AssessmentParams& base, const TextureRefits& r,
-                                 const RefitParams& rp) {
+                                 const RefitParams& rp, const std::array<int, 4>& containers) {
   AssessmentParams out = base;
   if (!rp.enabled) return out;
   for (std::size_t i = 0; i < 4; ++i) {
+    if (containers[i] < rp.min_containers) continue;
     TextureModel& m = out.texture[i];
     double a = 0.0, b = 0.0;
     if (r.feel[i].updates > 0 && mean(r.feel[i], a, b) && b < -0.05) {
@@ -109,7 +113,7 @@ AssessmentParams refitted_params(const AssessmentParams& base, const TextureRefi
 }
 
 RefitUpdate update_refits(TextureRefits& r, const VisitFeatures& f, const AssessmentParams& base,
-                          const RefitParams& rp, double time_s) {
+                          const RefitParams& rp, double time_s, double anchor_persistent_sigma_pct) {
   RefitUpdate u;
   if (!rp.enabled) {
     u.note = "refit disabled";
@@ -127,7 +131,7 @@ RefitUpdate update_refits(TextureRefits& r, const VisitFeatures& f, const Assess
     return u;
   }
   const double sd_vwc = std::hypot(base.probe_sigma_vwc, base.probe_sigma_rel * f.probe->vwc);
-  const double sd_a = sd_vwc / awc;
+  const double sd_a = std::hypot(sd_vwc / awc, anchor_persistent_sigma_pct / 100.0);
   const auto ti = static_cast<std::size_t>(f.texture);
   const TextureModel& m = base.texture[ti];
 

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -302,12 +303,20 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   const probe::HistoryCorrection hc =
       probe::history_correction(off, spec->texture, params_.history, now_s, &pop);
   // The texture's lines as the greenhouse's own probe-anchored visits have refitted them.
-  const probe::AssessmentParams ap = probe::refitted_params(params_.assessment, refits_, params_.refit);
+  // Containers of each texture whose visits have been anchored on the probe (a learned offset).
+  std::array<int, 4> anchored{};
+  for (const auto& c : gh_.containers) {
+    const auto& o = offsets_.at(c.id);
+    if (o.feel.updates > 0 || o.appearance.updates > 0) ++anchored[static_cast<std::size_t>(c.texture)];
+  }
+  const probe::AssessmentParams ap =
+      probe::refitted_params(params_.assessment, refits_, params_.refit, anchored);
   const probe::Assessment measured = probe::assess(feat, ap, &hc);
   const double taw = spec->taw_mm();
   const probe::OffsetsUpdate learned = probe::update_offsets(off, feat, ap, params_.history, now_s);
   const probe::RefitUpdate refit =
-      probe::update_refits(refits_, feat, params_.assessment, params_.refit, now_s);
+      probe::update_refits(refits_, feat, params_.assessment, params_.refit, now_s,
+                           params_.history.anchor_sigma_pct[static_cast<std::size_t>(spec->texture)]);
   // The forecast's bias: what the measurements say was lost since the last visit against what
   // the water balance expected (before the belief takes this visit's posterior).
   const bool et_learned =

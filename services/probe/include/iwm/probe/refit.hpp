@@ -48,15 +48,20 @@ struct RefitParams {
   double gate_sigma = 4.0;        ///< a visit this far from the line is not learned from
   double max_anchor_frac = 1.05;  ///< anchors wetter than this (appearance saturates) are skipped
   int min_updates_for_sigma = 8;  ///< residual scatter is trusted from this many visits on
+  /// A texture's line is refitted only from visits of at least this many containers: each
+  /// container's probe has its own persistent error (salinity, temperature), which a few
+  /// containers would carry into the whole texture's line.
+  int min_containers = 4;
 };
 void add_refit_keys(common::Schema& schema, const std::string& prefix = "assessment.refit");
 RefitParams refit_params_from(const common::Params& p,
                               const std::string& prefix = "assessment.refit");
 
 /// `base` with each texture's feel and appearance lines replaced by the refitted ones (when
-/// enabled and learned from at least one visit) and their sigmas raised to the scatter seen.
+/// enabled, learned from at least one visit and from `containers[t]` >= min_containers
+/// containers of that texture) and their sigmas raised to the scatter seen.
 AssessmentParams refitted_params(const AssessmentParams& base, const TextureRefits& r,
-                                 const RefitParams& rp);
+                                 const RefitParams& rp, const std::array<int, 4>& containers);
 
 /// What one visit taught (for the record).
 struct RefitUpdate {
@@ -66,7 +71,10 @@ struct RefitUpdate {
 
 /// Learns from one visit of a container of texture f.texture: needs an "ok" probe reading (the
 /// anchor) and the modality's own measurement; `base` gives the prior line and sigmas.
+/// `anchor_persistent_sigma_pct`: the probe's between-container error for this texture (pp,
+/// HistoryParams::anchor_sigma_pct), which adds to each visit's anchor variance.
 RefitUpdate update_refits(TextureRefits& r, const VisitFeatures& f, const AssessmentParams& base,
-                          const RefitParams& rp, double time_s);
+                          const RefitParams& rp, double time_s,
+                          double anchor_persistent_sigma_pct = 0.0);
 
 }  // namespace iwm::probe
