@@ -53,8 +53,14 @@ TEST(Refit, LearnsAGreenhouseWideShiftOfBothLines) {
   EXPECT_NEAR(m1.stiffness_fc_n_per_m / m0.stiffness_fc_n_per_m, 2.0, 0.2);
   EXPECT_NEAR(m1.lightness_dry, m0.lightness_dry - 4.0, 0.8);
   EXPECT_NEAR(m1.lightness_drop_fc, m0.lightness_drop_fc, 1.0);
-  // From too few containers the line is not used (their probes' own errors would be in it).
-  EXPECT_EQ(refitted_params(base, r, rp, {10, 10, 3, 10}).texture[2].stiffness_dry_n_per_m,
+  // From too few containers of its own the texture takes the greenhouse-wide shift instead
+  // (learned here from the same visits: the same factor 2 and 4 L*).
+  const TextureModel shifted = refitted_params(base, r, rp, {10, 10, 3, 10}).texture[2];
+  EXPECT_NEAR(shifted.stiffness_dry_n_per_m / m0.stiffness_dry_n_per_m, 2.0, 0.25);
+  EXPECT_NEAR(shifted.lightness_dry, m0.lightness_dry - 4.0, 1.0);
+  EXPECT_DOUBLE_EQ(shifted.lightness_drop_fc, m0.lightness_drop_fc);
+  // From too few containers in all, nothing is applied.
+  EXPECT_EQ(refitted_params(base, r, rp, {0, 0, 3, 0}).texture[2].stiffness_dry_n_per_m,
             m0.stiffness_dry_n_per_m);
   // The other textures are untouched.
   EXPECT_EQ(fitted.texture[0].stiffness_dry_n_per_m, base.texture[0].stiffness_dry_n_per_m);

@@ -94,9 +94,22 @@ AssessmentParams refitted_params(const AssessmentParams& base, const TextureRefi
                                  const RefitParams& rp, const std::array<int, 4>& containers) {
   AssessmentParams out = base;
   if (!rp.enabled) return out;
+  int all = 0;
+  for (int n : containers) all += n;
+  const double feel_shift =
+      all >= rp.min_containers && r.feel_shift.updates > 0 ? r.feel_shift.h0 / r.feel_shift.j00 : 0.0;
+  const double app_shift = all >= rp.min_containers && r.appearance_shift.updates > 0
+                               ? r.appearance_shift.h0 / r.appearance_shift.j00
+                               : 0.0;
   for (std::size_t i = 0; i < 4; ++i) {
-    if (containers[i] < rp.min_containers) continue;
     TextureModel& m = out.texture[i];
+    if (containers[i] < rp.min_containers) {
+      // The texture's own line is not known yet: the greenhouse-wide shift (ln k, L*).
+      m.stiffness_dry_n_per_m *= std::exp(feel_shift);
+      m.stiffness_fc_n_per_m *= std::exp(feel_shift);
+      m.lightness_dry = std::min(100.0, m.lightness_dry + app_shift);
+      continue;
+    }
     double a = 0.0, b = 0.0;
     if (r.feel[i].updates > 0 && mean(r.feel[i], a, b) && b < -0.05) {
       m.stiffness_dry_n_per_m = std::exp(a);
@@ -160,10 +173,30 @@ RefitUpdate update_refits(TextureRefits& r, const VisitFeatures& f, const Assess
     return true;
   };
 
+  // The shared shift: the residual about the calibrated line, a scalar Kalman step (prior 0
+  // with the intercept's prior sigma); visits of one container count as a fraction of one.
+  auto learn_shift = [&](LineBelief& b, bool feel, double y, double prior_sigma) {
+    const Line l0 = prior_line(m, feel);
+    if (b.j00 <= 0.0) {
+      b = LineBelief{};
+      b.j00 = 1.0 / (prior_sigma * prior_sigma);
+    }
+    const double r2 = l0.sigma_y * l0.sigma_y + l0.beta * l0.beta * sd_a * sd_a;
+    const double z = y - (l0.alpha + l0.beta * a);
+    const double shift = b.h0 / b.j00;
+    if (std::abs(z - shift) > rp.gate_sigma * std::sqrt(r2 + 1.0 / b.j00)) return;
+    const double w = 1.0 / (r2 * rp.visits_per_independent);
+    b.j00 += w;
+    b.h0 += w * z;
+    ++b.updates;
+    b.time_s = time_s;
+  };
+
   if (f.feel && f.feel->status == "ok" && std::isfinite(f.feel->compliance_m_per_n)) {
     const double c = f.feel->compliance_m_per_n - base.robot_compliance_m_per_n;
     if (c >= base.min_soil_compliance_m_per_n) {
       u.feel = learn(r.feel[ti], true, std::log(1.0 / c), rp.feel_intercept_sigma, rp.feel_slope_sigma);
+      learn_shift(r.feel_shift, true, std::log(1.0 / c), rp.feel_intercept_sigma);
     }
   }
   if (f.appearance && std::isfinite(f.appearance->lightness) &&
@@ -173,6 +206,7 @@ RefitUpdate update_refits(TextureRefits& r, const VisitFeatures& f, const Assess
                                          base.reference_white_l);
     u.appearance = learn(r.appearance[ti], false, l, rp.appearance_intercept_sigma,
                          rp.appearance_slope_sigma);
+    learn_shift(r.appearance_shift, false, l, rp.appearance_intercept_sigma);
   }
   return u;
 }

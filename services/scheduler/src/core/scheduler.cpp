@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <tuple>
 #include <limits>
 #include <sstream>
 
@@ -159,6 +160,11 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
     offsets_.emplace(c.id, off);
   }
   for (const auto& r : store_.refits()) {
+    if (r.texture == "all") {  // the greenhouse-wide shift
+      (r.modality == "feel" ? refits_.feel_shift : refits_.appearance_shift) = probe::LineBelief{
+          r.j00, r.j01, r.j11, r.h0, r.h1, r.updates, r.residual2_sum, r.anchor2_sum, r.time_s};
+      continue;
+    }
     common::Texture t;
     try {
       t = common::texture_from_name(r.texture);
@@ -439,11 +445,14 @@ void Scheduler::set_location(const std::string& container_id, const std::string&
 
 void Scheduler::persist_refit(common::Texture t) {
   const auto i = static_cast<std::size_t>(t);
-  for (const auto& [name, b] : {std::pair<const char*, const probe::LineBelief*>{"feel", &refits_.feel[i]},
-                                {"appearance", &refits_.appearance[i]}}) {
+  using Row = std::tuple<const char*, const char*, const probe::LineBelief*>;
+  for (const auto& [tex, name, b] : {Row{common::texture_name(t), "feel", &refits_.feel[i]},
+                                     Row{common::texture_name(t), "appearance", &refits_.appearance[i]},
+                                     Row{"all", "feel", &refits_.feel_shift},
+                                     Row{"all", "appearance", &refits_.appearance_shift}}) {
     if (b->j00 <= 0.0) continue;
-    store_.save_refit({common::texture_name(t), name, b->j00, b->j01, b->j11, b->h0, b->h1,
-                       b->updates, b->residual2_sum, b->anchor2_sum, b->time_s});
+    store_.save_refit({tex, name, b->j00, b->j01, b->j11, b->h0, b->h1, b->updates,
+                       b->residual2_sum, b->anchor2_sum, b->time_s});
   }
 }
 

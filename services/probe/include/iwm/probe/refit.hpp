@@ -32,6 +32,11 @@ struct LineBelief {
 struct TextureRefits {
   std::array<LineBelief, 4> feel;        ///< Texture order
   std::array<LineBelief, 4> appearance;
+  /// The greenhouse-wide shift of every texture's line (intercept only: j00, h0 used), learned
+  /// from the visits of all textures: a stiffer mix or another lamp moves every texture alike,
+  /// and all containers together learn it long before each texture has enough of its own.
+  LineBelief feel_shift;
+  LineBelief appearance_shift;
 };
 
 struct RefitParams {
@@ -59,7 +64,9 @@ RefitParams refit_params_from(const common::Params& p,
 
 /// `base` with each texture's feel and appearance lines replaced by the refitted ones (when
 /// enabled, learned from at least one visit and from `containers[t]` >= min_containers
-/// containers of that texture) and their sigmas raised to the scatter seen.
+/// containers of that texture) and their sigmas raised to the scatter seen; a texture without
+/// a line of its own yet takes the greenhouse-wide shift (once min_containers containers of
+/// all textures together have anchored visits).
 AssessmentParams refitted_params(const AssessmentParams& base, const TextureRefits& r,
                                  const RefitParams& rp, const std::array<int, 4>& containers);
 
