@@ -135,8 +135,10 @@ void write_outputs(const std::string& dir, const std::vector<ge::Pair>& pairs, c
   std::ofstream(dir + "/summary.json") << to_json(s, label).dump(2) << "\n";
   std::ofstream(dir + "/summary.md") << markdown(s, label);
   // Error against the visit number, one series per texture plus the RMSE per visit number.
-  iwm::plot::Panel panel{"fused error against the world's truth by visit",
-                         "visit number of the container", "published - truth, pp", {}};
+  // The plot library draws no legend: the title names the colours.
+  iwm::plot::Panel panel{"published - truth (pp) by visit; dots: coarse orange, mod. coarse green, "
+                         "medium blue, fine red; black: RMSE",
+                         "visit number of the container", "", {}};
   const std::map<std::string, cv::Scalar> colour{{"coarse", {40, 160, 230}},
                                                  {"moderately_coarse", {60, 180, 60}},
                                                  {"medium", {200, 120, 40}},
@@ -152,6 +154,11 @@ void write_outputs(const std::string& dir, const std::vector<ge::Pair>& pairs, c
     auto c = colour.find(tex);
     if (c != colour.end()) ser.color = c->second;
     panel.series.push_back(ser);
+  }
+  if (!s.rmse_by_visit_number.empty()) {
+    iwm::plot::Series zero{{1.0, static_cast<double>(s.rmse_by_visit_number.size())}, {0.0, 0.0},
+                           {170, 170, 170}, 1, true};
+    panel.series.push_back(zero);
   }
   iwm::plot::Series rmse;
   for (std::size_t i = 0; i < s.rmse_by_visit_number.size(); ++i) {
