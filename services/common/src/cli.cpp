@@ -5,15 +5,6 @@
 
 namespace iwm::common {
 
-#ifndef IWM_DEFAULT_CONFIG_DIR
-#define IWM_DEFAULT_CONFIG_DIR "config"
-#endif
-
-std::string config_dir() {
-  if (const char* env = std::getenv("IWM_CONFIG_DIR"); env != nullptr && *env != '\0') return env;
-  return IWM_DEFAULT_CONFIG_DIR;
-}
-
 void add_service_options(CLI::App& app, ServiceOptions& opts, const Schema& schema) {
   app.add_option("--config", opts.config_file,
                  "YAML config file (sections per service; see config/iwm.yaml)")

@@ -1,9 +1,8 @@
 #include "iwm/common/config.hpp"
 
-#include "iwm/common/cli.hpp"
-
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -241,6 +240,15 @@ void merge_into(YAML::Node dst, const YAML::Node& src) {
 }
 
 }  // namespace
+
+#ifndef IWM_DEFAULT_CONFIG_DIR
+#define IWM_DEFAULT_CONFIG_DIR "config"
+#endif
+
+std::string config_dir() {
+  if (const char* env = std::getenv("IWM_CONFIG_DIR"); env != nullptr && *env != '\0') return env;
+  return IWM_DEFAULT_CONFIG_DIR;
+}
 
 Params Schema::load_file(const std::string& path) const {
   if (path.empty()) return defaults();

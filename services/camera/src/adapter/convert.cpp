@@ -116,11 +116,12 @@ std::string scene_from_truth(const msg::SimTruth& t, SceneParams& s) {
   for (double r : rho) {
     if (!std::isfinite(r) || r < 0.0 || r > 1.0) return "soil_reflectance out of range";
   }
-  if (!std::isfinite(t.light_gain()) || !(t.light_gain() > 0.0) || t.light_gain() > 3.0) {
-    return "light_gain out of range";
-  }
-  // A world that publishes no optics (all zero) leaves the scene's own colour model.
+  // A world that publishes no optics (all zero) leaves the scene's own colour model; one that
+  // does must say how bright the workstation is.
   if (rho[0] + rho[1] + rho[2] > 0.0) {
+    if (!std::isfinite(t.light_gain()) || !(t.light_gain() > 0.0) || t.light_gain() > 3.0) {
+      return "light_gain out of range";
+    }
     s.soil_reflectance = std::array<double, 3>{rho[0], rho[1], rho[2]};
     s.light_gain = t.light_gain();
   }

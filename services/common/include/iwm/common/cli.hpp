@@ -26,7 +26,6 @@ void add_service_options(CLI::App& app, ServiceOptions& opts, const Schema& sche
 /// returning nullopt when it is rejected.
 std::optional<Params> load_config_or_report(const Schema& schema, const ServiceOptions& opts);
 
-/// Directory of the shipped config/ (IWM_CONFIG_DIR env, else the source tree's config/).
-std::string config_dir();
+// config_dir() (the shipped config/ directory) is declared in config.hpp.
 
 }  // namespace iwm::common

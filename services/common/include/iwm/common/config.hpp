@@ -138,4 +138,7 @@ std::string optional_string(const YAML::Node& node, const std::string& key,
                             const std::string& path, const std::string& def,
                             const std::vector<std::string>& choices = {});
 
+/// Directory of the shipped config/ (IWM_CONFIG_DIR env, else the source tree's config/).
+std::string config_dir();
+
 }  // namespace iwm::common
