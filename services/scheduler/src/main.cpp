@@ -5,6 +5,7 @@
 
 #include <fstream>
 #include <iostream>
+#include <stdexcept>
 
 #include "iwm/common/cli.hpp"
 #include "iwm/common/log.hpp"
@@ -27,9 +28,11 @@ void write_report(const common::Greenhouse& gh, const common::Params& p, const s
   png = (dot == std::string::npos ? png : png.substr(0, dot)) + "-water.png";
   const bool plotted = scheduler::write_water_plot(s, store, png, truth);
   const auto slash = png.rfind('/');
-  std::ofstream(path) << scheduler::markdown_report(
+  std::ofstream out(path);
+  out << scheduler::markdown_report(
       s, store, "iwm run report",
       plotted ? (slash == std::string::npos ? png : png.substr(slash + 1)) : "", truth);
+  if (!out) throw std::runtime_error("cannot write the report " + path);
 }
 }  // namespace
 

@@ -132,7 +132,7 @@ bool write_water_plot(const Scheduler& s, const Store& store, const std::string&
     plot::Series zero{{t0, t1}, {0.0, 0.0}, {200, 200, 200}, 1, false};
     p.series = {zero, taw, raw, hi, d};
     plot::Series tr;
-    tr.color = {20, 20, 20};
+    tr.color = {170, 40, 170};  // BGR: purple, apart from the grey TAW line
     tr.thickness = 1;
     for (const auto& x : truth) {
       if (x.container_id != c.id || x.time_s / 86400.0 < t0 || x.time_s / 86400.0 > t1) continue;
@@ -173,7 +173,7 @@ std::string markdown_report(const Scheduler& s, const Store& store, const std::s
           "red dashed: readily available water (RAW, irrigate before it); grey dashed: total "
           "available water (TAW); green bars: depletion implied by each visit's assessment; "
           "orange bars: irrigation (mm added)"
-       << (with_truth ? "; black: the simulated world's true depletion (simulation only)" : "")
+       << (with_truth ? "; purple: the simulated world's true depletion (simulation only)" : "")
        << ".\n\n";
   }
   os << "## Visits\n\n";
