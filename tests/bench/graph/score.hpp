@@ -26,8 +26,6 @@ class TruthSeries {
   /// right after the assessment belongs to the next visit). nullopt when t is before the first
   /// sample, or more than `max_hold_s` after the last.
   std::optional<TruthSample> at(double t_s, double max_hold_s = 1800.0) const;
-  bool empty() const { return samples_.empty(); }
-  double last_time_s() const { return samples_.empty() ? -1.0 : samples_.back().t_s; }
   const std::vector<TruthSample>& samples() const { return samples_; }
 
  private:
