@@ -7,16 +7,21 @@ add_library(iwm_scheduler_core STATIC
   src/core/visit.cpp
   src/core/store.cpp
   src/core/scheduler.cpp
-  src/core/report.cpp)
+  src/core/report.cpp
+  src/core/truth_score.cpp)
 add_library(iwm::scheduler_core ALIAS iwm_scheduler_core)
 target_include_directories(iwm_scheduler_core PUBLIC include)
 target_link_libraries(iwm_scheduler_core PUBLIC iwm_common iwm_assessment SQLite::SQLite3
-                                         PRIVATE nlohmann_json::nlohmann_json iwm_plot)
+                                                nlohmann_json::nlohmann_json
+                                         PRIVATE iwm_plot)
 iwm_target_defaults(iwm_scheduler_core)
 
-# simulate-season: the same core on the simulated world, without DDS.
-add_library(iwm_season STATIC src/core/season.cpp)
-target_link_libraries(iwm_season PUBLIC iwm_scheduler_core iwm_sim_core)
+# simulate-season: the same core on the simulated world, without DDS, sensing through the
+# workstation's own code (camera renderer, soil-surface pipeline, arm sampler, probe reader).
+add_library(iwm_season STATIC src/core/season.cpp src/core/sensing_chain.cpp)
+target_link_libraries(iwm_season PUBLIC iwm_scheduler_core iwm_sim_core
+                                 PRIVATE iwm_camera_core iwm_soil_surface_core iwm_arm_core
+                                         iwm_probe_core)
 iwm_target_defaults(iwm_season)
 
 # calibrate: fits the probe's curve and the assessment's models from stored visits.

@@ -3,6 +3,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <stdexcept>
@@ -63,14 +65,25 @@ int main(int argc, char** argv) {
       "simulate-season", "The scheduler core on the simulated world, without DDS (one JSON object)");
   scheduler::SeasonOptions season;
   bool json = false;
-  season_cmd->add_option("--containers", season.containers, "Containers")
-      ->required()->check(CLI::Range(1, 100000));
+  auto* containers_opt = season_cmd->add_option("--containers", season.containers,
+                                                "Containers (generated, textures in turn)")
+                             ->check(CLI::Range(1, 100000));
   season_cmd->add_option("--days", season.days, "Simulated days")->required()->check(CLI::Range(0.01, 3650.0));
   season_cmd->add_option("--seed", season.seed, "Seed of the world and the measurements");
   season_cmd->add_option("--eto", season.eto_mm_per_day, "Mean reference evapotranspiration, mm/day")
       ->check(CLI::Range(0.0, 20.0));
   season_cmd->add_option("--policy", season.policy, "planner, timer or oracle")
       ->check(CLI::IsMember({"planner", "timer", "oracle"}));
+  season_cmd->add_option("--pairs", season.pairs_csv,
+                         "Write every planner visit's assessment beside the world's truth (CSV)");
+  auto* config_gh_flag =
+      season_cmd->add_flag("--config-greenhouse", season.greenhouse_from_config,
+                           "Simulate the config's greenhouse instead of --containers generated ones");
+  containers_opt->excludes(config_gh_flag);
+  season_cmd->add_option("--save-database", season.database,
+                         "Keep the scheduler's database of the season in this new file");
+  season_cmd->add_option("--references", season.references_csv,
+                         "Write the world's VWC at every visit (CSV for `calibrate --run`)");
   season_cmd->add_flag("--json", json, "Print one JSON object (the only output format)");
   auto* report_cmd = app.add_subcommand(
       "report", "Write the Markdown report (and its -water.png plot) of the database's run");
@@ -110,15 +123,41 @@ int main(int argc, char** argv) {
     const std::string db = database.empty() ? params->get_string("database") : database;
 
     if (*season_cmd) {
-      const auto r = scheduler::simulate_season(season, scheduler::scheduler_params_from(*params));
-      nlohmann::json j{{"policy", r.policy},         {"containers", season.containers},
+      if (containers_opt->count() == 0 && !season.greenhouse_from_config) {
+        std::cerr << "simulate-season: --containers N or --config-greenhouse is required\n";
+        return 2;
+      }
+      if (!season.database.empty() && std::filesystem::exists(season.database)) {
+        std::cerr << "simulate-season: --save-database " << season.database
+                  << " exists (a season writes a new database)\n";
+        return 2;
+      }
+      // The sensors, the world and the scheduler from one file: --config, else the shipped one.
+      season.config_file =
+          opts.config_file.empty() ? common::config_dir() + "/iwm.yaml" : opts.config_file;
+      const auto season_params = schema.load_file(season.config_file);
+      const auto wall0 = std::chrono::steady_clock::now();
+      const auto r =
+          scheduler::simulate_season(season, scheduler::scheduler_params_from(season_params));
+      const double wall_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      nlohmann::json j{{"policy", r.policy},         {"containers", r.containers},
                        {"days", season.days},         {"seed", season.seed},
                        {"eto_mm_per_day", season.eto_mm_per_day},
                        {"water_l", r.water_l},        {"stress_days", r.stress_days},
                        {"drainage_l", r.drainage_l},  {"ugv_km", r.ugv_km},
                        {"visits", r.visits},          {"irrigations", r.irrigations},
                        {"assessment_rmse_pct", r.assessment_rmse_pct},
-                       {"min_available_water_pct", r.min_available_water_pct}};
+                       {"min_available_water_pct", r.min_available_water_pct},
+                       {"wall_s", wall_s}};
+      if (season.policy == "planner") {
+        const auto& st = r.sensing;
+        j["sensing"] = {{"visits", st.visits},     {"renders", st.renders},
+                        {"pad_changes", st.pad_changes}, {"render_s", st.render_s},
+                        {"colour_s", st.colour_s}, {"arm_s", st.arm_s},
+                        {"probe_s", st.probe_s}};
+        j["truth"] = truth_score::to_json(r.truth);
+      }
       std::cout << j.dump() << "\n";
       return 0;
     }

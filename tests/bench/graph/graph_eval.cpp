@@ -30,12 +30,12 @@
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/dds/topics.hpp"
-#include "score.hpp"
+#include "iwm/scheduler/truth_score.hpp"
 
 namespace {
 
 namespace t = iwm::dds::topics;
-namespace ge = iwm::graph_eval;
+namespace ge = iwm::truth_score;
 
 struct Record {
   std::mutex mutex;
@@ -48,32 +48,10 @@ double sim_seconds(const iwm::msg::Time& t) {
   return static_cast<double>(t.sec()) + 1e-9 * static_cast<double>(t.nanosec());
 }
 
-nlohmann::json to_json(const ge::ModalityScore& m) {
-  return {{"n", m.n}, {"rmse_pct", m.rmse_pct}, {"bias_pct", m.bias_pct},
-          {"within_2sigma", m.within_2sigma}};
-}
-
 nlohmann::json to_json(const ge::Score& s, const std::string& label) {
-  nlohmann::json mods = nlohmann::json::object();
-  for (const auto& [k, v] : s.modality) mods[k] = to_json(v);
-  nlohmann::json tex = nlohmann::json::object();
-  for (const auto& [k, v] : s.by_texture) tex[k] = to_json(v);
-  return {{"label", label},
-          {"published", s.published},
-          {"paired", s.paired},
-          {"fused", to_json(s.fused)},
-          {"modalities", mods},
-          {"by_texture", tex},
-          {"band_right", s.band_right},
-          {"within_2sigma", s.fused.within_2sigma},
-          {"wrong_band_confident", s.wrong_band_confident},
-          {"max_abs_error_pct", s.max_abs_error_pct},
-          {"best_single", s.best_single},
-          {"best_single_rmse_pct", s.best_single_rmse_pct},
-          {"fused_below_best_single", s.fused.n > 0 && !s.best_single.empty() &&
-                                          s.fused.rmse_pct < s.best_single_rmse_pct},
-          {"fused_from_third_visit", to_json(s.fused_from_third)},
-          {"rmse_by_visit_number", s.rmse_by_visit_number}};
+  nlohmann::json j = ge::to_json(s);
+  j["label"] = label;
+  return j;
 }
 
 std::string markdown(const ge::Score& s, const std::string& label) {

@@ -21,6 +21,8 @@
 #   --set SEC.KEY=V     any other scalar key of the shipped sections, e.g.
 #                       scheduler.irrigate_above_raw_frac=1.0 (repeatable; the key must exist)
 #   --label TEXT        written into the summary
+#   --config-only       write DIR/config.yaml and stop (what simulate-season --config-greenhouse
+#                       and calibrate.sh --season run on)
 # Output in DIR: summary.md / summary.json / pairs.csv / references.csv / error-by-visit.png
 # (iwm_graph_eval), iwm.db and report.md (the scheduler's), logs/, config.yaml (what ran).
 set -euo pipefail
@@ -36,6 +38,7 @@ domain=61
 out=""
 calibration="$root/config/calibration.yaml"
 label=""
+config_only=0
 physics=()
 sets=()
 while [ $# -gt 0 ]; do
@@ -51,7 +54,8 @@ while [ $# -gt 0 ]; do
     --physics) physics+=("$2"); shift 2 ;;
     --set) sets+=("$2"); shift 2 ;;
     --label) label="$2"; shift 2 ;;
-    -h|--help) sed -n '2,26p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --config-only) config_only=1; shift ;;
+    -h|--help) sed -n '2,28p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run_graph_eval: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -60,7 +64,7 @@ for exe in sim/iwm_sim scheduler/iwm_scheduler; do
   [ -x "$build/services/$exe" ] || { echo "run_graph_eval: build first (deploy/build.sh): no $build/services/$exe" >&2; exit 2; }
 done
 eval_bin="$build/tests/bench/graph/iwm_graph_eval"
-[ -x "$eval_bin" ] || { echo "run_graph_eval: no $eval_bin (IWM_BUILD_BENCH=ON)" >&2; exit 2; }
+[ "$config_only" = 1 ] || [ -x "$eval_bin" ] || { echo "run_graph_eval: no $eval_bin (IWM_BUILD_BENCH=ON)" >&2; exit 2; }
 if [ "$calibration" != "none" ]; then
   [ -f "$calibration" ] || { echo "run_graph_eval: calibration '$calibration' not found" >&2; exit 2; }
   calibration="$(cd "$(dirname "$calibration")" && pwd)/$(basename "$calibration")"
@@ -132,6 +136,10 @@ if [ "$calibration" = "none" ]; then
 else
   setkey probe.calibration_file "$calibration"
   setkey scheduler.calibration_file "$calibration"
+fi
+if [ "$config_only" = 1 ]; then
+  echo "$cfg"
+  exit 0
 fi
 
 echo "graph-eval: seed $seed, $containers containers, $days days at ${speedup}x, domain $domain -> $out"

@@ -2,8 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include "iwm/scheduler/sensing_chain.hpp"
+#include "iwm/sim/config.hpp"
+
 namespace iwm::scheduler {
 namespace {
+
+const std::string kConfig = std::string(IWM_TEST_CONFIG_DIR) + "/iwm.yaml";
+
+SchedulerParams shipped() { return scheduler_params_from(scheduler_schema().load_file(kConfig)); }
 
 SeasonResult run(const std::string& policy) {
   SeasonOptions o;
@@ -11,7 +18,8 @@ SeasonResult run(const std::string& policy) {
   o.days = 10;
   o.seed = 5;
   o.policy = policy;
-  return simulate_season(o, SchedulerParams{});
+  o.config_file = kConfig;
+  return simulate_season(o, shipped());
 }
 
 TEST(Season, PlannerKeepsPlantsOutOfStressWithLessWaterThanTheTimer) {
@@ -30,6 +38,61 @@ TEST(Season, PlannerKeepsPlantsOutOfStressWithLessWaterThanTheTimer) {
   EXPECT_EQ(timer.ugv_km, 0.0);
 }
 
+TEST(Season, SensesEveryVisitThroughTheWorkstationChain) {
+  const auto r = run("planner");
+  EXPECT_EQ(r.sensing.visits, r.visits);
+  // The geometry is perceived once per container and again when its soil settles, not per
+  // visit; the arm and the probe run every visit.
+  EXPECT_GE(r.sensing.renders, 8);
+  EXPECT_LT(r.sensing.renders, r.visits);
+  EXPECT_GT(r.sensing.arm_s, 0.0);
+  EXPECT_GT(r.sensing.probe_s, 0.0);
+  // Every assessment is scored against the world's truth at its moment.
+  EXPECT_EQ(r.truth.paired, r.visits);
+  EXPECT_EQ(r.truth.modality.at("probe").n, r.visits);
+  EXPECT_GT(r.truth.modality.at("feel").n, r.visits / 2);
+  EXPECT_GT(r.truth.modality.at("appearance").n, r.visits / 2);
+}
+
+// The chain on one container, wet and dry: each sensor moves the way the soil physics says
+// and the probe reads close to the world's water content.
+TEST(SensingChain, WetSoilIsDarkerSofterAndReadsWetter) {
+  const common::Greenhouse gh = common::make_greenhouse(4, 3);
+  sim::WorldParams wp = sim::world_params_from(sim::sim_schema().load_file(kConfig));
+  sim::World world(gh, wp, 3);
+  const auto& spec = gh.containers.at(2);  // medium
+  SensingChain chain(kConfig, 3);
+  const VisitParams vp = shipped().visit;
+  world.set_at_workstation(spec.id, true);
+  auto wet = world.truth(spec.id);
+  wet.vwc = wet.field_capacity;
+  auto dry = wet;
+  dry.vwc = wet.wilting_point + 0.2 * (wet.field_capacity - wet.wilting_point);
+  const sim::PhysicsParams& ph = wp.physics;
+  for (auto* t : {&wet, &dry}) {
+    sim::SoilState st{t->vwc, t->field_capacity, t->wilting_point, t->soil_temperature_c};
+    t->soil_reflectance = sim::soil_reflectance(t->soil, ph, st);
+    t->soil_stiffness_n_per_m = sim::soil_stiffness(t->soil, ph, st);
+    t->probe_resistance_ohm = sim::probe_resistance_ohm(t->soil, ph, st);
+  }
+  const VisitFindings fw = chain.sense(wet, spec, vp, 1);
+  const VisitFindings fd = chain.sense(dry, spec, vp, 2);
+  for (const auto* f : {&fw, &fd}) {
+    ASSERT_TRUE(f->surface && f->sample && f->probe);
+    ASSERT_EQ(f->surface->status, "ok") << f->surface->reason;
+    ASSERT_EQ(f->sample->status, "ok") << f->sample->reason;
+    ASSERT_EQ(f->probe->quality, "ok") << f->probe->reason;
+    EXPECT_GT(f->surface->reference_lightness, 50.0);
+    EXPECT_GT(f->surface->soil_pixels, 500u);
+  }
+  EXPECT_LT(fw.surface->lightness, fd.surface->lightness - 3.0);
+  EXPECT_GT(fw.sample->soil_compliance_m_per_n, 1.5 * fd.sample->soil_compliance_m_per_n);
+  EXPECT_NEAR(fw.probe->vwc, wet.vwc, 0.2 * wet.vwc);
+  EXPECT_NEAR(fd.probe->vwc, dry.vwc, 0.2 * dry.vwc);
+  EXPECT_GT(fw.probe->vwc, fd.probe->vwc + 0.03);
+  EXPECT_EQ(chain.stats().renders, 1);  // the same geometry: perceived once
+}
+
 TEST(Season, IsReproducibleBySeed) {
   const auto a = run("planner");
   const auto b = run("planner");
@@ -41,6 +104,8 @@ TEST(Season, RejectsBadOptions) {
   SeasonOptions o;
   o.policy = "random";
   o.days = 1;
+  EXPECT_THROW(simulate_season(o, SchedulerParams{}), std::invalid_argument);
+  o.config_file = kConfig;
   EXPECT_THROW(simulate_season(o, SchedulerParams{}), std::invalid_argument);
   o.policy = "planner";
   o.containers = 0;

@@ -101,32 +101,18 @@ msg::CameraInfo to_info_msg(const Intrinsics& k, const Eigen::Isometry3d& T_flan
 }
 
 std::string scene_from_truth(const msg::SimTruth& t, SceneParams& s) {
-  const double h = t.pot_height_m(), top = t.pot_top_diameter_m(),
-               bottom = t.pot_bottom_diameter_m(), soil = t.soil_surface_height_m();
-  if (!std::isfinite(h) || !(h > 0.02) || h > 1.0) return "pot_height_m out of range";
-  if (!std::isfinite(top) || !(top > 0.02) || top > 1.0) return "pot_top_diameter_m out of range";
-  if (!std::isfinite(soil) || soil < 0.0 || soil >= h) return "soil_surface_height_m out of range";
-  s.pot.height_m = h;
-  s.pot.top_diameter_m = top;
-  s.pot.bottom_diameter_m =
-      std::isfinite(bottom) && bottom > 0.02 && bottom <= top ? bottom : 0.75 * top;
-  s.soil_surface_height_m = soil;
-  s.wetness = wetness_from_vwc(t.vwc(), t.field_capacity(), t.wilting_point());
-  const auto& rho = t.soil_reflectance();
-  for (double r : rho) {
-    if (!std::isfinite(r) || r < 0.0 || r > 1.0) return "soil_reflectance out of range";
-  }
-  // A world that publishes no optics (all zero) leaves the scene's own colour model; one that
-  // does must say how bright the workstation is.
-  if (rho[0] + rho[1] + rho[2] > 0.0) {
-    if (!std::isfinite(t.light_gain()) || !(t.light_gain() > 0.0) || t.light_gain() > 3.0) {
-      return "light_gain out of range";
-    }
-    s.soil_reflectance = std::array<double, 3>{rho[0], rho[1], rho[2]};
-    s.light_gain = t.light_gain();
-  }
-  s.seed = t.seed();
-  return {};
+  ContainerScene c;
+  c.pot_height_m = t.pot_height_m();
+  c.pot_top_diameter_m = t.pot_top_diameter_m();
+  c.pot_bottom_diameter_m = t.pot_bottom_diameter_m();
+  c.soil_surface_height_m = t.soil_surface_height_m();
+  c.vwc = t.vwc();
+  c.field_capacity = t.field_capacity();
+  c.wilting_point = t.wilting_point();
+  c.soil_reflectance = t.soil_reflectance();
+  c.light_gain = t.light_gain();
+  c.seed = t.seed();
+  return apply_container(c, s);
 }
 
 }  // namespace iwm::camera

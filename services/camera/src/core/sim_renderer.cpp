@@ -359,10 +359,10 @@ double srgb_encode(double lin) {
 }
 V3 decode(const V3& c255) { return {srgb_decode(c255[0]), srgb_decode(c255[1]), srgb_decode(c255[2])}; }
 
-/// Linear reflectance (0..1 per channel) of a material at point q. The soil's comes from the
-/// world (SceneParams::soil_reflectance) when the scene has it; otherwise from `wetness` as a
-/// blend of a dry and a wet colour (the render CLI and the perception benches).
-V3 reflectance(Material m, const V3& q, std::uint64_t seed, const SceneParams& s) {
+/// Linear reflectance (0..1 per channel) of a material, before its texture grain. The soil's
+/// comes from the world (SceneParams::soil_reflectance) when the scene has it; otherwise from
+/// `wetness` as a blend of a dry and a wet colour (the render CLI and the perception benches).
+V3 reflectance(Material m, const SceneParams& s) {
   switch (m) {
     case Material::Floor:
       return decode({105, 105, 110});
@@ -375,14 +375,11 @@ V3 reflectance(Material m, const V3& q, std::uint64_t seed, const SceneParams& s
     case Material::Label:
       return decode({240, 240, 238});
     case Material::Soil: {
-      V3 rho;
       if (s.soil_reflectance) {
-        rho = V3((*s.soil_reflectance)[0], (*s.soil_reflectance)[1], (*s.soil_reflectance)[2]);
-      } else {
-        const V3 dry(150, 118, 88), wet(62, 45, 33);
-        rho = decode(dry + std::clamp(s.wetness, 0.0, 1.0) * (wet - dry));
+        return V3((*s.soil_reflectance)[0], (*s.soil_reflectance)[1], (*s.soil_reflectance)[2]);
       }
-      return rho * (1.0 + 0.12 * lattice_noise(q.x(), q.y(), seed));  // clods and grains
+      const V3 dry(150, 118, 88), wet(62, 45, 33);
+      return decode(dry + std::clamp(s.wetness, 0.0, 1.0) * (wet - dry));
     }
     case Material::Stem:
       return decode({80, 125, 55});
@@ -391,6 +388,20 @@ V3 reflectance(Material m, const V3& q, std::uint64_t seed, const SceneParams& s
     default:
       return {0, 0, 0};
   }
+}
+
+/// The texture grain of a material at point q (a factor on its reflectance).
+double grain(Material m, const V3& q, std::uint64_t seed) {
+  return m == Material::Soil ? 1.0 + 0.12 * lattice_noise(q.x(), q.y(), seed)  // clods, grains
+                             : 1.0;
+}
+
+/// Radiance in linear light (reflectance x illuminance x shading), then the camera's sRGB
+/// encoding, 0..255.
+std::array<float, 3> shade(Material m, double shading, const SceneParams& scene) {
+  const V3 lin = reflectance(m, scene) * (scene.light_gain * shading);
+  return {static_cast<float>(srgb_encode(lin[0])), static_cast<float>(srgb_encode(lin[1])),
+          static_cast<float>(srgb_encode(lin[2]))};
 }
 
 std::uint64_t mix_seed(std::uint64_t a, std::uint64_t b) {
@@ -480,6 +491,35 @@ double wetness_from_vwc(double vwc, double field_capacity, double wilting_point)
   return std::clamp((vwc - wilting_point) / (field_capacity - wilting_point), 0.0, 1.0);
 }
 
+std::string apply_container(const ContainerScene& t, SceneParams& s) {
+  const double h = t.pot_height_m, top = t.pot_top_diameter_m, bottom = t.pot_bottom_diameter_m,
+               soil = t.soil_surface_height_m;
+  if (!std::isfinite(h) || !(h > 0.02) || h > 1.0) return "pot_height_m out of range";
+  if (!std::isfinite(top) || !(top > 0.02) || top > 1.0) return "pot_top_diameter_m out of range";
+  if (!std::isfinite(soil) || soil < 0.0 || soil >= h) return "soil_surface_height_m out of range";
+  for (double r : t.soil_reflectance) {
+    if (!std::isfinite(r) || r < 0.0 || r > 1.0) return "soil_reflectance out of range";
+  }
+  const auto& rho = t.soil_reflectance;
+  // A world that publishes optics must say how bright the workstation is.
+  const bool optics = rho[0] + rho[1] + rho[2] > 0.0;
+  if (optics && (!std::isfinite(t.light_gain) || !(t.light_gain > 0.0) || t.light_gain > 3.0)) {
+    return "light_gain out of range";
+  }
+  s.pot.height_m = h;
+  s.pot.top_diameter_m = top;
+  s.pot.bottom_diameter_m =
+      std::isfinite(bottom) && bottom > 0.02 && bottom <= top ? bottom : 0.75 * top;
+  s.soil_surface_height_m = soil;
+  s.wetness = wetness_from_vwc(t.vwc, t.field_capacity, t.wilting_point);
+  if (optics) {
+    s.soil_reflectance = rho;
+    s.light_gain = t.light_gain;
+  }
+  s.seed = t.seed;
+  return {};
+}
+
 SimRenderer::SimRenderer(Intrinsics intrinsics, NoiseParams noise)
     : intrinsics_(intrinsics), noise_(noise) {
   if (intrinsics_.width == 0 || intrinsics_.height == 0 || !(intrinsics_.fx > 0) ||
@@ -532,6 +572,8 @@ CleanFrame SimRenderer::render_clean(const SceneParams& scene,
   cf.depth.assign(N, 0.0f);
   cf.cos_view.assign(N, 1.0f);
   cf.colour.assign(N, {0.0f, 0.0f, 0.0f});
+  cf.material.assign(N, static_cast<std::uint8_t>(Material::None));
+  cf.shading.assign(N, 0.0f);
   const V3 o = T_base_camera.translation();
   const Eigen::Matrix3d R = T_base_camera.linear();
   const std::uint64_t tex_seed = mix_seed(scene.seed, 77);
@@ -547,11 +589,11 @@ CleanFrame SimRenderer::render_clean(const SceneParams& scene,
       const double c = std::abs(h.n.dot(d)) / d.norm();
       cf.depth[i] = static_cast<float>(h.t);
       cf.cos_view[i] = static_cast<float>(c);
-      // Radiance in linear light: reflectance x illuminance x (ambient + light along the view),
-      // then the camera's sRGB encoding.
-      const V3 lin = reflectance(h.m, q, tex_seed, scene) * (scene.light_gain * (0.6 + 0.4 * c));
-      cf.colour[i] = {static_cast<float>(srgb_encode(lin[0])), static_cast<float>(srgb_encode(lin[1])),
-                      static_cast<float>(srgb_encode(lin[2]))};
+      // Ambient plus light along the view, on the material's grain.
+      const double shading = grain(h.m, q, tex_seed) * (0.6 + 0.4 * c);
+      cf.material[i] = static_cast<std::uint8_t>(h.m);
+      cf.shading[i] = static_cast<float>(shading);
+      cf.colour[i] = shade(h.m, shading, scene);
     }
   }
   cf.truth = truth(scene);
@@ -644,6 +686,38 @@ Frame SimRenderer::add_noise(const CleanFrame& cf, std::uint64_t scene_seed,
     }
   }
   return fr;
+}
+
+std::vector<ShadedPixel> SimRenderer::shaded_pixels(const CleanFrame& clean,
+                                                    const std::vector<std::uint32_t>& indices) {
+  std::vector<ShadedPixel> out;
+  out.reserve(indices.size());
+  const std::size_t n = std::min(clean.material.size(), clean.shading.size());
+  for (const auto i : indices) {
+    if (i < n) out.push_back({i, clean.material[i], clean.shading[i]});
+  }
+  return out;
+}
+
+void SimRenderer::reshade(const std::vector<ShadedPixel>& pixels, const SceneParams& scene,
+                          std::uint64_t scene_seed, std::uint64_t frame_seed,
+                          std::vector<std::uint8_t>& rgb) const {
+  const std::size_t N = static_cast<std::size_t>(intrinsics_.width) * intrinsics_.height;
+  if (rgb.size() != 3 * N) {
+    throw std::invalid_argument("SimRenderer::reshade: image of another size");
+  }
+  FastRng rng(mix_seed(scene_seed, frame_seed));
+  const bool noisy = noise_.enabled && noise_.rgb_sigma > 0.0;
+  const float sigma = static_cast<float>(noise_.rgb_sigma);
+  for (const auto& p : pixels) {
+    if (p.index >= N || p.material == static_cast<std::uint8_t>(Material::None)) continue;
+    const auto c = shade(static_cast<Material>(p.material), p.shading, scene);
+    for (int k = 0; k < 3; ++k) {
+      const float v = noisy ? c[k] + sigma * rng.approx_gauss() : c[k];
+      rgb[3 * static_cast<std::size_t>(p.index) + k] =
+          static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
+    }
+  }
 }
 
 Frame SimRenderer::render(const SceneParams& scene, const Eigen::Isometry3d& T_base_camera,

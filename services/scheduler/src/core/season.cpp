@@ -1,59 +1,49 @@
 #include "iwm/scheduler/season.hpp"
 
 #include <cmath>
+#include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <random>
 
-#include "iwm/probe/soil_models.hpp"
+#include "iwm/common/config.hpp"
+#include "iwm/scheduler/sensing_chain.hpp"
+#include "iwm/sim/config.hpp"
 
 namespace iwm::scheduler {
 
 namespace {
 
-// The simulated sensors' scatter, as in the assessment's world visits
-// (tests/bench/assessment/world_visits.hpp, from which docs/assessment.md fits the model): part
-// of each container's feel and appearance differs persistently (its soil is a little stiffer or
-// darker than its texture's, for the whole season), part from visit to visit.
-constexpr double kStiffnessContainerSigmaLog = 0.15;
-constexpr double kStiffnessVisitSigmaLog = 0.08;
-constexpr double kLightnessContainerSigma = 1.5;  // L*
-constexpr double kLightnessVisitSigma = 1.0;      // L*
-
-struct ContainerVariation {
-  double stiffness_log = 0.0;
-  double lightness = 0.0;
-};
-
-// Measurements of one visit from the truth, with the scatter of the simulated sensors.
-// The arm reports the compliance it adapted to, the soil's plus its own (robot compliance); the
-// probe's error through its reader and calibration is about proportional to the VWC
-// (docs/assessment.md: fitted on simulated world visits).
-VisitFindings measure(const sim::ContainerTruth& t, const common::ContainerSpec& spec,
-                      const ContainerVariation& var, const probe::AssessmentParams& ap,
-                      std::mt19937& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  const double a = (t.vwc - t.wilting_point) / (t.field_capacity - t.wilting_point);
-  VisitFindings f;
-  ProbeEvent p;
-  p.quality = "ok";
-  p.vwc = std::max(0.0, t.vwc * (1.0 + ap.probe_sigma_rel * n01(rng)) +
-                            ap.probe_sigma_vwc * n01(rng));
-  p.vwc_std = 0.003;
-  f.probe = p;
-  SampleEvent s;
-  s.status = "ok";
-  const double k = probe::expected_stiffness_n_per_m(spec.texture, a) *
-                   std::exp(var.stiffness_log + kStiffnessVisitSigmaLog * n01(rng));
-  s.soil_compliance_m_per_n = 1.0 / k;
-  s.compliance_m_per_n = s.soil_compliance_m_per_n + ap.robot_compliance_m_per_n;
-  f.sample = s;
-  SurfaceEvent v;
-  v.status = "ok";
-  v.lightness =
-      probe::expected_lightness(spec.texture, a) + var.lightness + kLightnessVisitSigma * n01(rng);
-  v.soil_pixels = 5000;
-  f.surface = v;
-  return f;
+// What a visit measured, stored as the scheduler node stores the topics' samples (the keys
+// `calibrate` reads).
+void store_measurements(Store& store, const std::string& vid, double now, const VisitFindings& f) {
+  if (f.surface) {
+    const auto& s = *f.surface;
+    const nlohmann::json j{{"status", s.status},           {"reason", s.reason},
+                           {"inliers", s.inliers},         {"soil_lightness", s.lightness},
+                           {"soil_chroma", s.chroma},      {"reference_lightness", s.reference_lightness},
+                           {"soil_pixels", s.soil_pixels}};
+    store.add_measurement(vid, "soil_surface", vid + "/capture", s.status, now, j.dump());
+  }
+  if (f.sample) {
+    const auto& s = *f.sample;
+    const nlohmann::json j{{"status", s.status},
+                           {"reason", s.reason},
+                           {"final_force_n", s.final_force_n},
+                           {"peak_force_n", s.peak_force_n},
+                           {"insertion_depth_m", s.depth_m},
+                           {"settling_time_s", s.settling_time_s},
+                           {"compliance_m_per_n", s.compliance_m_per_n},
+                           {"soil_compliance_m_per_n", s.soil_compliance_m_per_n}};
+    store.add_measurement(vid, "sample", vid + "/sample", s.status, now, j.dump());
+  }
+  if (f.probe) {
+    const auto& p = *f.probe;
+    const nlohmann::json j{{"quality", p.quality}, {"reason", p.reason},
+                           {"raw", p.raw},         {"resistance_ohm", p.resistance_ohm},
+                           {"vwc", p.vwc},         {"vwc_std", p.vwc_std}};
+    store.add_measurement(vid, "probe", vid + "/probe", p.quality, now, j.dump());
+  }
 }
 
 double travel_km(const common::Greenhouse& gh, const std::string& id) {
@@ -66,30 +56,45 @@ double travel_km(const common::Greenhouse& gh, const std::string& id) {
 }  // namespace
 
 SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base) {
-  if (o.containers <= 0 || !(o.days > 0) || !(o.step_s > 0)) {
+  if ((!o.greenhouse_from_config && o.containers <= 0) || !(o.days > 0) || !(o.step_s > 0)) {
     throw std::invalid_argument("simulate_season: containers, days and step must be positive");
   }
-  const common::Greenhouse gh = common::make_greenhouse(o.containers, o.seed);
-  sim::WorldParams wp;
+  const std::string config_file =
+      o.config_file.empty() ? common::config_dir() + "/iwm.yaml" : o.config_file;
+  const common::Greenhouse gh = o.greenhouse_from_config
+                                    ? common::load_greenhouse(config_file)
+                                    : common::make_greenhouse(o.containers, o.seed);
+  // The world from the config's sim section (soil, crop, weather, physics: the robustness
+  // worlds too), its mean ETo from the options.
+  sim::WorldParams wp = sim::world_params_from(sim::sim_schema().load_file(config_file));
   wp.eto_mm_per_day = o.eto_mm_per_day;
   sim::World world(gh, wp, o.seed);
   SchedulerParams params = base;
   params.water.eto_mm_per_day = o.eto_mm_per_day;
-  Store store(":memory:");
+  Store store(o.database.empty() ? ":memory:" : o.database);
   Scheduler sched(gh, params, store);
-  std::mt19937 rng(o.seed * 7919u + 17u);
-  // Each container's persistent variation, from its own stream: the same for every policy.
-  std::map<std::string, ContainerVariation> variation;
-  {
-    std::mt19937 vrng(o.seed * 104729u + 3u);
-    std::normal_distribution<double> n01(0.0, 1.0);
-    for (const auto& c : gh.containers) {
-      variation[c.id] = {kStiffnessContainerSigmaLog * n01(vrng), kLightnessContainerSigma * n01(vrng)};
-    }
+  // The planner senses through the workstation's own code (camera, perception, arm, probe).
+  std::unique_ptr<SensingChain> chain;
+  if (o.policy == "planner") chain = std::make_unique<SensingChain>(config_file, o.seed);
+  std::vector<truth_score::Pair> pairs;  // every assessment with the world's truth then
+  std::map<std::string, int> visits_of;
+  std::ofstream pairs_out, refs_out;
+  if (!o.references_csv.empty()) {
+    refs_out.open(o.references_csv);
+    if (!refs_out) throw std::runtime_error("cannot write " + o.references_csv);
+    refs_out << "container_id,time_s,vwc\n";
+    refs_out.precision(10);
+  }
+  if (!o.pairs_csv.empty()) {
+    pairs_out.open(o.pairs_csv);
+    if (!pairs_out) throw std::runtime_error("cannot write " + o.pairs_csv);
+    pairs_out << "t_s,container_id,texture,visit_number,true_aw_pct,aw_pct,sigma_pct,confidence,"
+                 "band,probe_pct,feel_pct,appearance_pct,prior_pct,true_vwc,probe_vwc\n";
   }
 
   SeasonResult r;
   r.policy = o.policy;
+  r.containers = static_cast<int>(gh.containers.size());
   const double end = world.now_s() + o.days * 86400.0;
   double busy_until = world.now_s();
   double next_timer = world.now_s();
@@ -111,17 +116,53 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
           const auto& spec = *gh.find(*id);
           const std::string vid = "v" + std::to_string(++serial);
           sched.begin_visit(vid, *id, now);
+          world.set_at_workstation(*id, true);  // this visit's light and insertion spot
           const auto truth = world.truth(*id);
-          const VisitFindings f = measure(truth, spec, variation.at(*id), params.assessment, rng);
+          const VisitFindings f = chain->sense(truth, spec, params.visit, serial);
+          if (refs_out) refs_out << *id << ',' << now << ',' << truth.vwc << '\n';
+          store_measurements(store, vid, now, f);
           const VisitRecord rec = sched.assess_and_decide(vid, *id, f, now);
           se += std::pow(rec.assessment.available_water_pct - truth.available_water_pct, 2);
           ++n_assessed;
+          if (rec.assessment.valid) {
+            truth_score::Pair p;
+            p.a.container_id = *id;
+            p.a.texture = truth.texture;
+            p.a.visit_id = vid;
+            p.a.t_s = now;
+            p.a.aw_pct = rec.assessment.available_water_pct;
+            p.a.sigma_pct = rec.assessment.sigma_pct;
+            p.a.confidence = rec.assessment.confidence;
+            p.a.band = rec.assessment.band;
+            for (const auto& m : rec.assessment.modalities) {
+              p.a.modalities[m.modality] = {m.valid, m.available_water_pct, m.sigma_pct};
+            }
+            p.truth = {now, truth.available_water_pct, truth.vwc};
+            p.visit_number = ++visits_of[*id];
+            if (pairs_out) {
+              auto v = [](const truth_score::ModalityValue* m) {
+                return m != nullptr && m->valid ? std::to_string(m->aw_pct) : std::string();
+              };
+              auto mod = [&](const char* k) {
+                const auto it = p.a.modalities.find(k);
+                return v(it == p.a.modalities.end() ? nullptr : &it->second);
+              };
+              pairs_out << now << ',' << *id << ',' << p.a.texture << ',' << p.visit_number << ','
+                        << truth.available_water_pct << ',' << p.a.aw_pct << ','
+                        << p.a.sigma_pct << ',' << p.a.confidence << ',' << p.a.band << ','
+                        << mod("probe") << ',' << mod("feel") << ',' << mod("appearance") << ','
+                        << mod("prior") << ',' << truth.vwc << ','
+                        << (f.probe ? f.probe->vwc : 0.0) << '\n';
+            }
+            pairs.push_back(std::move(p));
+          }
           if (rec.decision.volume_l > 0) {
             world.apply_irrigation(*id, rec.decision.volume_l);
             store.upsert_irrigation({vid + "/irrigate", vid, *id, rec.decision.volume_l, "commanded", "", now});
             sched.record_irrigation({vid + "/irrigate", vid, *id, rec.decision.volume_l, "applied", "", now});
             ++r.irrigations;
           }
+          world.set_at_workstation(*id, false);
           sched.end_visit(vid, *id, now, "completed", "");
           ++r.visits;
           r.ugv_km += travel_km(gh, *id);
@@ -171,6 +212,8 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
   r.stress_days = totals.stress_days;
   r.drainage_l = totals.drained_l;
   r.assessment_rmse_pct = n_assessed > 0 ? std::sqrt(se / n_assessed) : 0.0;
+  if (chain) r.sensing = chain->stats();
+  r.truth = truth_score::score(pairs, n_assessed);
   return r;
 }
 

@@ -366,6 +366,8 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
         ref_px.push_back(cropped.pixels[i]);
       }
       d.appearance.reference_lightness = appearance.reference_lightness(*rgb, ref_px);
+      d.appearance_pixels = std::move(px);
+      d.reference_pixels = std::move(ref_px);
     }
     d.timings.push_back({"appearance", ms_since(t)});
   }

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <string>
 
 namespace iwm::camera {
 
@@ -80,5 +81,23 @@ struct NoiseParams {
 
 /// Wetness 0..1 from volumetric water content between wilting point and field capacity.
 double wetness_from_vwc(double vwc, double field_capacity, double wilting_point);
+
+/// What the simulated world says of one container that the scene needs (SimTruth's fields).
+struct ContainerScene {
+  double pot_height_m = 0.0;
+  double pot_top_diameter_m = 0.0;
+  double pot_bottom_diameter_m = 0.0;  ///< <= 0 or wider than the top: 0.75 x top
+  double soil_surface_height_m = 0.0;  ///< above the pot bottom
+  double vwc = 0.0, field_capacity = 0.0, wilting_point = 0.0;
+  /// Linear sRGB reflectance of the soil; all zero: a world without optics (the scene's own
+  /// wetness colour model is kept).
+  std::array<double, 3> soil_reflectance{0.0, 0.0, 0.0};
+  double light_gain = 1.0;
+  std::uint32_t seed = 1;
+};
+
+/// Puts one container's pot, soil and light into `scene`. Returns the problem with the
+/// container's values (and leaves the scene unchanged), empty when they were usable.
+std::string apply_container(const ContainerScene& c, SceneParams& scene);
 
 }  // namespace iwm::camera

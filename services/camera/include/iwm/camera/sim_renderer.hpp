@@ -19,7 +19,19 @@ struct CleanFrame {
   std::vector<float> depth;                  ///< optical-frame z, m; 0: no surface
   std::vector<float> cos_view;               ///< |cos(ray, normal)|
   std::vector<std::array<float, 3>> colour;  ///< shaded RGB before colour noise, 0..255
+  /// What the colour is made of, so that a frame can be re-lit and re-coloured without a new
+  /// ray-cast (SimRenderer::reshade): the material hit (SimRenderer::Material as a byte) and
+  /// the geometric part of the radiance (texture grain x (ambient + light along the view)).
+  std::vector<std::uint8_t> material;
+  std::vector<float> shading;
   SceneTruth truth;
+};
+
+/// One pixel of a clean frame with what its colour is made of (CleanFrame::material, shading).
+struct ShadedPixel {
+  std::uint32_t index = 0;  ///< row-major pixel index
+  std::uint8_t material = 0;
+  float shading = 0.0f;
 };
 
 /// \brief Renders SceneParams from a camera pose into an organised cloud (camera optical
@@ -40,6 +52,19 @@ class SimRenderer {
   /// frame, seeded by (scene_seed, frame_seed). Throws std::invalid_argument on a size mismatch.
   Frame add_noise(const CleanFrame& clean, std::uint64_t scene_seed,
                   std::uint64_t frame_seed) const;
+
+  /// The pixels `indices` of a clean frame with their material and shading (indices out of
+  /// the frame are skipped): what reshade() needs to colour them again under another scene.
+  static std::vector<ShadedPixel> shaded_pixels(const CleanFrame& clean,
+                                                const std::vector<std::uint32_t>& indices);
+  /// Writes the colour of `pixels` as the sensor sees them under `scene`'s soil colour and
+  /// light, with this renderer's colour noise (seeded by scene_seed, frame_seed), into `rgb`
+  /// (3 bytes per pixel, width x height of the intrinsics; other pixels are left as they are).
+  /// The same shading and noise as render(): the soil changes colour, the geometry does not.
+  /// Throws std::invalid_argument when `rgb` has another size.
+  void reshade(const std::vector<ShadedPixel>& pixels, const SceneParams& scene,
+               std::uint64_t scene_seed, std::uint64_t frame_seed,
+               std::vector<std::uint8_t>& rgb) const;
 
   /// Ground truth of a scene (independent of the view).
   static SceneTruth truth(const SceneParams& scene);

@@ -1,7 +1,8 @@
 #pragma once
 // `iwm_scheduler simulate-season`: the scheduler core on the simulated world without DDS.
-// A visit measures the world's truth through the same forward soil models the simulated
-// probe, arm and camera use (iwm/probe/soil_models.hpp) with their noise, then runs the real
+// A visit senses the world through the workstation's own code (SensingChain: the simulated
+// camera and the soil-surface pipeline, the simulated arm and the sampler, the simulated probe
+// and its reader, all configured from the same config file as the graph), then runs the real
 // assessment, assimilation and decision. Policies side by side:
 //   planner : this scheduler (forecast, uncertainty, assimilation)
 //   timer   : a fixed-interval irrigation of every container with a fixed depth, no sensing
@@ -13,6 +14,8 @@
 #include <string>
 
 #include "iwm/scheduler/scheduler.hpp"
+#include "iwm/scheduler/sensing_chain.hpp"
+#include "iwm/scheduler/truth_score.hpp"
 #include "iwm/sim/world.hpp"
 
 namespace iwm::scheduler {
@@ -25,10 +28,24 @@ struct SeasonOptions {
   std::string policy = "planner";
   double step_s = 600;             ///< simulation step
   double oracle_margin_raw_frac = 0.9;  ///< oracle refills at this fraction of RAW
+  /// Config of the sensors and of the world's physics (sections workstation, camera,
+  /// soil_surface, arm, probe and its calibration file, sim.physics); empty: the shipped
+  /// config_dir()/iwm.yaml.
+  std::string config_file;
+  /// true: the greenhouse of the config file (its ids, textures and depletion fractions);
+  /// false: `containers` generated ones (common::make_greenhouse).
+  bool greenhouse_from_config = false;
+  std::string pairs_csv;  ///< planner: every visit's assessment beside the truth (empty: none)
+  /// planner: the scheduler's database (a new file; empty: in memory) and the world's VWC at
+  /// each visit as reference samples (CSV container_id,time_s,vwc): together the input of
+  /// `iwm_scheduler calibrate --run DB,CSV` (tests/bench/graph/calibrate.sh).
+  std::string database;
+  std::string references_csv;
 };
 
 struct SeasonResult {
   std::string policy;
+  int containers = 0;
   double water_l = 0;
   double stress_days = 0;   ///< container-days with D_r > RAW (time-integrated)
   double drainage_l = 0;
@@ -37,6 +54,8 @@ struct SeasonResult {
   int irrigations = 0;
   double assessment_rmse_pct = 0;  ///< planner: assessment vs truth over the visits
   double min_available_water_pct = 100;
+  SensingStats sensing;  ///< planner: what the sensing chain did and what it cost
+  truth_score::Score truth;  ///< planner: the assessments against the world's truth
 };
 
 /// Runs one season. `base` gives the scheduler parameters (the planner's settings).

@@ -131,6 +131,9 @@ struct Detection {
   SurfaceEstimate paper;     ///< the paper's method, always computed when a plane is
   SurfaceEstimate improved;  ///< the rim-circle estimator (may be invalid)
   Appearance appearance;
+  /// The pixels (row-major indices) the appearance was computed on: the soil, and where the
+  /// white reference label was looked for.
+  std::vector<std::uint32_t> appearance_pixels, reference_pixels;
   std::vector<StageTiming> timings;  ///< per stage and "total", ms
   std::size_t input_points = 0, finite_points = 0, cropped_points = 0, filtered_points = 0,
               segmented_points = 0;

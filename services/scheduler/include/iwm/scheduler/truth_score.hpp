@@ -1,14 +1,16 @@
 #pragma once
-// Scores what the running graph published against the simulated world's truth: every
+// Scores published assessments against the simulated world's truth: every
 // SoilAssessment paired with the container's available water at that moment. Pure (no DDS):
-// iwm_graph_eval feeds it from DDS, the unit tests from hand-made samples.
+// iwm_graph_eval feeds it from DDS, simulate-season from its visits, the unit tests from
+// hand-made samples.
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-namespace iwm::graph_eval {
+namespace iwm::truth_score {
 
 /// The world's truth of one container at one sim time (SimTruth).
 struct TruthSample {
@@ -84,9 +86,15 @@ struct Score {
 
 Score score(const std::vector<Pair>& pairs, int published);
 
+/// The score as JSON: published, paired, fused {n, rmse_pct, bias_pct, within_2sigma},
+/// modalities, by_texture, band_right, within_2sigma, wrong_band_confident, max_abs_error_pct,
+/// best_single, best_single_rmse_pct, fused_below_best_single, fused_from_third_visit,
+/// rmse_by_visit_number (the keys of docs/graph-eval.md).
+nlohmann::json to_json(const Score& s);
+
 /// Pairs assessments with the truths (one TruthSeries per container id); assessments without
 /// a truth at their time are left out. Visit numbers count per container in time order.
 std::vector<Pair> pair_all(const std::vector<Published>& published,
                            const std::map<std::string, TruthSeries>& truths);
 
-}  // namespace iwm::graph_eval
+}  // namespace iwm::truth_score

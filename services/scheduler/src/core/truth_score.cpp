@@ -1,9 +1,9 @@
-#include "score.hpp"
+#include "iwm/scheduler/truth_score.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace iwm::graph_eval {
+namespace iwm::truth_score {
 
 void TruthSeries::add(const TruthSample& s) {
   if (!samples_.empty() && s.t_s < samples_.back().t_s) return;  // out of order: ignore
@@ -125,4 +125,33 @@ std::vector<Pair> pair_all(const std::vector<Published>& published,
   return out;
 }
 
-}  // namespace iwm::graph_eval
+namespace {
+nlohmann::json to_json(const ModalityScore& m) {
+  return {{"n", m.n}, {"rmse_pct", m.rmse_pct}, {"bias_pct", m.bias_pct},
+          {"within_2sigma", m.within_2sigma}};
+}
+}  // namespace
+
+nlohmann::json to_json(const Score& s) {
+  nlohmann::json mods = nlohmann::json::object();
+  for (const auto& [k, v] : s.modality) mods[k] = to_json(v);
+  nlohmann::json tex = nlohmann::json::object();
+  for (const auto& [k, v] : s.by_texture) tex[k] = to_json(v);
+  return {{"published", s.published},
+          {"paired", s.paired},
+          {"fused", to_json(s.fused)},
+          {"modalities", mods},
+          {"by_texture", tex},
+          {"band_right", s.band_right},
+          {"within_2sigma", s.fused.within_2sigma},
+          {"wrong_band_confident", s.wrong_band_confident},
+          {"max_abs_error_pct", s.max_abs_error_pct},
+          {"best_single", s.best_single},
+          {"best_single_rmse_pct", s.best_single_rmse_pct},
+          {"fused_below_best_single", s.fused.n > 0 && !s.best_single.empty() &&
+                                          s.fused.rmse_pct < s.best_single_rmse_pct},
+          {"fused_from_third_visit", to_json(s.fused_from_third)},
+          {"rmse_by_visit_number", s.rmse_by_visit_number}};
+}
+
+}  // namespace iwm::truth_score

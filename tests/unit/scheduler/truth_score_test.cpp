@@ -1,11 +1,11 @@
-// The pairing and scoring of iwm_graph_eval on hand-made samples.
-#include "score.hpp"
+// The pairing and scoring of published assessments against the truth, on hand-made samples.
+#include "iwm/scheduler/truth_score.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-namespace iwm::graph_eval {
+namespace iwm::truth_score {
 namespace {
 
 TEST(TruthSeries, InterpolatesWhileDryingAndHoldsAcrossAnIrrigation) {
@@ -68,4 +68,4 @@ TEST(Score, CountsErrorsBandsAndConfidentMistakes) {
 }
 
 }  // namespace
-}  // namespace iwm::graph_eval
+}  // namespace iwm::truth_score

@@ -1,0 +1,61 @@
+#pragma once
+// The workstation's sensing in one process, for `simulate-season`: the same code the graph runs
+// for a visit, without DDS. A container's truth goes through the simulated camera (renderer)
+// and the soil-surface pipeline (L*, C*, the white label, the target), the simulated arm and the
+// adaptive sampler (the compliance the arm publishes), the simulated probe and its reader (VWC
+// through the calibration), into the VisitFindings the scheduler's assessment takes, as the
+// scheduler node builds them from the topics.
+//
+// What is cached is what does not change between visits, never a result: the ray-cast of a
+// container's scene (its geometry) and the perception of that geometry (plane, target, which
+// pixels are soil and which the label) are kept per container and redone when its soil surface
+// has settled by more than `rerender_m`; in between the target moves with the surface. Each
+// visit re-lights and re-colours those pixels from the world's reflectance and light of that
+// visit with fresh sensor noise (SimRenderer::reshade) and measures them with the pipeline's own
+// AppearanceExtractor; the arm and the probe run in full every visit.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "iwm/common/greenhouse.hpp"
+#include "iwm/scheduler/visit.hpp"
+#include "iwm/sim/world.hpp"
+
+namespace iwm::scheduler {
+
+struct SensingStats {
+  int visits = 0;
+  int renders = 0;       ///< ray-casts + perceptions of a container's geometry
+  int pad_changes = 0;   ///< probe pads replaced when the reader suspected drift
+  double render_s = 0;   ///< wall time in ray-casts and perception
+  double colour_s = 0;   ///< wall time re-colouring and measuring the appearance
+  double arm_s = 0;      ///< wall time in the sampler against the simulated arm
+  double probe_s = 0;    ///< wall time in the probe reader
+};
+
+class SensingChain {
+ public:
+  /// Reads the workstation, camera, soil_surface, arm and probe sections of `config_file` with
+  /// their services' own schemas (a bad key is a common::ConfigError naming it) and the probe's
+  /// calibration file. `seed` varies the sensor noise between seasons.
+  SensingChain(const std::string& config_file, std::uint64_t seed, double rerender_m = 0.005);
+  ~SensingChain();
+  SensingChain(const SensingChain&) = delete;
+  SensingChain& operator=(const SensingChain&) = delete;
+
+  /// The findings of one visit of a container at the workstation, from its truth now (the
+  /// world must have been told it arrived, so that the visit's own draws are in the truth).
+  /// `visit` numbers the visits (fresh noise per visit); `vp` gives the force, depth, hold and
+  /// probe window the scheduler asks for.
+  VisitFindings sense(const sim::ContainerTruth& truth, const common::ContainerSpec& spec,
+                      const VisitParams& vp, std::uint64_t visit);
+
+  const SensingStats& stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace iwm::scheduler
