@@ -9,7 +9,14 @@ scheduler:
   initial_depletion_raw_frac: 0.5  # a new container is believed half way to RAW...
   initial_sigma_raw_frac: 0.8      # ...with this much doubt, so it is visited first
   irrigate_above_raw_frac: 0.3
-  refill_k_sigma: 0.5
+  refill_k_sigma: -1.0             # refill 1 sigma past field capacity: the pot is surely full
+  filter:                          # water and each sensor's persistent bias, per container
+    enabled: true
+    bias_drift_pct2_per_day: 0.05
+    gate_sigma: 4.0
+    refill_sigma_scale: 2.0
+    greenhouse_bias_sigma_pct: [25.0, 25.0, 25.0]  # probe, feel, appearance
+    min_visit_sigma_pct: 1.5
   ugv_speed_m_s: 0.5
   planner:
     k_sigma: 2.0

@@ -50,10 +50,13 @@ VisitFindings findings(const common::ContainerSpec& c, double truth_pct, double 
 }
 
 /// The history alone: the greenhouse-wide refit (which, with one container of a texture, would
-/// learn the same bias) is off, so the offsets are what is tested.
+/// learn the same bias) is off, so the offsets are what is tested; so is the joint filter (it
+/// estimates the biases itself: container_filter_test.cpp), whose place they take when it is
+/// off.
 SchedulerParams history_only() {
   SchedulerParams p;
   p.refit.enabled = false;
+  p.filter.enabled = false;
   return p;
 }
 
@@ -142,7 +145,8 @@ TEST(SchedulerRefit, AGreenhouseWideShiftIsLearnedIntoTheTexturesLine) {
     if (c.texture == common::Texture::Medium) gh.containers.push_back(c);
   }
   ASSERT_EQ(gh.containers.size(), 6u);
-  const SchedulerParams base;
+  SchedulerParams base;
+  base.filter.enabled = false;  // the measured-only estimate of the independent fusion
   const auto& m = base.assessment.texture[static_cast<std::size_t>(common::Texture::Medium)];
   const double beta = std::log(m.stiffness_dry_n_per_m / m.stiffness_fc_n_per_m);
   // Twice as stiff: ln k + ln 2, which the calibrated line reads as ln2 / beta drier.

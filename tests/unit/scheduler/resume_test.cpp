@@ -230,6 +230,9 @@ TEST(SchedulerDecision, RefillsBelowTheThresholdWhenRawComesBeforeARevisit) {
     Store store(":memory:");
     SchedulerParams params;
     params.water.eto_mm_per_day = eto_mm_per_day;
+    // The decision alone: the probe reading sets the depletion (the joint filter would weigh a
+    // new container's single reading against its wide prior, container_filter_test.cpp).
+    params.filter.enabled = false;
     Scheduler s(gh, params, store);
     VisitFindings f;
     ProbeEvent probe;

@@ -52,13 +52,24 @@ TEST(WaterBalance, PosteriorOfAnAssessmentReplacesTheBelief) {
   EXPECT_DOUBLE_EQ(b.state().depletion_mm, 0.0);
 }
 
-TEST(WaterBalance, RefillNeverOverfills) {
+TEST(WaterBalance, WaterPastFieldCapacityDrainsAndLeavesThePotKnownFull) {
   WaterBalance b(spec(), WaterBalanceParams{}, WaterState{10.0, 4.0, 0.0});
-  const double l = b.refill_litres(0.5);
-  EXPECT_NEAR(l, spec().litres_for_mm(10.0 - 0.5 * 2.0), 1e-12);
-  EXPECT_NEAR(b.irrigate_mm(50.0), 10.0, 1e-12);  // only the depletion is stored
-  EXPECT_DOUBLE_EQ(b.state().depletion_mm, 0.0);
+  EXPECT_NEAR(b.refill_litres(0.5), spec().litres_for_mm(10.0 - 0.5 * 2.0), 1e-12);
+  EXPECT_NEAR(b.refill_litres(-1.0), spec().litres_for_mm(10.0 + 1.0 * 2.0), 1e-12);
+  EXPECT_NEAR(b.irrigate_mm(50.0), 10.0, 1e-9);  // only the depletion is stored
+  EXPECT_NEAR(b.state().depletion_mm, 0.0, 1e-9);
+  EXPECT_NEAR(b.sigma_mm(), 0.0, 1e-6);  // 20 sigma past the depletion: surely full
   EXPECT_DOUBLE_EQ(b.refill_litres(0.5), 0.0);
+  // Short of the depletion the doubt stays; one sigma past it, most of it goes.
+  WaterBalance c(spec(), WaterBalanceParams{}, WaterState{10.0, 4.0, 0.0});
+  c.irrigate_mm(4.0);
+  EXPECT_NEAR(c.state().depletion_mm, 6.0, 0.01);  // 3 sigma from full: hardly clipped
+  EXPECT_NEAR(c.sigma_mm(), 2.0, 0.01);
+  WaterBalance d(spec(), WaterBalanceParams{}, WaterState{10.0, 4.0, 0.0});
+  d.irrigate_mm(12.0);
+  EXPECT_GT(d.state().depletion_mm, 0.0);
+  EXPECT_LT(d.state().depletion_mm, 0.3);
+  EXPECT_LT(d.sigma_mm(), 0.7);
 }
 
 TEST(WaterBalance, ForecastOfReachingRaw) {

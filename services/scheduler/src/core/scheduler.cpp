@@ -39,8 +39,26 @@ common::Schema scheduler_schema() {
   s.add_double("irrigate_above_raw_frac", d.irrigate_above_raw_frac, "", 0.0, 1.0,
                "Irrigate when the assessed depletion exceeds this fraction of RAW (or, below "
                "it, when the forecast reaches RAW before min_revisit_h + lead_h)");
-  s.add_double("refill_k_sigma", d.refill_k_sigma, "", 0.0, 3.0,
-               "Refill to field capacity less this many sigma of the depletion (never overfill)");
+  s.add_double("refill_k_sigma", d.refill_k_sigma, "", -3.0, 3.0,
+               "Refill to field capacity less this many sigma of the depletion; negative: past "
+               "it by that many sigma (the excess drains: the pot is surely full)");
+  s.add_bool("filter.enabled", d.filter.enabled,
+             "Estimate each container's water and its sensors' persistent biases together "
+             "(false: fuse each visit's modalities as independent, with the learned offsets)");
+  s.add_double("filter.bias_drift_pct2_per_day", d.filter.bias_drift_pct2_per_day, "pp^2/day",
+               0.0, 100.0, "Random-walk growth of each sensor bias's variance");
+  s.add_double("filter.refill_sigma_scale", d.filter.refill_sigma_scale, "", 1.0, 5.0,
+               "Whether a refill filled the pot is judged with the water's sigma widened by "
+               "this factor (a belief that was too sure would otherwise stay too sure)");
+  s.add_double_list("filter.greenhouse_bias_sigma_pct",
+                    {d.filter.greenhouse_bias_sigma_pct.begin(), d.filter.greenhouse_bias_sigma_pct.end()},
+                    "pp", 3, 0.0, 50.0,
+                    "Doubt that the calibration holds in this greenhouse at all, per modality "
+                    "(probe, feel, appearance): added to each sensor bias's prior");
+  s.add_double("filter.gate_sigma", d.filter.gate_sigma, "", 1.0, 20.0,
+               "A modality further than this many sigma from the container's state is left out");
+  s.add_double("filter.min_visit_sigma_pct", d.filter.min_visit_sigma_pct, "pp", 0.1, 50.0,
+               "Floor of a modality's per-visit sigma");
   s.add_double("ugv_speed_m_s", d.ugv_speed_m_s, "m/s", 0.01, 5.0, "UGV speed for plan durations");
   s.add_double("planner.k_sigma", d.planner.k_sigma, "", 0.0, 5.0,
                "Pessimism of the forecast (sigma of the depletion added)");
@@ -96,6 +114,15 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
   o.initial_sigma_raw_frac = p.get_double("initial_sigma_raw_frac");
   o.irrigate_above_raw_frac = p.get_double("irrigate_above_raw_frac");
   o.refill_k_sigma = p.get_double("refill_k_sigma");
+  o.filter.enabled = p.get_bool("filter.enabled");
+  o.filter.bias_drift_pct2_per_day = p.get_double("filter.bias_drift_pct2_per_day");
+  o.filter.gate_sigma = p.get_double("filter.gate_sigma");
+  o.filter.refill_sigma_scale = p.get_double("filter.refill_sigma_scale");
+  {
+    const auto& g = p.get_double_list("filter.greenhouse_bias_sigma_pct");
+    for (std::size_t i = 0; i < 3; ++i) o.filter.greenhouse_bias_sigma_pct[i] = g.at(i);
+  }
+  o.filter.min_visit_sigma_pct = p.get_double("filter.min_visit_sigma_pct");
   o.ugv_speed_m_s = p.get_double("ugv_speed_m_s");
   o.planner.k_sigma = p.get_double("planner.k_sigma");
   o.planner.lead_s = p.get_double("planner.lead_h") * 3600.0;
@@ -158,6 +185,15 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
       }
     }
     offsets_.emplace(c.id, off);
+    ContainerFilter filter;
+    if (const auto st = store_.filter(c.id)) {
+      try {
+        filter = ContainerFilter::from_json(*st);
+      } catch (const std::invalid_argument&) {
+        // A damaged state: the container starts over from its belief on its next visit.
+      }
+    }
+    filters_.emplace(c.id, filter);
   }
   for (const auto& r : store_.refits()) {
     if (r.texture == "all") {  // the greenhouse-wide shift
@@ -264,7 +300,99 @@ nlohmann::json history_json(const probe::HistoryCorrection& c, const probe::Offs
                           {"appearance_mean_pct", pop.appearance_pct},
                           {"appearance_containers", pop.appearance_n}}}};
 }
+nlohmann::json filter_json(const ContainerFilter& kf, const FilterUpdate& u, bool enabled) {
+  nlohmann::json bias = nlohmann::json::object();
+  for (int m = 0; m < 3; ++m) {
+    bias[filter_modality_name(m)] = {{"bias_pct", kf.bias_pct(m)},
+                                     {"sigma_pct", kf.bias_sigma_pct(m)},
+                                     {"z", u.z[static_cast<std::size_t>(m)]},
+                                     {"used", u.used[static_cast<std::size_t>(m)]}};
+  }
+  return {{"enabled", enabled}, {"bias", bias}, {"chi2", u.chi2}, {"dof", u.dof}};
+}
+
+double chi2_quantile_95(int dof) {
+  static constexpr double q[] = {0.0, 3.841, 5.991, 7.815, 9.488};
+  return dof >= 1 && dof <= 4 ? q[dof] : 9.488 + 1.9 * (dof - 4);
+}
+
+/// The published assessment from the container's filter after a visit: the posterior of its
+/// water, each modality's own estimate (left out ones say why), the prior it started from.
+probe::Assessment filtered_assessment(const ContainerFilter& kf, const FilterUpdate& u,
+                                      std::array<probe::ModalityEstimate, 4> m,
+                                      common::Texture texture) {
+  probe::Assessment a;
+  std::string dropped;
+  for (int i = 0; i < 3; ++i) {
+    auto& e = m[static_cast<std::size_t>(i)];
+    if (e.valid && !u.used[static_cast<std::size_t>(i)]) {
+      e.valid = false;
+      e.note += (e.note.empty() ? "" : "; ") + u.note[static_cast<std::size_t>(i)];
+    }
+    if (!e.valid) dropped += (dropped.empty() ? "" : "; ") + e.modality + " dropped: " + e.note;
+  }
+  a.modalities.assign(m.begin(), m.end());
+  a.valid = u.dof > 0;
+  const double mu = kf.aw_pct(), sigma = kf.sigma_pct();
+  a.available_water_pct = probe::truncated_mean(mu, sigma);
+  a.sigma_pct = sigma;
+  a.band_probabilities = probe::band_probabilities(mu, sigma);
+  a.chi2 = u.chi2;
+  double consistency = 1.0;
+  const double q95 = chi2_quantile_95(u.dof);
+  if (u.dof > 0 && u.chi2 > q95) consistency = std::exp(-0.5 * (u.chi2 - q95) / u.dof);
+  int band = 0;
+  for (int i = 1; i < 4; ++i) {
+    if (a.band_probabilities[static_cast<std::size_t>(i)] >
+        a.band_probabilities[static_cast<std::size_t>(band)]) {
+      band = i;
+    }
+  }
+  // The chance that the stated band is right (the posterior's mass in it), lowered when the
+  // visit's measurements disagree with the container's state beyond a 5 % test.
+  a.confidence = a.valid ? std::clamp(a.band_probabilities[static_cast<std::size_t>(band)] *
+                                          consistency, 0.0, 1.0)
+                         : 0.0;
+  static const char* kBands[4] = {"0-25", "25-50", "50-75", "75-100"};
+  a.band = kBands[band];
+  a.band_description = probe::nrcs_description(texture, band);
+  a.note = a.valid ? (dropped.empty() ? "all modalities used" : dropped)
+                   : "no usable modality: water balance only; " + dropped;
+  if (consistency < 0.999) {
+    a.note += "; measurements disagree with the state (chi2 " + std::to_string(u.chi2).substr(0, 5) + ")";
+  }
+  return a;
+}
+
 }  // namespace
+
+void Scheduler::sync_filter(const std::string& id, double now_s) {
+  const auto& spec = *gh_.find(id);
+  const WaterBalance& b = beliefs_.at(id);
+  ContainerFilter& kf = filters_.at(id);
+  const double taw = spec.taw_mm();
+  const double k = 100.0 / taw;
+  if (!kf.initialised()) {
+    const auto t = static_cast<std::size_t>(spec.texture);
+    // Each sensor's bias in this container: its between-container spread and the doubt that
+    // the calibration holds in this greenhouse at all.
+    const auto& g = params_.filter.greenhouse_bias_sigma_pct;
+    kf.reset(b.available_water_pct(), k * b.sigma_mm(),
+             {std::hypot(params_.history.anchor_sigma_pct[t], g[0]),
+              std::hypot(params_.history.feel_container_sigma_pct[t], g[1]),
+              std::hypot(params_.history.appearance_container_sigma_pct[t], g[2])});
+  } else {
+    // What the water balance did since: ET out (its depletion grew), its process noise.
+    const double days = std::max(0.0, (b.state().time_s - kf.synced_time_s) / 86400.0);
+    kf.predict(-k * (b.state().depletion_mm - kf.synced_depletion_mm),
+               k * k * std::max(0.0, b.state().variance_mm2 - kf.synced_variance_mm2), days,
+               params_.filter);
+  }
+  kf.synced_depletion_mm = b.state().depletion_mm;
+  kf.synced_variance_mm2 = b.state().variance_mm2;
+  kf.synced_time_s = std::max(kf.synced_time_s, b.state().time_s);
+  (void)now_s;
+}
 
 VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
                                          const std::string& container_id, const VisitFindings& f,
@@ -317,20 +445,81 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   }
   const probe::AssessmentParams ap =
       probe::refitted_params(params_.assessment, refits_, params_.refit, anchored);
-  const probe::Assessment measured = probe::assess(feat, ap, &hc);
   const double taw = spec->taw_mm();
-  const probe::OffsetsUpdate learned = probe::update_offsets(off, feat, ap, params_.history, now_s);
-  const probe::RefitUpdate refit =
-      probe::update_refits(refits_, feat, params_.assessment, params_.refit, now_s,
-                           params_.history.anchor_sigma_pct[static_cast<std::size_t>(spec->texture)]);
-  // The forecast's bias: what the measurements say was lost since the last visit against what
-  // the water balance expected (before the belief takes this visit's posterior).
-  const bool et_learned =
-      measured.valid && b.learn_et_scale(measured.available_water_pct, measured.sigma_pct);
-  feat.prior = probe::PriorFeature{b.available_water_pct(), 100.0 * b.sigma_mm() / taw};
-  rec.assessment = probe::assess(feat, ap, &hc);
-  if (measured.valid && rec.assessment.valid) {
-    b.set_estimate(rec.assessment.available_water_pct, rec.assessment.sigma_pct);
+  probe::Assessment measured;
+  bool et_learned = false;
+  probe::OffsetsUpdate learned;
+  probe::RefitUpdate refit;
+  FilterUpdate fu;
+  if (params_.filter.enabled) {
+    sync_filter(container_id, now_s);
+    ContainerFilter& kf = filters_.at(container_id);
+    feat.prior = probe::PriorFeature{kf.aw_pct(), kf.sigma_pct()};
+    std::array<probe::ModalityEstimate, 4> est{
+        probe::estimate_probe(feat, ap), probe::estimate_feel(feat, ap, nullptr),
+        probe::estimate_appearance(feat, ap, nullptr), probe::estimate_prior(feat, ap)};
+    const auto t = static_cast<std::size_t>(spec->texture);
+    const std::array<double, 3> container_sigma{params_.history.anchor_sigma_pct[t],
+                                                params_.history.feel_container_sigma_pct[t],
+                                                params_.history.appearance_container_sigma_pct[t]};
+    std::array<FilterObservation, 3> obs;
+    for (std::size_t i = 0; i < 3; ++i) {
+      obs[i] = {est[i].valid, est[i].raw_pct, est[i].sigma_pct, container_sigma[i]};
+    }
+    // Each modality as the user should read it: less the bias learned before this visit.
+    std::array<probe::ModalityEstimate, 4> shown = est;
+    for (std::size_t i = 0; i < 3; ++i) {
+      auto& e = shown[i];
+      if (!e.valid) continue;
+      const double r2 = std::max(std::pow(params_.filter.min_visit_sigma_pct, 2),
+                                 e.sigma_pct * e.sigma_pct - container_sigma[i] * container_sigma[i]);
+      const double bias = kf.bias_pct(static_cast<int>(i));
+      e.raw_pct -= bias;
+      e.available_water_pct = std::clamp(e.raw_pct, 0.0, 100.0);
+      e.sigma_pct = std::sqrt(r2 + std::pow(kf.bias_sigma_pct(static_cast<int>(i)), 2));
+      if (std::abs(bias) >= 0.05) {
+        std::ostringstream n;
+        n.precision(2);
+        n << std::fixed << "less this container's learned bias " << bias << " pp";
+        e.note += (e.note.empty() ? "" : "; ") + n.str();
+      }
+    }
+    fu = kf.update(obs, params_.filter);
+    // The forecast's bias from the measurements alone (less their learned biases).
+    if (fu.measured_valid) {
+      et_learned = b.learn_et_scale(fu.measured_pct, fu.measured_sigma_pct);
+      measured.valid = true;
+      measured.available_water_pct = fu.measured_pct;
+      measured.sigma_pct = fu.measured_sigma_pct;
+    }
+    rec.assessment = filtered_assessment(kf, fu, shown, spec->texture);
+    b.set_estimate(rec.assessment.available_water_pct, kf.sigma_pct());
+    kf.synced_depletion_mm = b.state().depletion_mm;
+    kf.synced_variance_mm2 = b.state().variance_mm2;
+    // The texture refits and the per-modality offsets keep learning against the probe, less
+    // the bias the filter has learned for it against the water balance: a probe the whole
+    // greenhouse reads wrong does not drag the feel and appearance lines along.
+    probe::VisitFeatures anchored_feat = feat;
+    if (anchored_feat.probe) {
+      anchored_feat.probe->vwc -= kf.bias_pct(kFilterProbe) / 100.0 *
+                                  (spec->field_capacity - spec->wilting_point);
+    }
+    learned = probe::update_offsets(off, anchored_feat, ap, params_.history, now_s);
+    refit = probe::update_refits(refits_, anchored_feat, params_.assessment, params_.refit, now_s,
+                                 params_.history.anchor_sigma_pct[t]);
+  } else {
+    measured = probe::assess(feat, ap, &hc);
+    learned = probe::update_offsets(off, feat, ap, params_.history, now_s);
+    refit = probe::update_refits(refits_, feat, params_.assessment, params_.refit, now_s,
+                                 params_.history.anchor_sigma_pct[static_cast<std::size_t>(spec->texture)]);
+    // The forecast's bias: what the measurements say was lost since the last visit against
+    // what the water balance expected (before the belief takes this visit's posterior).
+    et_learned = measured.valid && b.learn_et_scale(measured.available_water_pct, measured.sigma_pct);
+    feat.prior = probe::PriorFeature{b.available_water_pct(), 100.0 * b.sigma_mm() / taw};
+    rec.assessment = probe::assess(feat, ap, &hc);
+    if (measured.valid && rec.assessment.valid) {
+      b.set_estimate(rec.assessment.available_water_pct, rec.assessment.sigma_pct);
+    }
   }
   rec.depletion_after_mm = b.state().depletion_mm;
 
@@ -368,6 +557,7 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
                         {"refit", {{"feel_updated", refit.feel},
                                    {"appearance_updated", refit.appearance},
                                    {"note", refit.note}}},
+                        {"filter", filter_json(filters_.at(container_id), fu, params_.filter.enabled)},
                         {"et_scale", {{"scale", b.et_scale().scale},
                                       {"sigma", std::sqrt(b.et_scale().variance)},
                                       {"updates", b.et_scale().updates},
@@ -383,6 +573,9 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
                         st->time_s, st->scatter_ratio_sum});
   }
   if (refit.feel || refit.appearance) persist_refit(spec->texture);
+  if (params_.filter.enabled) {
+    store_.save_filter(container_id, filters_.at(container_id).to_json(), now_s);
+  }
   const auto& e = b.et_scale();
   store_.save_et_scale({container_id, e.scale, e.variance, e.updates, e.time_s});
   return rec;
@@ -407,7 +600,21 @@ Scheduler::IrrigationIntake Scheduler::record_irrigation(const IrrigationRow& r)
   store_.upsert_irrigation(row);
   if (r.status != "applied") return IrrigationIntake::Recorded;
   const auto* spec = gh_.find(r.container_id);
-  it->second.irrigate_mm(r.volume_l / spec->soil_area_m2());
+  const double mm = r.volume_l / spec->soil_area_m2();
+  if (params_.filter.enabled && filters_.at(r.container_id).initialised()) {
+    sync_filter(r.container_id, r.time_s);
+    ContainerFilter& kf = filters_.at(r.container_id);
+    kf.irrigate(100.0 * mm / spec->taw_mm(), params_.filter.refill_sigma_scale);
+    it->second.irrigate_mm(mm);  // moves the ET anchor; the water is the filter's
+    const double taw = spec->taw_mm();
+    it->second.set_water(taw * (1.0 - probe::truncated_mean(kf.aw_pct(), kf.sigma_pct()) / 100.0),
+                         std::pow(taw * kf.sigma_pct() / 100.0, 2));
+    kf.synced_depletion_mm = it->second.state().depletion_mm;
+    kf.synced_variance_mm2 = it->second.state().variance_mm2;
+    store_.save_filter(r.container_id, kf.to_json(), r.time_s);
+  } else {
+    it->second.irrigate_mm(mm);
+  }
   rows_.at(r.container_id).last_irrigation_l = r.volume_l;
   persist(r.container_id);
   return IrrigationIntake::Applied;

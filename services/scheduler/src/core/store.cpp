@@ -107,6 +107,13 @@ CREATE TABLE IF NOT EXISTS et_scales(
   variance REAL NOT NULL, updates INTEGER NOT NULL, time_s REAL NOT NULL);
 )SQL";
 
+// Version 4: each container's joint filter of water and sensor biases (container_filter.hpp).
+const char* kSchemaV4 = R"SQL(
+CREATE TABLE IF NOT EXISTS container_filters(
+  container_id TEXT PRIMARY KEY REFERENCES containers(id), state TEXT NOT NULL,
+  time_s REAL NOT NULL);
+)SQL";
+
 ContainerRow row_from(const Stmt& s) {
   ContainerRow r;
   r.id = s.text(0);
@@ -180,6 +187,10 @@ void Store::migrate() {
     if (version < 3) {
       exec(kSchemaV3);
       exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '3');");
+    }
+    if (version < 4) {
+      exec(kSchemaV4);
+      exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '4');");
     }
     exec("COMMIT;");
   } catch (...) {
@@ -460,6 +471,21 @@ std::optional<EtScaleRow> Store::et_scale(const std::string& container_id) const
   s.bind(1, container_id);
   if (!s.step()) return std::nullopt;
   return EtScaleRow{s.text(0), s.real(1), s.real(2), s.integer(3), s.real(4)};
+}
+
+void Store::save_filter(const std::string& container_id, const std::string& state,
+                        double time_s) {
+  Stmt s(db_, "INSERT OR REPLACE INTO container_filters(container_id, state, time_s) "
+              "VALUES(?,?,?)");
+  s.bind(1, container_id).bind(2, state).bind(3, time_s);
+  s.run();
+}
+
+std::optional<std::string> Store::filter(const std::string& container_id) const {
+  Stmt s(db_, "SELECT state FROM container_filters WHERE container_id=?");
+  s.bind(1, container_id);
+  if (!s.step()) return std::nullopt;
+  return s.text(0);
 }
 
 void Store::add_water_sample(const std::string& container_id, const WaterSample& w) {

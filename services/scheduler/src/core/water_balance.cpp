@@ -84,14 +84,38 @@ bool WaterBalance::learn_et_scale(double aw_pct, double sigma_pct) {
 }
 
 double WaterBalance::irrigate_mm(double mm) {
-  const double stored = std::clamp(mm, 0.0, state_.depletion_mm);
-  state_.depletion_mm -= stored;
+  if (!(mm > 0.0)) return 0.0;
+  // The depletion after the water is max(0, D - mm) with D ~ N(mu, P): what goes past field
+  // capacity drains. The mean and variance of that rectified Gaussian: a refill well past the
+  // believed depletion leaves a pot at field capacity with little doubt (the belief is no
+  // longer carried by the measurements' errors), one short of it keeps the doubt.
+  const double mu = state_.depletion_mm - mm;
+  const double s = sigma_mm();
+  double mean = std::max(0.0, mu), var = 0.0;
+  if (s > 1e-9) {
+    const double z = mu / s;
+    const double cdf = 0.5 * std::erfc(-z / std::sqrt(2.0));
+    const double pdf = std::exp(-0.5 * z * z) / std::sqrt(2.0 * M_PI);
+    mean = mu * cdf + s * pdf;
+    var = std::max(0.0, (mu * mu + s * s) * cdf + mu * s * pdf - mean * mean);
+  }
+  const double stored = std::max(0.0, state_.depletion_mm - mean);
+  state_.depletion_mm = mean;
+  state_.variance_mm2 = var;
   // The water added since the last estimate is not ET: the anchor moves with it.
   anchor_depletion_mm_ = std::max(0.0, anchor_depletion_mm_ - stored);
+  if (anchor_variance_mm2_ >= 0.0) anchor_variance_mm2_ = std::min(anchor_variance_mm2_, var);
   return stored;
 }
 
+void WaterBalance::set_water(double depletion_mm, double variance_mm2) {
+  if (std::isfinite(depletion_mm)) state_.depletion_mm = std::clamp(depletion_mm, 0.0, spec_.taw_mm());
+  if (std::isfinite(variance_mm2) && variance_mm2 >= 0.0) state_.variance_mm2 = variance_mm2;
+  if (anchor_variance_mm2_ >= 0.0) anchor_variance_mm2_ = std::max(anchor_variance_mm2_, state_.variance_mm2);
+}
+
 double WaterBalance::refill_litres(double k_sigma) const {
+  if (!(state_.depletion_mm > 0.0)) return 0.0;
   const double mm = state_.depletion_mm - k_sigma * sigma_mm();
   return mm > 0 ? spec_.litres_for_mm(mm) : 0.0;
 }

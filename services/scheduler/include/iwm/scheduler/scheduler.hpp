@@ -17,6 +17,7 @@
 #include "iwm/scheduler/planner.hpp"
 #include "iwm/scheduler/store.hpp"
 #include "iwm/scheduler/visit.hpp"
+#include "iwm/scheduler/container_filter.hpp"
 #include "iwm/scheduler/water_balance.hpp"
 
 namespace iwm::scheduler {
@@ -32,10 +33,16 @@ struct SchedulerParams {
   /// The greenhouse-wide refit of each texture's lines (`assessment.refit.*`), persisted in the
   /// store's texture_refits.
   probe::RefitParams refit;
+  /// Water and sensor biases estimated together per container (`filter.*`), persisted in the
+  /// store's container_filters; off: the visit's modalities fused as independent with the
+  /// learned offsets (history).
+  FilterParams filter;
   double initial_depletion_raw_frac = 0.5;  ///< belief of a new container: D_r = this x RAW
   double initial_sigma_raw_frac = 0.8;      ///< and its sigma: unknown, so visited first
   double irrigate_above_raw_frac = 0.3;     ///< irrigate when D_r exceeds this x RAW
-  double refill_k_sigma = 0.5;              ///< refill erring low by this many sigma
+  /// Refill to field capacity less this many sigma (negative: past it; the excess drains and
+  /// the pot is surely full, which anchors the belief and the sensor biases).
+  double refill_k_sigma = -1.0;
   double ugv_speed_m_s = 0.5;               ///< for visit durations in the plan
   std::string policy = "planner";           ///< planner | timer | oracle (simulate-season)
   double timer_interval_s = 86400.0;        ///< the timer policy's irrigation interval
@@ -112,6 +119,9 @@ class Scheduler {
   Planner planner_;
   std::map<std::string, WaterBalance> beliefs_;
   std::map<std::string, probe::ContainerOffsets> offsets_;
+  std::map<std::string, ContainerFilter> filters_;
+  /// Starts a container's filter from its belief, or moves it as the belief moved since.
+  void sync_filter(const std::string& id, double now_s);
   std::map<std::string, ContainerRow> rows_;
   probe::TextureRefits refits_;
   int rejected_irrigation_reports_ = 0;

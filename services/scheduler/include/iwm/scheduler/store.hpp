@@ -111,7 +111,7 @@ class Store {
  public:
   /// 1: the registry, visits, measurements, assessments, decisions, missions, irrigations,
   /// water log. 2: + modality_offsets (the assessment's per-container history offsets).
-  static constexpr int kSchemaVersion = 3;
+  static constexpr int kSchemaVersion = 4;
 
   /// Opens (creating when needed) the database at `path` (":memory:" for tests).
   explicit Store(const std::string& path);
@@ -178,6 +178,9 @@ class Store {
   std::vector<RefitRow> refits() const;
   void save_et_scale(const EtScaleRow& r);
   std::optional<EtScaleRow> et_scale(const std::string& container_id) const;
+  /// A container's filter state (ContainerFilter::to_json), none before its first visit.
+  void save_filter(const std::string& container_id, const std::string& state, double time_s);
+  std::optional<std::string> filter(const std::string& container_id) const;
 
   /// The belief over time, for the report's plots.
   struct WaterSample {

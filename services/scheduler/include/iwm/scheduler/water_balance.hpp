@@ -72,12 +72,15 @@ class WaterBalance {
   bool learn_et_scale(double measured_available_water_pct, double measured_sigma_pct);
   const EtScale& et_scale() const { return et_; }
   void set_et_scale(const EtScale& e) { et_ = e; }
-  /// Water applied: lowers the depletion (never below 0: the rest drains). Returns the mm that
-  /// went into storage.
+  /// Water applied: the depletion becomes max(0, D - mm) (the rest drains), as the mean and
+  /// variance of that clipped Gaussian. Returns the mm that went into storage.
   double irrigate_mm(double mm);
+  /// The depletion and its variance as the container's joint filter has them (after an
+  /// irrigation the filter clipped with its own, wider doubt).
+  void set_water(double depletion_mm, double variance_mm2);
 
   /// Litres that bring the container back to field capacity, erring low by `k_sigma` standard
-  /// deviations so uncertainty never makes it overflow. 0 when nothing is needed.
+  /// deviations (negative: past it, the excess drains). 0 when nothing is needed.
   double refill_litres(double k_sigma = 0.5) const;
   /// Simulated time at which D_r + k_sigma*sigma reaches RAW (now if already there).
   double time_reaching_raw_s(double k_sigma) const;

@@ -1,0 +1,105 @@
+#pragma once
+// One container's available water and the persistent errors of its three sensors, estimated
+// together (a 4-state Kalman filter):
+//   x = [a, b_probe, b_feel, b_appearance]   a: available water, % of TAW; b_m: what modality
+//                                            m reads in this container minus the truth, pp
+//   modality m on a visit:  z_m = a + b_m + e_m,   e_m ~ N(0, r_m) (the per-visit scatter)
+//   each b_m starts at N(0, c_m^2), c_m the between-container sigma the calibration fitted
+//   (`assessment.history.*_container_sigma_pct`, `anchor_sigma_pct` for the probe), and
+//   drifts slowly; a moves with the water balance (ET out, irrigation in, process noise).
+// Why: the probe of one container reads wet or dry for the whole season (its pore water is
+// saltier, its soil warmer), and so do its feel and appearance for their own reasons. Fusing a
+// visit's modalities as independent and carrying the result in the belief counts the same
+// persistent error again on every visit: the published sigma shrinks while the error stays.
+// Here a visit's innovation is split between the water and the biases by their covariances,
+// so the sigma of a is what is really known. What pins the biases down is the water
+// balance: a refill past field capacity leaves the pot at field capacity whatever the
+// sensors said (irrigate(): the excess drains), and the ET since then is known to its own
+// scale; the sensors read against that.
+// Pure: no DDS.
+
+#include <Eigen/Core>
+#include <array>
+#include <string>
+
+namespace iwm::scheduler {
+
+struct FilterParams {
+  bool enabled = true;
+  double bias_drift_pct2_per_day = 0.05;  ///< random walk of each bias, pp^2/day
+  double gate_sigma = 4.0;                ///< an innovation beyond this many sigma: left out
+  /// A refill is clipped at field capacity with the water's sigma widened by this factor: a
+  /// belief that was too sure (its sensors all wrong the same way) would otherwise call a pot
+  /// full that is not, and stay sure of it.
+  double refill_sigma_scale = 2.0;
+  /// Doubt that the calibration holds in this greenhouse at all (another probe batch, another
+  /// soil, another light), per modality (probe, feel, appearance), pp: added to each bias's
+  /// prior beside its between-container sigma, so that a sensor the whole greenhouse reads
+  /// wrong is learned against the water balance instead of believed.
+  std::array<double, 3> greenhouse_bias_sigma_pct{25.0, 25.0, 25.0};
+  double min_visit_sigma_pct = 1.5;       ///< floor of a modality's per-visit sigma, pp
+};
+
+/// What one modality says on a visit (its inverse model's estimate, before any correction).
+struct FilterObservation {
+  bool valid = false;
+  double value_pct = 0.0;   ///< unclipped, % of TAW
+  double sigma_pct = 0.0;   ///< the model's sigma: per visit and between containers together
+  double container_sigma_pct = 0.0;  ///< the between-container part of sigma_pct
+};
+
+enum FilterModality : int { kFilterProbe = 0, kFilterFeel = 1, kFilterAppearance = 2 };
+
+const char* filter_modality_name(int m);
+
+struct FilterUpdate {
+  std::array<bool, 3> used{};       ///< modalities taken in
+  std::array<double, 3> z{};        ///< innovation / its sigma, against the state before
+  std::array<std::string, 3> note;  ///< why a valid modality was left out
+  double chi2 = 0.0;                ///< sum of z^2 over the used modalities
+  int dof = 0;                      ///< used modalities
+  /// The measurements alone, each less its learned bias (for the forecast's ET scale).
+  bool measured_valid = false;
+  double measured_pct = 0.0, measured_sigma_pct = 0.0;
+};
+
+class ContainerFilter {
+ public:
+  /// Water at N(aw, sigma^2), each bias at N(0, bias_sigma^2), uncorrelated.
+  void reset(double aw_pct, double sigma_pct, const std::array<double, 3>& bias_sigma_pct);
+  bool initialised() const { return initialised_; }
+
+  /// The water balance moved the water by d_aw_pct with this much process variance over `days`.
+  void predict(double d_aw_pct, double process_var_pct2, double days, const FilterParams& p);
+  /// Water added (pp of TAW); what goes beyond field capacity (100 %) drains. The water's row
+  /// of the covariance is widened by `sigma_scale` first (see FilterParams).
+  void irrigate(double add_pct, double sigma_scale = 1.0);
+  /// One visit's measurements; a modality inconsistent with the state by more than gate_sigma
+  /// is left out (with the reason).
+  FilterUpdate update(const std::array<FilterObservation, 3>& obs, const FilterParams& p);
+
+  double aw_pct() const { return x_(0); }
+  double sigma_pct() const;
+  double bias_pct(int m) const { return x_(1 + m); }
+  double bias_sigma_pct(int m) const;
+  const Eigen::Vector4d& mean() const { return x_; }
+  const Eigen::Matrix4d& covariance() const { return P_; }
+
+  /// Persistence: {"x":[4], "P":[16 row-major], "synced_depletion_mm", "synced_variance_mm2"}.
+  std::string to_json() const;
+  /// Throws std::invalid_argument for a malformed or non-finite state.
+  static ContainerFilter from_json(const std::string& json);
+
+  /// The water balance's depletion and variance the filter last agreed with (the scheduler
+  /// turns the balance's own moves since then into predict()).
+  double synced_depletion_mm = 0.0;
+  double synced_variance_mm2 = 0.0;
+  double synced_time_s = 0.0;
+
+ private:
+  bool initialised_ = false;
+  Eigen::Vector4d x_ = Eigen::Vector4d::Zero();
+  Eigen::Matrix4d P_ = Eigen::Matrix4d::Identity();
+};
+
+}  // namespace iwm::scheduler
