@@ -366,7 +366,7 @@ probe::Assessment filtered_assessment(const ContainerFilter& kf, const FilterUpd
 
 }  // namespace
 
-void Scheduler::sync_filter(const std::string& id, double now_s) {
+void Scheduler::sync_filter(const std::string& id) {
   const auto& spec = *gh_.find(id);
   const WaterBalance& b = beliefs_.at(id);
   ContainerFilter& kf = filters_.at(id);
@@ -391,7 +391,6 @@ void Scheduler::sync_filter(const std::string& id, double now_s) {
   kf.synced_depletion_mm = b.state().depletion_mm;
   kf.synced_variance_mm2 = b.state().variance_mm2;
   kf.synced_time_s = std::max(kf.synced_time_s, b.state().time_s);
-  (void)now_s;
 }
 
 VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
@@ -452,7 +451,7 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   probe::RefitUpdate refit;
   FilterUpdate fu;
   if (params_.filter.enabled) {
-    sync_filter(container_id, now_s);
+    sync_filter(container_id);
     ContainerFilter& kf = filters_.at(container_id);
     feat.prior = probe::PriorFeature{kf.aw_pct(), kf.sigma_pct()};
     std::array<probe::ModalityEstimate, 4> est{
@@ -602,7 +601,7 @@ Scheduler::IrrigationIntake Scheduler::record_irrigation(const IrrigationRow& r)
   const auto* spec = gh_.find(r.container_id);
   const double mm = r.volume_l / spec->soil_area_m2();
   if (params_.filter.enabled && filters_.at(r.container_id).initialised()) {
-    sync_filter(r.container_id, r.time_s);
+    sync_filter(r.container_id);
     ContainerFilter& kf = filters_.at(r.container_id);
     kf.irrigate(100.0 * mm / spec->taw_mm(), params_.filter.refill_sigma_scale);
     it->second.irrigate_mm(mm);  // moves the ET anchor; the water is the filter's

@@ -4,7 +4,6 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <random>
 
 #include "iwm/common/config.hpp"
 #include "iwm/scheduler/sensing_chain.hpp"

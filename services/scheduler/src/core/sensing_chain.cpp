@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <sstream>
 
 #include "iwm/arm/params.hpp"
 #include "iwm/arm/pose.hpp"

@@ -121,7 +121,7 @@ class Scheduler {
   std::map<std::string, probe::ContainerOffsets> offsets_;
   std::map<std::string, ContainerFilter> filters_;
   /// Starts a container's filter from its belief, or moves it as the belief moved since.
-  void sync_filter(const std::string& id, double now_s);
+  void sync_filter(const std::string& id);
   std::map<std::string, ContainerRow> rows_;
   probe::TextureRefits refits_;
   int rejected_irrigation_reports_ = 0;
