@@ -40,10 +40,11 @@ probe:
     soil_temperature_c: 22.0
     seed: 1
   state:
-    # executed request ids + readings (SQLite, WAL): auto = $XDG_STATE_HOME/iwm/probe.db, else
-    # /tmp/iwm-state-<uid>/probe.db; :memory: = not persisted
+    # the command ledger: executed request ids + readings (SQLite, WAL): auto =
+    # $XDG_STATE_HOME/iwm/probe.db, else /tmp/iwm-state-<uid>/probe.db; :memory: = not persisted
     database: auto
-    retention_days: 30.0
+    retention_days: 14.0
+    max_entries: 20000
   calibration_model: power_law
   calibration:
     coarse: [[277.8, 0.5098], [446.4, 0.3935], [691.6, 0.3056], [1115.4, 0.2254], [1539.6, 0.1778], [1965.3, 0.1437], [2611.6, 0.1042], [2980.4, 0.0846], [3355.4, 0.0650], [3650.1, 0.0484], [3785.4, 0.0396], [3917.6, 0.0295]]

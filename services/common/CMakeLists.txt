@@ -1,5 +1,5 @@
 # iwm_common: configuration, logging, clock, shutdown, CLI and the shared workstation/greenhouse
-# descriptions. Pure: no DDS.
+# descriptions, the command ledger (SQLite). Pure: no DDS.
 add_library(iwm_common STATIC
   src/config.cpp
   src/log.cpp
@@ -7,10 +7,12 @@ add_library(iwm_common STATIC
   src/shutdown.cpp
   src/cli.cpp
   src/workstation.cpp
-  src/greenhouse.cpp)
+  src/greenhouse.cpp
+  src/ledger.cpp)
 add_library(iwm::common ALIAS iwm_common)
 target_include_directories(iwm_common PUBLIC include)
-target_link_libraries(iwm_common PUBLIC yaml-cpp spdlog::spdlog CLI11::CLI11 Eigen3::Eigen)
+target_link_libraries(iwm_common PUBLIC yaml-cpp spdlog::spdlog CLI11::CLI11 Eigen3::Eigen
+                                  PRIVATE SQLite::SQLite3)
 target_compile_definitions(iwm_common PRIVATE IWM_DEFAULT_CONFIG_DIR="${IWM_CONFIG_DIR}")
 iwm_target_defaults(iwm_common)
 

@@ -1,5 +1,6 @@
-add_executable(iwm_common_test config_test.cpp greenhouse_test.cpp workstation_test.cpp)
-target_link_libraries(iwm_common_test PRIVATE iwm_common GTest::gtest_main)
+add_executable(iwm_common_test config_test.cpp greenhouse_test.cpp workstation_test.cpp
+  ledger_test.cpp)
+target_link_libraries(iwm_common_test PRIVATE iwm_common SQLite::SQLite3 GTest::gtest_main)
 target_compile_definitions(iwm_common_test PRIVATE IWM_TEST_CONFIG_DIR="${IWM_CONFIG_DIR}")
 iwm_target_defaults(iwm_common_test)
 gtest_discover_tests(iwm_common_test PROPERTIES LABELS unit)

@@ -1,5 +1,4 @@
-add_executable(iwm_probe_test probe_model_test.cpp assessment_test.cpp history_test.cpp refit_test.cpp
-                              reading_store_test.cpp)
+add_executable(iwm_probe_test probe_model_test.cpp assessment_test.cpp history_test.cpp refit_test.cpp)
 target_link_libraries(iwm_probe_test PRIVATE iwm_probe_core iwm_assessment nlohmann_json::nlohmann_json SQLite::SQLite3
                                              GTest::gtest_main)
 target_compile_definitions(iwm_probe_test PRIVATE

@@ -48,7 +48,7 @@ using iwm::testing::temp_db;
 ProbeConfig test_config(const std::string& db) {
   ProbeConfig cfg = probe_config_from(probe_schema().defaults());
   cfg.pace_realtime = false;
-  cfg.state_database = db;
+  cfg.state.database = db;
   cfg.state_scope = "domain-164";
   return cfg;
 }
@@ -112,7 +112,7 @@ TEST(ProbeNode, ReadsRejectsAndDeduplicatesOverDds) {
 }
 
 // A probe restarted on the same state file republishes the stored reading of an executed
-// request id instead of reading again; the same id with another container/depth is read anew.
+// request id instead of reading again; the same id with another container/depth is refused.
 // (The sim backend is seeded: a fresh read after a restart would repeat the first raw value,
 // so "not read again" is checked by the executed count and the original stamp.)
 TEST(ProbeNode, RepeatedIdAfterRestartRepublishesTheStoredReading) {
@@ -154,12 +154,15 @@ TEST(ProbeNode, RepeatedIdAfterRestartRepublishesTheStoredReading) {
       EXPECT_EQ(r->header().seq(), first->header().seq());
       EXPECT_EQ(r->header().stamp().sec(), first->header().stamp().sec());
       EXPECT_EQ(r->header().stamp().nanosec(), first->header().stamp().nanosec());
-      // The id reused for another depth (another run's visit): a new reading, a later seq.
+      // The id reused for another depth: refused (a later seq), nothing read.
       ASSERT_TRUE(requests.write(request("visit-1/probe-1", "c9", 0.005)));
       auto other = wait_for(readings, "visit-1/probe-1", first->header().seq() + 1);
       ASSERT_TRUE(other);
-      EXPECT_EQ(node.readings_executed(), 1u);
+      EXPECT_EQ(node.readings_executed(), 0u);
+      EXPECT_EQ(other->quality(), "rejected");
+      EXPECT_NE(other->reason().find("reused"), std::string::npos) << other->reason();
       EXPECT_GT(other->header().seq(), first->header().seq());
+      EXPECT_EQ(node.ledger_stats().conflicts, 1u);
     }
     node.stop();
   }

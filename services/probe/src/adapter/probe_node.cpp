@@ -6,6 +6,7 @@
 #include "iwm/common/clock.hpp"
 #include "iwm/common/log.hpp"
 #include "iwm/common/shutdown.hpp"
+#include "iwm/dds/cdr.hpp"
 #include "iwm/dds/convert.hpp"
 
 namespace iwm::probe {
@@ -18,58 +19,11 @@ std::unique_ptr<ProbeBackend> make_backend(const ProbeConfig& c) {
   return std::make_unique<SimProbeBackend>(c.reader.front_end, c.sim);
 }
 
-std::unique_ptr<ReadingStore> open_store(const ProbeConfig& c) {
-  const std::string path = resolve_state_path(c.state_database);
-  try {
-    auto store = std::make_unique<ReadingStore>(path, c.state_scope);
-    const std::size_t pruned = store->prune_older_than(c.state_retention_days * 86400.0);
-    IWM_LOG_INFO("state_opened", "path={} scope={} entries={} pruned={}", path, c.state_scope,
-                 store->size(), pruned);
-    return store;
-  } catch (const ReadingStoreError& e) {
-    IWM_LOG_ERROR("state_unavailable",
-                  "path={} error={} (executed request ids are kept in memory only)", path,
-                  e.what());
-    return std::make_unique<ReadingStore>(":memory:", c.state_scope);
-  }
-}
-
-StoredReading to_stored(const msg::ProbeRequest& r, const msg::ProbeReading& m) {
-  StoredReading s;
-  s.request_id = r.request_id();
-  s.container_id = r.container_id();
-  s.insertion_depth_m = r.insertion_depth_m();
-  s.window_s = r.window_s();
-  s.quality = m.quality();
-  s.reason = m.reason();
-  s.raw = m.raw();
-  s.resistance_ohm = m.resistance_ohm();
-  s.vwc = m.vwc();
-  s.vwc_std = m.vwc_std();
-  s.samples = m.samples();
-  s.texture = m.texture();
-  s.stamp_ns = dds::from_msg_time(m.header().stamp());
-  s.seq = m.header().seq();
-  return s;
-}
-
-msg::ProbeReading from_stored(const StoredReading& s) {
-  msg::ProbeReading m;
-  m.container_id(s.container_id);
-  m.request_id(s.request_id);
-  m.quality(s.quality);
-  m.reason(s.reason);
-  m.raw(s.raw);
-  m.resistance_ohm(s.resistance_ohm);
-  m.vwc(s.vwc);
-  m.vwc_std(s.vwc_std);
-  m.samples(s.samples);
-  m.texture(s.texture);
-  std::uint64_t seq = 0;
-  msg::Header h = dds::make_header(s.stamp_ns, "probe", seq);
-  h.seq(s.seq);
-  m.header(h);
-  return m;
+/// What a request asks, so that an id reused for another request is told apart from a repeat.
+std::string signature(const msg::ProbeRequest& r) {
+  char buf[96];
+  std::snprintf(buf, sizeof(buf), "|%.17g|%.17g", r.insertion_depth_m(), r.window_s());
+  return r.container_id() + buf;
 }
 }  // namespace
 
@@ -80,9 +34,9 @@ ProbeNode::ProbeNode(dds::Participant& participant, ProbeConfig config,
       sim_(dynamic_cast<SimProbeBackend*>(backend_.get())),
       reader_(*backend_, fit_calibrations(config_), config_.reader),
       registry_(std::move(registry)),
-      store_(open_store(config_)),
+      ledger_(common::open_ledger(config_.state, "probe.db", "probe/" + config_.state_scope)),
       writer_(participant, dds::topics::kProbeReading) {
-  seq_ = store_->max_seq();
+  seq_ = ledger_->counter("reading_seq");
   thread_ = std::thread([this] { worker(); });
   truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
       participant, dds::topics::kSimTruth, [this](const msg::SimTruth& t) { on_truth(t); });
@@ -114,32 +68,51 @@ std::size_t ProbeNode::readings_executed() const {
   return executed_;
 }
 
-std::optional<msg::ProbeReading> ProbeNode::stored(const msg::ProbeRequest& r) {
-  if (r.request_id().empty()) return std::nullopt;
+msg::ProbeReading ProbeNode::answer(const msg::ProbeRequest& req, bool& executed) {
+  static const common::WallClock clock;
+  executed = false;
+  auto fresh = [&](msg::ProbeReading out) {
+    out.header(dds::make_header(clock.now(), "probe", seq_));
+    return out;
+  };
+  if (req.request_id().empty()) return fresh(rejected(req, "empty request_id"));
+  common::CommandLedger::Admission a;
   try {
-    const auto s = store_->find(r.request_id());
-    if (!s) return std::nullopt;
-    if (same_request(*s, r.container_id(), r.insertion_depth_m(), r.window_s())) {
-      return from_stored(*s);
+    a = ledger_->admit(req.request_id(), signature(req));
+  } catch (const common::LedgerError& e) {
+    IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\"", req.request_id(), e.what());
+    return fresh(rejected(req, std::string("cannot record the request: ") + e.what()));
+  }
+  using Action = common::CommandLedger::Action;
+  if (a.action == Action::Repeat) {
+    if (auto stored = dds::from_cdr<msg::ProbeReading>(a.entry.answer)) {
+      IWM_LOG_INFO("probe_request_repeated", "request={} container={}", req.request_id(),
+                   req.container_id());
+      return *stored;
     }
-    IWM_LOG_WARN("probe_request_id_reused",
-                 "request={} container={} depth_m={} window_s={} stored_container={} "
-                 "stored_depth_m={} stored_window_s={} (a different request: read again)",
-                 r.request_id(), r.container_id(), r.insertion_depth_m(), r.window_s(),
-                 s->container_id, s->insertion_depth_m, s->window_s);
-  } catch (const ReadingStoreError& e) {
-    IWM_LOG_ERROR("state_read_failed", "request={} error={}", r.request_id(), e.what());
+    IWM_LOG_ERROR("ledger_answer_unreadable", "request={}", req.request_id());
+    return fresh(rejected(req, "executed before; its stored reading is unreadable"));
   }
-  return std::nullopt;
-}
-
-void ProbeNode::remember(const msg::ProbeRequest& r, const msg::ProbeReading& out) {
-  if (r.request_id().empty()) return;
+  if (a.action == Action::Conflict) {
+    IWM_LOG_WARN("probe_request_id_reused", "request={} asks {} stored {}", req.request_id(),
+                 signature(req), a.entry.signature);
+    return fresh(rejected(req, "request_id reused for another request (stored: " +
+                                   a.entry.signature + ")"));
+  }
+  // Execute, or Interrupted: a previous probe process died while reading. A reading only
+  // observes the soil (the arm holds the probe in it), so it is taken again.
+  IWM_LOG_INFO("probe_request", "request={} container={} depth_m={} window_s={}{}",
+               req.request_id(), req.container_id(), req.insertion_depth_m(), req.window_s(),
+               a.action == Action::Interrupted ? " (interrupted by a restart: read again)" : "");
+  msg::ProbeReading out = fresh(handle(req));
+  executed = true;
   try {
-    store_->put(to_stored(r, out));
-  } catch (const ReadingStoreError& e) {
-    IWM_LOG_ERROR("state_write_failed", "request={} error={}", r.request_id(), e.what());
+    ledger_->finish(req.request_id(), dds::to_cdr(out));
+    ledger_->set_counter("reading_seq", seq_);
+  } catch (const common::LedgerError& e) {
+    IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\"", req.request_id(), e.what());
   }
+  return out;
 }
 
 void ProbeNode::on_truth(const msg::SimTruth& t) {
@@ -180,7 +153,6 @@ msg::ProbeReading ProbeNode::rejected(const msg::ProbeRequest& r, const std::str
 }
 
 msg::ProbeReading ProbeNode::handle(const msg::ProbeRequest& r) {
-  if (r.request_id().empty()) return rejected(r, "empty request_id");
   if (r.container_id().empty()) return rejected(r, "empty container_id");
   if (!std::isfinite(r.insertion_depth_m()) || !std::isfinite(r.window_s())) {
     return rejected(r, "insertion_depth_m or window_s is not finite");
@@ -247,18 +219,9 @@ void ProbeNode::worker() {
       req = std::move(queue_.front());
       queue_.pop_front();
     }
-    msg::ProbeReading out;
-    const auto previous = stored(req);
-    if (previous) {
-      out = *previous;
-      IWM_LOG_INFO("probe_request_repeated", "request={} container={}", req.request_id(),
-                   req.container_id());
-    } else {
-      IWM_LOG_INFO("probe_request", "request={} container={} depth_m={} window_s={}",
-                   req.request_id(), req.container_id(), req.insertion_depth_m(), req.window_s());
-      out = handle(req);
-      out.header(dds::make_header(clock.now(), "probe", seq_));
-      remember(req, out);
+    bool executed = false;
+    const msg::ProbeReading out = answer(req, executed);
+    if (executed) {
       std::lock_guard<std::mutex> lock(mutex_);
       ++executed_;
     }

@@ -86,13 +86,6 @@ const common::Schema& probe_schema() {
         .add_double("sim.soil_temperature_c", 22.0, "degC", -10.0, 60.0,
                     "temperature of the simulated soil")
         .add_int("sim.seed", 1, "", 0, 4294967295.0, "noise seed")
-        .add_string("state.database", "auto",
-                    "SQLite file of executed request ids and their readings (a repeated id, "
-                    "also after a restart, republishes the stored reading): auto = "
-                    "$XDG_STATE_HOME/iwm/probe.db, else /tmp/iwm-state-<uid>/probe.db; "
-                    ":memory: keeps them only while the process runs")
-        .add_double("state.retention_days", 30.0, "day", 0.0, 36500.0,
-                    "entries older than this are deleted when the probe starts")
         .add_string("calibration_model", "power_law",
                     "curve through the calibration points: power_law (least squares) or "
                     "piecewise (isotonic knots, interpolated in log-log)",
@@ -104,6 +97,7 @@ const common::Schema& probe_schema() {
                   "vwc m3/m3]; fitted to a monotone curve; textures not given keep the "
                   "built-in points (config/sections/probe.yaml)");
     add_assessment_keys(s, "assessment");
+    common::add_ledger_keys(s, "probe.db");
     return s;
   }();
   return schema;
@@ -141,11 +135,7 @@ ProbeConfig probe_config_from(const common::Params& p) {
   c.max_window_s = p.get_double("sampling.max_window_s");
   c.pace_realtime = p.get_bool("sampling.pace_realtime");
 
-  c.state_database = p.get_string("state.database");
-  if (c.state_database.empty()) {
-    throw common::ConfigError("state.database", "must be auto, :memory: or a file path");
-  }
-  c.state_retention_days = p.get_double("state.retention_days");
+  c.state = common::ledger_options(p);
   c.calibration_model = p.get_string("calibration_model") == "piecewise"
                             ? Calibration::Model::kPiecewise
                             : Calibration::Model::kPowerLaw;

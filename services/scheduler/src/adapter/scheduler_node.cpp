@@ -362,7 +362,7 @@ struct SchedulerNode::Impl {
   // A visit of `container_id` whose decision is the assessment of its findings.
   std::unique_ptr<Visit> make_visit(const std::string& visit_id, const std::string& container_id) {
     const auto& spec = *scheduler->greenhouse().find(container_id);
-    return std::make_unique<Visit>(
+    auto v = std::make_unique<Visit>(
         visit_id, spec, params.visit, [this, visit_id, container_id](const VisitFindings& f) {
           const double t_now = now_s();
           store_raw(visit_id);
@@ -385,6 +385,8 @@ struct SchedulerNode::Impl {
           rec.decision.reason = line + rec.decision.reason;
           return rec.decision;
         });
+    v->set_instance_tag(store->instance_tag());
+    return v;
   }
 
   // What the database says of a visit, for resume_point(); and the next id generation.

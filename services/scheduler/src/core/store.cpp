@@ -1,5 +1,8 @@
 #include "iwm/scheduler/store.hpp"
 
+#include <cstdio>
+#include <random>
+
 #include <memory>
 
 namespace iwm::scheduler {
@@ -192,11 +195,27 @@ void Store::migrate() {
       exec(kSchemaV4);
       exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '4');");
     }
+    {
+      // This database's instance tag, in every command id it sends: executors keep their
+      // command ledgers across restarts, so a scheduler started on a new database must never
+      // reuse the ids of an earlier one ("v00001-c01/fetch-1" again would be answered from the
+      // old ledger entry instead of executed).
+      std::random_device rd;
+      char tag[16];
+      std::snprintf(tag, sizeof(tag), "i%08x", static_cast<unsigned>(rd()));
+      Stmt s(db_, "INSERT OR IGNORE INTO meta(key, value) VALUES('instance', ?)");
+      s.bind(1, std::string(tag)).step();
+    }
     exec("COMMIT;");
   } catch (...) {
     exec("ROLLBACK;");
     throw;
   }
+}
+
+std::string Store::instance_tag() const {
+  Stmt s(db_, "SELECT value FROM meta WHERE key='instance'");
+  return s.step() ? s.text(0) : std::string();
 }
 
 int Store::schema_version() const {

@@ -26,7 +26,7 @@ Visit::Visit(std::string visit_id, common::ContainerSpec container, VisitParams 
       decide_(std::move(decide)) {}
 
 std::string Visit::next_id(const char* what) {
-  return id_ + "/" + id_tag_ + what + "-" + std::to_string(++serial_);
+  return id_ + "/" + id_tag_ + instance_tag_ + what + "-" + std::to_string(++serial_);
 }
 
 ResumePoint resume_point(const VisitRecordSummary& r) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "iwm/common/config.hpp"
+#include "iwm/common/ledger.hpp"
 #include "iwm/common/greenhouse.hpp"
 
 namespace iwm::probe {
@@ -252,8 +253,7 @@ struct ProbeConfig {
   std::map<Texture, std::vector<CalibrationPoint>> calibration_points;
   Calibration::Model calibration_model = Calibration::Model::kPowerLaw;
   /// Executed request ids and their readings (ReadingStore): "auto", a path or ":memory:".
-  std::string state_database = "auto";
-  double state_retention_days = 30.0;  ///< older entries are deleted at start
+  common::LedgerOptions state;  ///< the command ledger (state.*)
   std::string state_scope = "default";  ///< set by main: "domain-<N>" (not a config key)
 };
 /// Throws ConfigError naming e.g. "probe.calibration.medium[3]".

@@ -2,7 +2,8 @@
 // The probe service on DDS: subscribes ProbeRequest and SimTruth, reads on a worker thread
 // (never in the DDS listener) and publishes ProbeReading keyed by container. A repeated
 // request_id (same container, depth and window) republishes the stored reading instead of
-// reading again, also after a restart: executed requests live in a ReadingStore (SQLite).
+// reading again, also after a restart: executed requests live in the command ledger
+// (iwm/common/ledger.hpp, SQLite); an id reused for another request is rejected.
 
 #include <condition_variable>
 #include <deque>
@@ -15,7 +16,7 @@
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/probe/probe.hpp"
-#include "iwm/probe/reading_store.hpp"
+#include "iwm/common/ledger.hpp"
 
 namespace iwm::probe {
 
@@ -34,8 +35,9 @@ class ProbeNode {
   std::size_t readings_published() const;
   /// Readings actually taken (not republished from the store).
   std::size_t readings_executed() const;
-  /// The store's file (":memory:" when persistence is off or the file could not be opened).
-  const std::string& state_path() const { return store_->path(); }
+  /// The ledger's file (":memory:" when persistence is off or the file could not be opened).
+  const std::string& state_path() const { return ledger_->path(); }
+  common::LedgerStats ledger_stats() const { return ledger_->stats(); }
 
  private:
   void on_truth(const msg::SimTruth& t);
@@ -43,8 +45,9 @@ class ProbeNode {
   void worker();
   msg::ProbeReading handle(const msg::ProbeRequest& r);
   msg::ProbeReading rejected(const msg::ProbeRequest& r, const std::string& reason);
-  std::optional<msg::ProbeReading> stored(const msg::ProbeRequest& r);
-  void remember(const msg::ProbeRequest& r, const msg::ProbeReading& out);
+  /// The reading to publish for `r`: the stored one of a repeat, or a new one; `executed`
+  /// tells which.
+  msg::ProbeReading answer(const msg::ProbeRequest& r, bool& executed);
 
   ProbeConfig config_;
   std::unique_ptr<ProbeBackend> backend_;
@@ -57,7 +60,7 @@ class ProbeNode {
   std::condition_variable cv_;
   std::deque<msg::ProbeRequest> queue_;
   std::map<std::string, Texture> textures_;        // container -> texture (SimTruth)
-  std::unique_ptr<ReadingStore> store_;  // worker thread only
+  std::unique_ptr<common::CommandLedger> ledger_;
   bool stop_ = false;
   std::size_t published_ = 0;
   std::size_t executed_ = 0;

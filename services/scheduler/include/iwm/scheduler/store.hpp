@@ -120,6 +120,9 @@ class Store {
   Store& operator=(const Store&) = delete;
 
   int schema_version() const;
+  /// Random tag of this database ("i" + 8 hex digits), made when the database is created:
+  /// part of every command id, so ids never repeat across databases.
+  std::string instance_tag() const;
 
   /// Adds containers not yet known with their initial belief; existing rows are kept (a
   /// restart resumes from the database). Returns how many were added.

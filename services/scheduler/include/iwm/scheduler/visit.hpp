@@ -201,6 +201,9 @@ class Visit {
   /// New commands get ids tagged "r<generation>." so they never collide with the ones sent
   /// before the interruption. `p.step` must not be Done.
   std::vector<Command> resume(const ResumePoint& p, int generation, double now_s);
+  /// Tags every new command id with `tag` (the database's instance tag, Store::instance_tag):
+  /// "<visit>/[r<generation>.]<tag>.<what>-<n>". Empty: no tag.
+  void set_instance_tag(std::string tag) { instance_tag_ = tag.empty() ? tag : tag + "."; }
   /// Feeds one event; returns the commands it causes. Events of other visits or stale
   /// attempts are ignored.
   std::vector<Command> on_event(const Event& e, double now_s);
@@ -241,6 +244,7 @@ class Visit {
   int attempt_ = 0;          ///< attempts of the current step
   int serial_ = 0;           ///< for ids
   std::string id_tag_;       ///< "" or "r<generation>." after a resume
+  std::string instance_tag_;  ///< "" or "<instance>." (set_instance_tag)
   double deadline_s_ = 0;
   std::string pending_id_;   ///< id of the outstanding request of the current step
   std::string probe_id_;     ///< outstanding probe request (during Sample)
