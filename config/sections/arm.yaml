@@ -70,3 +70,10 @@ arm:
     trace_rate_hz: 100.0
     realtime_priority: 40
     lock_memory: false
+  state:
+    # the command ledger (SQLite, WAL): every command id executed once, its answer kept for
+    # repeats, also after a restart; auto = $XDG_STATE_HOME/iwm/arm.db, else
+    # /tmp/iwm-state-<uid>/arm.db; :memory: = not persisted
+    database: auto
+    retention_days: 14.0
+    max_entries: 20000

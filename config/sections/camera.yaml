@@ -48,3 +48,10 @@ camera:
       enabled: true
       width_m: 0.04
       height_m: 0.015
+  state:
+    # the command ledger (SQLite, WAL): every command id executed once, its answer kept for
+    # repeats, also after a restart; auto = $XDG_STATE_HOME/iwm/camera.db, else
+    # /tmp/iwm-state-<uid>/camera.db; :memory: = not persisted
+    database: auto
+    retention_days: 14.0
+    max_entries: 20000

@@ -20,3 +20,10 @@ ugv:
     blocked_probability: 0.0
     blocked_slots: []
     stall_probability: 0.0
+  state:
+    # the command ledger (SQLite, WAL): every command id executed once, its answer kept for
+    # repeats, also after a restart; auto = $XDG_STATE_HOME/iwm/ugv.db, else
+    # /tmp/iwm-state-<uid>/ugv.db; :memory: = not persisted
+    database: auto
+    retention_days: 14.0
+    max_entries: 20000

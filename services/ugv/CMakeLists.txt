@@ -9,7 +9,7 @@ iwm_target_defaults(iwm_ugv_core)
 
 add_library(iwm_ugv_adapter STATIC src/adapter/ugv_node.cpp)
 target_include_directories(iwm_ugv_adapter PUBLIC include)
-target_link_libraries(iwm_ugv_adapter PUBLIC iwm_ugv_core iwm_dds)
+target_link_libraries(iwm_ugv_adapter PUBLIC iwm_ugv_core iwm_dds PRIVATE nlohmann_json::nlohmann_json)
 iwm_target_defaults(iwm_ugv_adapter)
 
 add_executable(iwm_ugv src/main.cpp)

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "arm_node.hpp"
+#include "iwm/dds/health.hpp"
 #include "cli/simulate_command.hpp"
 #include "iwm/arm/params.hpp"
 #include "iwm/common/cli.hpp"
@@ -32,7 +33,7 @@ int main(int argc, char** argv) {
     iwm::common::install_shutdown_handlers();
     iwm::arm::ArmNode node(config, ws, {opts.domain, "iwm_arm", opts.profile_file});
     node.run();
-    return 0;
+    return node.restart_requested() ? iwm::dds::kWatchdogExitCode : 0;
   } catch (const iwm::common::ConfigError& e) {
     std::cerr << "configuration rejected: " << e.what() << "\n";
     return 1;

@@ -77,6 +77,8 @@ CREATE TABLE IF NOT EXISTS command_ledger(
 CREATE INDEX IF NOT EXISTS command_ledger_age ON command_ledger(scope, admitted_wall_s);
 CREATE TABLE IF NOT EXISTS ledger_counters(
   scope TEXT NOT NULL, name TEXT NOT NULL, value INTEGER NOT NULL, PRIMARY KEY(scope, name));
+CREATE TABLE IF NOT EXISTS ledger_values(
+  scope TEXT NOT NULL, name TEXT NOT NULL, value TEXT NOT NULL, PRIMARY KEY(scope, name));
 )SQL";
 
 LedgerState state_from(const std::string& s) {
@@ -316,6 +318,22 @@ void CommandLedger::set_counter(const std::string& name, std::uint64_t value) {
          "INSERT INTO ledger_counters(scope, name, value) VALUES(?, ?, ?) "
          "ON CONFLICT(scope, name) DO UPDATE SET value=excluded.value");
   s.text(1, scope_).text(2, name).integer(3, static_cast<std::int64_t>(value)).step();
+}
+
+std::optional<std::string> CommandLedger::value(const std::string& name) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Stmt s(db_, "SELECT value FROM ledger_values WHERE scope=? AND name=?");
+  s.text(1, scope_).text(2, name);
+  if (!s.step()) return std::nullopt;
+  return s.col_text(0);
+}
+
+void CommandLedger::set_value(const std::string& name, const std::string& value) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Stmt s(db_,
+         "INSERT INTO ledger_values(scope, name, value) VALUES(?, ?, ?) "
+         "ON CONFLICT(scope, name) DO UPDATE SET value=excluded.value");
+  s.text(1, scope_).text(2, name).text(3, value).step();
 }
 
 std::unique_ptr<CommandLedger> open_ledger(const LedgerOptions& options, const std::string& file,

@@ -4,6 +4,7 @@
 #include "iwm/common/cli.hpp"
 #include "iwm/common/log.hpp"
 #include "iwm/common/shutdown.hpp"
+#include "iwm/dds/health.hpp"
 #include "iwm/ugv/ugv_node.hpp"
 
 int main(int argc, char** argv) {
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
     iwm::common::block_until_shutdown();
     node.stop();
     IWM_LOG_INFO("stopped", "service={}", "ugv");
+    if (node.restart_requested()) return iwm::dds::kWatchdogExitCode;
   } catch (const iwm::common::ConfigError& e) {
     std::cerr << "config error: " << e.what() << "\n";
     return 2;

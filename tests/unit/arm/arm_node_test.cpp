@@ -99,6 +99,7 @@ msg::SampleRequest request(const std::string& id, double z) {
 TEST(ArmNode, SamplesDedupesRefusesAndCancelsOverDds) {
   const iwm::common::Workstation ws;
   ArmConfig config = default_arm_config();
+  config.state.database = ":memory:";  // hermetic: no ledger of an earlier run
   config.sampler.approach_velocity_m_s = 0.5;  // keep the test short; the control is unchanged
   config.sampler.retract_velocity_m_s = 0.15;
   config.sampler.max_acceleration_m_s2 = 4.0;

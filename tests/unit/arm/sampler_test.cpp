@@ -8,7 +8,6 @@
 #include <string>
 #include <tuple>
 
-#include "iwm/arm/ledger.hpp"
 #include "iwm/arm/sim_backend.hpp"
 #include "iwm/arm/simulate.hpp"
 
@@ -332,22 +331,6 @@ TEST(Sampler, NoContactWithinMaxDepthEndsInWorkspaceStatus) {
   const SimOutcome o = run(s);
   EXPECT_EQ(o.result.status, "workspace");
   EXPECT_NE(o.result.reason.find("no contact"), std::string::npos) << o.result.reason;
-}
-
-TEST(RequestLedger, RepeatedIdIsNotExecutedTwice) {
-  RequestLedger l;
-  EXPECT_EQ(l.admit("a", false), RequestLedger::Action::Execute);
-  EXPECT_EQ(l.admit("a", false), RequestLedger::Action::InProgress);
-  EXPECT_EQ(l.admit("a", true), RequestLedger::Action::Cancel);
-  SampleResult r;
-  r.request_id = "a";
-  r.status = "ok";
-  l.finish(r);
-  EXPECT_EQ(l.admit("a", false), RequestLedger::Action::Republish);
-  ASSERT_NE(l.stored("a"), nullptr);
-  EXPECT_EQ(l.stored("a")->status, "ok");
-  EXPECT_EQ(l.admit("a", true), RequestLedger::Action::CancelUnknown);
-  EXPECT_EQ(l.admit("b", false), RequestLedger::Action::Execute);
 }
 
 TEST(SimArm, WetterSoilIsSofter) {

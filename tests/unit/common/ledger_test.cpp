@@ -53,6 +53,7 @@ TEST(CommandLedger, SurvivesARestartAndNeverRerunsAnInterruptedCommand) {
     l.finish("done-1", "answer-1");
     ASSERT_EQ(l.admit("running-2", "b").action, Action::Execute);
     l.set_counter("seq", 41);
+    l.set_value("where", "{\"place\": \"workstation\"}");
   }  // the process "dies" with running-2 unfinished
   CommandLedger l(path, "ugv/domain-7");
   EXPECT_EQ(l.interrupted_at_open(), 1u);
@@ -65,6 +66,8 @@ TEST(CommandLedger, SurvivesARestartAndNeverRerunsAnInterruptedCommand) {
   EXPECT_EQ(l.admit("running-2", "b").action, Action::Repeat);
   EXPECT_EQ(l.counter("seq"), 41u);
   EXPECT_EQ(l.counter("never"), 0u);
+  EXPECT_EQ(l.value("where").value_or(""), "{\"place\": \"workstation\"}");
+  EXPECT_FALSE(l.value("never").has_value());
 }
 
 TEST(CommandLedger, ScopesSharingAFileAreSeparate) {

@@ -351,3 +351,43 @@ TEST(UgvConfig, ShippedSectionEqualsTheSchemaDefaults) {
 }
 
 }  // namespace
+
+// A restarted UGV service goes on from where its last mission ended: carrying what it carried,
+// so the irrigation and the return of the visit it was serving still work.
+TEST(UgvCore, RestoresWhereItWasAfterARestart) {
+  UgvCore before = make_core();
+  before.submit(fetch("m1", "c1"));
+  run_until_idle(before);
+  const UgvCore::Where w = before.where();
+  EXPECT_EQ(w.place, "workstation");
+  ASSERT_EQ(w.carrying, std::vector<std::string>{"c1"});
+
+  UgvCore after = make_core();  // the new process: empty at home
+  EXPECT_EQ(after.status().carrying, "");
+  ASSERT_FALSE(after.restore(w).has_value());
+  EXPECT_EQ(after.status().location, "workstation");
+  EXPECT_EQ(after.status().carrying, "c1");
+  EXPECT_EQ(after.container_location("c1"), "ugv");
+  EXPECT_NEAR(after.odometry_m(), before.odometry_m(), 1e-9);
+  ASSERT_FALSE(after.submit_irrigation("i1", "c1", 0.2).event.has_value());
+  run_until_idle(after);
+  after.submit(ret("m2", "c1"));
+  run_until_idle(after);
+  EXPECT_EQ(after.status().mission_state, MissionState::Succeeded);
+  EXPECT_EQ(after.container_location("c1"), "s1");
+  // The return drove from the workstation, not from home: 3 + 4 m.
+  EXPECT_NEAR(after.odometry_m(), before.odometry_m() + 7.0, 1e-9);
+}
+
+TEST(UgvCore, RefusesAStateThatDoesNotFitTheGreenhouse) {
+  UgvCore core = make_core();
+  UgvCore::Where w;
+  w.place = "nowhere";
+  EXPECT_TRUE(core.restore(w).has_value());
+  w.place = "s1";
+  w.carrying = {"ghost"};
+  EXPECT_TRUE(core.restore(w).has_value());
+  w.carrying = {"c1", "c2"};  // capacity 1
+  EXPECT_TRUE(core.restore(w).has_value());
+  EXPECT_EQ(core.status().location, "home");  // unchanged
+}

@@ -16,6 +16,7 @@
 #include "iwm/common/clock.hpp"
 #include "iwm/common/log.hpp"
 #include "iwm/common/shutdown.hpp"
+#include "iwm/dds/cdr.hpp"
 #include "iwm/dds/convert.hpp"
 #include "iwm/dds/topics.hpp"
 
@@ -77,6 +78,9 @@ ArmNode::ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
   }
   q_ = ik.q;
 
+  ledger_ = iwm::common::open_ledger(config_.state, "arm.db",
+                                     "arm/domain-" + std::to_string(participant.domain));
+  seq_result_ = ledger_->counter("result_seq");
   participant_ = std::make_unique<iwm::dds::Participant>(participant);
   namespace t = iwm::dds::topics;
   state_writer_ = std::make_unique<iwm::dds::Writer<msg::ArmState>>(*participant_, t::kArmState);
@@ -94,6 +98,18 @@ ArmNode::ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
         std::lock_guard<std::mutex> lock(truth_mutex_);
         truth_[s.container_id()] = s;
       });
+  health_ = std::make_unique<iwm::dds::HealthReporter>(*participant_);
+  iwm::dds::expect_matched(*health_, *request_reader_,
+                           std::string("reader ") + t::kSampleRequest.name, "iwm_scheduler");
+  iwm::dds::expect_matched(*health_, *result_writer_,
+                           std::string("writer ") + t::kSampleResult.name, "iwm_scheduler");
+  health_->rejects([this] { return rejects_.load(); });
+  health_->counter("control.period_p99_us", [this] { return loop_stats().p99_us; });
+  health_->counter("control.overruns", [this] { return double(loop_stats().overruns); });
+  health_->counter("ledger.executed", [this] { return double(ledger_->stats().executed); });
+  health_->counter("ledger.repeats", [this] { return double(ledger_->stats().repeats); });
+  health_->counter("ledger.interrupted", [this] { return double(ledger_->stats().interrupted); });
+  health_->counter("ledger.write_errors", [this] { return double(ledger_->stats().write_errors); });
 }
 
 ArmNode::~ArmNode() { stop(); }
@@ -103,6 +119,7 @@ void ArmNode::start() {
   running_ = true;
   control_thread_ = std::thread([this] { control_loop(); });
   publisher_thread_ = std::thread([this] { publisher_loop(); });
+  health_->start();
   IWM_LOG_INFO("ready", "service={}", "arm");
 }
 
@@ -312,6 +329,7 @@ void ArmNode::publish_rejected(const msg::SampleRequest& req, const std::string&
   r.status = status;
   r.reason = reason;
   r.force_ref_n = req.force_n();
+  ++rejects_;
   IWM_LOG_WARN("sample_refused", "request={} container={} status={} reason=\"{}\"", r.request_id,
                r.container_id, status, reason);
   publish_result(r);
@@ -319,36 +337,74 @@ void ArmNode::publish_rejected(const msg::SampleRequest& req, const std::string&
 
 void ArmNode::handle_request(const msg::SampleRequest& req) {
   const std::string& id = req.request_id();
-  switch (ledger_.admit(id, req.cancel())) {
-    case RequestLedger::Action::Cancel: {
-      std::lock_guard<std::mutex> lock(jobs_mutex_);
-      const auto it = std::find_if(jobs_.begin(), jobs_.end(),
-                                   [&](const Job& j) { return j.request.request_id == id; });
-      if (it != jobs_.end()) {
-        jobs_.erase(it);
+  if (req.cancel()) {
+    // A cancel names a running request: never admitted itself.
+    const auto running = ledger_->find(id);
+    if (!running || running->state != iwm::common::LedgerState::InProgress) {
+      IWM_LOG_INFO("sample_cancel_ignored", "request={} reason=\"not running\"", id);
+      return;
+    }
+    std::lock_guard<std::mutex> lock(jobs_mutex_);
+    const auto it = std::find_if(jobs_.begin(), jobs_.end(),
+                                 [&](const Job& j) { return j.request.request_id == id; });
+    if (it != jobs_.end()) {
+      jobs_.erase(it);
+      SampleResult r;
+      r.request_id = id;
+      r.container_id = req.container_id();
+      r.status = "cancelled";
+      r.reason = "cancelled before it started";
+      results_pending_.push_back(r);
+    } else {
+      cancels_.insert(id);
+    }
+    IWM_LOG_INFO("sample_cancel_requested", "request={}", id);
+    return;
+  }
+  if (id.empty()) {
+    publish_rejected(req, "rejected", "empty request_id");
+    return;
+  }
+  using Action = iwm::common::CommandLedger::Action;
+  iwm::common::CommandLedger::Admission a;
+  try {
+    a = ledger_->admit(id, iwm::dds::signature_of(req));
+  } catch (const iwm::common::LedgerError& e) {
+    // Not on record, so not run: the scheduler may send it again.
+    IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\"", id, e.what());
+    publish_rejected(req, "rejected", std::string("cannot record the request: ") + e.what());
+    return;
+  }
+  switch (a.action) {
+    case Action::Repeat:
+      if (auto stored = iwm::dds::from_cdr<msg::SampleResult>(a.entry.answer)) {
+        IWM_LOG_INFO("sample_duplicate", "request={} action=republish", id);
+        result_writer_->write(*stored);
+      } else {
+        IWM_LOG_ERROR("ledger_answer_unreadable", "request={}", id);
+      }
+      return;
+    case Action::InProgress:
+      IWM_LOG_INFO("sample_duplicate", "request={} action=ignore_in_progress", id);
+      return;
+    case Action::Interrupted:
+      // A previous arm process died while sampling it: the probe may have been in the soil
+      // and the arm has been restarted since. Never run twice: answered as failed.
+      publish_rejected(req, "failed",
+                       "interrupted by a restart of the arm service; not run again");
+      return;
+    case Action::Conflict:
+      IWM_LOG_WARN("sample_refused", "request={} reason=\"id reused for another request\"", id);
+      result_writer_->write(to_msg_result([&] {
         SampleResult r;
         r.request_id = id;
         r.container_id = req.container_id();
-        r.status = "cancelled";
-        r.reason = "cancelled before it started";
-        results_pending_.push_back(r);
-      } else {
-        cancels_.insert(id);
-      }
-      IWM_LOG_INFO("sample_cancel_requested", "request={}", id);
+        r.status = "rejected";
+        r.reason = "request_id reused for another request";
+        return r;
+      }()));
       return;
-    }
-    case RequestLedger::Action::CancelUnknown:
-      IWM_LOG_INFO("sample_cancel_ignored", "request={} reason=\"not running\"", id);
-      return;
-    case RequestLedger::Action::Republish:
-      IWM_LOG_INFO("sample_duplicate", "request={} action=republish", id);
-      result_writer_->write(to_msg_result(*ledger_.stored(id)));
-      return;
-    case RequestLedger::Action::InProgress:
-      IWM_LOG_INFO("sample_duplicate", "request={} action=ignore_in_progress", id);
-      return;
-    case RequestLedger::Action::Execute:
+    case Action::Execute:
       break;
   }
   const SampleRequest r = from_msg(req);
@@ -406,8 +462,16 @@ msg::SampleResult ArmNode::to_msg_result(const SampleResult& r) {
 }
 
 void ArmNode::publish_result(const SampleResult& r) {
-  ledger_.finish(r);
-  if (!result_writer_->write(to_msg_result(r))) {
+  const msg::SampleResult m = to_msg_result(r);
+  if (!r.request_id.empty()) {
+    try {  // on record before it is published: a repeat seen right after finds it
+      ledger_->finish(r.request_id, iwm::dds::to_cdr(m));
+      ledger_->set_counter("result_seq", seq_result_);
+    } catch (const iwm::common::LedgerError& e) {
+      IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\"", r.request_id, e.what());
+    }
+  }
+  if (!result_writer_->write(m)) {
     IWM_LOG_ERROR("write_failed", "topic=sample_result request={}", r.request_id);
   }
   IWM_LOG_INFO("sample_result",
@@ -482,7 +546,13 @@ void ArmNode::publisher_loop() {
       std::chrono::nanoseconds(static_cast<long>(1e9 / config_.service.feedback_rate_hz));
   auto next_state = Clock::now(), next_feedback = Clock::now();
   bool was_busy = false;
+  auto last_iteration = Clock::now();
   while (running_) {
+    {
+      const auto now = Clock::now();
+      health_->loop_tick(std::chrono::duration<double, std::milli>(now - last_iteration).count());
+      last_iteration = now;
+    }
     std::deque<msg::SampleRequest> requests;
     {
       std::lock_guard<std::mutex> lock(inbox_mutex_);

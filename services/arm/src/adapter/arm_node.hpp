@@ -1,7 +1,7 @@
 #pragma once
 // The DDS side of iwm_arm. Threads: the control loop (1 kHz, owns the Sampler and the backend,
 // never touches DDS), the publisher (ArmState, SampleFeedback, SampleResult, request
-// bookkeeping: dedupe by id, validation, the container's soil from SimTruth) and the DDS
+// bookkeeping: the command ledger, validation, the container's soil from SimTruth) and the DDS
 // listener threads (only hand samples over). They meet in mutex-guarded boxes that are held
 // for a copy at most; the control loop only ever try_locks.
 
@@ -20,12 +20,13 @@
 #include "arm.h"
 #include "greenhouse.h"
 #include "iwm/arm/kinematics.hpp"
-#include "iwm/arm/ledger.hpp"
 #include "iwm/arm/params.hpp"
 #include "iwm/arm/sampler.hpp"
 #include "iwm/arm/sim_backend.hpp"
+#include "iwm/common/ledger.hpp"
 #include "iwm/common/workstation.hpp"
 #include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/health.hpp"
 #include "iwm/dds/participant.hpp"
 
 namespace iwm::arm {
@@ -50,6 +51,8 @@ class ArmNode {
   void run();
   void stop();
   LoopStats loop_stats() const;
+  /// True when the health watchdog asked for a restart (main exits non-zero).
+  bool restart_requested() const { return health_ && health_->restart_requested(); }
 
  private:
   struct Job {
@@ -91,6 +94,8 @@ class ArmNode {
   std::unique_ptr<iwm::dds::Writer<iwm::msg::SampleResult>> result_writer_;
   std::unique_ptr<iwm::dds::Reader<iwm::msg::SampleRequest>> request_reader_;
   std::unique_ptr<iwm::dds::Reader<iwm::msg::SimTruth>> truth_reader_;
+  std::unique_ptr<iwm::dds::HealthReporter> health_;  // after the endpoints it watches
+  std::atomic<std::uint64_t> rejects_{0};             // requests refused
 
   // listener -> publisher
   std::mutex inbox_mutex_;
@@ -110,7 +115,7 @@ class ArmNode {
   bool result_slot_full_ = false;
   SampleResult result_taken_;  // publisher side of the swap: its buffers go back to the loop
   // publisher-only bookkeeping
-  RequestLedger ledger_;
+  std::unique_ptr<iwm::common::CommandLedger> ledger_;  // every request id once, persistent
   std::deque<SampleResult> results_pending_;  // publisher thread only
   std::uint64_t seq_state_ = 0, seq_feedback_ = 0, seq_result_ = 0;
 

@@ -139,6 +139,7 @@ const Schema& arm_schema() {
               "SCHED_FIFO priority of the 1 kHz control thread; 0: SCHED_OTHER");
     s.add_bool("service.lock_memory", v.lock_memory,
                "mlockall the process (no page faults on the control loop)");
+    iwm::common::add_ledger_keys(s, "arm.db");
     return s;
   }();
   return schema;
@@ -146,6 +147,7 @@ const Schema& arm_schema() {
 
 ArmConfig arm_config_from(const Params& p) {
   ArmConfig c;
+  c.state = iwm::common::ledger_options(p);
   auto& s = c.sampler;
   s.dt = 1.0 / p.get_double("control_rate_hz");
   c.service.backend = p.get_string("backend");

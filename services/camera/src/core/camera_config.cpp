@@ -58,6 +58,7 @@ const common::Schema& camera_schema() {
         .add_double("scene.reference_patch.width_m", 0.04, "m", 0.005, 0.2, "label width")
         .add_double("scene.reference_patch.height_m", 0.015, "m", 0.001, 0.1,
                     "label height down the rim band");
+    common::add_ledger_keys(s, "camera.db");
     return s;
   }();
   return schema;
@@ -65,6 +66,7 @@ const common::Schema& camera_schema() {
 
 CameraConfig camera_config_from(const common::Params& p, const common::Workstation& ws) {
   CameraConfig c;
+  c.state = common::ledger_options(p);
   c.backend = p.get_string("backend");
   c.frame_id = p.get_string("frame_id");
   const std::string res = p.get_string("resolution");

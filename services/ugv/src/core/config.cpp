@@ -35,6 +35,7 @@ const common::Schema& ugv_schema() {
                   YAML::Load("[]"))
         .add_double("failures.stall_probability", 0.0, "", 0.0, 1.0,
                     "chance a mission stalls until mission_timeout_s");
+    common::add_ledger_keys(s, "ugv.db");
     return s;
   }();
   return schema;
@@ -80,6 +81,7 @@ UgvServiceParams ugv_service_params_from(const common::Params& p) {
   s.time_scale = p.get_double("time_scale");
   s.wall_period_s = p.get_double("wall_period_s");
   s.status_rate_hz = p.get_double("status_rate_hz");
+  s.state = common::ledger_options(p);
   return s;
 }
 

@@ -160,6 +160,42 @@ UgvCore::UgvCore(const common::Greenhouse& gh, UgvParams params,
   for (const auto& c : gh_.containers) location_[c.id] = c.slot;
 }
 
+UgvCore::Where UgvCore::where() const {
+  Where w;
+  w.place = place_;
+  w.carrying = carrying_;
+  w.location = location_;
+  w.fetched_from = fetched_from_;
+  w.odometry_m = backend_->odometry_m();
+  return w;
+}
+
+std::optional<std::string> UgvCore::restore(const Where& w) {
+  if (active_ || !queue_.empty()) return std::string("missions are queued or running");
+  const bool place_ok = w.place == "home" || w.place == "workstation" ||
+                        gh_.layout.slots.count(w.place) != 0;
+  if (!place_ok) return "unknown place '" + w.place + "'";
+  if (static_cast<int>(w.carrying.size()) > params_.capacity) {
+    return "carries " + std::to_string(w.carrying.size()) + " containers, capacity " +
+           std::to_string(params_.capacity);
+  }
+  for (const auto& id : w.carrying) {
+    if (location_.count(id) == 0) return "carries unknown container '" + id + "'";
+  }
+  for (const auto& [id, where] : w.location) {
+    if (location_.count(id) == 0) return "unknown container '" + id + "'";
+    if (where != "ugv" && gh_.layout.slots.count(where) == 0) {
+      return "container '" + id + "' in unknown slot '" + where + "'";
+    }
+  }
+  place_ = w.place;
+  carrying_ = w.carrying;
+  for (const auto& [id, where] : w.location) location_[id] = where;
+  fetched_from_ = w.fetched_from;
+  backend_->restore_position(slot_position(place_), w.odometry_m);
+  return std::nullopt;
+}
+
 Eigen::Vector2d UgvCore::slot_position(const std::string& slot) const {
   if (slot == "workstation") return gh_.layout.workstation;
   if (slot == "home") return gh_.layout.ugv_home;
@@ -339,6 +375,18 @@ void UgvCore::record(const std::string& key, MissionState state, const std::stri
   r.progress = progress;
   last_key_ = key;
   changes_.push_back(status_of(key));
+  if (state == MissionState::Succeeded || state == MissionState::Failed ||
+      state == MissionState::Rejected) {
+    // Bounded: the adapter's command ledger is what remembers executed ids for good; the
+    // core keeps the last kKeptRecords ends for status and in-process repeats.
+    finished_order_.push_back(key);
+    while (finished_order_.size() > kKeptRecords) {
+      const std::string& old = finished_order_.front();
+      if (old != last_key_) records_.erase(old);
+      if (old.rfind("cmd:", 0) == 0) command_events_.erase(old.substr(4));
+      finished_order_.pop_front();
+    }
+  }
 }
 
 UgvCore::Submitted UgvCore::submit(const Mission& m) {

@@ -7,6 +7,7 @@
 #include "iwm/arm/sampler.hpp"
 #include "iwm/arm/sim_backend.hpp"
 #include "iwm/common/config.hpp"
+#include "iwm/common/ledger.hpp"
 
 namespace iwm::arm {
 
@@ -28,6 +29,7 @@ struct ArmConfig {
   SamplerConfig sampler;
   SimArmParams sim;
   ServiceConfig service;
+  iwm::common::LedgerOptions state;  ///< the command ledger (state.*)
 };
 
 const iwm::common::Schema& arm_schema();

@@ -6,6 +6,7 @@
 #include "iwm/camera/scene.hpp"
 #include "iwm/camera/types.hpp"
 #include "iwm/common/config.hpp"
+#include "iwm/common/ledger.hpp"
 #include "iwm/common/workstation.hpp"
 
 namespace iwm::camera {
@@ -22,6 +23,9 @@ struct CameraConfig {
   bool file_loop = true;
   double stream_rate_hz = 0.0;       ///< 0: capture only on CaptureRequest
   double arm_state_timeout_s = 2.0;  ///< wait this long for an ArmState before refusing
+  /// The command ledger (state.*; the config's default is "auto", a config built in code
+  /// keeps it in memory).
+  common::LedgerOptions state{":memory:"};
 };
 
 const common::Schema& camera_schema();

@@ -112,6 +112,10 @@ class CommandLedger {
   /// service continues its sequence). get: 0 when never set.
   std::uint64_t counter(const std::string& name) const;
   void set_counter(const std::string& name, std::uint64_t value);
+  /// A per-scope text value kept with the ledger (e.g. the UGV's physical state after its
+  /// last mission): nullopt when never set.
+  std::optional<std::string> value(const std::string& name) const;
+  void set_value(const std::string& name, const std::string& value);
 
   const std::string& path() const { return path_; }
   const std::string& scope() const { return scope_; }

@@ -5,6 +5,8 @@
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 
+#include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <optional>
 #include <string>
@@ -36,6 +38,22 @@ std::optional<T> from_cdr(const std::string& bytes) {
   } catch (...) {  // fastcdr throws NotEnoughMemoryException on truncated input
     return std::nullopt;
   }
+  return out;
+}
+
+/// What a command asks, for the command ledger: a hash (FNV-1a, 16 hex digits) of the
+/// sample's CDR with its header cleared (a resend carries a new stamp and seq, not a new ask).
+template <class T>
+std::string signature_of(T sample) {
+  sample.header(::iwm::msg::Header{});
+  const std::string bytes = to_cdr(sample);
+  std::uint64_t h = 1469598103934665603ull;
+  for (const unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char out[17];
+  std::snprintf(out, sizeof(out), "%016llx", static_cast<unsigned long long>(h));
   return out;
 }
 

@@ -19,6 +19,7 @@
 
 #include "iwm/common/config.hpp"
 #include "iwm/common/greenhouse.hpp"
+#include "iwm/common/ledger.hpp"
 
 namespace iwm::ugv {
 
@@ -94,6 +95,7 @@ struct UgvServiceParams {
   double time_scale = 10.0;  ///< simulated seconds per wall second for mission execution
   double wall_period_s = 0.02;
   double status_rate_hz = 4.0;  ///< periodic UgvStatus besides every change
+  common::LedgerOptions state{":memory:"};  ///< the command ledger (state.*; config default auto)
 };
 UgvServiceParams ugv_service_params_from(const common::Params& p);
 
@@ -130,6 +132,10 @@ class UgvBackend {
   virtual double progress() const = 0;
   virtual Eigen::Vector2d position() const = 0;
   virtual double odometry_m() const = 0;
+  /// After a restart of the service, before any mission: where the vehicle was when its last
+  /// mission ended. The simulated backend takes it as its position; a real one knows its own
+  /// (localisation) and may ignore it.
+  virtual void restore_position(const Eigen::Vector2d& p, double odometry_m) = 0;
 };
 
 /// Simulated backend: exact kinematics along the segments, seeded failures.
@@ -144,6 +150,10 @@ class SimulatedBackend final : public UgvBackend {
   double progress() const override;
   Eigen::Vector2d position() const override { return position_; }
   double odometry_m() const override { return odometry_m_; }
+  void restore_position(const Eigen::Vector2d& p, double odometry_m) override {
+    position_ = p;
+    odometry_m_ = odometry_m;
+  }
 
  private:
   double draw();
@@ -173,6 +183,8 @@ class UgvCore {
   /// Submits a mission. A malformed one (empty id, unknown container or slot, NaN/negative or
   /// too large volume, full queue) is Rejected at once; a repeated id returns its recorded
   /// status and `duplicate` = true (nothing is executed); otherwise Accepted and queued.
+  /// The core keeps the last 256 ended missions; repeats beyond that (and across restarts)
+  /// are the adapter's command ledger's to answer.
   /// State-dependent checks (FETCH while full, RETURN of a container not carried, irrigation
   /// of a container not carried) run when the mission starts and reject it then.
   struct Submitted {
@@ -210,6 +222,21 @@ class UgvCore {
   std::optional<Status> mission_status(const std::string& id) const;
   double odometry_m() const { return backend_->odometry_m(); }
   const UgvParams& params() const { return params_; }
+
+  /// What the vehicle physically is (where, what it carries, where every container is): kept
+  /// by the adapter after each mission's end so that a restarted service goes on from there
+  /// instead of believing itself empty at home.
+  struct Where {
+    std::string place = "home";  ///< "home", "workstation" or a slot
+    std::vector<std::string> carrying;
+    std::map<std::string, std::string> location;      ///< container -> slot or "ugv"
+    std::map<std::string, std::string> fetched_from;  ///< container -> slot
+    double odometry_m = 0.0;
+  };
+  Where where() const;
+  /// Restores `w` (before any mission). Returns why not when it does not fit this greenhouse
+  /// (unknown place or container, more carried than the capacity); nothing changes then.
+  std::optional<std::string> restore(const Where& w);
 
   /// Time the UGV needs for `m` from its current position if nothing fails, s.
   double estimate_duration_s(const Mission& m) const;
@@ -260,6 +287,8 @@ class UgvCore {
   std::vector<Status> changes_;
   std::vector<IrrigationEvent> events_;
   std::map<std::string, IrrigationEvent> command_events_;
+  static constexpr std::size_t kKeptRecords = 256;
+  std::deque<std::string> finished_order_;  ///< ended missions, oldest first (bounded)
 };
 
 }  // namespace iwm::ugv

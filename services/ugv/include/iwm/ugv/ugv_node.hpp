@@ -1,6 +1,8 @@
 #pragma once
-// The DDS face of the UGV: takes UgvMission and IrrigationCommand (ids deduplicated; a
-// repeated id republishes its recorded status / event), runs the missions on its own thread
+// The DDS face of the UGV: takes UgvMission and IrrigationCommand through the command ledger
+// (iwm/common/ledger.hpp: every id runs once, also across restarts; a repeated id republishes
+// its recorded status / event; one a previous process left unfinished is answered failed, not
+// run again), runs the missions on its own thread
 // with simulated time advancing time_scale x wall time, publishes UgvStatus (on every change
 // and at status_rate_hz) and IrrigationEvent.
 
@@ -27,6 +29,8 @@ class UgvNode {
 
   void start();
   void stop();
+  /// True when the health watchdog asked for a restart (main exits non-zero).
+  bool restart_requested() const;
 
  private:
   struct Impl;
