@@ -106,6 +106,13 @@ ugv:
     blocked_probability: 0.0
     blocked_slots: []
     stall_probability: 0.0
+  state:
+    # the command ledger (SQLite, WAL): every command id executed once, its answer kept for
+    # repeats, also after a restart; auto = $XDG_STATE_HOME/iwm/ugv.db, else
+    # /tmp/iwm-state-<uid>/ugv.db; :memory: = not persisted
+    database: auto
+    retention_days: 14.0
+    max_entries: 20000
 
 # Camera service (iwm_camera). Defaults equal the schema in services/camera/src/core/camera_config.cpp.
 camera:
@@ -157,6 +164,13 @@ camera:
       enabled: true
       width_m: 0.04
       height_m: 0.015
+  state:
+    # the command ledger (SQLite, WAL): every command id executed once, its answer kept for
+    # repeats, also after a restart; auto = $XDG_STATE_HOME/iwm/camera.db, else
+    # /tmp/iwm-state-<uid>/camera.db; :memory: = not persisted
+    database: auto
+    retention_days: 14.0
+    max_entries: 20000
 
 # Soil-surface service (iwm_soil_surface). Defaults equal the schema in
 # services/soil_surface/src/core/soil_surface_config.cpp. The reach box (Eq. 1), table height
@@ -165,6 +179,7 @@ soil_surface:
   method: rim                    # paper | rim (reported estimate; both are always computed)
   crop:
     epsilon_m: 0.02              # m, Eq. 1: z < z_TT + z_pot + epsilon
+    y_min_m: 0.0                 # m, drop y below (the robot's side; Eq. 1 has no lower bound)
     table_margin_m: 0.005        # m, also drop z < z_TT + margin
     pot_radius_m: 0.0            # m about workstation.pot_center, 0: off (paper)
     threads: 2                   # threads sharing the pass over the rows (same result for any)
@@ -216,6 +231,13 @@ soil_surface:
     green_min_a: 8.0
   service:
     max_pending_requests: 256
+  state:
+    # the command ledger (SQLite, WAL): every command id executed once, its answer kept for
+    # repeats, also after a restart; auto = $XDG_STATE_HOME/iwm/soil_surface.db, else
+    # /tmp/iwm-state-<uid>/soil_surface.db; :memory: = not persisted
+    database: auto
+    retention_days: 14.0
+    max_entries: 20000
 
 arm:
   control_rate_hz: 1000.0
@@ -289,6 +311,13 @@ arm:
     trace_rate_hz: 100.0
     realtime_priority: 40
     lock_memory: false
+  state:
+    # the command ledger (SQLite, WAL): every command id executed once, its answer kept for
+    # repeats, also after a restart; auto = $XDG_STATE_HOME/iwm/arm.db, else
+    # /tmp/iwm-state-<uid>/arm.db; :memory: = not persisted
+    database: auto
+    retention_days: 14.0
+    max_entries: 20000
 
 # Section of iwm_probe (the lead merges it into config/iwm.yaml). Defaults equal the schema's
 # (iwm_probe --help prints it). Calibration points: [raw counts of the 12-bit / 3.3 V / 10 kOhm
@@ -367,6 +396,10 @@ probe:
 # bounds, including scheduler.assessment.*).
 scheduler:
   clock: sim                       # sim: follow iwm_sim's clock; wall: real time
+  sim_clock:                       # what of the SimClock topic is believed
+    source: iwm_sim                # only this participant's samples
+    max_speedup: 100000.0
+    max_jump_s: 3600.0             # sim s ahead of what the speed-up explains; back: never
   database: iwm.db
   calibration_file: calibration.yaml  # assessment models from `iwm_scheduler calibrate`
   eto_mm_per_day: 4.0              # the weather the water balance forecasts with

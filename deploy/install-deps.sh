@@ -10,8 +10,8 @@ packages=(
   libfastrtps-dev fastddsgen fastdds-tools
   # algorithms
   libeigen3-dev libpcl-dev libopencv-dev liboctomap-dev
-  # config, logging, CLI, JSON, persistence
-  libyaml-cpp-dev libspdlog-dev libcli11-dev nlohmann-json3-dev libsqlite3-dev sqlite3
+  # config, logging, CLI, JSON, persistence, systemd readiness and watchdog (sd_notify)
+  libyaml-cpp-dev libspdlog-dev libcli11-dev nlohmann-json3-dev libsqlite3-dev sqlite3 libsystemd-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # the launcher and the system tests

@@ -2,6 +2,10 @@
 # bounds, including scheduler.assessment.*).
 scheduler:
   clock: sim                       # sim: follow iwm_sim's clock; wall: real time
+  sim_clock:                       # what of the SimClock topic is believed
+    source: iwm_sim                # only this participant's samples
+    max_speedup: 100000.0
+    max_jump_s: 3600.0             # sim s ahead of what the speed-up explains; back: never
   database: iwm.db
   calibration_file: calibration.yaml  # assessment models from `iwm_scheduler calibrate`
   eto_mm_per_day: 4.0              # the weather the water balance forecasts with

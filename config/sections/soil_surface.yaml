@@ -5,6 +5,7 @@ soil_surface:
   method: rim                    # paper | rim (reported estimate; both are always computed)
   crop:
     epsilon_m: 0.02              # m, Eq. 1: z < z_TT + z_pot + epsilon
+    y_min_m: 0.0                 # m, drop y below (the robot's side; Eq. 1 has no lower bound)
     table_margin_m: 0.005        # m, also drop z < z_TT + margin
     pot_radius_m: 0.0            # m about workstation.pot_center, 0: off (paper)
     threads: 2                   # threads sharing the pass over the rows (same result for any)
@@ -56,3 +57,10 @@ soil_surface:
     green_min_a: 8.0
   service:
     max_pending_requests: 256
+  state:
+    # the command ledger (SQLite, WAL): every command id executed once, its answer kept for
+    # repeats, also after a restart; auto = $XDG_STATE_HOME/iwm/soil_surface.db, else
+    # /tmp/iwm-state-<uid>/soil_surface.db; :memory: = not persisted
+    database: auto
+    retention_days: 14.0
+    max_entries: 20000

@@ -78,8 +78,12 @@ pub[iwm_scheduler]="iwm/ugv/mission iwm/camera/capture_request iwm/arm/sample_re
 sub[iwm_scheduler]="iwm/ugv/status iwm/soil/surface iwm/arm/sample_feedback iwm/arm/sample_result iwm/soil/probe_reading iwm/irrigation/event iwm/sim/clock"
 # A read-only monitor (dashboards, the tests' observer): soil data, status and outcomes.
 pub[iwm_monitor]=""
-sub[iwm_monitor]="iwm/soil/* iwm/greenhouse/* iwm/ugv/status iwm/arm/sample_result iwm/irrigation/event"
+sub[iwm_monitor]="iwm/soil/* iwm/greenhouse/* iwm/ugv/status iwm/arm/sample_result iwm/irrigation/event iwm/health"
 names="iwm_sim iwm_ugv iwm_camera iwm_soil_surface iwm_arm iwm_probe iwm_scheduler iwm_monitor"
+# Every service says how it is (iwm/health, docs/architecture.md "Health and watchdog").
+for n in iwm_sim iwm_ugv iwm_camera iwm_soil_surface iwm_arm iwm_probe iwm_scheduler; do
+  pub[$n]="${pub[$n]} iwm/health"
+done
 for t in "${tools[@]}"; do
   IFS=: read -r tname tsub tpub <<<"$t"
   [[ "$tname" =~ ^[A-Za-z0-9_]+$ ]] || { echo "make-pki: bad tool name in '$t'" >&2; exit 2; }

@@ -21,10 +21,24 @@ iwm_target_defaults(iwm_common)
 add_library(iwm_dds STATIC
   src/participant.cpp
   src/qos.cpp
-  src/convert.cpp)
+  src/convert.cpp
+  src/health.cpp)
 add_library(iwm::dds ALIAS iwm_dds)
 target_include_directories(iwm_dds PUBLIC include)
 target_link_libraries(iwm_dds PUBLIC iwm_common iwm_idl fastrtps fastcdr Threads::Threads)
+# sd_notify (readiness and the systemd watchdog) when libsystemd is there; without it the
+# services run the same and simply do not notify (deploy/install-deps.sh installs it).
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(SYSTEMD QUIET IMPORTED_TARGET libsystemd)
+endif()
+if(SYSTEMD_FOUND)
+  target_link_libraries(iwm_dds PRIVATE PkgConfig::SYSTEMD)
+  target_compile_definitions(iwm_dds PRIVATE IWM_HAVE_SYSTEMD=1)
+else()
+  message(WARNING "libsystemd not found: services will not notify systemd (deploy/install-deps.sh)")
+  target_compile_definitions(iwm_dds PRIVATE IWM_HAVE_SYSTEMD=0)
+endif()
 iwm_target_defaults(iwm_dds)
 
 # iwm_plot: line plots to PNG on OpenCV, for reports and benchmark figures.

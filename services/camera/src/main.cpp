@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "adapter/camera_node.hpp"
+#include "iwm/dds/health.hpp"
 #include "iwm/camera/backend.hpp"
 #include "iwm/common/cli.hpp"
 #include "iwm/common/log.hpp"
@@ -68,6 +69,7 @@ int main(int argc, char** argv) {
     common::block_until_shutdown();
     node.stop();
     IWM_LOG_INFO("stopped", "service={} frames={}", "camera", node.frames_published());
+    if (node.restart_requested()) return iwm::dds::kWatchdogExitCode;
   } catch (const std::exception& e) {
     IWM_LOG_ERROR("fatal", "service={} error={}", "camera", e.what());
     return 1;

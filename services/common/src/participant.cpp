@@ -101,7 +101,10 @@ Participant::Participant(ParticipantOptions options) : options_(std::move(option
   for (const auto& prop : qos.properties().properties()) {
     if (prop.name() == "dds.sec.auth.plugin" && !prop.value().empty()) secure_ = true;
   }
-  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), qos);
+  // The listener only hears participant discovery (mask none: data and matching stay with
+  // each reader's and writer's own listener).
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(options_.domain), qos,
+                                             &discovery_, fdds::StatusMask::none());
   if (participant_ == nullptr) {
     throw DdsError("cannot create participant '" + options_.name + "' on domain " +
                    std::to_string(options_.domain) + " with profile '" +
@@ -117,8 +120,40 @@ Participant::Participant(ParticipantOptions options) : options_(std::move(option
                 options_.domain, options_.profile_file, options_.participant_profile);
 }
 
+void Participant::Discovery::on_participant_discovery(
+    fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+  std::lock_guard<std::mutex> lock(mutex);
+  const auto& prefix = info.info.m_guid.guidPrefix;
+  switch (info.status) {
+    case Status::DISCOVERED_PARTICIPANT:
+    case Status::CHANGED_QOS_PARTICIPANT:
+      names[prefix] = info.info.m_participantName.to_string();
+      break;
+    default:  // removed, dropped, ignored
+      names.erase(prefix);
+      break;
+  }
+}
+
+std::optional<std::string> Participant::participant_name(
+    const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const {
+  std::lock_guard<std::mutex> lock(discovery_.mutex);
+  const auto it = discovery_.names.find(prefix);
+  if (it == discovery_.names.end()) return std::nullopt;
+  return it->second;
+}
+
+std::vector<std::string> Participant::discovered_participants() const {
+  std::lock_guard<std::mutex> lock(discovery_.mutex);
+  std::vector<std::string> out;
+  for (const auto& [prefix, name] : discovery_.names) out.push_back(name);
+  return out;
+}
+
 Participant::~Participant() {
   if (participant_ == nullptr) return;
+  participant_->set_listener(nullptr);
   // Writers and readers are owned by Writer/Reader objects, which must be destroyed first;
   // delete_contained_entities catches any left over.
   participant_->delete_contained_entities();

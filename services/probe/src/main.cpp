@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "iwm/dds/health.hpp"
 #include "iwm/common/cli.hpp"
 #include "iwm/common/greenhouse.hpp"
 #include "iwm/common/log.hpp"
@@ -86,6 +87,7 @@ int main(int argc, char** argv) {
     common::block_until_shutdown();
     node.stop();
     IWM_LOG_INFO("stopped", "service={} readings={}", "probe", node.readings_published());
+    if (node.restart_requested()) return iwm::dds::kWatchdogExitCode;
   } catch (const std::exception& e) {
     IWM_LOG_ERROR("fatal", "service={} error={}", "probe", e.what());
     return 1;

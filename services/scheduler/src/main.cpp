@@ -12,6 +12,7 @@
 #include "iwm/common/cli.hpp"
 #include "iwm/common/log.hpp"
 #include "iwm/common/shutdown.hpp"
+#include "iwm/dds/health.hpp"
 #include "iwm/scheduler/calibration.hpp"
 #include "iwm/scheduler/report.hpp"
 #include "iwm/scheduler/scheduler_node.hpp"
@@ -213,6 +214,7 @@ int main(int argc, char** argv) {
                 summary.visits, summary.completed, summary.failed, summary.water_l,
                 summary.first_failure.empty() ? "" : "; first failure: ",
                 summary.first_failure.c_str());
+    if (node.restart_requested()) return iwm::dds::kWatchdogExitCode;
     if (run.max_visits > 0 && summary.completed < run.max_visits) return 1;
     return 0;
   } catch (const common::ConfigError& e) {

@@ -6,6 +6,7 @@
 #include "iwm/common/log.hpp"
 #include "iwm/common/shutdown.hpp"
 #include "iwm/sim/config.hpp"
+#include "iwm/dds/health.hpp"
 #include "iwm/sim/sim_node.hpp"
 
 namespace {
@@ -106,6 +107,7 @@ int main(int argc, char** argv) {
     iwm::common::block_until_shutdown();
     node.stop();
     IWM_LOG_INFO("stopped", "service={}", "sim");
+    if (node.restart_requested()) return iwm::dds::kWatchdogExitCode;
   } catch (const iwm::common::ConfigError& e) {
     std::cerr << "config error: " << e.what() << "\n";
     return 2;

@@ -4,6 +4,8 @@
 
 #include "adapter/soil_surface_node.hpp"
 #include "detect_command.hpp"
+#include "iwm/dds/health.hpp"
+#include "iwm/common/ledger.hpp"
 #include "iwm/common/cli.hpp"
 #include "iwm/common/log.hpp"
 #include "iwm/common/shutdown.hpp"
@@ -47,6 +49,8 @@ int main(int argc, char** argv) {
     no.settings = soil_surface::settings_from(*params, no.workstation);
     no.max_pending_requests =
         static_cast<std::size_t>(params->get_int("service.max_pending_requests"));
+    no.state = common::ledger_options(*params);
+    no.ledger_scope = "soil_surface/domain-" + std::to_string(opts.domain);
   } catch (const common::ConfigError& e) {
     std::cerr << "configuration rejected: " << e.what() << "\n";
     return 2;
@@ -61,6 +65,7 @@ int main(int argc, char** argv) {
     common::block_until_shutdown();
     node.stop();
     IWM_LOG_INFO("stopped", "service={} published={}", "soil_surface", node.published());
+    if (node.restart_requested()) return iwm::dds::kWatchdogExitCode;
   } catch (const std::exception& e) {
     IWM_LOG_ERROR("fatal", "service={} error={}", "soil_surface", e.what());
     return 1;

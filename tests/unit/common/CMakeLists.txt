@@ -1,5 +1,5 @@
 add_executable(iwm_common_test config_test.cpp greenhouse_test.cpp workstation_test.cpp
-  ledger_test.cpp)
+  ledger_test.cpp clock_test.cpp)
 target_link_libraries(iwm_common_test PRIVATE iwm_common SQLite::SQLite3 GTest::gtest_main)
 target_compile_definitions(iwm_common_test PRIVATE IWM_TEST_CONFIG_DIR="${IWM_CONFIG_DIR}")
 iwm_target_defaults(iwm_common_test)
@@ -9,3 +9,10 @@ add_executable(iwm_dds_test dds_test.cpp)
 target_link_libraries(iwm_dds_test PRIVATE iwm_dds GTest::gtest_main)
 iwm_target_defaults(iwm_dds_test)
 gtest_discover_tests(iwm_dds_test PROPERTIES LABELS unit ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")
+
+# iwm/health and its watchdog (domains 156-158); its own process: the watchdog test requests
+# the process-wide shutdown.
+add_executable(iwm_health_test health_test.cpp)
+target_link_libraries(iwm_health_test PRIVATE iwm_dds GTest::gtest_main)
+iwm_target_defaults(iwm_health_test)
+gtest_discover_tests(iwm_health_test PROPERTIES LABELS unit ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")

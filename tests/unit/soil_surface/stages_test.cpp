@@ -93,6 +93,28 @@ TEST(CropFilter, Eq1WithTransformAndPixelIndices) {
   EXPECT_EQ(CropFilter(s).apply(CloudView::from_points(xyz, 7, 1), T).points.size(), 1u);
 }
 
+// The crop is bounded in y on both sides: a crafted point far behind the robot (which would
+// stretch the octree's box past its 21-bit keys) is dropped.
+TEST(CropFilter, BoundedBelowInY) {
+  CropSettings s;
+  s.table_z = 0.0;
+  s.pot_height_m = 0.2;
+  std::vector<Eigen::Vector3f> xyz = {
+      {0.0f, 0.5f, 0.1f},       // in
+      {0.0f, -1e30f, 0.1f},     // far behind: out
+      {0.0f, -0.01f, 0.1f},     // just behind the base plane: out
+      {0.0f, 0.01f, 0.1f},      // in
+  };
+  const auto c = CropFilter(s).apply(CloudView::from_points(xyz, 4, 1), Eigen::Isometry3d::Identity());
+  ASSERT_EQ(c.points.size(), 2u);
+  EXPECT_EQ(c.pixels[0], 0u);
+  EXPECT_EQ(c.pixels[1], 3u);
+  s.y_min = -2.0;
+  EXPECT_EQ(CropFilter(s).apply(CloudView::from_points(xyz, 4, 1), Eigen::Isometry3d::Identity())
+                .points.size(),
+            3u);
+}
+
 TEST(CropFilter, ThreadsSplitTheRowsAndJoinThemInOrder) {
   std::vector<Eigen::Vector3f> xyz;
   for (int v = 0; v < 5; ++v) {

@@ -7,6 +7,7 @@
 #include "convert.hpp"
 #include "iwm/common/clock.hpp"
 #include "iwm/common/log.hpp"
+#include "iwm/dds/cdr.hpp"
 #include "iwm/dds/convert.hpp"
 
 namespace iwm::camera {
@@ -19,11 +20,12 @@ CameraNode::CameraNode(dds::Participant& participant, CameraConfig config, commo
       info_writer_(participant, dds::topics::kCameraInfo),
       cloud_writer_(participant, dds::topics::kPointCloud),
       image_writer_(participant, dds::topics::kImage) {
+  ledger_ = common::open_ledger(cfg_.state, "camera.db",
+                                "camera/domain-" + std::to_string(participant.options().domain));
   static const common::WallClock clock;
   msg::CameraInfo info = to_info_msg(backend_->intrinsics(), ws_.T_flange_camera, ws_.camera_id);
   info.header(dds::make_header(clock.now(), cfg_.frame_id, seq_));
   if (!info_writer_.write(info)) throw std::runtime_error("cannot publish CameraInfo");
-  thread_ = std::thread([this] { worker(); });
   arm_reader_ = std::make_unique<dds::Reader<msg::ArmState>>(
       participant, dds::topics::kArmState, [this](const msg::ArmState& a) { on_arm(a); });
   truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
@@ -31,11 +33,27 @@ CameraNode::CameraNode(dds::Participant& participant, CameraConfig config, commo
   request_reader_ = std::make_unique<dds::Reader<msg::CaptureRequest>>(
       participant, dds::topics::kCaptureRequest,
       [this](const msg::CaptureRequest& r) { on_request(r); });
+  health_ = std::make_unique<dds::HealthReporter>(participant);
+  dds::expect_matched(*health_, *request_reader_,
+                      std::string("reader ") + dds::topics::kCaptureRequest.name, "iwm_scheduler");
+  dds::expect_matched(*health_, cloud_writer_,
+                      std::string("writer ") + dds::topics::kPointCloud.name, "iwm_soil_surface");
+  dds::expect_matched(*health_, *arm_reader_, std::string("reader ") + dds::topics::kArmState.name,
+                      "iwm_arm");
+  health_->rejects([this] { return rejects_.load(); });
+  health_->counter("frames", [this] { return double(frames_published()); });
+  health_->counter("ledger.repeats", [this] { return double(ledger_->stats().repeats); });
+  health_->counter("ledger.write_errors", [this] { return double(ledger_->stats().write_errors); });
+  health_->start();
+  // Last: a constructor that throws before this leaves no thread to terminate the process.
+  thread_ = std::thread([this] { worker(); });
 }
 
 CameraNode::~CameraNode() { stop(); }
 
 void CameraNode::stop() {
+  if (health_) restart_.store(health_->restart_requested());
+  health_.reset();
   request_reader_.reset();
   truth_reader_.reset();
   arm_reader_.reset();
@@ -128,33 +146,59 @@ void CameraNode::remember(const std::string& id, Answer a) {
 
 void CameraNode::handle(const msg::CaptureRequest& r) {
   const std::string& id = r.request_id();
+  if (id.empty()) {
+    IWM_LOG_WARN("capture_refused", "request= container={} reason=empty request_id",
+                 r.container_id());
+    return;
+  }
   auto refuse = [&](const std::string& reason) {
+    ++rejects_;
     IWM_LOG_WARN("capture_refused", "request={} container={} reason={}", id, r.container_id(),
                  reason);
-    if (!id.empty()) remember(id, Answer{std::nullopt, reason});
+    remember(id, Answer{std::nullopt, reason});
+    try {
+      ledger_->finish(id, "refused: " + reason);
+    } catch (const common::LedgerError& e) {
+      IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\"", id, e.what());
+    }
   };
-  if (id.empty()) return refuse("empty request_id");
-  {
+  using Action = common::CommandLedger::Action;
+  Action action = Action::Execute;
+  std::string stored;
+  try {
+    const auto a = ledger_->admit(id, dds::signature_of(r));
+    action = a.action;
+    stored = a.entry.answer;
+  } catch (const common::LedgerError& e) {
+    IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\" (captured unrecorded)", id,
+                  e.what());
+  }
+  if (action == Action::Conflict) {
+    IWM_LOG_WARN("capture_refused", "request={} reason=request_id reused for another request", id);
+    return;
+  }
+  if (action == Action::Repeat || action == Action::InProgress) {
+    // Executed at most once: the previous answer again, not a second capture.
     std::unique_lock<std::mutex> lock(mutex_);
-    if (!seen_.insert(id).second) {
-      // Executed at most once: the previous answer again, not a second capture.
-      const auto it = answers_.find(id);
-      if (it == answers_.end()) {
-        IWM_LOG_INFO("capture_request_repeated", "request={} (answer no longer kept)", id);
-        return;
-      }
-      if (!it->second.frame) {
-        IWM_LOG_WARN("capture_refused", "request={} container={} reason={} (repeated)", id,
-                     r.container_id(), it->second.refused);
-        return;
-      }
-      const auto frame = *it->second.frame;
-      lock.unlock();
-      const bool ok = image_writer_.write(frame.first) && cloud_writer_.write(frame.second);
-      IWM_LOG_INFO("capture_request_repeated", "request={} republished_last_frame={}", id, ok);
+    const auto it = answers_.find(id);
+    if (it == answers_.end()) {
+      IWM_LOG_INFO("capture_request_repeated", "request={} answer=\"{}\" (frames no longer kept)",
+                   id, stored);
       return;
     }
+    if (!it->second.frame) {
+      IWM_LOG_WARN("capture_refused", "request={} container={} reason={} (repeated)", id,
+                   r.container_id(), it->second.refused);
+      return;
+    }
+    const auto frame = *it->second.frame;
+    lock.unlock();
+    const bool ok = image_writer_.write(frame.first) && cloud_writer_.write(frame.second);
+    IWM_LOG_INFO("capture_request_repeated", "request={} republished_last_frame={}", id, ok);
+    return;
   }
+  // Execute, or Interrupted (an earlier camera process died capturing it): a capture only
+  // observes, so it is taken (again).
   if (r.frames() == 0 || r.frames() > 30) return refuse("frames must be 1..30");
   if (r.container_id().empty()) return refuse("empty container_id");
   // Wait for the arm pose (and, in simulation, the container's truth) a bounded time.
@@ -184,9 +228,17 @@ void CameraNode::handle(const msg::CaptureRequest& r) {
   }
   IWM_LOG_INFO("capture", "request={} container={} frames={}", id, r.container_id(), r.frames());
   const std::uint64_t base_seed = std::hash<std::string>{}(id);
+  std::uint32_t captured = 0;
   for (std::uint32_t k = 0; k < r.frames(); ++k) {
     ctx.frame_seed = base_seed + k;
     if (!capture_and_publish(id, r.container_id(), ctx, *arm)) break;
+    ++captured;
+  }
+  try {
+    ledger_->finish(id, "captured " + std::to_string(captured) + " of " +
+                            std::to_string(r.frames()) + " frames");
+  } catch (const common::LedgerError& e) {
+    IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\"", id, e.what());
   }
 }
 

@@ -2,7 +2,10 @@
 // The camera DDS node: publishes CameraInfo (transient local); on each CaptureRequest captures
 // `frames` frames from the arm's current pose (T_0^c = ArmState.T_base_flange * T_f^c) and
 // publishes PointCloud + Image tagged with request_id and container_id. Optionally streams.
+// A repeated request id is never captured again: the last few requests' frames are
+// republished, older ones are only logged (the command ledger, iwm/common/ledger.hpp).
 
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <map>
@@ -16,7 +19,9 @@
 
 #include "iwm/camera/backend.hpp"
 #include "iwm/camera/camera_config.hpp"
+#include "iwm/common/ledger.hpp"
 #include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/health.hpp"
 
 namespace iwm::camera {
 
@@ -31,6 +36,8 @@ class CameraNode {
   /// Frames captured and handed to the writers (counted just before the write; a repeated
   /// request's republished frame is not counted).
   std::size_t frames_published() const;
+  /// True when the health watchdog asked for a restart (main exits non-zero).
+  bool restart_requested() const { return restart_.load(); }
 
  private:
   struct ArmPose {
@@ -61,13 +68,18 @@ class CameraNode {
   std::unique_ptr<dds::Reader<msg::ArmState>> arm_reader_;
   std::unique_ptr<dds::Reader<msg::SimTruth>> truth_reader_;
   std::unique_ptr<dds::Reader<msg::CaptureRequest>> request_reader_;
+  std::unique_ptr<dds::HealthReporter> health_;  // after the endpoints it watches
+  std::atomic<std::uint64_t> rejects_{0};
+  std::atomic<bool> restart_{false};
 
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::optional<ArmPose> arm_;
   std::map<std::string, msg::SimTruth> truth_;
   std::deque<msg::CaptureRequest> queue_;
-  std::set<std::string> seen_;
+  /// Every request id captured once, also across restarts (answers: "captured N" or
+  /// "refused: why"); the frames themselves are kept only for the last few (answers_).
+  std::unique_ptr<common::CommandLedger> ledger_;
   std::map<std::string, Answer> answers_;
   std::deque<std::string> answer_order_;
   std::uint64_t seq_ = 0;

@@ -37,17 +37,31 @@ ProbeNode::ProbeNode(dds::Participant& participant, ProbeConfig config,
       ledger_(common::open_ledger(config_.state, "probe.db", "probe/" + config_.state_scope)),
       writer_(participant, dds::topics::kProbeReading) {
   seq_ = ledger_->counter("reading_seq");
-  thread_ = std::thread([this] { worker(); });
   truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
       participant, dds::topics::kSimTruth, [this](const msg::SimTruth& t) { on_truth(t); });
   request_reader_ = std::make_unique<dds::Reader<msg::ProbeRequest>>(
       participant, dds::topics::kProbeRequest,
       [this](const msg::ProbeRequest& r) { on_request(r); });
+  health_ = std::make_unique<dds::HealthReporter>(participant);
+  dds::expect_matched(*health_, *request_reader_,
+                      std::string("reader ") + dds::topics::kProbeRequest.name, "iwm_scheduler");
+  dds::expect_matched(*health_, writer_, std::string("writer ") + dds::topics::kProbeReading.name,
+                      "iwm_scheduler");
+  health_->rejects([this] { return rejects_.load(); });
+  health_->counter("readings", [this] { return double(readings_executed()); });
+  health_->counter("ledger.repeats", [this] { return double(ledger_->stats().repeats); });
+  health_->counter("ledger.conflicts", [this] { return double(ledger_->stats().conflicts); });
+  health_->counter("ledger.write_errors", [this] { return double(ledger_->stats().write_errors); });
+  health_->start();
+  // Last: a constructor that throws before this leaves no thread to terminate the process.
+  thread_ = std::thread([this] { worker(); });
 }
 
 ProbeNode::~ProbeNode() { stop(); }
 
 void ProbeNode::stop() {
+  if (health_) restart_.store(health_->restart_requested());
+  health_.reset();
   request_reader_.reset();
   truth_reader_.reset();
   {
@@ -68,9 +82,10 @@ std::size_t ProbeNode::readings_executed() const {
   return executed_;
 }
 
-msg::ProbeReading ProbeNode::answer(const msg::ProbeRequest& req, bool& executed) {
+msg::ProbeReading ProbeNode::answer(const msg::ProbeRequest& req, bool& executed, bool& stale) {
   static const common::WallClock clock;
   executed = false;
+  stale = false;
   auto fresh = [&](msg::ProbeReading out) {
     out.header(dds::make_header(clock.now(), "probe", seq_));
     return out;
@@ -86,6 +101,16 @@ msg::ProbeReading ProbeNode::answer(const msg::ProbeRequest& req, bool& executed
   using Action = common::CommandLedger::Action;
   if (a.action == Action::Repeat) {
     if (auto stored = dds::from_cdr<msg::ProbeReading>(a.entry.answer)) {
+      // ProbeReading is keyed by container (state): an old reading published again would
+      // become the container's current one for every late joiner. Only the latest is.
+      if (ledger_->value("latest:" + stored->container_id()).value_or("") != req.request_id()) {
+        IWM_LOG_INFO("probe_request_repeated",
+                     "request={} container={} (not the container's latest reading: on record, "
+                     "not published again)",
+                     req.request_id(), req.container_id());
+        stale = true;
+        return *stored;
+      }
       IWM_LOG_INFO("probe_request_repeated", "request={} container={}", req.request_id(),
                    req.container_id());
       return *stored;
@@ -109,6 +134,7 @@ msg::ProbeReading ProbeNode::answer(const msg::ProbeRequest& req, bool& executed
   try {
     ledger_->finish(req.request_id(), dds::to_cdr(out));
     ledger_->set_counter("reading_seq", seq_);
+    ledger_->set_value("latest:" + req.container_id(), req.request_id());
   } catch (const common::LedgerError& e) {
     IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\"", req.request_id(), e.what());
   }
@@ -219,13 +245,15 @@ void ProbeNode::worker() {
       req = std::move(queue_.front());
       queue_.pop_front();
     }
-    bool executed = false;
-    const msg::ProbeReading out = answer(req, executed);
+    bool executed = false, stale = false;
+    const msg::ProbeReading out = answer(req, executed, stale);
+    if (stale) continue;
     if (executed) {
       std::lock_guard<std::mutex> lock(mutex_);
       ++executed_;
     }
     if (out.quality() == "rejected") {
+      ++rejects_;
       IWM_LOG_WARN("probe_rejected", "request={} container={} reason={}", req.request_id(),
                    req.container_id(), out.reason());
     } else {

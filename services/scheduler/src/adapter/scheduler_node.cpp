@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include "iwm/common/log.hpp"
 #include "iwm/common/shutdown.hpp"
 #include "iwm/dds/convert.hpp"
+#include "iwm/dds/health.hpp"
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/dds/topics.hpp"
@@ -122,6 +124,8 @@ struct SchedulerNode::Impl {
   std::unique_ptr<Scheduler> scheduler;
   common::WallClock wall_clock;
   common::SimClockFollower sim_clock;
+  std::string clock_source = "iwm_sim";
+  std::atomic<std::uint64_t> clock_rejects{0};
   EventQueue events;
   std::uint64_t seq = 0;
 
@@ -141,6 +145,9 @@ struct SchedulerNode::Impl {
   std::unique_ptr<dds::Reader<msg::ProbeReading>> probe_r;
   std::unique_ptr<dds::Reader<msg::IrrigationEvent>> irrigation_r;
   std::unique_ptr<dds::Reader<msg::SimClock>> clock_r;
+
+  std::unique_ptr<dds::HealthReporter> health;  // after the endpoints it watches
+  std::atomic<std::uint64_t> input_rejects{0};  // samples refused at intake (not the clock)
 
   std::optional<VisitRow> resume;  // an interrupted visit to go on with
   double last_recovery_wall_s = -1e18;
@@ -175,6 +182,30 @@ struct SchedulerNode::Impl {
                 const std::string& payload) {
     std::lock_guard<std::mutex> lock(raw_mutex);
     raw_measurements.emplace_back(kind, request_id, status, payload);
+  }
+
+  void create_health() {
+    health = std::make_unique<dds::HealthReporter>(*participant);
+    auto& h = *health;
+    dds::expect_matched(h, *mission_w, std::string("writer ") + t::kUgvMission.name, "iwm_ugv");
+    dds::expect_matched(h, *irrigation_w, std::string("writer ") + t::kIrrigationCommand.name,
+                        "iwm_ugv");
+    dds::expect_matched(h, *capture_w, std::string("writer ") + t::kCaptureRequest.name,
+                        "iwm_camera");
+    dds::expect_matched(h, *sample_w, std::string("writer ") + t::kSampleRequest.name, "iwm_arm");
+    dds::expect_matched(h, *probe_w, std::string("writer ") + t::kProbeRequest.name, "iwm_probe");
+    dds::expect_matched(h, *surface_r, std::string("reader ") + t::kSoilSurface.name,
+                        "iwm_soil_surface");
+    dds::expect_matched(h, *ugv_r, std::string("reader ") + t::kUgvStatus.name, "iwm_ugv");
+    if (clock_kind == "sim") {
+      dds::expect_matched(h, *clock_r, std::string("reader ") + t::kSimClock.name, clock_source);
+    }
+    h.rejects([this] { return clock_rejects.load() + input_rejects.load(); });
+    h.counter("rejects.sim_clock", [this] { return static_cast<double>(clock_rejects.load()); });
+    h.counter("rejects.input", [this] { return static_cast<double>(input_rejects.load()); });
+    h.counter("rejects.irrigation_reports",
+              [this] { return static_cast<double>(scheduler->rejected_irrigation_reports()); });
+    h.start();
   }
 
   void create_entities() {
@@ -232,9 +263,37 @@ struct SchedulerNode::Impl {
     irrigation_r = std::make_unique<dds::Reader<msg::IrrigationEvent>>(p, t::kIrrigationEvent, [this](const msg::IrrigationEvent& e) {
       events.push(IrrigationEvent{e.command_id(), e.status(), e.reason(), e.volume_l()});
     });
-    clock_r = std::make_unique<dds::Reader<msg::SimClock>>(p, t::kSimClock, [this](const msg::SimClock& c) {
-      sim_clock.update(dds::from_msg_time(c.sim_time()), c.speedup(), c.paused());
-    });
+    clock_r = dds::Reader<msg::SimClock>::with_info(
+        p, t::kSimClock, [this](const msg::SimClock& c, const eprosima::fastdds::dds::SampleInfo& info) {
+          on_clock(c, info);
+        });
+  }
+
+  // The simulated clock moves only with samples of the configured participant that are
+  // plausible (common::SimClockFollower::offer); the rest is refused, logged (rate-limited)
+  // and counted.
+  void on_clock(const msg::SimClock& c, const eprosima::fastdds::dds::SampleInfo& info) {
+    const auto who = participant->participant_name(info.sample_identity.writer_guid().guidPrefix);
+    std::string why;
+    if (!who || *who != clock_source) {
+      why = "from participant '" + who.value_or("?") + "', not '" + clock_source + "'";
+    } else {
+      const auto& g = info.sample_identity.writer_guid();
+      std::ostringstream source;
+      source << g;
+      const auto o =
+          sim_clock.offer(dds::from_msg_time(c.sim_time()), c.speedup(), c.paused(), source.str());
+      if (o != common::ClockOffer::Accepted && o != common::ClockOffer::Pending) {
+        why = std::string(common::to_string(o)) + " (sim_time " +
+              std::to_string(common::to_seconds(dds::from_msg_time(c.sim_time()))) +
+              " s, speedup " + std::to_string(c.speedup()) + ")";
+      }
+    }
+    if (why.empty()) return;
+    const auto n = ++clock_rejects;
+    if (n <= 10 || n % 100 == 0) {
+      IWM_LOG_WARN("sim_clock_refused", "count={} reason=\"{}\"", n, why);
+    }
   }
 
   // Writes a command to the store first, then to DDS: what was sent is always on record.
@@ -435,6 +494,9 @@ SchedulerNode::SchedulerNode(const common::ServiceOptions& opts, const common::P
   impl_->opts = opts;
   impl_->params = scheduler_params_from(params);
   impl_->clock_kind = params.get_string("clock");
+  impl_->clock_source = params.get_string("sim_clock.source");
+  impl_->sim_clock.set_limits(
+      {params.get_double("sim_clock.max_speedup"), params.get_double("sim_clock.max_jump_s")});
   impl_->store = std::make_unique<Store>(params.get_string("database"));
   impl_->scheduler = std::make_unique<Scheduler>(std::move(gh), impl_->params, *impl_->store);
   auto unfinished = impl_->store->unfinished_visits();
@@ -449,9 +511,14 @@ SchedulerNode::SchedulerNode(const common::ServiceOptions& opts, const common::P
     IWM_LOG_WARN("visit_interrupted", "visit={} container={}", v.id, v.container_id);
   }
   impl_->create_entities();
+  impl_->create_health();
 }
 
 SchedulerNode::~SchedulerNode() = default;
+
+bool SchedulerNode::restart_requested() const {
+  return impl_->health && impl_->health->restart_requested();
+}
 
 RunSummary SchedulerNode::run(const RunOptions& run) {
   auto& m = *impl_;
@@ -487,7 +554,13 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
   double last_water_log = -1e18;
   double last_idle_note = wall_s();
   int visit_serial = static_cast<int>(m.store->visits().size());
+  auto loop_started = Clock::now();
   while (!common::shutdown_requested()) {
+    {
+      const auto t = Clock::now();
+      m.health->loop_tick(std::chrono::duration<double, std::milli>(t - loop_started).count());
+      loop_started = t;
+    }
     const double now = m.now_s();
     m.scheduler->advance(now);
     if (run.max_sim_days > 0 && now / 86400.0 >= run.max_sim_days && !visit) break;

@@ -16,6 +16,14 @@ common::Schema scheduler_schema() {
   const SchedulerParams d;
   s.add_string("clock", "sim", "Time of the water balance: the simulated clock topic or wall time",
                {"sim", "wall"});
+  s.add_string("sim_clock.source", "iwm_sim",
+               "participant name whose SimClock samples are followed (others are refused and "
+               "counted; without DDS Security a name is not an identity: docs/deploy.md)");
+  s.add_double("sim_clock.max_speedup", 100000.0, "", 1.0, 1e7,
+               "SimClock samples with a larger speed-up are refused");
+  s.add_double("sim_clock.max_jump_s", 3600.0, "s", 0.0, 1e9,
+               "simulated seconds a SimClock sample may be ahead of what the speed-up explains; "
+               "further, or any step backward, is refused");
   s.add_string("database", "iwm.db", "SQLite database (created when missing)");
   s.add_string("calibration_file", "",
                "YAML whose `scheduler:` values override this section (assessment models from "

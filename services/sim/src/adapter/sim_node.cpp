@@ -12,6 +12,7 @@
 #include "iwm/common/log.hpp"
 #include "iwm/dds/convert.hpp"
 #include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/health.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/dds/topics.hpp"
 
@@ -74,7 +75,17 @@ struct SimNode::Impl {
                      [this](const msg::IrrigationEvent& e) {
                        std::lock_guard<std::mutex> lock(inbox_mutex);
                        events.push_back(e);
-                     }) {}
+                     }),
+        health(participant) {
+    dds::expect_matched(health, clock_writer, std::string("writer ") + dds::topics::kSimClock.name,
+                        "iwm_scheduler");
+    dds::expect_matched(health, status_reader,
+                        std::string("reader ") + dds::topics::kUgvStatus.name, "iwm_ugv");
+    health.rejects([this] { return rejects.load(); });
+    health.counter("sim_day", [this] { return sim_day.load(); });
+    health.counter("irrigations_applied", [this] { return double(applied.load()); });
+    health.start();
+  }
 
   void run() {
     using clock = std::chrono::steady_clock;
@@ -94,8 +105,10 @@ struct SimNode::Impl {
       last = now;
       if (now - next > std::chrono::seconds(1)) next = now;
 
+      health.loop_tick(wall_dt * 1e3);
       std::set<std::string> dirty = handle_inputs();
       world.step(clock_driver.sim_dt(wall_dt));
+      sim_day.store(common::to_seconds(world.now()) / 86400.0);
 
       since_clock += wall_dt;
       since_truth += wall_dt;
@@ -144,16 +157,19 @@ struct SimNode::Impl {
       if (e.status() != "applied") continue;
       if (!applied_commands.insert(e.command_id()).second) continue;
       if (!world.has(e.container_id())) {
+        ++rejects;
         IWM_LOG_WARN("irrigation_ignored", "command={} reason=unknown container '{}'",
                      e.command_id(), e.container_id());
         continue;
       }
       if (!std::isfinite(e.volume_l()) || e.volume_l() < 0.0) {
+        ++rejects;
         IWM_LOG_WARN("irrigation_ignored", "command={} reason=invalid volume {}", e.command_id(),
                      e.volume_l());
         continue;
       }
       const IrrigationResult r = world.apply_irrigation(e.container_id(), e.volume_l());
+      ++applied;
       dirty.insert(e.container_id());
       IWM_LOG_INFO("irrigation_applied",
                    "command={} container={} volume_l={:.3f} drained_l={:.3f} "
@@ -181,6 +197,10 @@ struct SimNode::Impl {
   dds::Reader<msg::UgvStatus> status_reader;
   dds::Reader<msg::IrrigationEvent> event_reader;
   std::set<std::string> applied_commands;
+  std::atomic<std::uint64_t> rejects{0};
+  std::atomic<std::uint64_t> applied{0};
+  std::atomic<double> sim_day{0.0};
+  dds::HealthReporter health;  // after the endpoints it watches
   std::uint64_t seq = 0;
   std::atomic<bool> running{false};
   std::thread thread;
@@ -198,6 +218,8 @@ void SimNode::start() {
   if (impl_->running.exchange(true)) return;
   impl_->thread = std::thread([this] { impl_->run(); });
 }
+
+bool SimNode::restart_requested() const { return impl_->health.restart_requested(); }
 
 void SimNode::stop() {
   if (!impl_ || !impl_->running.exchange(false)) return;

@@ -7,6 +7,7 @@
 #include "convert.hpp"
 #include "iwm/common/clock.hpp"
 #include "iwm/common/log.hpp"
+#include "iwm/dds/cdr.hpp"
 #include "iwm/dds/convert.hpp"
 
 namespace iwm::soil_surface {
@@ -32,14 +33,13 @@ void add_delivery_timings(Detection& d, const msg::PointCloud& c, common::TimeNs
   d.timings.push_back({"queue", static_cast<double>(started - received) * 1e-6});
 }
 constexpr std::size_t kMaxImages = 8;
-constexpr std::size_t kMaxSeen = 1024;
 }  // namespace
 
 SoilSurfaceNode::SoilSurfaceNode(dds::Participant& participant, NodeOptions options)
     : opt_(std::move(options)),
       pipeline_(opt_.settings),
-      writer_(participant, dds::topics::kSoilSurface) {
-  thread_ = std::thread([this] { worker(); });
+      writer_(participant, dds::topics::kSoilSurface),
+      ledger_(common::open_ledger(opt_.state, "soil_surface.db", opt_.ledger_scope)) {
   request_reader_ = std::make_unique<dds::Reader<msg::CaptureRequest>>(
       participant, dds::topics::kCaptureRequest,
       [this](const msg::CaptureRequest& r) { on_request(r); });
@@ -47,11 +47,24 @@ SoilSurfaceNode::SoilSurfaceNode(dds::Participant& participant, NodeOptions opti
                                                             [this](msg::Image& i) { on_image(i); });
   cloud_reader_ = std::make_unique<dds::Reader<msg::PointCloud>>(
       participant, dds::topics::kPointCloud, [this](msg::PointCloud& c) { on_cloud(c); });
+  health_ = std::make_unique<dds::HealthReporter>(participant);
+  dds::expect_matched(*health_, *cloud_reader_,
+                      std::string("reader ") + dds::topics::kPointCloud.name, "iwm_camera");
+  dds::expect_matched(*health_, writer_, std::string("writer ") + dds::topics::kSoilSurface.name,
+                      "iwm_scheduler");
+  health_->rejects([this] { return rejects_.load(); });
+  health_->counter("detections", [this] { return double(published()); });
+  health_->counter("ledger.write_errors", [this] { return double(ledger_->stats().write_errors); });
+  health_->start();
+  // Last: a constructor that throws before this leaves no thread to terminate the process.
+  thread_ = std::thread([this] { worker(); });
 }
 
 SoilSurfaceNode::~SoilSurfaceNode() { stop(); }
 
 void SoilSurfaceNode::stop() {
+  if (health_) restart_.store(health_->restart_requested());
+  health_.reset();
   cloud_reader_.reset();
   image_reader_.reset();
   request_reader_.reset();
@@ -71,18 +84,16 @@ std::size_t SoilSurfaceNode::published() const {
 void SoilSurfaceNode::on_request(const msg::CaptureRequest& r) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (r.request_id().empty()) return;
-  if (requests_.count(r.request_id())) {
-    if (results_.count(r.request_id())) {
-      republish_.push_back(r.request_id());
-      cv_.notify_all();
-    }
-    return;
+  if (requests_.count(r.request_id()) || ledger_->find("request:" + r.request_id())) {
+    // Seen before (also by an earlier process): its SoilSurface again, once there is one.
+    republish_.push_back(r.request_id());
+    cv_.notify_all();
+    if (requests_.count(r.request_id())) return;
   }
   requests_[r.request_id()] = {r.container_id(), r.pot_height_m(), r.pot_top_diameter_m()};
   request_order_.push_back(r.request_id());
   while (request_order_.size() > opt_.max_pending_requests) {
     requests_.erase(request_order_.front());
-    results_.erase(request_order_.front());
     request_order_.pop_front();
   }
   cv_.notify_all();
@@ -120,14 +131,30 @@ void SoilSurfaceNode::worker() {
   for (;;) {
     QueuedCloud c;
     std::optional<msg::SoilSurface> again;
+    bool republishing = false;
     {
       std::unique_lock<std::mutex> lock(mutex_);
       cv_.wait(lock, [this] { return stop_ || !clouds_.empty() || !republish_.empty(); });
       if (stop_) return;
       if (!republish_.empty()) {
+        republishing = true;
         const std::string id = std::move(republish_.front());
         republish_.pop_front();
-        if (auto it = results_.find(id); it != results_.end()) again = it->second;
+        lock.unlock();
+        if (const auto e = ledger_->find("request:" + id);
+            e && e->state == common::LedgerState::Done) {
+          again = dds::from_cdr<msg::SoilSurface>(e->answer);
+          // SoilSurface is keyed by container (state): only the container's latest is
+          // published again, an older one would replace it for every late joiner.
+          if (again && ledger_->value("latest:" + again->container_id()).value_or("") != id) {
+            IWM_LOG_INFO("capture_request_repeated",
+                         "request={} (not the container's latest soil surface: on record, not "
+                         "published again)",
+                         id);
+            again.reset();
+          }
+        }
+        lock.lock();
       } else {
         c = std::move(clouds_.front());
         clouds_.pop_front();
@@ -137,22 +164,29 @@ void SoilSurfaceNode::worker() {
       const bool ok = writer_.write(*again);
       IWM_LOG_INFO("capture_request_repeated", "request={} republished={} status={}",
                    again->request_id(), ok, again->status());
-      continue;
     }
+    if (republishing) continue;
     process(c);
   }
 }
 
 void SoilSurfaceNode::publish(const Detection& d, const std::string& container,
-                              const std::string& request) {
+                              const std::string& request, const std::string& cloud_key) {
   msg::SoilSurface m = to_msg(d, container, request);
   {
     std::lock_guard<std::mutex> lock(mutex_);
     m.header(dds::make_header(wall_clock().now(), "base", seq_));
-    // Kept and counted before it is written: a subscriber that sees it may repeat the request
-    // at once, and the repeat must find it.
-    if (requests_.count(request)) results_[request] = m;
     ++published_;
+  }
+  // On record before it is written: a subscriber that sees it may repeat the request at once,
+  // and the repeat must find it.
+  try {
+    const std::string bytes = dds::to_cdr(m);
+    ledger_->finish(cloud_key, bytes);
+    ledger_->finish("request:" + request, bytes);
+    ledger_->set_value("latest:" + container, request);
+  } catch (const common::LedgerError& e) {
+    IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\"", request, e.what());
   }
   if (!writer_.write(m)) {
     IWM_LOG_ERROR("write_failed", "topic={} request={}", dds::topics::kSoilSurface.name, request);
@@ -163,22 +197,24 @@ void SoilSurfaceNode::process(const QueuedCloud& q) {
   const msg::PointCloud& c = q.cloud;
   const common::TimeNs started = wall_clock().now();
   const std::string& rid = c.request_id();
-  const auto key = std::make_pair(rid, c.header().seq());
+  const std::string key = "cloud:" + rid + "#" + std::to_string(c.header().seq());
+  try {
+    using Action = common::CommandLedger::Action;
+    const auto a = ledger_->admit(key, "");
+    if (a.action == Action::Repeat || a.action == Action::InProgress) {
+      IWM_LOG_DEBUG("cloud_repeated", "request={} seq={}", rid, c.header().seq());
+      return;
+    }
+    // Execute, or Interrupted (an earlier process died on it): a detection only observes.
+  } catch (const common::LedgerError& e) {
+    IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\" (processed unrecorded)", rid,
+                  e.what());
+  }
   Request req;
   bool known = false;
   std::shared_ptr<const msg::Image> image;
   {
     std::unique_lock<std::mutex> lock(mutex_);
-    if (seen_.count(key)) {
-      IWM_LOG_DEBUG("cloud_repeated", "request={} seq={}", rid, c.header().seq());
-      return;
-    }
-    seen_.insert(key);
-    seen_order_.push_back(key);
-    while (seen_order_.size() > kMaxSeen) {
-      seen_.erase(seen_order_.front());
-      seen_order_.pop_front();
-    }
     // The CaptureRequest and the Image travel on other topics and may arrive a little later.
     known = cv_.wait_for(lock, std::chrono::milliseconds(opt_.request_wait_ms), [&] {
       return stop_ || requests_.count(rid) > 0;
@@ -192,11 +228,14 @@ void SoilSurfaceNode::process(const QueuedCloud& q) {
   Detection bad;
   bad.status = Status::BadInput;
   if (!known) {
+    ++rejects_;
     IWM_LOG_WARN("cloud_ignored", "request={} container={} reason=unknown_request", rid, container);
+    ledger_->forget(key);  // not answered: the same cloud sent again later is processed
     return;
   }
   if (container.empty()) {
     IWM_LOG_WARN("cloud_ignored", "request={} reason=no_container_id", rid);
+    ledger_->forget(key);
     return;
   }
   if (!std::isfinite(req.pot_height_m) || !(req.pot_height_m > 0.0)) {
@@ -208,8 +247,9 @@ void SoilSurfaceNode::process(const QueuedCloud& q) {
     bad.reason = "T_base_camera is not a finite rigid transform";
   }
   if (!bad.reason.empty()) {
+    ++rejects_;
     IWM_LOG_WARN("bad_input", "request={} container={} reason={}", rid, container, bad.reason);
-    publish(bad, container, rid);
+    publish(bad, container, rid, key);
     return;
   }
   PotContext pot;
@@ -239,7 +279,7 @@ void SoilSurfaceNode::process(const QueuedCloud& q) {
                rid, container, to_string(d.status), d.method, d.inliers, d.center.x(), d.center.y(),
                d.center.z(), d.target.x(), d.target.y(), d.target.z(), d.appearance.lightness,
                total, d.reason);
-  publish(d, container, rid);
+  publish(d, container, rid, key);
 }
 
 }  // namespace iwm::soil_surface

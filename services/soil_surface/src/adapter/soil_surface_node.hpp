@@ -1,8 +1,11 @@
 #pragma once
 // The soil-surface DDS node: remembers CaptureRequests (pot geometry per request id), pairs
 // each PointCloud with its Image, runs the pipeline on a worker thread and publishes
-// SoilSurface keyed by container.
+// SoilSurface keyed by container. Each cloud (request id, seq) is processed once, also across
+// restarts, and a repeated CaptureRequest gets the stored SoilSurface again: the command
+// ledger (iwm/common/ledger.hpp).
 
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <map>
@@ -11,9 +14,11 @@
 #include <set>
 #include <thread>
 
+#include "iwm/common/ledger.hpp"
 #include "iwm/common/workstation.hpp"
 #include "iwm/common/clock.hpp"
 #include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/health.hpp"
 #include "iwm/soil_surface/pipeline.hpp"
 
 namespace iwm::soil_surface {
@@ -24,6 +29,9 @@ struct NodeOptions {
   std::size_t max_pending_requests = 256;
   int image_wait_ms = 300;     ///< wait this long for the Image of a cloud
   int request_wait_ms = 1000;  ///< and for a cloud's CaptureRequest
+  /// The command ledger (state.*; main sets it from the config, whose default is "auto").
+  common::LedgerOptions state{":memory:"};
+  std::string ledger_scope = "soil_surface";  ///< main: "soil_surface/domain-<N>"
 };
 
 class SoilSurfaceNode {
@@ -36,6 +44,8 @@ class SoilSurfaceNode {
   /// Detections handed to the writer (counted just before the write; republished answers to a
   /// repeated request are not counted).
   std::size_t published() const;
+  /// True when the health watchdog asked for a restart (main exits non-zero).
+  bool restart_requested() const { return restart_.load(); }
 
  private:
   struct Request {
@@ -53,7 +63,9 @@ class SoilSurfaceNode {
   void on_image(msg::Image& i);       ///< moves from `i`
   void worker();
   void process(const QueuedCloud& q);
-  void publish(const Detection& d, const std::string& container, const std::string& request);
+  /// Publishes a detection and puts it on record under `cloud_key` and the request's key.
+  void publish(const Detection& d, const std::string& container, const std::string& request,
+               const std::string& cloud_key);
 
   NodeOptions opt_;
   SoilSurfacePipeline pipeline_;
@@ -61,6 +73,9 @@ class SoilSurfaceNode {
   std::unique_ptr<dds::Reader<msg::CaptureRequest>> request_reader_;
   std::unique_ptr<dds::Reader<msg::PointCloud>> cloud_reader_;
   std::unique_ptr<dds::Reader<msg::Image>> image_reader_;
+  std::unique_ptr<dds::HealthReporter> health_;  // after the endpoints it watches
+  std::atomic<std::uint64_t> rejects_{0};
+  std::atomic<bool> restart_{false};
 
   mutable std::mutex mutex_;
   std::condition_variable cv_;
@@ -69,12 +84,10 @@ class SoilSurfaceNode {
   std::map<std::string, std::shared_ptr<const msg::Image>> images_;  // request_id -> latest image
   std::deque<std::string> image_order_;
   std::deque<QueuedCloud> clouds_;
-  /// The last SoilSurface published per request id (same bound as requests_): a repeated
-  /// CaptureRequest gets it again instead of a second detection.
-  std::map<std::string, msg::SoilSurface> results_;
+  /// "cloud:<request>#<seq>" (processed once) and "request:<request>" (its last SoilSurface,
+  /// given again to a repeated CaptureRequest instead of a second detection).
+  std::unique_ptr<common::CommandLedger> ledger_;
   std::deque<std::string> republish_;
-  std::set<std::pair<std::string, std::uint64_t>> seen_;  // (request_id, seq) processed
-  std::deque<std::pair<std::string, std::uint64_t>> seen_order_;
   std::uint64_t seq_ = 0;
   std::size_t published_ = 0;
   bool stop_ = false;

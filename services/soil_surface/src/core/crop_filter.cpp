@@ -57,6 +57,7 @@ CroppedCloud CropFilter::apply_rows(const CloudView& cloud, const Eigen::Isometr
   const Eigen::Vector3f t = T.translation().cast<float>();
   const float x_min = static_cast<float>(s_.x_min), x_max = static_cast<float>(s_.x_max);
   const float y_max = static_cast<float>(s_.y_max);
+  const float y_min = static_cast<float>(s_.y_min);
   const float z_lo = static_cast<float>(s_.table_z + s_.table_margin_m);
   const float z_hi = static_cast<float>(s_.table_z + s_.pot_height_m + s_.epsilon_m);
   const bool radial = s_.pot_radius_m > 0.0;
@@ -83,7 +84,7 @@ CroppedCloud CropFilter::apply_rows(const CloudView& cloud, const Eigen::Isometr
       const float qx = R(0, 0) * x + R(0, 1) * y + R(0, 2) * z + t.x();
       if (qx <= x_min || qx >= x_max) continue;
       const float qy = R(1, 0) * x + R(1, 1) * y + R(1, 2) * z + t.y();
-      if (qy >= y_max) continue;
+      if (qy >= y_max || qy <= y_min) continue;
       if (radial && (qx - pcx) * (qx - pcx) + (qy - pcy) * (qy - pcy) > r2) continue;
       out.points.emplace_back(qx, qy, qz);
       out.pixels.push_back(v * cloud.width + u);

@@ -61,6 +61,20 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
     return finish(Status::NoPoints, "no points in the reach box and the table-to-pot-top band");
   }
 
+  {
+    // The octree's keys hold 2^20 voxels per axis at most before they alias; the crop bounds
+    // the box, this says so when a configuration does not.
+    Eigen::Vector3f lo = cropped.points.front(), hi = lo;
+    for (const auto& p : cropped.points) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    const double span = (hi - lo).maxCoeff();
+    if (s_.octree.enabled && span / s_.octree.resolution_m > double(1u << 20)) {
+      return finish(Status::BadInput, "cropped cloud spans " + std::to_string(span) +
+                                          " m: more than the octree's 2^20 voxels per axis");
+    }
+  }
   t = Clock::now();
   const FilteredCloud filtered = OctreeFilter(s_.octree).apply(cropped.points);
   d.timings.push_back({"octree", ms_since(t)});

@@ -1,3 +1,4 @@
+#include "iwm/common/ledger.hpp"
 #include "iwm/soil_surface/soil_surface_config.hpp"
 
 namespace iwm::soil_surface {
@@ -9,6 +10,9 @@ const common::Schema& soil_surface_schema() {
                  "estimator reported: paper (median of inliers, min y) or rim (pot-rim circle)",
                  {"paper", "rim"})
         .add_double("crop.epsilon_m", 0.02, "m", 0.0, 0.5, "Eq. 1: z < z_TT + z_pot + epsilon")
+        .add_double("crop.y_min_m", 0.0, "m", -2.0, 2.0,
+                    "points with y below this (at or behind the robot's base) are dropped; must "
+                    "be below workstation.reach_m's y_max")
         .add_double("crop.table_margin_m", 0.005, "m", 0.0, 0.1,
                     "drop z < z_TT + margin (table points with noise)")
         .add_double("crop.pot_radius_m", 0.0, "m", 0.0, 2.0,
@@ -72,6 +76,7 @@ const common::Schema& soil_surface_schema() {
                     "a pixel is green when a* < -this")
         .add_int("service.max_pending_requests", 256, "", 1, 100000,
                  "capture requests remembered for matching clouds");
+    common::add_ledger_keys(s, "soil_surface.db");
     return s;
   }();
   return schema;
@@ -86,6 +91,12 @@ PipelineSettings settings_from(const common::Params& p, const common::Workstatio
   s.crop.table_z = ws.table_z;
   s.crop.pot_center = ws.pot_center;
   s.crop.epsilon_m = p.get_double("crop.epsilon_m");
+  s.crop.y_min = p.get_double("crop.y_min_m");
+  if (s.crop.y_min >= s.crop.y_max) {
+    throw common::ConfigError("soil_surface.crop.y_min_m",
+                              "must be below the workstation's reach y_max (" +
+                                  std::to_string(s.crop.y_max) + " m)");
+  }
   s.crop.table_margin_m = p.get_double("crop.table_margin_m");
   s.crop.pot_radius_m = p.get_double("crop.pot_radius_m");
   s.crop.threads = static_cast<int>(p.get_int("crop.threads"));

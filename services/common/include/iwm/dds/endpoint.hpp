@@ -16,6 +16,7 @@
 #include <condition_variable>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -103,6 +104,8 @@ class Reader {
   /// Takes the sample by non-const reference: a callback that keeps it (a 5 MB cloud) may move
   /// from it instead of copying; one taking `const T&` works as well.
   using Callback = std::function<void(T&)>;
+  /// A callback that also gets the sample's SampleInfo (who wrote it: sample_identity).
+  using InfoCallback = std::function<void(T&, const eprosima::fastdds::dds::SampleInfo&)>;
 
   /// With a callback, every valid sample goes to it (listener thread); without, samples queue
   /// (at most `queue_limit`, oldest dropped) for take().
@@ -111,12 +114,26 @@ class Reader {
       : Reader(p, topic, reader_qos(p, topic.qos), std::move(on_sample), queue_limit) {}
   Reader(Participant& p, const Topic<T>& topic, const eprosima::fastdds::dds::DataReaderQos& qos,
          Callback on_sample, std::size_t queue_limit = 1000)
+      : Reader(p, topic, qos, InfoCallback{}, queue_limit, std::move(on_sample)) {}
+  /// Every valid sample with its SampleInfo to `on_sample` (listener thread).
+  static std::unique_ptr<Reader> with_info(Participant& p, const Topic<T>& topic,
+                                           InfoCallback on_sample) {
+    return std::unique_ptr<Reader>(
+        new Reader(p, topic, reader_qos(p, topic.qos), std::move(on_sample), 1000, Callback{}));
+  }
+
+ private:
+  Reader(Participant& p, const Topic<T>& topic, const eprosima::fastdds::dds::DataReaderQos& qos,
+         InfoCallback with_info, std::size_t queue_limit, Callback on_sample)
       : participant_(p), listener_(std::move(on_sample), queue_limit) {
+    listener_.info_callback = std::move(with_info);
     using PS = typename PubSubOf<T>::type;
     auto* t = p.topic(topic.name, eprosima::fastdds::dds::TypeSupport(new PS()));
     reader_ = p.subscriber()->create_datareader(t, qos, &listener_);
     if (reader_ == nullptr) throw DdsError(std::string("cannot create reader on ") + topic.name);
   }
+
+ public:
   ~Reader() {
     if (reader_ != nullptr) {
       reader_->set_listener(nullptr);
@@ -163,7 +180,9 @@ class Reader {
              eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
         received.fetch_add(1);
-        if (callback) {
+        if (info_callback) {
+          info_callback(sample, info);
+        } else if (callback) {
           callback(sample);
         } else {
           std::lock_guard<std::mutex> lock(mutex);
@@ -182,6 +201,7 @@ class Reader {
       lost.store(static_cast<std::uint64_t>(s.total_count));
     }
     Callback callback;
+    InfoCallback info_callback;
     std::size_t queue_limit;
     std::mutex mutex;
     std::condition_variable cv;

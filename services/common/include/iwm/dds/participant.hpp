@@ -3,13 +3,18 @@
 // it. Creation failures throw DdsError with context, as in the Fast DDS examples.
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/rtps/common/GuidPrefix_t.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <vector>
 #include <stdexcept>
 #include <string>
 
@@ -50,13 +55,27 @@ class Participant {
   /// True when the participant's profile enables DDS Security (an authentication plugin).
   bool secure() const { return secure_; }
 
+  /// Name of a remote participant discovered on the domain (nullopt when unknown or gone).
+  /// Without DDS Security a name is what the participant says it is, not who it is.
+  std::optional<std::string> participant_name(
+      const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) const;
+  /// Names of the remote participants discovered now (one entry per participant).
+  std::vector<std::string> discovered_participants() const;
+
   /// Registers the type (once) and returns the topic of that name (created once).
   eprosima::fastdds::dds::Topic* topic(const std::string& name,
                                        eprosima::fastdds::dds::TypeSupport type);
 
  private:
+  struct Discovery : eprosima::fastdds::dds::DomainParticipantListener {
+    void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                  eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+    mutable std::mutex mutex;
+    std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> names;
+  };
   ParticipantOptions options_;
   bool secure_ = false;
+  Discovery discovery_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

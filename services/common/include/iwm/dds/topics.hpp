@@ -2,6 +2,8 @@
 // Every topic of the graph in one place: its name, its type and its QoS class.
 // docs/architecture.md has the same table for people.
 
+#include "common.h"
+#include "commonPubSubTypes.h"
 #include "camera.h"
 #include "cameraPubSubTypes.h"
 #include "arm.h"
@@ -47,6 +49,7 @@ struct PubSubOf;
   struct PubSubOf<::iwm::msg::T> {              \
     using type = ::iwm::msg::T##PubSubType;     \
   };
+IWM_DDS_PUBSUB(Health)
 IWM_DDS_PUBSUB(CameraInfo)
 IWM_DDS_PUBSUB(CaptureRequest)
 IWM_DDS_PUBSUB(ArmState)
@@ -116,6 +119,8 @@ inline constexpr Topic<IrrigationCommand> kIrrigationCommand{"iwm/irrigation/com
                                                              QosClass::Command};
 inline constexpr Topic<IrrigationEvent> kIrrigationEvent{"iwm/irrigation/event",
                                                          QosClass::Event};
+// every service
+inline constexpr Topic<Health> kHealth{"iwm/health", QosClass::State};
 // simulation only
 inline constexpr Topic<SimClock> kSimClock{"iwm/sim/clock", QosClass::Sensor};
 inline constexpr Topic<SimTruth> kSimTruth{"iwm/sim/truth", QosClass::State};

@@ -5,6 +5,7 @@
 // reading again, also after a restart: executed requests live in the command ledger
 // (iwm/common/ledger.hpp, SQLite); an id reused for another request is rejected.
 
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <map>
@@ -14,6 +15,7 @@
 #include <thread>
 
 #include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/health.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/probe/probe.hpp"
 #include "iwm/common/ledger.hpp"
@@ -38,6 +40,8 @@ class ProbeNode {
   /// The ledger's file (":memory:" when persistence is off or the file could not be opened).
   const std::string& state_path() const { return ledger_->path(); }
   common::LedgerStats ledger_stats() const { return ledger_->stats(); }
+  /// True when the health watchdog asked for a restart (main exits non-zero).
+  bool restart_requested() const { return restart_.load(); }
 
  private:
   void on_truth(const msg::SimTruth& t);
@@ -46,8 +50,9 @@ class ProbeNode {
   msg::ProbeReading handle(const msg::ProbeRequest& r);
   msg::ProbeReading rejected(const msg::ProbeRequest& r, const std::string& reason);
   /// The reading to publish for `r`: the stored one of a repeat, or a new one; `executed`
-  /// tells which.
-  msg::ProbeReading answer(const msg::ProbeRequest& r, bool& executed);
+  /// tells which; `stale`: a repeat of a reading that is no longer its container's latest
+  /// (not to be published again).
+  msg::ProbeReading answer(const msg::ProbeRequest& r, bool& executed, bool& stale);
 
   ProbeConfig config_;
   std::unique_ptr<ProbeBackend> backend_;
@@ -68,6 +73,9 @@ class ProbeNode {
   dds::Writer<msg::ProbeReading> writer_;
   std::unique_ptr<dds::Reader<msg::SimTruth>> truth_reader_;
   std::unique_ptr<dds::Reader<msg::ProbeRequest>> request_reader_;
+  std::unique_ptr<dds::HealthReporter> health_;  // after the endpoints it watches
+  std::atomic<std::uint64_t> rejects_{0};
+  std::atomic<bool> restart_{false};
   std::thread thread_;
 };
 

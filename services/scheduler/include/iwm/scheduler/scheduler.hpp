@@ -3,6 +3,7 @@
 // planner, and the assessment and irrigation decision of a visit. The DDS node and
 // `simulate-season` drive this same class.
 
+#include <atomic>
 #include <map>
 #include <memory>
 #include <optional>
@@ -124,7 +125,7 @@ class Scheduler {
   void sync_filter(const std::string& id);
   std::map<std::string, ContainerRow> rows_;
   probe::TextureRefits refits_;
-  int rejected_irrigation_reports_ = 0;
+  std::atomic<int> rejected_irrigation_reports_{0};  // read by the health thread
 };
 
 const char* to_string(Scheduler::IrrigationIntake i);

@@ -35,6 +35,9 @@ class SchedulerNode {
   ~SchedulerNode();
   /// Runs until a stop condition or shutdown; returns the summary.
   RunSummary run(const RunOptions& run);
+  /// True when the health watchdog stopped the run for a restart (main exits with
+  /// dds::kWatchdogExitCode).
+  bool restart_requested() const;
 
  private:
   struct Impl;

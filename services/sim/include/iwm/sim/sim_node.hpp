@@ -29,6 +29,8 @@ class SimNode {
   void start();
   /// Stops and joins it (idempotent).
   void stop();
+  /// True when the health watchdog asked for a restart (main exits non-zero).
+  bool restart_requested() const;
 
  private:
   struct Impl;

@@ -18,6 +18,10 @@ struct CropSettings {
   double x_min = -0.35;  ///< reach box, base frame, m
   double x_max = 0.35;
   double y_max = 0.85;
+  /// Lower bound in y (the paper's crop has none): points behind this (towards and past the
+  /// robot's base) are not the pot, and an unbounded box would let one crafted point stretch
+  /// the octree past its key range.
+  double y_min = 0.0;
   double table_z = 0.0;           ///< z_TT, m
   double pot_height_m = 0.18;     ///< z_pot, m
   double epsilon_m = 0.02;        ///< above the pot top, m (Eq. 1)
