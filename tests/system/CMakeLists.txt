@@ -30,3 +30,15 @@ add_test(NAME fault.kill_restart
                  --build-dir "${PROJECT_BINARY_DIR}")
 set_tests_properties(fault.kill_restart PROPERTIES
   LABELS fault TIMEOUT 420 RUN_SERIAL TRUE ENVIRONMENT "${iwm_system_env}")
+
+# Soak (label soak, domain 205): 14 simulated days at 4,000x on two namespace hosts with 10 %
+# loss, a random service SIGKILLed every 40 s, old commands, events and forged clocks replayed
+# by an outside participant (iwm_system_replayer). The long form: docs/testing.md.
+add_executable(iwm_system_replayer replayer.cpp)
+target_link_libraries(iwm_system_replayer PRIVATE iwm_dds nlohmann_json::nlohmann_json)
+iwm_target_defaults(iwm_system_replayer)
+add_test(NAME soak.short
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/soak.sh" --domain 205 --days 14 --speedup 4000
+                 --kill-every 40 --seed 17 --build-dir "${PROJECT_BINARY_DIR}")
+set_tests_properties(soak.short PROPERTIES
+  LABELS soak TIMEOUT 900 RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "${iwm_system_env}")

@@ -563,8 +563,18 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
     }
     const double now = m.now_s();
     m.scheduler->advance(now);
-    if (run.max_sim_days > 0 && now / 86400.0 >= run.max_sim_days && !visit) break;
-    if (run.max_visits > 0 && summary.visits >= run.max_visits && !visit) break;
+    // The end of a run waits for loose ends: an interrupted visit to resume and any container
+    // recorded at the workstation to bring home (a scheduler restarted after its last day
+    // must not leave them).
+    const bool loose_ends = visit || m.resume || [&] {
+      for (const auto& c : m.scheduler->greenhouse().containers) {
+        if (m.scheduler->row(c.id).location == "workstation") return true;
+      }
+      return false;
+    }();
+    const bool run_over = (run.max_sim_days > 0 && now / 86400.0 >= run.max_sim_days) ||
+                          (run.max_visits > 0 && summary.visits >= run.max_visits);
+    if (run_over && !loose_ends) break;
 
     if (!visit && m.resume) {
       // Go on with the visit a crash interrupted, from what the database says was confirmed.
@@ -604,7 +614,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
       }
     }
 
-    if (!visit) {
+    if (!visit && !run_over) {
       if (auto id = m.scheduler->due_now(now)) {
         char vid[64];
         std::snprintf(vid, sizeof(vid), "v%05d-%s", ++visit_serial, id->c_str());
