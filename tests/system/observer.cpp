@@ -1,7 +1,8 @@
 // iwm_system_observer: an outside DDS subscriber for the system and fault tests, as any other
 // DDS tool on either host would be. It records the latest soil surface, soil assessment and
 // container status of every container (transient local: a late joiner gets them at once), the
-// irrigation events by command id, and the arrival times of the arm state stream, and writes one
+// irrigation events by command id, every service's iwm/health, and the arrival times of the
+// arm state stream, and writes one
 // JSON summary when it stops (SIGTERM/SIGINT, --timeout, or when every --expect container has
 // all three soil data topics).
 #include <nlohmann/json.hpp>
@@ -27,6 +28,7 @@ namespace {
 namespace t = iwm::dds::topics;
 using iwm::msg::ArmState;
 using iwm::msg::ContainerStatus;
+using iwm::msg::Health;
 using iwm::msg::IrrigationEvent;
 using iwm::msg::SoilAssessment;
 using iwm::msg::SoilSurface;
@@ -44,6 +46,8 @@ struct Record {
   nlohmann::json statuses = nlohmann::json::object();
   std::map<std::string, int> irrigation_events;
   std::vector<double> arm_times;
+  /// Per service: samples seen, of them "ok", the last state, its detail, the largest RSS.
+  nlohmann::json health = nlohmann::json::object();
 
   bool has_all(const std::set<std::string>& ids) {
     std::lock_guard<std::mutex> lock(mutex);
@@ -63,6 +67,7 @@ struct Record {
             {"soil_assessment", assessments},
             {"container_status", statuses},
             {"irrigation_event", events},
+            {"health", health},
             {"arm_state", {{"count", arm_times.size()}, {"times", arm_times}}}};
   }
 };
@@ -121,6 +126,18 @@ int main(int argc, char** argv) {
     iwm::dds::Reader<IrrigationEvent> events(p, t::kIrrigationEvent, [&](const IrrigationEvent& e) {
       std::lock_guard<std::mutex> lock(rec.mutex);
       if (e.status() == "applied") ++rec.irrigation_events[e.command_id()];
+    });
+    iwm::dds::Reader<Health> health(p, t::kHealth, [&](const Health& h) {
+      std::lock_guard<std::mutex> lock(rec.mutex);
+      auto& e = rec.health[h.service()];
+      if (!e.is_object()) e = nlohmann::json::object();  // value() throws on null
+      e["samples"] = e.value("samples", 0) + 1;
+      e["ok"] = e.value("ok", 0) + (h.state() == "ok" ? 1 : 0);
+      e["last_state"] = h.state();
+      e["last_detail"] = h.detail();
+      e["max_rss_mb"] = std::max(e.value("max_rss_mb", 0.0),
+                                 static_cast<double>(h.resident_memory_bytes()) / 1048576.0);
+      e["expected"] = h.expected_peers().size();
     });
     std::unique_ptr<iwm::dds::Reader<ArmState>> arm;
     if (!no_arm_state) {

@@ -185,6 +185,19 @@ missing = visited - set(surf)
 assert not missing, f"observer on the UGV side has no soil surface of {missing}"
 assert visited <= set(obs["soil_assessment"]), "observer misses assessments"
 print(f"observer: arm state samples {obs['arm_state']['count']}, soil surfaces of {sorted(surf)}")
+# Every service said how it is on iwm/health, and was "ok" (each expected pair matched) at
+# some point of the run; the last states are printed (services outliving the scheduler end
+# degraded: their scheduler peer is gone).
+health = obs["health"]
+services = ["iwm_sim", "iwm_camera", "iwm_soil_surface", "iwm_arm", "iwm_probe", "iwm_ugv", "iwm_scheduler"]
+missing = [s for s in services if s not in health]
+assert not missing, f"no iwm/health from {missing}"
+never_ok = [s for s in services if health[s]["ok"] == 0]
+assert not never_ok, f"never ok: {[(s, health[s]['last_detail']) for s in never_ok]}"
+for s in services:
+    h = health[s]
+    assert h["max_rss_mb"] > 1, f"{s}: no resident memory reported"
+    print(f"health {s}: {h['samples']} samples, {h['ok']} ok, expects {h['expected']}, max RSS {h['max_rss_mb']:.0f} MB, last {h['last_state']}")
 if case == "cut":
     # Arm state (100 Hz, workstation) must stop arriving during the cut: nothing bypasses the veth.
     times = obs["arm_state"]["times"]

@@ -147,7 +147,6 @@ struct SchedulerNode::Impl {
   std::unique_ptr<dds::Reader<msg::SimClock>> clock_r;
 
   std::unique_ptr<dds::HealthReporter> health;  // after the endpoints it watches
-  std::atomic<std::uint64_t> input_rejects{0};  // samples refused at intake (not the clock)
 
   std::optional<VisitRow> resume;  // an interrupted visit to go on with
   double last_recovery_wall_s = -1e18;
@@ -200,9 +199,11 @@ struct SchedulerNode::Impl {
     if (clock_kind == "sim") {
       dds::expect_matched(h, *clock_r, std::string("reader ") + t::kSimClock.name, clock_source);
     }
-    h.rejects([this] { return clock_rejects.load() + input_rejects.load(); });
+    h.rejects([this] {
+      return clock_rejects.load() +
+             static_cast<std::uint64_t>(scheduler->rejected_irrigation_reports());
+    });
     h.counter("rejects.sim_clock", [this] { return static_cast<double>(clock_rejects.load()); });
-    h.counter("rejects.input", [this] { return static_cast<double>(input_rejects.load()); });
     h.counter("rejects.irrigation_reports",
               [this] { return static_cast<double>(scheduler->rejected_irrigation_reports()); });
     h.start();
