@@ -136,6 +136,20 @@ sys_counter_bytes() {
   ip netns exec "$SYS_UGV" nft list counter inet iwm_link "$1" | sed -n 's/.*bytes \([0-9]*\).*/\1/p'
 }
 
+# sys_profiles UGV_SHM: the two hosts' profiles as an installer writes them (deploy/gen-profile.sh)
+# with the discovery server on the workstation: $SYS_DIR/workstation.xml and $SYS_DIR/ugv.xml
+# (shared memory on the workstation; on the UGV side on|off). Sets SYS_SERVER.
+sys_profiles() {
+  local root
+  root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+  SYS_SERVER="$SYS_WS_IP:11811"
+  "$root/deploy/gen-profile.sh" --role workstation --address "$SYS_WS_IP" \
+    --discovery-server "$SYS_SERVER" --shm on --output "$SYS_DIR/workstation.xml" ||
+    sys_fail "gen-profile workstation"
+  "$root/deploy/gen-profile.sh" --role ugv --address "$SYS_UGV_IP" --discovery-server "$SYS_SERVER" \
+    --shm "$1" --output "$SYS_DIR/ugv.xml" || sys_fail "gen-profile ugv"
+}
+
 # sys_spawn NS NAME cmd...: runs cmd in namespace NS in its own process group, log NAME.log.
 sys_spawn() {
   local ns="$1" name="$2"

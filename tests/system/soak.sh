@@ -49,11 +49,7 @@ sys_require_root
 sys_setup "sk$$" "$((domain - 180))"
 sys_log "soak: $days simulated days at ${speedup}x, a kill every ${kill_every} s (seed $seed), 10 % loss, domain $domain, dir $SYS_DIR"
 
-server="$SYS_WS_IP:11811"
-"$root/deploy/gen-profile.sh" --role workstation --address "$SYS_WS_IP" --discovery-server "$server" \
-  --shm on --output "$SYS_DIR/workstation.xml" || sys_fail "gen-profile workstation"
-"$root/deploy/gen-profile.sh" --role ugv --address "$SYS_UGV_IP" --discovery-server "$server" \
-  --shm on --output "$SYS_DIR/ugv.xml" || sys_fail "gen-profile ugv"
+sys_profiles on
 
 # The shipped config at this speed-up (the calibration beside it, as the config names it).
 config="$SYS_DIR/iwm.yaml"

@@ -47,11 +47,7 @@ sys_log "namespaces $SYS_WS ($SYS_WS_IP) and $SYS_UGV ($SYS_UGV_IP), domain $dom
 # shared memory could join them behind the veth's back; Fast DDS only uses it with participants
 # of the same host id (derived from the interface addresses, which differ here as on two real
 # computers). The cut case proves nothing bypassed the veth (--ugv-shm off rules it out).
-server="$SYS_WS_IP:11811"
-"$root/deploy/gen-profile.sh" --role workstation --address "$SYS_WS_IP" --discovery-server "$server" \
-  --shm on --output "$SYS_DIR/workstation.xml" || sys_fail "gen-profile workstation"
-"$root/deploy/gen-profile.sh" --role ugv --address "$SYS_UGV_IP" --discovery-server "$server" \
-  --shm "$ugv_shm" --output "$SYS_DIR/ugv.xml" || sys_fail "gen-profile ugv"
+sys_profiles "$ugv_shm"
 
 config="$root/config/iwm.yaml"
 export IWM_CONFIG_DIR="$root/config" IWM_BUILD_DIR="$build_dir"
