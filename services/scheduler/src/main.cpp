@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
+#include <utility>
 #include <stdexcept>
 
 #include "iwm/common/cli.hpp"
@@ -14,6 +16,7 @@
 #include "iwm/common/shutdown.hpp"
 #include "iwm/dds/health.hpp"
 #include "iwm/scheduler/calibration.hpp"
+#include "iwm/scheduler/eto.hpp"
 #include "iwm/scheduler/report.hpp"
 #include "iwm/scheduler/scheduler_node.hpp"
 #include "iwm/scheduler/season.hpp"
@@ -36,6 +39,98 @@ void write_report(const common::Greenhouse& gh, const common::Params& p, const s
       s, store, "iwm run report",
       plotted ? (slash == std::string::npos ? png : png.substr(slash + 1)) : "", truth);
   if (!out) throw std::runtime_error("cannot write the report " + path);
+}
+
+/// The `eto` subcommand's inputs as given (unset ones stay empty: the daily and the hourly form
+/// need different ones).
+struct EtoCli {
+  bool hourly = false, json = false;
+  std::optional<double> tmax, tmin, rh_max, rh_min, rs, sunshine, t, rh, hour;
+  double wind = 2.0, wind_height = 2.0, altitude = 0.0, period = 1.0, longitude = 0.0,
+         utc_offset = 0.0, night_rs_rso = 0.8;
+  std::optional<double> latitude;
+  std::optional<int> day;
+};
+
+nlohmann::json terms_json(const scheduler::eto::Terms& t) {
+  return {{"pressure_kpa", t.pressure_kpa}, {"gamma_kpa_per_c", t.gamma_kpa_c},
+          {"delta_kpa_per_c", t.delta_kpa_c}, {"es_kpa", t.es_kpa},
+          {"ea_kpa", t.ea_kpa},             {"vpd_kpa", t.es_kpa - t.ea_kpa},
+          {"u2_m_per_s", t.u2_m_s},          {"ra_mj_per_m2", t.ra},
+          {"rs_mj_per_m2", t.rs},            {"rso_mj_per_m2", t.rso},
+          {"rns_mj_per_m2", t.rns},          {"rnl_mj_per_m2", t.rnl},
+          {"rn_mj_per_m2", t.rn},            {"g_mj_per_m2", t.g}};
+}
+
+/// FAO-56 Penman-Monteith from the command line (docs/eto.md). Exit 2 naming the input that is
+/// missing or out of its physical range.
+int run_eto(const EtoCli& c) {
+  namespace eto = scheduler::eto;
+  const auto need = [](const auto& v, const char* name, const char* form) {
+    if (!v) throw eto::InputError(name, std::string("is required (the ") + form + " form)");
+    return *v;
+  };
+  try {
+    const eto::Site site{c.altitude, need(c.latitude, "latitude", c.hourly ? "hourly" : "daily"),
+                         need(c.day, "day-of-year", c.hourly ? "hourly" : "daily")};
+    nlohmann::json j;
+    if (c.hourly) {
+      for (const auto& [v, name] : {std::pair{c.tmax, "tmax"}, {c.tmin, "tmin"},
+                                    {c.rh_max, "rh-max"}, {c.rh_min, "rh-min"},
+                                    {c.sunshine, "sunshine-hours"}}) {
+        if (v) throw eto::InputError(name, "belongs to the daily form, not --hourly");
+      }
+      eto::HourlyWeather w;
+      w.t_c = need(c.t, "t", "hourly");
+      w.rh_pct = need(c.rh, "rh", "hourly");
+      w.rs_mj_m2 = need(c.rs, "rs", "hourly");
+      w.hour = need(c.hour, "hour", "hourly");
+      w.wind_m_s = c.wind;
+      w.wind_height_m = c.wind_height;
+      w.period_h = c.period;
+      w.longitude_deg = c.longitude;
+      w.utc_offset_h = c.utc_offset;
+      w.night_rs_rso = c.night_rs_rso;
+      const auto r = eto::hourly(site, w);
+      j = {{"method", "FAO-56 Penman-Monteith, hourly (eq. 53)"},
+           {"eto_mm_per_hour", r.eto_mm_per_hour},
+           {"period_h", w.period_h},
+           {"daylight", r.terms.daylight},
+           {"terms", terms_json(r.terms)}};
+    } else {
+      for (const auto& [v, name] : {std::pair{c.t, "t"}, {c.rh, "rh"}, {c.hour, "hour"}}) {
+        if (v) throw eto::InputError(name, "belongs to the --hourly form");
+      }
+      eto::DailyWeather w;
+      w.tmax_c = need(c.tmax, "tmax", "daily");
+      w.tmin_c = need(c.tmin, "tmin", "daily");
+      w.rh_max_pct = need(c.rh_max, "rh-max", "daily");
+      w.rh_min_pct = need(c.rh_min, "rh-min", "daily");
+      w.rs_mj_m2 = c.rs;
+      w.sunshine_h = c.sunshine;
+      w.wind_m_s = c.wind;
+      w.wind_height_m = c.wind_height;
+      const auto r = eto::daily(site, w);
+      auto terms = terms_json(r.terms);
+      terms["daylight_h"] = r.terms.daylight_h;
+      j = {{"method", "FAO-56 Penman-Monteith, daily (eq. 6)"},
+           {"eto_mm_per_day", r.eto_mm_per_day},
+           {"terms", terms}};
+    }
+    if (c.json) {
+      std::cout << j.dump() << "\n";
+    } else if (c.hourly) {
+      std::printf("ETo %.3f mm in the %.2f h period (%s)\n", j["eto_mm_per_hour"].get<double>(),
+                  c.period, j["method"].get<std::string>().c_str());
+    } else {
+      std::printf("ETo %.2f mm/day (%s)\n", j["eto_mm_per_day"].get<double>(),
+                  j["method"].get<std::string>().c_str());
+    }
+    return 0;
+  } catch (const scheduler::eto::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  }
 }
 }  // namespace
 
@@ -114,7 +209,40 @@ int main(int argc, char** argv) {
   cal_cmd->add_option("--min-points", cal_opts.min_points,
                       "Fewer visits of a texture and modality keep the current model")
       ->check(CLI::Range(3, 100000));
+  auto* eto_cmd = app.add_subcommand(
+      "eto", "Reference evapotranspiration ETo, FAO-56 Penman-Monteith, daily or --hourly");
+  EtoCli eto_cli;
+  eto_cmd->add_flag("--hourly", eto_cli.hourly,
+                    "The hourly form (eq. 53): --t --rh --rs (MJ/m2 per period) --hour instead "
+                    "of the daily inputs");
+  eto_cmd->add_option("--tmax", eto_cli.tmax, "Daily maximum air temperature, degC");
+  eto_cmd->add_option("--tmin", eto_cli.tmin, "Daily minimum air temperature, degC");
+  eto_cmd->add_option("--rh-max", eto_cli.rh_max, "Daily maximum relative humidity, %");
+  eto_cmd->add_option("--rh-min", eto_cli.rh_min, "Daily minimum relative humidity, %");
+  eto_cmd->add_option("--rs", eto_cli.rs,
+                      "Solar radiation, MJ/m2/day (hourly: MJ/m2 in the period)");
+  eto_cmd->add_option("--sunshine-hours", eto_cli.sunshine,
+                      "Actual sunshine duration n, h (daily, instead of --rs)");
+  eto_cmd->add_option("--wind", eto_cli.wind, "Mean wind speed, m/s (default 2)");
+  eto_cmd->add_option("--wind-height", eto_cli.wind_height,
+                      "Height of the wind measurement, m (default 2; eq. 47 converts)");
+  eto_cmd->add_option("--altitude", eto_cli.altitude, "Altitude above sea level, m");
+  eto_cmd->add_option("--latitude", eto_cli.latitude, "Latitude, degrees (north positive)");
+  eto_cmd->add_option("--day-of-year", eto_cli.day, "Day of the year, 1-366");
+  eto_cmd->add_option("--t", eto_cli.t, "Hourly: mean air temperature of the period, degC");
+  eto_cmd->add_option("--rh", eto_cli.rh, "Hourly: mean relative humidity of the period, %");
+  eto_cmd->add_option("--hour", eto_cli.hour,
+                      "Hourly: standard clock time at the period's midpoint, h (14.5 for 14-15 h)");
+  eto_cmd->add_option("--period", eto_cli.period, "Hourly: length of the period, h (default 1)");
+  eto_cmd->add_option("--longitude", eto_cli.longitude, "Hourly: longitude, degrees east");
+  eto_cmd->add_option("--utc-offset", eto_cli.utc_offset,
+                      "Hourly: the standard clock's offset from UTC, h");
+  eto_cmd->add_option("--night-rs-rso", eto_cli.night_rs_rso,
+                      "Hourly: Rs/Rso used with the sun below the horizon (default 0.8)");
+  eto_cmd->add_flag("--json", eto_cli.json, "Print one JSON object");
   CLI11_PARSE(app, argc, argv);
+  // Needs no configuration or database: a weather calculation.
+  if (*eto_cmd) return run_eto(eto_cli);
 
   try {
     common::init_logging("scheduler", opts.log_level);
