@@ -8,7 +8,16 @@ scheduler:
     max_jump_s: 3600.0             # sim s ahead of what the speed-up explains; back: never
   database: iwm.db
   calibration_file: calibration.yaml  # assessment models from `iwm_scheduler calibrate`
-  eto_mm_per_day: 4.0              # the weather the water balance forecasts with
+  eto_mm_per_day: 4.0              # ETo without a climate station (or climate.enabled: false)
+  climate:                         # ETo from iwm/greenhouse/climate and climate_forecast
+    enabled: true                  # FAO-56 Penman-Monteith of the station's samples (docs/eto.md)
+    latitude_deg: 36.8             # the greenhouse's site (the sim's climate is set alike)
+    longitude_deg: -2.4
+    utc_offset_h: 0.0
+    altitude_m: 20.0
+    start_day_of_year: 152         # day 0 of the scheduler's clock
+    max_gap_s: 3600.0
+    keep_days: 14.0
   process_noise_mm2_per_day: 3.0
   initial_depletion_raw_frac: 0.5  # a new container is believed half way to RAW...
   initial_sigma_raw_frac: 0.8      # ...with this much doubt, so it is visited first

@@ -7,12 +7,46 @@ sim:
   clock_rate_hz: 10.0       # SimClock rate
   truth_rate_hz: 1.0        # SimTruth republish rate (also on every change)
   start_time_h: 6.0         # hours since season day 0 00:00
-  weather:
+  climate:                  # the greenhouse's own climate (docs/world.md, "Climate")
+    enabled: true           # false: ET0 from weather.* below
+    latitude_deg: 36.8      # Almeria, Spain
+    longitude_deg: -2.4
+    utc_offset_h: 0.0       # the sim clock is this standard time
+    altitude_m: 20.0
+    start_day_of_year: 152  # season day 0 = 1 June
+    transmissivity: 0.62    # of the cover to global radiation
+    cloud_mean: 0.25
+    cloud_sigma: 0.22
+    t_mean_c: 22.0          # inside, day 0
+    t_trend_c_per_day: 0.04
+    t_day_sigma_c: 1.5
+    t_amplitude_c: 6.0      # half the daily range on a clear day
+    heating_setpoint_c: 15.0
+    vent_setpoint_c: 28.0
+    rh_mean_pct: 68.0
+    rh_day_sigma_pct: 6.0
+    air_speed_m_s: 0.3      # vents closed
+    air_speed_vent_m_s: 0.5 # added with the vents open
+    station_period_s: 600.0 # the climate station's sample period (simulated)
+    station_t_sigma_c: 0.2
+    station_rh_sigma_pct: 2.0
+    station_rs_sigma_rel: 0.03
+    station_air_sigma_m_s: 0.05
+    forecast_period_h: 3.0  # a 48 h forecast every 3 simulated hours
+    forecast_hours: 48
+    forecast_t_sigma_c: 0.5
+    forecast_t_growth_c_per_h: 0.03
+    forecast_cloud_sigma: 0.08
+    forecast_cloud_growth_per_h: 0.004
+    forecast_rh_sigma_pct: 3.0
+    forecast_rh_growth_pct_per_h: 0.08
+  weather:                  # used with climate.enabled: false
     eto_mm_per_day: 4.0     # mean daily ET0
     eto_variation: 0.15     # relative 1-sigma, day to day (seeded)
     sunrise_h: 6.0          # ET0 is a half-sine between sunrise and sunset
     sunset_h: 20.0
   crop:                     # FAO-56 Tables 11/12, sweet pepper
+    et_factor_sigma: 0.08   # each plant's own share of Kc ETo (lognormal sigma)
     kc_ini: 0.6
     kc_mid: 1.05
     kc_end: 0.9

@@ -8,7 +8,8 @@ add_library(iwm_common STATIC
   src/cli.cpp
   src/workstation.cpp
   src/greenhouse.cpp
-  src/ledger.cpp)
+  src/ledger.cpp
+  src/eto.cpp)
 add_library(iwm::common ALIAS iwm_common)
 target_include_directories(iwm_common PUBLIC include)
 target_link_libraries(iwm_common PUBLIC yaml-cpp spdlog::spdlog CLI11::CLI11 Eigen3::Eigen

@@ -2,6 +2,7 @@
 # Pure: no DDS, and no estimator's header (the world must be as independent of them as reality). The scheduler's simulate-season drives it directly.
 add_library(iwm_sim_core STATIC
   src/core/world.cpp
+  src/core/climate.cpp
   src/core/soil_physics.cpp
   src/core/config.cpp)
 add_library(iwm::sim_core ALIAS iwm_sim_core)

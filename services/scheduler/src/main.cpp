@@ -16,7 +16,7 @@
 #include "iwm/common/shutdown.hpp"
 #include "iwm/dds/health.hpp"
 #include "iwm/scheduler/calibration.hpp"
-#include "iwm/scheduler/eto.hpp"
+#include "iwm/common/eto.hpp"
 #include "iwm/scheduler/report.hpp"
 #include "iwm/scheduler/scheduler_node.hpp"
 #include "iwm/scheduler/season.hpp"
@@ -44,7 +44,7 @@ void write_report(const common::Greenhouse& gh, const common::Params& p, const s
 /// The `eto` subcommand's inputs as given (unset ones stay empty: the daily and the hourly form
 /// need different ones).
 struct EtoCli {
-  bool hourly = false, json = false;
+  bool hourly = false, json = false, asce = false;
   std::optional<double> tmax, tmin, rh_max, rh_min, rs, sunshine, t, rh, hour;
   double wind = 2.0, wind_height = 2.0, altitude = 0.0, period = 1.0, longitude = 0.0,
          utc_offset = 0.0, night_rs_rso = 0.8;
@@ -52,7 +52,7 @@ struct EtoCli {
   std::optional<int> day;
 };
 
-nlohmann::json terms_json(const scheduler::eto::Terms& t) {
+nlohmann::json terms_json(const iwm::eto::Terms& t) {
   return {{"pressure_kpa", t.pressure_kpa}, {"gamma_kpa_per_c", t.gamma_kpa_c},
           {"delta_kpa_per_c", t.delta_kpa_c}, {"es_kpa", t.es_kpa},
           {"ea_kpa", t.ea_kpa},             {"vpd_kpa", t.es_kpa - t.ea_kpa},
@@ -65,7 +65,7 @@ nlohmann::json terms_json(const scheduler::eto::Terms& t) {
 /// FAO-56 Penman-Monteith from the command line (docs/eto.md). Exit 2 naming the input that is
 /// missing or out of its physical range.
 int run_eto(const EtoCli& c) {
-  namespace eto = scheduler::eto;
+  namespace eto = iwm::eto;
   const auto need = [](const auto& v, const char* name, const char* form) {
     if (!v) throw eto::InputError(name, std::string("is required (the ") + form + " form)");
     return *v;
@@ -91,8 +91,10 @@ int run_eto(const EtoCli& c) {
       w.longitude_deg = c.longitude;
       w.utc_offset_h = c.utc_offset;
       w.night_rs_rso = c.night_rs_rso;
+      w.asce_standardized = c.asce;
       const auto r = eto::hourly(site, w);
-      j = {{"method", "FAO-56 Penman-Monteith, hourly (eq. 53)"},
+      j = {{"method", c.asce ? "ASCE-EWRI 2005 standardized short reference, hourly"
+                             : "FAO-56 Penman-Monteith, hourly (eq. 53)"},
            {"eto_mm_per_hour", r.eto_mm_per_hour},
            {"period_h", w.period_h},
            {"daylight", r.terms.daylight},
@@ -101,6 +103,7 @@ int run_eto(const EtoCli& c) {
       for (const auto& [v, name] : {std::pair{c.t, "t"}, {c.rh, "rh"}, {c.hour, "hour"}}) {
         if (v) throw eto::InputError(name, "belongs to the --hourly form");
       }
+      if (c.asce) throw eto::InputError("asce-standardized", "belongs to the --hourly form");
       eto::DailyWeather w;
       w.tmax_c = need(c.tmax, "tmax", "daily");
       w.tmin_c = need(c.tmin, "tmin", "daily");
@@ -127,7 +130,7 @@ int run_eto(const EtoCli& c) {
                   j["method"].get<std::string>().c_str());
     }
     return 0;
-  } catch (const scheduler::eto::InputError& e) {
+  } catch (const iwm::eto::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   }
@@ -166,7 +169,9 @@ int main(int argc, char** argv) {
                              ->check(CLI::Range(1, 100000));
   season_cmd->add_option("--days", season.days, "Simulated days")->required()->check(CLI::Range(0.01, 3650.0));
   season_cmd->add_option("--seed", season.seed, "Seed of the world and the measurements");
-  season_cmd->add_option("--eto", season.eto_mm_per_day, "Mean reference evapotranspiration, mm/day")
+  season_cmd->add_option("--eto", season.eto_mm_per_day,
+                         "Mean reference evapotranspiration, mm/day: the configured-ETo weather "
+                         "instead of the greenhouse climate (both the world and the plan)")
       ->check(CLI::Range(0.0, 20.0));
   season_cmd->add_option("--policy", season.policy, "planner, timer or oracle")
       ->check(CLI::IsMember({"planner", "timer", "oracle"}));
@@ -239,6 +244,9 @@ int main(int argc, char** argv) {
                       "Hourly: the standard clock's offset from UTC, h");
   eto_cmd->add_option("--night-rs-rso", eto_cli.night_rs_rso,
                       "Hourly: Rs/Rso used with the sun below the horizon (default 0.8)");
+  eto_cmd->add_flag("--asce-standardized", eto_cli.asce,
+                    "Hourly: the ASCE-EWRI 2005 standardized form (C_d 0.24 by day, 0.96 at "
+                    "night) instead of FAO-56 eq. 53 (0.34)");
   eto_cmd->add_flag("--json", eto_cli.json, "Print one JSON object");
   CLI11_PARSE(app, argc, argv);
   // Needs no configuration or database: a weather calculation.
@@ -272,7 +280,8 @@ int main(int argc, char** argv) {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
       nlohmann::json j{{"policy", r.policy},         {"containers", r.containers},
                        {"days", season.days},         {"seed", season.seed},
-                       {"eto_mm_per_day", season.eto_mm_per_day},
+                       {"eto_mm_per_day", r.eto_mm_per_day},
+                       {"climate", r.climate},
                        {"water_l", r.water_l},        {"stress_days", r.stress_days},
                        {"drainage_l", r.drainage_l},  {"ugv_km", r.ugv_km},
                        {"visits", r.visits},          {"irrigations", r.irrigations},

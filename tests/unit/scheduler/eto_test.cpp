@@ -5,9 +5,9 @@
 
 #include <cmath>
 
-#include "iwm/scheduler/eto.hpp"
+#include "iwm/common/eto.hpp"
 
-namespace eto = iwm::scheduler::eto;
+namespace eto = iwm::eto;
 
 namespace {
 
@@ -90,6 +90,10 @@ TEST(Eto, Example19HourlyDayAndNight) {
   EXPECT_NEAR(day.terms.rn, 1.749, 0.002);
   EXPECT_NEAR(day.terms.g, 0.175, 0.001);
   EXPECT_NEAR(day.eto_mm_per_hour, 0.63, 0.005);
+  // The ASCE-EWRI standardized form (C_d 0.24 by day) evaporates a little more.
+  auto asce = ndiaye_hour(14.5, 38.0, 52.0, 3.3, 2.450);
+  asce.asce_standardized = true;
+  EXPECT_NEAR(eto::hourly(ndiaye(), asce).eto_mm_per_hour, 0.656, 0.005);
   // 02-03 h: 28 degC, 90 %, 1.9 m/s, no sun; Rs/Rso of the evening 0.8 -> ETo 0.0 mm/h.
   const auto night = eto::hourly(ndiaye(), ndiaye_hour(2.5, 28.0, 90.0, 1.9, 0.0));
   EXPECT_FALSE(night.terms.daylight);

@@ -1,4 +1,4 @@
-add_executable(iwm_sim_test world_test.cpp)
+add_executable(iwm_sim_test world_test.cpp climate_test.cpp)
 target_link_libraries(iwm_sim_test PRIVATE iwm_sim_core GTest::gtest_main)
 target_compile_definitions(iwm_sim_test PRIVATE IWM_TEST_CONFIG_DIR="${IWM_CONFIG_DIR}")
 iwm_target_defaults(iwm_sim_test)

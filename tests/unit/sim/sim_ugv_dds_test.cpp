@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -174,3 +175,66 @@ TEST(SimUgvDds, FetchIrrigateReturnOverDds) {
 }
 
 }  // namespace
+
+// The climate station and the forecast on the wire (domain 182): samples every
+// station_period_s of simulated time with sim-time stamps and plausible values, a 48-hour
+// forecast of consecutive hours, both what another DDS tool subscribes to.
+TEST(SimDds, PublishesTheClimateStationAndItsForecast) {
+  constexpr int kClimateDomain = 182;
+  const auto gh =
+      iwm::common::load_greenhouse(std::string(IWM_TEST_CONFIG_DIR) + "/sections/greenhouse.yaml");
+  iwm::sim::WorldParams wp;
+  wp.start_time_s = 10 * 3600.0;  // 10 h: the sun is up
+  iwm::sim::SimNodeOptions so;
+  so.domain = kClimateDomain;
+  so.service.speedup = 6000.0;  // a sample every 0.1 s of wall time
+  so.service.wall_period_s = 0.02;
+  iwm::sim::SimNode sim(iwm::sim::World(gh, wp, 3), so);
+
+  iwm::dds::ParticipantOptions po;
+  po.domain = kClimateDomain;
+  po.name = "climate_test";
+  iwm::dds::Participant p(po);
+  std::mutex m;
+  std::vector<iwm::msg::ClimateSample> samples;
+  std::vector<iwm::msg::ClimateForecast> forecasts;
+  iwm::dds::Reader<iwm::msg::ClimateSample> rs(p, topics::kClimate, [&](const auto& s) {
+    std::lock_guard<std::mutex> l(m);
+    samples.push_back(s);
+  });
+  iwm::dds::Reader<iwm::msg::ClimateForecast> rf(p, topics::kClimateForecast, [&](const auto& f) {
+    std::lock_guard<std::mutex> l(m);
+    forecasts.push_back(f);
+  });
+  sim.start();
+  ASSERT_TRUE(wait_until(
+      [&] {
+        std::lock_guard<std::mutex> l(m);
+        return samples.size() >= 20 && !forecasts.empty();
+      },
+      20s));
+  sim.stop();
+  std::lock_guard<std::mutex> l(m);
+  double last = -1.0;
+  for (const auto& s : samples) {
+    EXPECT_EQ(s.station_id(), "greenhouse");
+    const double t = static_cast<double>(s.header().stamp().sec()) + s.header().stamp().nanosec() * 1e-9;
+    EXPECT_GE(t, 10 * 3600.0 - 1.0);
+    if (last >= 0.0) {  // on the station's 600 s grid, in order (best effort may drop one)
+      EXPECT_GT(t, last);
+      EXPECT_NEAR(std::remainder(t - last, 600.0), 0.0, 1e-3);
+    }
+    last = t;
+    EXPECT_GT(s.air_temperature_c(), 10.0);
+    EXPECT_LT(s.air_temperature_c(), 45.0);
+    EXPECT_GE(s.relative_humidity_pct(), 0.0);
+    EXPECT_LE(s.relative_humidity_pct(), 100.0);
+    EXPECT_GE(s.solar_radiation_w_m2(), 0.0);
+    EXPECT_LT(s.solar_radiation_w_m2(), 1000.0);
+  }
+  const auto& f = forecasts.front();
+  ASSERT_EQ(f.hours().size(), 48u);
+  for (std::size_t i = 1; i < f.hours().size(); ++i) {
+    EXPECT_EQ(f.hours()[i].start().sec() - f.hours()[i - 1].start().sec(), 3600);
+  }
+}

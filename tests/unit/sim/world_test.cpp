@@ -28,8 +28,11 @@ Greenhouse one_container(double planted_day = 0.0, Texture tex = Texture::Medium
   return gh;
 }
 
+// The configured-ETo weather (no climate), constant, every plant alike: exact numbers.
 WorldParams steady() {
   WorldParams p;
+  p.climate.enabled = false;
+  p.et_factor_sigma = 0.0;
   p.eto_variation = 0.0;
   p.initial_depletion_raw_min = 0.0;
   p.initial_depletion_raw_max = 0.0;
@@ -120,6 +123,26 @@ TEST(World, NoStressWhenIrrigatedToFieldCapacity) {
   EXPECT_GT(iwm::sim::run_world(dry, 30.0, "none").totals.stress_days, 1.0);
 }
 
+TEST(World, WithItsClimateEvaporatesThePenmanMonteithOfIt) {
+  WorldParams p = steady();
+  p.climate.enabled = true;
+  World w(one_container(0.0), p, 4);
+  const double day0 = w.climate().eto_between(0.0, 86400.0);
+  EXPECT_DOUBLE_EQ(w.eto_between(0.0, 86400.0), day0);
+  EXPECT_DOUBLE_EQ(w.eto_of_day(0), day0);
+  EXPECT_GT(day0, 1.0);
+  // Each plant its own share: two containers of one world drink differently.
+  WorldParams q = p;
+  q.et_factor_sigma = 0.2;
+  Greenhouse gh = one_container(0.0);
+  auto second = gh.containers[0];
+  second.id = "c2";
+  gh.containers.push_back(second);
+  World two(gh, q, 4);
+  two.step(86400.0);
+  EXPECT_NE(two.truth("c1").depletion_mm, two.truth("c2").depletion_mm);
+}
+
 TEST(World, DrainsOnlyAboveFieldCapacityAndConvertsLitresToMm) {
   World w(one_container(), steady(), 1);
   const auto& spec = *w.greenhouse().find("c1");
@@ -182,6 +205,7 @@ TEST(World, ReproducibleBySeed) {
 
 TEST(World, DailyEt0VariesAroundTheMean) {
   WorldParams p;
+  p.climate.enabled = false;
   p.eto_variation = 0.2;
   World w(one_container(), p, 9);
   double sum = 0.0;

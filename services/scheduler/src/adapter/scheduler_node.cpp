@@ -10,6 +10,7 @@
 #include <functional>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <sstream>
 
 #include "iwm/common/clock.hpp"
@@ -145,6 +146,14 @@ struct SchedulerNode::Impl {
   std::unique_ptr<dds::Reader<msg::ProbeReading>> probe_r;
   std::unique_ptr<dds::Reader<msg::IrrigationEvent>> irrigation_r;
   std::unique_ptr<dds::Reader<msg::SimClock>> clock_r;
+  std::unique_ptr<dds::Reader<msg::ClimateSample>> climate_r;
+  std::unique_ptr<dds::Reader<msg::ClimateForecast>> forecast_r;
+  // Climate samples and forecasts as they came in; the main loop hands them to the scheduler.
+  std::mutex climate_mutex;
+  std::vector<ClimateObs> climate_inbox;
+  std::optional<std::pair<double, std::vector<ClimateObs>>> forecast_inbox;
+  std::atomic<std::uint64_t> climate_rejects{0};
+  std::uint64_t climate_taken = 0;
 
   std::unique_ptr<dds::HealthReporter> health;  // after the endpoints it watches
 
@@ -200,9 +209,10 @@ struct SchedulerNode::Impl {
       dds::expect_matched(h, *clock_r, std::string("reader ") + t::kSimClock.name, clock_source);
     }
     h.rejects([this] {
-      return clock_rejects.load() +
+      return clock_rejects.load() + climate_rejects.load() +
              static_cast<std::uint64_t>(scheduler->rejected_irrigation_reports());
     });
+    h.counter("rejects.climate", [this] { return static_cast<double>(climate_rejects.load()); });
     h.counter("rejects.sim_clock", [this] { return static_cast<double>(clock_rejects.load()); });
     h.counter("rejects.irrigation_reports",
               [this] { return static_cast<double>(scheduler->rejected_irrigation_reports()); });
@@ -264,10 +274,63 @@ struct SchedulerNode::Impl {
     irrigation_r = std::make_unique<dds::Reader<msg::IrrigationEvent>>(p, t::kIrrigationEvent, [this](const msg::IrrigationEvent& e) {
       events.push(IrrigationEvent{e.command_id(), e.status(), e.reason(), e.volume_l()});
     });
+    if (params.climate.enabled) {
+      climate_r = std::make_unique<dds::Reader<msg::ClimateSample>>(
+          p, t::kClimate, [this](const msg::ClimateSample& c) {
+            std::lock_guard<std::mutex> lock(climate_mutex);
+            if (climate_inbox.size() < 10000) climate_inbox.push_back(obs_from(c));
+          });
+      forecast_r = std::make_unique<dds::Reader<msg::ClimateForecast>>(
+          p, t::kClimateForecast, [this](const msg::ClimateForecast& f) {
+            std::vector<ClimateObs> hours;
+            hours.reserve(f.hours().size());
+            for (const auto& h : f.hours()) {
+              hours.push_back({common::to_seconds(dds::from_msg_time(h.start())),
+                               h.air_temperature_c(), h.relative_humidity_pct(),
+                               h.solar_radiation_w_m2(), h.air_speed_m_s()});
+            }
+            std::lock_guard<std::mutex> lock(climate_mutex);
+            forecast_inbox = {common::to_seconds(dds::from_msg_time(f.header().stamp())),
+                              std::move(hours)};
+          });
+    }
     clock_r = dds::Reader<msg::SimClock>::with_info(
         p, t::kSimClock, [this](const msg::SimClock& c, const eprosima::fastdds::dds::SampleInfo& info) {
           on_clock(c, info);
         });
+  }
+
+  static ClimateObs obs_from(const msg::ClimateSample& c) {
+    return {common::to_seconds(dds::from_msg_time(c.header().stamp())), c.air_temperature_c(),
+            c.relative_humidity_pct(), c.solar_radiation_w_m2(), c.air_speed_m_s()};
+  }
+
+  // The climate that came in since the last loop, into the scheduler's record (the water
+  // balance's ETo); refusals logged (rate-limited) and counted.
+  void drain_climate() {
+    std::vector<ClimateObs> samples;
+    std::optional<std::pair<double, std::vector<ClimateObs>>> forecast;
+    {
+      std::lock_guard<std::mutex> lock(climate_mutex);
+      samples.swap(climate_inbox);
+      forecast.swap(forecast_inbox);
+    }
+    const auto refused = [this](const char* what, const std::string& why) {
+      const auto n = ++climate_rejects;
+      if (n <= 10 || n % 100 == 0) IWM_LOG_WARN("climate_refused", "count={} {} reason=\"{}\"", n, what, why);
+    };
+    for (const auto& s : samples) {
+      const std::string why = scheduler->offer_climate(s);
+      if (!why.empty()) {
+        refused("sample", why);
+      } else if (++climate_taken == 1) {
+        IWM_LOG_INFO("climate", "first station sample at {:.0f} s: ETo from the climate from now on", s.t_s);
+      }
+    }
+    if (forecast) {
+      const std::string why = scheduler->set_climate_forecast(forecast->first, forecast->second);
+      if (!why.empty()) refused("forecast", why);
+    }
   }
 
   // The simulated clock moves only with samples of the configured participant that are
@@ -563,6 +626,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
       loop_started = t;
     }
     const double now = m.now_s();
+    if (m.params.climate.enabled) m.drain_climate();
     m.scheduler->advance(now);
     // The end of a run waits for loose ends: an interrupted visit to resume and any container
     // recorded at the workstation to bring home (a scheduler restarted after its last day

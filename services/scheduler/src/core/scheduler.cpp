@@ -105,6 +105,23 @@ common::Schema scheduler_schema() {
                "The timer policy's depth per irrigation (0: a generous fixed schedule, the "
                "plan ET0 x Kc_mid x interval x 1.3)");
   probe::add_assessment_keys(s, "assessment");
+  const ClimateSite cl;
+  s.add_bool("climate.enabled", cl.enabled,
+             "Take the water balance's ETo from the greenhouse climate topics (FAO-56 "
+             "Penman-Monteith of the station's samples, the forecast ahead); without them, or "
+             "false, eto_mm_per_day");
+  s.add_double("climate.latitude_deg", cl.latitude_deg, "deg", -65.0, 65.0,
+               "the greenhouse's latitude, north positive");
+  s.add_double("climate.longitude_deg", cl.longitude_deg, "deg", -180.0, 180.0, "east positive");
+  s.add_double("climate.utc_offset_h", cl.utc_offset_h, "h", -12.0, 14.0,
+               "the scheduler clock's offset from UTC (standard time)");
+  s.add_double("climate.altitude_m", cl.altitude_m, "m", -400.0, 4900.0, "above sea level");
+  s.add_int("climate.start_day_of_year", cl.start_day_of_year, "", 1, 365,
+            "day of the year of the scheduler clock's day 0");
+  s.add_double("climate.max_gap_s", cl.max_gap_s, "s", 60.0, 86400.0,
+               "station samples further apart leave the gap to the configured ETo");
+  s.add_double("climate.keep_days", cl.keep_days, "day", 1.0, 365.0,
+               "station samples kept (memory: about 150 per day)");
   probe::add_history_keys(s, "assessment.history");
   probe::add_refit_keys(s, "assessment.refit");
   return s;
@@ -123,6 +140,14 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
   o.irrigate_above_raw_frac = p.get_double("irrigate_above_raw_frac");
   o.refill_k_sigma = p.get_double("refill_k_sigma");
   o.filter.enabled = p.get_bool("filter.enabled");
+  o.climate.enabled = p.get_bool("climate.enabled");
+  o.climate.latitude_deg = p.get_double("climate.latitude_deg");
+  o.climate.longitude_deg = p.get_double("climate.longitude_deg");
+  o.climate.utc_offset_h = p.get_double("climate.utc_offset_h");
+  o.climate.altitude_m = p.get_double("climate.altitude_m");
+  o.climate.start_day_of_year = static_cast<int>(p.get_int("climate.start_day_of_year"));
+  o.climate.max_gap_s = p.get_double("climate.max_gap_s");
+  o.climate.keep_days = p.get_double("climate.keep_days");
   o.filter.bias_drift_pct2_per_day = p.get_double("filter.bias_drift_pct2_per_day");
   o.filter.gate_sigma = p.get_double("filter.gate_sigma");
   o.filter.refill_sigma_scale = p.get_double("filter.refill_sigma_scale");
@@ -165,7 +190,12 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
 
 Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store)
     : gh_(std::move(gh)), params_(std::move(params)), store_(store),
-      planner_(params_.planner, params_.water) {
+      planner_(params_.planner, params_.water),
+      climate_([this] {
+        ClimateSite s = params_.climate;
+        s.fallback_eto_mm_per_day = params_.water.eto_mm_per_day;
+        return s;
+      }()) {
   for (const auto& c : gh_.containers) {
     WaterState initial;
     initial.depletion_mm = params_.initial_depletion_raw_frac * c.raw_mm();
@@ -177,6 +207,7 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
     auto row = store_.container(c.id);
     if (!row) throw StoreError("container '" + c.id + "' missing after registration");
     WaterBalance belief(c, params_.water, row->water);
+    if (params_.climate.enabled) belief.set_eto_source(&climate_);
     if (const auto e = store_.et_scale(c.id)) {
       belief.set_et_scale({e->scale, e->variance, e->updates, e->time_s});
     }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 #include "iwm/common/config.hpp"
@@ -66,10 +67,40 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
   // The world from the config's sim section (soil, crop, weather, physics: the robustness
   // worlds too), its mean ETo from the options.
   sim::WorldParams wp = sim::world_params_from(sim::sim_schema().load_file(config_file));
-  wp.eto_mm_per_day = o.eto_mm_per_day;
-  sim::World world(gh, wp, o.seed);
   SchedulerParams params = base;
-  params.water.eto_mm_per_day = o.eto_mm_per_day;
+  if (o.eto_mm_per_day) {
+    wp.eto_mm_per_day = *o.eto_mm_per_day;
+    wp.climate.enabled = false;
+    params.water.eto_mm_per_day = *o.eto_mm_per_day;
+    params.climate.enabled = false;
+  }
+  if (!wp.climate.enabled) params.climate.enabled = false;  // no station without a climate
+  sim::World world(gh, wp, o.seed);
+  const auto service = sim::service_params_from(sim::sim_schema().load_file(config_file));
+  double next_station_s = std::ceil(world.now_s() / service.station_period_s) *
+                          service.station_period_s;
+  double next_forecast_s = world.now_s();
+  // The greenhouse's climate station and forecast, as the sim node publishes them.
+  const auto feed_climate = [&](Scheduler& s, double now) {
+    if (!params.climate.enabled) return;
+    for (; next_station_s <= now; next_station_s += service.station_period_s) {
+      const auto c = world.climate().measure(
+          next_station_s,
+          static_cast<std::uint64_t>(std::llround(next_station_s / service.station_period_s)));
+      s.offer_climate({c.t_s, c.air_temperature_c, c.relative_humidity_pct,
+                       c.solar_radiation_w_m2, c.air_speed_m_s});
+    }
+    if (now >= next_forecast_s) {
+      const double issued = std::floor(now / 3600.0) * 3600.0;
+      std::vector<ClimateObs> hours;
+      for (const auto& c : world.climate().forecast(issued - 1800.0, service.forecast_hours)) {
+        hours.push_back({c.t_s - 1800.0, c.air_temperature_c, c.relative_humidity_pct,
+                         c.solar_radiation_w_m2, c.air_speed_m_s});
+      }
+      s.set_climate_forecast(issued, hours);
+      next_forecast_s = issued + service.forecast_period_h * 3600.0;
+    }
+  };
   Store store(o.database.empty() ? ":memory:" : o.database);
   Scheduler sched(gh, params, store);
   // The planner senses through the workstation's own code (camera, perception, arm, probe).
@@ -93,6 +124,7 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
 
   SeasonResult r;
   r.policy = o.policy;
+  r.climate = params.climate.enabled;
   r.containers = static_cast<int>(gh.containers.size());
   const double end = world.now_s() + o.days * 86400.0;
   double busy_until = world.now_s();
@@ -104,11 +136,13 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
   // a fixed schedule so the hottest week does not stress the plants).
   const double timer_mm = params.timer_volume_mm > 0
                               ? params.timer_volume_mm
-                              : 1.3 * 1.05 * o.eto_mm_per_day * params.timer_interval_s / 86400.0;
+                              : 1.3 * 1.05 * params.water.eto_mm_per_day *
+                                    params.timer_interval_s / 86400.0;
 
   while (world.now_s() < end) {
     const double now = world.now_s();
     if (o.policy == "planner") {
+      feed_climate(sched, now);
       sched.advance(now);
       if (now >= busy_until) {
         if (auto id = sched.due_now(now)) {
@@ -205,6 +239,10 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
     for (const auto& t : world.truths()) {
       r.min_available_water_pct = std::min(r.min_available_water_pct, t.available_water_pct);
     }
+  }
+  {
+    const double t0 = end - o.days * 86400.0;
+    r.eto_mm_per_day = world.eto_between(t0, end) / o.days;
   }
   const auto totals = world.totals();
   r.water_l = totals.water_applied_l;

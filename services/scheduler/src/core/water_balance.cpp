@@ -27,14 +27,24 @@ WaterBalance::WaterBalance(const common::ContainerSpec& spec, WaterBalanceParams
   et_.variance = params_.et_scale_sigma * params_.et_scale_sigma;
 }
 
-double WaterBalance::etc_mm_per_day(double time_s) const {
+double WaterBalance::crop_factor(double time_s) const {
   const double kc = params_.crop.kc(time_s / kDay - spec_.planted_day);
   // FAO-56 Eq. 84: Ks = (TAW - Dr) / ((1 - p) TAW) once Dr exceeds RAW.
   const double taw = spec_.taw_mm();
   const double raw = spec_.raw_mm();
   double ks = 1.0;
   if (state_.depletion_mm > raw) ks = std::max(0.0, (taw - state_.depletion_mm) / (taw - raw));
-  return kc * ks * params_.eto_mm_per_day * et_.scale;
+  return kc * ks * et_.scale;
+}
+
+double WaterBalance::etc_mm_per_day(double time_s) const {
+  return crop_factor(time_s) * params_.eto_mm_per_day;
+}
+
+double WaterBalance::etc_between(double t0, double t1) const {
+  const double eto = eto_ != nullptr ? eto_->eto_mm(t0, t1)
+                                     : params_.eto_mm_per_day * (t1 - t0) / kDay;
+  return crop_factor(t0) * eto;
 }
 
 void WaterBalance::predict(double time_s) {
@@ -43,7 +53,7 @@ void WaterBalance::predict(double time_s) {
   while (state_.time_s < time_s) {
     const double dt = std::min(3600.0, time_s - state_.time_s);
     const double days = dt / kDay;
-    const double et = etc_mm_per_day(state_.time_s) * days;
+    const double et = etc_between(state_.time_s, state_.time_s + dt);
     state_.depletion_mm = std::clamp(state_.depletion_mm + et, 0.0, spec_.taw_mm());
     if (et_.scale > 0.0) et_since_mm_ += et / et_.scale;
     state_.variance_mm2 += params_.process_noise_mm2_per_day * days;
@@ -123,9 +133,20 @@ double WaterBalance::refill_litres(double k_sigma) const {
 double WaterBalance::time_reaching_raw_s(double k_sigma) const {
   const double margin = spec_.raw_mm() - (state_.depletion_mm + k_sigma * sigma_mm());
   if (margin <= 0) return state_.time_s;
-  // Walk the forecast a day at a time: Kc changes with the growth stage.
   double t = state_.time_s;
   double left = margin;
+  if (eto_ != nullptr) {
+    // The climate's forecast hour by hour for three days (its 48 h and the configured mean
+    // after), then a day at a time.
+    const double kc_eto = params_.crop.kc(t / kDay - spec_.planted_day) * et_.scale;
+    for (int h = 0; h < 72; ++h) {
+      const double mm = kc_eto * eto_->eto_mm(t, t + 3600.0);
+      if (mm >= left) return t + (mm > 0.0 ? left / mm : 0.0) * 3600.0;
+      left -= mm;
+      t += 3600.0;
+    }
+  }
+  // Walk the forecast a day at a time: Kc changes with the growth stage.
   for (int i = 0; i < 3650; ++i) {
     const double kc = params_.crop.kc(t / kDay - spec_.planted_day);
     const double rate = kc * params_.eto_mm_per_day * et_.scale;  // mm/day, Ks = 1 below RAW

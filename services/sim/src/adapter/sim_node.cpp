@@ -66,6 +66,8 @@ struct SimNode::Impl {
         participant(dds::ParticipantOptions{options.domain, "iwm_sim", options.profile_file}),
         clock_writer(participant, dds::topics::kSimClock),
         truth_writer(participant, dds::topics::kSimTruth),
+        climate_writer(participant, dds::topics::kClimate),
+        forecast_writer(participant, dds::topics::kClimateForecast),
         status_reader(participant, dds::topics::kUgvStatus,
                       [this](const msg::UgvStatus& s) {
                         std::lock_guard<std::mutex> lock(inbox_mutex);
@@ -120,6 +122,7 @@ struct SimNode::Impl {
         c.paused(clock_driver.paused());
         clock_writer.write(c);
       }
+      if (world.params().climate.enabled) publish_climate();
       if (since_truth >= 1.0 / options.service.truth_rate_hz) {
         since_truth = 0.0;
         publish_truth(world.containers());
@@ -180,6 +183,55 @@ struct SimNode::Impl {
     return dirty;
   }
 
+  /// The climate station's samples and the forecasts due since the last call (simulated time:
+  /// at 600x a sample every wall second, a forecast every 18 s).
+  void publish_climate() {
+    const double now_s = common::to_seconds(world.now());
+    const double period = options.service.station_period_s;
+    if (next_station_s < 0.0) next_station_s = std::ceil(now_s / period) * period;
+    int published = 0;
+    while (next_station_s <= now_s && published < 16) {
+      const ClimateState c = world.climate().measure(
+          next_station_s, static_cast<std::uint64_t>(std::llround(next_station_s / period)));
+      msg::ClimateSample m;
+      m.station_id(kStation);
+      m.header().stamp(dds::to_msg_time(common::from_seconds(next_station_s)));
+      m.header().frame_id("greenhouse");
+      m.header().seq(++climate_seq);
+      m.air_temperature_c(c.air_temperature_c);
+      m.relative_humidity_pct(c.relative_humidity_pct);
+      m.solar_radiation_w_m2(c.solar_radiation_w_m2);
+      m.air_speed_m_s(c.air_speed_m_s);
+      climate_writer.write(m);
+      next_station_s += period;
+      ++published;
+    }
+    if (next_station_s <= now_s) next_station_s = std::ceil(now_s / period) * period;  // caught up
+    const double fperiod = options.service.forecast_period_h * 3600.0;
+    if (now_s >= next_forecast_s) {
+      const double issued = std::floor(now_s / 3600.0) * 3600.0;
+      msg::ClimateForecast f;
+      f.station_id(kStation);
+      f.header().stamp(dds::to_msg_time(common::from_seconds(issued)));
+      f.header().frame_id("greenhouse");
+      f.header().seq(++forecast_seq);
+      // Hour k's mean is taken at its middle: the forecast at issued + k h is the value at
+      // the end of [start, start + 1 h), so start = issued + (k - 1) h and the value is the
+      // climate expected half an hour in.
+      for (const auto& c : world.climate().forecast(issued - 1800.0, options.service.forecast_hours)) {
+        msg::ClimateHour h;
+        h.start(dds::to_msg_time(common::from_seconds(c.t_s - 1800.0)));
+        h.air_temperature_c(c.air_temperature_c);
+        h.relative_humidity_pct(c.relative_humidity_pct);
+        h.solar_radiation_w_m2(c.solar_radiation_w_m2);
+        h.air_speed_m_s(c.air_speed_m_s);
+        f.hours().push_back(h);
+      }
+      forecast_writer.write(f);
+      next_forecast_s = issued + fperiod;
+    }
+  }
+
   void publish_truth(const std::vector<std::string>& ids) {
     const common::TimeNs stamp = world.now();
     for (const auto& id : ids) truth_writer.write(to_msg(world.truth(id), stamp, seq));
@@ -191,6 +243,12 @@ struct SimNode::Impl {
   dds::Participant participant;
   dds::Writer<msg::SimClock> clock_writer;
   dds::Writer<msg::SimTruth> truth_writer;
+  dds::Writer<msg::ClimateSample> climate_writer;
+  dds::Writer<msg::ClimateForecast> forecast_writer;
+  static constexpr const char* kStation = "greenhouse";
+  double next_station_s = -1.0;
+  double next_forecast_s = -1.0;
+  std::uint64_t climate_seq = 0, forecast_seq = 0;
   std::mutex inbox_mutex;
   std::vector<msg::UgvStatus> statuses;
   std::vector<msg::IrrigationEvent> events;

@@ -24,6 +24,55 @@ const common::Schema& sim_schema() {
                     "relative 1-sigma of day-to-day ET0 (seeded)")
         .add_double("weather.sunrise_h", 6.0, "h", 0.0, 24.0, "ET0 half-sine starts")
         .add_double("weather.sunset_h", 20.0, "h", 0.0, 24.0, "ET0 half-sine ends")
+        .add_bool("climate.enabled", true,
+                  "the greenhouse's own climate drives ET (Penman-Monteith) and is published; "
+                  "false: the weather.* half-sine ET0")
+        .add_double("climate.latitude_deg", 36.8, "deg", -65.0, 65.0, "north positive")
+        .add_double("climate.longitude_deg", -2.4, "deg", -180.0, 180.0, "east positive")
+        .add_double("climate.utc_offset_h", 0.0, "h", -12.0, 14.0,
+                    "the sim clock is this standard time")
+        .add_double("climate.altitude_m", 20.0, "m", -400.0, 4900.0, "above sea level")
+        .add_int("climate.start_day_of_year", 152, "", 1, 365, "day of the year of season day 0")
+        .add_double("climate.transmissivity", 0.62, "", 0.05, 1.0,
+                    "share of the global radiation the cover lets in")
+        .add_double("climate.cloud_mean", 0.25, "", 0.0, 1.0, "mean cloud fraction of a day")
+        .add_double("climate.cloud_sigma", 0.22, "", 0.0, 1.0, "day-to-day cloud 1-sigma")
+        .add_double("climate.t_mean_c", 22.0, "degC", -5.0, 40.0,
+                    "mean air temperature inside on day 0")
+        .add_double("climate.t_trend_c_per_day", 0.04, "degC/day", -1.0, 1.0, "season trend")
+        .add_double("climate.t_day_sigma_c", 1.5, "degC", 0.0, 10.0, "day-to-day anomaly")
+        .add_double("climate.t_amplitude_c", 6.0, "degC", 0.0, 20.0,
+                    "half the daily range on a clear day")
+        .add_double("climate.heating_setpoint_c", 15.0, "degC", -10.0, 40.0, "heating below")
+        .add_double("climate.vent_setpoint_c", 28.0, "degC", 0.0, 50.0, "vents open above")
+        .add_double("climate.rh_mean_pct", 68.0, "%", 6.0, 99.0,
+                    "relative humidity at the day's mean temperature")
+        .add_double("climate.rh_day_sigma_pct", 6.0, "%", 0.0, 40.0, "day-to-day")
+        .add_double("climate.air_speed_m_s", 0.3, "m/s", 0.0, 10.0, "vents closed")
+        .add_double("climate.air_speed_vent_m_s", 0.5, "m/s", 0.0, 10.0,
+                    "added with the vents fully open")
+        .add_double("climate.station_period_s", 600.0, "s", 10.0, 86400.0,
+                    "the climate station samples every this many simulated seconds")
+        .add_double("climate.station_t_sigma_c", 0.2, "degC", 0.0, 5.0, "station noise")
+        .add_double("climate.station_rh_sigma_pct", 2.0, "%", 0.0, 20.0, "station noise")
+        .add_double("climate.station_rs_sigma_rel", 0.03, "", 0.0, 1.0, "station noise")
+        .add_double("climate.station_air_sigma_m_s", 0.05, "m/s", 0.0, 2.0, "station noise")
+        .add_double("climate.forecast_period_h", 3.0, "h", 0.25, 48.0,
+                    "a forecast is issued every this many simulated hours")
+        .add_int("climate.forecast_hours", 48, "h", 1, 72, "hourly values in a forecast")
+        .add_double("climate.forecast_t_sigma_c", 0.5, "degC", 0.0, 10.0,
+                    "forecast error at lead 0")
+        .add_double("climate.forecast_t_growth_c_per_h", 0.03, "degC/h", 0.0, 1.0,
+                    "its growth per hour of lead")
+        .add_double("climate.forecast_cloud_sigma", 0.08, "", 0.0, 1.0, "forecast error at lead 0")
+        .add_double("climate.forecast_cloud_growth_per_h", 0.004, "1/h", 0.0, 0.1,
+                    "its growth per hour of lead")
+        .add_double("climate.forecast_rh_sigma_pct", 3.0, "%", 0.0, 40.0,
+                    "forecast error at lead 0")
+        .add_double("climate.forecast_rh_growth_pct_per_h", 0.08, "%/h", 0.0, 5.0,
+                    "its growth per hour of lead")
+        .add_double("crop.et_factor_sigma", 0.08, "", 0.0, 1.0,
+                    "lognormal sigma of each container's share of Kc ETo (plant size)")
         .add_double("crop.kc_ini", 0.60, "", 0.0, 2.0, "FAO-56 Kc initial stage (sweet pepper)")
         .add_double("crop.kc_mid", 1.05, "", 0.0, 2.0, "FAO-56 Kc mid-season")
         .add_double("crop.kc_end", 0.90, "", 0.0, 2.0, "FAO-56 Kc end of season")
@@ -88,6 +137,40 @@ WorldParams world_params_from(const common::Params& p) {
     throw common::ConfigError("sim.weather.sunset_h", "must be after weather.sunrise_h");
   }
   w.start_time_s = p.get_double("start_time_h") * 3600.0;
+  ClimateParams& cl = w.climate;
+  cl.enabled = p.get_bool("climate.enabled");
+  cl.latitude_deg = p.get_double("climate.latitude_deg");
+  cl.longitude_deg = p.get_double("climate.longitude_deg");
+  cl.utc_offset_h = p.get_double("climate.utc_offset_h");
+  cl.altitude_m = p.get_double("climate.altitude_m");
+  cl.start_day_of_year = static_cast<int>(p.get_int("climate.start_day_of_year"));
+  cl.transmissivity = p.get_double("climate.transmissivity");
+  cl.cloud_mean = p.get_double("climate.cloud_mean");
+  cl.cloud_sigma = p.get_double("climate.cloud_sigma");
+  cl.t_mean_c = p.get_double("climate.t_mean_c");
+  cl.t_trend_c_per_day = p.get_double("climate.t_trend_c_per_day");
+  cl.t_day_sigma_c = p.get_double("climate.t_day_sigma_c");
+  cl.t_amplitude_c = p.get_double("climate.t_amplitude_c");
+  cl.heating_setpoint_c = p.get_double("climate.heating_setpoint_c");
+  cl.vent_setpoint_c = p.get_double("climate.vent_setpoint_c");
+  if (!(cl.heating_setpoint_c < cl.vent_setpoint_c)) {
+    throw common::ConfigError("sim.climate.vent_setpoint_c", "must be above heating_setpoint_c");
+  }
+  cl.rh_mean_pct = p.get_double("climate.rh_mean_pct");
+  cl.rh_day_sigma_pct = p.get_double("climate.rh_day_sigma_pct");
+  cl.air_speed_m_s = p.get_double("climate.air_speed_m_s");
+  cl.air_speed_vent_m_s = p.get_double("climate.air_speed_vent_m_s");
+  cl.station_t_sigma_c = p.get_double("climate.station_t_sigma_c");
+  cl.station_rh_sigma_pct = p.get_double("climate.station_rh_sigma_pct");
+  cl.station_rs_sigma_rel = p.get_double("climate.station_rs_sigma_rel");
+  cl.station_air_sigma_m_s = p.get_double("climate.station_air_sigma_m_s");
+  cl.forecast_t_sigma_c = p.get_double("climate.forecast_t_sigma_c");
+  cl.forecast_t_growth_c_per_h = p.get_double("climate.forecast_t_growth_c_per_h");
+  cl.forecast_cloud_sigma = p.get_double("climate.forecast_cloud_sigma");
+  cl.forecast_cloud_growth_per_h = p.get_double("climate.forecast_cloud_growth_per_h");
+  cl.forecast_rh_sigma_pct = p.get_double("climate.forecast_rh_sigma_pct");
+  cl.forecast_rh_growth_pct_per_h = p.get_double("climate.forecast_rh_growth_pct_per_h");
+  w.et_factor_sigma = p.get_double("crop.et_factor_sigma");
   w.crop.kc_ini = p.get_double("crop.kc_ini");
   w.crop.kc_mid = p.get_double("crop.kc_mid");
   w.crop.kc_end = p.get_double("crop.kc_end");
@@ -152,6 +235,9 @@ SimServiceParams service_params_from(const common::Params& p) {
   s.wall_period_s = p.get_double("wall_period_s");
   s.clock_rate_hz = p.get_double("clock_rate_hz");
   s.truth_rate_hz = p.get_double("truth_rate_hz");
+  s.station_period_s = p.get_double("climate.station_period_s");
+  s.forecast_period_h = p.get_double("climate.forecast_period_h");
+  s.forecast_hours = static_cast<int>(p.get_int("climate.forecast_hours"));
   return s;
 }
 

@@ -31,6 +31,8 @@ void validate(const WorldParams& p) {
           "need 0 <= sunrise_h < sunset_h <= 24");
   require(std::isfinite(p.start_time_s) && p.start_time_s >= 0.0, "start_time_s must be >= 0");
   for (double d : p.crop.stage_days) require(d >= 0.0, "crop stage_days must be >= 0");
+  require(std::isfinite(p.et_factor_sigma) && p.et_factor_sigma >= 0.0 && p.et_factor_sigma <= 1.0,
+          "et_factor_sigma must be in [0, 1]");
   require(p.crop.kc_ini >= 0.0 && p.crop.kc_mid >= 0.0 && p.crop.kc_end >= 0.0,
           "crop coefficients must be >= 0");
   require(p.initial_depletion_raw_min >= 0.0 &&
@@ -73,7 +75,7 @@ double water_stress_coefficient(double dr, double taw, double raw) {
 }
 
 World::World(const common::Greenhouse& gh, WorldParams params, std::uint64_t seed)
-    : gh_(gh), params_(std::move(params)), seed_(seed) {
+    : gh_(gh), params_(std::move(params)), seed_(seed), climate_(params_.climate, seed) {
   validate(params_);
   start_s_ = now_s_ = params_.start_time_s;
   states_.reserve(gh_.containers.size());
@@ -104,6 +106,8 @@ World::World(const common::Greenhouse& gh, WorldParams params, std::uint64_t see
     if (s.stone_depth_m > 0.0) s.stone_depth_m = std::min(s.stone_depth_m, 0.9 * s.surface0_m);
     s.seed = static_cast<std::uint32_t>(mix(key ^ 0x5ce9eULL) & 0xffffffffULL);
     s.key = key;
+    s.et_factor = std::exp(params_.et_factor_sigma * normal(key, 17) -
+                           0.5 * params_.et_factor_sigma * params_.et_factor_sigma);
     s.soil = draw_soil_properties(spec.texture, params_.physics, mix(key ^ 0x5011ULL));
     index_[spec.id] = states_.size();
     ids_.push_back(spec.id);
@@ -112,6 +116,10 @@ World::World(const common::Greenhouse& gh, WorldParams params, std::uint64_t see
 }
 
 double World::eto_of_day(long day_index) const {
+  if (params_.climate.enabled) {
+    const double d0 = static_cast<double>(day_index) * kDay;
+    return climate_.eto_between(d0, d0 + kDay);
+  }
   if (params_.eto_variation <= 0.0) return params_.eto_mm_per_day;
   const double z = normal(mix(seed_ ^ 0xe70ULL), static_cast<std::uint64_t>(day_index));
   return params_.eto_mm_per_day * std::clamp(1.0 + params_.eto_variation * z, 0.2, 1.8);
@@ -119,6 +127,7 @@ double World::eto_of_day(long day_index) const {
 
 double World::eto_between(double t0, double t1) const {
   if (!(t1 > t0)) return 0.0;
+  if (params_.climate.enabled) return climate_.eto_between(t0, t1);
   const double sr = params_.sunrise_h * 3600.0;
   const double ss = params_.sunset_h * 3600.0;
   // Cumulative fraction of the day's ET0 at second-of-day x.
@@ -168,7 +177,7 @@ void World::substep(double t0, double t1) {
     const double raw = spec.raw_mm();
     const double kc = crop_coefficient(params_.crop, mid_day - spec.planted_day);
     const double ks = water_stress_coefficient(s.depletion_mm, taw, raw);
-    const double etc = kc * et0;
+    const double etc = kc * s.et_factor * et0;
     const double eta = std::min(ks * etc, taw - s.depletion_mm);
     s.depletion_mm = std::clamp(s.depletion_mm + eta, 0.0, taw);
     s.et_actual_mm += std::max(eta, 0.0);

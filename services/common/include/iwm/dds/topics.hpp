@@ -66,6 +66,8 @@ IWM_DDS_PUBSUB(UgvMission)
 IWM_DDS_PUBSUB(UgvStatus)
 IWM_DDS_PUBSUB(IrrigationCommand)
 IWM_DDS_PUBSUB(IrrigationEvent)
+IWM_DDS_PUBSUB(ClimateSample)
+IWM_DDS_PUBSUB(ClimateForecast)
 IWM_DDS_PUBSUB(SimClock)
 IWM_DDS_PUBSUB(SimTruth)
 #undef IWM_DDS_PUBSUB
@@ -121,6 +123,10 @@ inline constexpr Topic<IrrigationEvent> kIrrigationEvent{"iwm/irrigation/event",
                                                          QosClass::Event};
 // every service
 inline constexpr Topic<Health> kHealth{"iwm/health", QosClass::State};
+// climate (the greenhouse's station and forecast; the sim in simulation)
+inline constexpr Topic<ClimateSample> kClimate{"iwm/greenhouse/climate", QosClass::Sensor};
+inline constexpr Topic<ClimateForecast> kClimateForecast{"iwm/greenhouse/climate_forecast",
+                                                         QosClass::State};
 // simulation only
 inline constexpr Topic<SimClock> kSimClock{"iwm/sim/clock", QosClass::Sensor};
 inline constexpr Topic<SimTruth> kSimTruth{"iwm/sim/truth", QosClass::State};

@@ -38,6 +38,9 @@ struct SchedulerParams {
   /// store's container_filters; off: the visit's modalities fused as independent with the
   /// learned offsets (history).
   FilterParams filter;
+  /// The greenhouse's climate station and forecast (`climate.*`): where the water balance's
+  /// ETo comes from when they publish (fallback: water.eto_mm_per_day).
+  ClimateSite climate;
   double initial_depletion_raw_frac = 0.5;  ///< belief of a new container: D_r = this x RAW
   double initial_sigma_raw_frac = 0.8;      ///< and its sigma: unknown, so visited first
   double irrigate_above_raw_frac = 0.3;     ///< irrigate when D_r exceeds this x RAW
@@ -105,6 +108,12 @@ class Scheduler {
   void set_location(const std::string& container_id, const std::string& location);
 
   const WaterBalance& belief(const std::string& id) const;
+  /// A climate station sample / the latest forecast; "" or why it was refused.
+  std::string offer_climate(const ClimateObs& o) { return climate_.offer(o); }
+  std::string set_climate_forecast(double issued_s, const std::vector<ClimateObs>& hours) {
+    return climate_.set_forecast(issued_s, hours);
+  }
+  const ClimateRecord& climate() const { return climate_; }
   /// The container's learned offsets (as of its last assessed visit).
   const probe::ContainerOffsets& offsets(const std::string& id) const;
   const ContainerRow& row(const std::string& id) const;
@@ -118,6 +127,7 @@ class Scheduler {
   SchedulerParams params_;
   Store& store_;
   Planner planner_;
+  ClimateRecord climate_;  ///< before beliefs_: they point at it
   std::map<std::string, WaterBalance> beliefs_;
   std::map<std::string, probe::ContainerOffsets> offsets_;
   std::map<std::string, ContainerFilter> filters_;

@@ -13,6 +13,8 @@
 #include <cstdint>
 #include <string>
 
+#include <optional>
+
 #include "iwm/scheduler/scheduler.hpp"
 #include "iwm/scheduler/sensing_chain.hpp"
 #include "iwm/scheduler/truth_score.hpp"
@@ -24,7 +26,9 @@ struct SeasonOptions {
   int containers = 24;
   double days = 30;
   std::uint32_t seed = 1;
-  double eto_mm_per_day = 4.0;
+  /// Set: the world's weather is the configured-ETo model with this mean (its climate off) and
+  /// the scheduler plans with it; unset: the config's climate (the default) or weather.
+  std::optional<double> eto_mm_per_day;
   std::string policy = "planner";
   double step_s = 600;             ///< simulation step
   double oracle_margin_raw_frac = 0.9;  ///< oracle refills at this fraction of RAW
@@ -45,6 +49,8 @@ struct SeasonOptions {
 
 struct SeasonResult {
   std::string policy;
+  double eto_mm_per_day = 0;  ///< the world's mean daily ETo over the season
+  bool climate = false;       ///< the world had its climate and the scheduler its station
   int containers = 0;
   double water_l = 0;
   double stress_days = 0;   ///< container-days with D_r > RAW (time-integrated)

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "iwm/common/greenhouse.hpp"
+#include "iwm/scheduler/climate_record.hpp"
 
 namespace iwm::scheduler {
 
@@ -58,7 +59,12 @@ class WaterBalance {
   WaterBalance(const common::ContainerSpec& spec, WaterBalanceParams params, WaterState initial);
 
   /// Crop evapotranspiration rate at `time_s` (Kc ET0 Ks), mm/day. Ks < 1 once D_r > RAW.
+  /// With the configured ET0 (the mean rate; with a climate record, predict() integrates it).
   double etc_mm_per_day(double time_s) const;
+  /// The reference ET the balance integrates: the climate record's (measured, forecast) when
+  /// set, else the configured eto_mm_per_day spread evenly over the day. Not owned; must
+  /// outlive the balance (the Scheduler owns both).
+  void set_eto_source(const EtoSource* source) { eto_ = source; }
   /// Advances the belief to `time_s` (no-op for earlier times).
   void predict(double time_s);
   /// Replaces the belief by a posterior computed elsewhere (the assessment fuses this belief as
@@ -95,6 +101,11 @@ class WaterBalance {
   WaterBalanceParams params_;
   WaterState state_;
   EtScale et_;
+  const EtoSource* eto_ = nullptr;
+  /// Kc Ks x scale at time_s and the current depletion.
+  double crop_factor(double time_s) const;
+  /// Kc Ks ET0 x scale between t0 and t1 at the current depletion, mm.
+  double etc_between(double t0_s, double t1_s) const;
   // Since the last estimate: its depletion (lowered by irrigation) and variance, and the ET
   // the model integrated at scale 1 (all mm).
   double anchor_depletion_mm_ = 0.0;

@@ -25,6 +25,9 @@ struct SimServiceParams {
   double wall_period_s = 0.05;  ///< the world thread advances every this many wall seconds
   double clock_rate_hz = 10.0;  ///< SimClock publishing rate (wall)
   double truth_rate_hz = 1.0;   ///< SimTruth republishing rate (wall), besides on change
+  double station_period_s = 600.0;  ///< climate station sample period (simulated)
+  double forecast_period_h = 3.0;   ///< a climate forecast every this many simulated hours
+  int forecast_hours = 48;          ///< hourly values in a forecast
 };
 SimServiceParams service_params_from(const common::Params& p);
 

@@ -17,6 +17,7 @@
 
 #include "iwm/common/clock.hpp"
 #include "iwm/common/greenhouse.hpp"
+#include "iwm/sim/climate.hpp"
 #include "iwm/sim/soil_physics.hpp"
 
 namespace iwm::sim {
@@ -37,7 +38,13 @@ struct WorldParams {
   double sunrise_h = 6.0;       ///< ET0 follows a half-sine between sunrise and sunset
   double sunset_h = 20.0;
   double start_time_s = 0.0;  ///< simulated time at construction, s since day 0 00:00
+  /// The greenhouse's climate; when enabled (the default) the world evaporates with the
+  /// Penman-Monteith ETo of it and the weather fields above are unused.
+  ClimateParams climate;
   CropParams crop;
+  /// Each container's crop transpires its own share of Kc ETo (plant size, leaf area): a
+  /// lognormal factor per container with this sigma (the scheduler's ET scale learns it).
+  double et_factor_sigma = 0.08;
   // soil
   double initial_depletion_raw_min = 0.2;  ///< initial D_r drawn in [min, max] x RAW
   double initial_depletion_raw_max = 0.8;
@@ -156,10 +163,12 @@ class World {
   /// Fractional day of the season (now_s / 86400).
   double day() const { return now_s_ / 86400.0; }
 
-  /// ET0 of season day `day_index` (seeded), mm/day.
+  /// ET0 of season day `day_index`, mm/day (the climate's, or the configured weather's).
   double eto_of_day(long day_index) const;
-  /// Reference evapotranspiration between two times, mm (the diurnal half-sine, exact).
+  /// Reference evapotranspiration between two times, mm: the climate's Penman-Monteith, or
+  /// without a climate the configured daily ET0 over its diurnal half-sine (exact).
   double eto_between(double t0_s, double t1_s) const;
+  const Climate& climate() const { return climate_; }
 
   WorldTotals totals() const;
 
@@ -173,6 +182,7 @@ class World {
     bool at_workstation = false;
     std::uint32_t seed = 0;
     std::uint64_t key = 0;  ///< per-container random key (visit draws)
+    double et_factor = 1.0;  ///< this crop's share of Kc ETo
     SoilProperties soil;
     int arrivals = 0;
     double applied_l = 0.0;
@@ -196,6 +206,7 @@ class World {
   common::Greenhouse gh_;
   WorldParams params_;
   std::uint64_t seed_;
+  Climate climate_;
   double start_s_;
   double now_s_;
   std::vector<std::string> ids_;

@@ -10,7 +10,7 @@
 #include <string>
 #include <utility>
 
-namespace iwm::scheduler::eto {
+namespace iwm::eto {
 
 /// An input outside its physical range; `input()` is the CLI option's name without dashes
 /// ("tmax", "rh-min", ...), what() the whole reason.
@@ -53,6 +53,9 @@ struct HourlyWeather {
   double longitude_deg = 0.0;     ///< east positive
   double utc_offset_h = 0.0;      ///< of the standard clock time (the time zone's centre, eq. 32)
   double night_rs_rso = 0.8;      ///< Rs/Rso taken at night (FAO-56: that of 2-3 h before sunset)
+  /// false: FAO-56 eq. 53 (C_d 0.34 at every hour); true: the ASCE-EWRI (2005) standardized
+  /// short reference (C_d 0.24 by day, 0.96 at night).
+  bool asce_standardized = false;
 };
 
 /// Every intermediate of the computation, in FAO-56's names and units (MJ/m2 per period for
@@ -89,6 +92,13 @@ Daily daily(const Site& site, const DailyWeather& w);
 /// FAO-56 eq. 53 (Cn 37, Cd 0.34, G = 0.1 Rn by day, 0.5 Rn at night). Throws InputError.
 Hourly hourly(const Site& site, const HourlyWeather& w);
 
+/// Extraterrestrial radiation of a period of `period_h` hours centred on standard clock time
+/// `hour`, MJ/m2 (eq. 28-33); `daylight` (optional) says whether the sun is above the horizon
+/// at the midpoint. No input checks (the callers check).
+double extraterrestrial_radiation_period(const Site& site, double hour, double period_h,
+                                         double longitude_deg, double utc_offset_h,
+                                         bool* daylight = nullptr);
+
 /// Saturation vapour pressure at t_c, kPa (eq. 11).
 double saturation_vapour_pressure_kpa(double t_c);
 /// Extraterrestrial radiation of a day, MJ/m2/day (eq. 21), and the daylight hours N (eq. 34).
@@ -97,4 +107,4 @@ double daylight_hours(double latitude_deg, int day_of_year);
 /// Wind speed at 2 m from wind_m_s measured at height_m over grass (eq. 47).
 double wind_at_2m(double wind_m_s, double height_m);
 
-}  // namespace iwm::scheduler::eto
+}  // namespace iwm::eto

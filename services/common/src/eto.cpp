@@ -1,12 +1,12 @@
 // FAO-56 Penman-Monteith reference evapotranspiration (docs/eto.md). Equation numbers are those
 // of Allen et al. (1998), FAO Irrigation and Drainage Paper 56.
-#include "iwm/scheduler/eto.hpp"
+#include "iwm/common/eto.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
-namespace iwm::scheduler::eto {
+namespace iwm::eto {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -93,6 +93,25 @@ double extraterrestrial_radiation_daily(double latitude_deg, int day_of_year) {
 
 double daylight_hours(double latitude_deg, int day_of_year) {
   return 24.0 / kPi * sun(latitude_deg, day_of_year).ws;
+}
+
+double extraterrestrial_radiation_period(const Site& site, double hour, double period_h,
+                                         double longitude_deg, double utc_offset_h,
+                                         bool* daylight) {
+  // Eq. 28-33: the solar time angle at the midpoint, with the seasonal correction Sc and the
+  // longitude's offset from the time zone's centre (FAO-56 counts degrees west: Lz, Lm).
+  const Sun s = sun(site.latitude_deg, site.day_of_year);
+  const double b = 2.0 * kPi * (site.day_of_year - 81) / 364.0;
+  const double sc = 0.1645 * std::sin(2.0 * b) - 0.1255 * std::cos(b) - 0.025 * std::sin(b);
+  const double lz = -15.0 * utc_offset_h;
+  const double lm = -longitude_deg;
+  const double omega = kPi / 12.0 * ((hour + 0.06667 * (lz - lm) + sc) - 12.0);
+  const double w1 = std::clamp(omega - kPi * period_h / 24.0, -s.ws, s.ws);
+  const double w2 = std::clamp(omega + kPi * period_h / 24.0, -s.ws, s.ws);
+  if (daylight != nullptr) *daylight = omega > -s.ws && omega < s.ws;
+  return std::max(0.0, 12.0 * 60.0 / kPi * kSolarConstant * s.dr *
+                           ((w2 - w1) * std::sin(s.phi) * std::sin(s.delta) +
+                            std::cos(s.phi) * std::cos(s.delta) * (std::sin(w2) - std::sin(w1))));
 }
 
 double wind_at_2m(double wind_m_s, double height_m) {
@@ -189,20 +208,8 @@ Hourly hourly(const Site& site, const HourlyWeather& w) {
   t.ea_kpa = t.es_kpa * w.rh_pct / 100.0;  // eq. 54
   t.u2_m_s = wind_at_2m(w.wind_m_s, w.wind_height_m);
 
-  // Eq. 28-33: the solar time angle at the midpoint, with the seasonal correction Sc and the
-  // longitude's offset from the time zone's centre (FAO-56 counts degrees west: Lz, Lm).
-  const Sun s = sun(site.latitude_deg, site.day_of_year);
-  const double b = 2.0 * kPi * (site.day_of_year - 81) / 364.0;
-  const double sc = 0.1645 * std::sin(2.0 * b) - 0.1255 * std::cos(b) - 0.025 * std::sin(b);
-  const double lz = -15.0 * w.utc_offset_h;
-  const double lm = -w.longitude_deg;
-  const double omega = kPi / 12.0 * ((w.hour + 0.06667 * (lz - lm) + sc) - 12.0);
-  const double w1 = std::clamp(omega - kPi * w.period_h / 24.0, -s.ws, s.ws);
-  const double w2 = std::clamp(omega + kPi * w.period_h / 24.0, -s.ws, s.ws);
-  t.ra = std::max(0.0, 12.0 * 60.0 / kPi * kSolarConstant * s.dr *
-                           ((w2 - w1) * std::sin(s.phi) * std::sin(s.delta) +
-                            std::cos(s.phi) * std::cos(s.delta) * (std::sin(w2) - std::sin(w1))));
-  t.daylight = omega > -s.ws && omega < s.ws;
+  t.ra = extraterrestrial_radiation_period(site, w.hour, w.period_h, w.longitude_deg,
+                                          w.utc_offset_h, &t.daylight);
   // A pyranometer at night reads a few W/m2 of noise: 0.01 MJ/m2/h (2.8 W/m2) is let through.
   if (w.rs_mj_m2 < 0.0 || w.rs_mj_m2 > t.ra + 0.01) {
     throw InputError("rs", num(w.rs_mj_m2) + ": solar radiation must be in [0, Ra] where Ra = " +
@@ -222,9 +229,10 @@ Hourly hourly(const Site& site, const HourlyWeather& w) {
   const double num_rad = 0.408 * t.delta_kpa_c * (t.rn - t.g);
   const double num_aero = t.gamma_kpa_c * 37.0 / (w.t_c + 273.0) * w.period_h * t.u2_m_s *
                           (t.es_kpa - t.ea_kpa);
-  const double den = t.delta_kpa_c + t.gamma_kpa_c * (1.0 + 0.34 * t.u2_m_s);
+  const double cd = w.asce_standardized ? (t.daylight ? 0.24 : 0.96) : 0.34;
+  const double den = t.delta_kpa_c + t.gamma_kpa_c * (1.0 + cd * t.u2_m_s);
   out.eto_mm_per_hour = (num_rad + num_aero) / den;
   return out;
 }
 
-}  // namespace iwm::scheduler::eto
+}  // namespace iwm::eto
