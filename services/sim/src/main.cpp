@@ -17,18 +17,25 @@ int run_world_command(const iwm::common::Params& params, const iwm::common::Serv
   auto wp = iwm::sim::world_params_from(params);
   auto sp = iwm::sim::service_params_from(params);
   if (seed >= 0) sp.seed = static_cast<std::uint64_t>(seed);
-  if (eto >= 0.0) wp.eto_mm_per_day = eto;
+  if (eto >= 0.0) {  // the configured-ETo weather instead of the climate
+    wp.eto_mm_per_day = eto;
+    wp.climate.enabled = false;
+  }
   const auto gh = containers > 0
                       ? iwm::common::make_greenhouse(containers, static_cast<unsigned>(sp.seed))
                       : iwm::sim::greenhouse_or_default(opts.config_file);
   iwm::sim::World world(gh, wp, sp.seed);
+  const double t0 = world.now_s();
   const auto r = iwm::sim::run_world(world, days, policy);
   const auto& t = r.totals;
+  const double eto_per_day = days > 0.0 ? world.eto_between(t0, world.now_s()) / days : 0.0;
   if (json) {
     nlohmann::json j{{"containers", r.containers},
                      {"days", r.days},
                      {"seed", sp.seed},
                      {"policy", policy},
+                     {"climate", wp.climate.enabled},
+                     {"eto_mm_per_day", eto_per_day},
                      {"water_l", t.water_applied_l},
                      {"drainage_l", t.drained_l},
                      {"stress_days", t.stress_days},
@@ -56,6 +63,8 @@ int run_world_command(const iwm::common::Params& params, const iwm::common::Serv
     std::cout << j.dump() << "\n";
   } else {
     std::cout << "containers " << r.containers << ", days " << r.days << ", policy " << policy
+              << "\neto_mm_per_day " << eto_per_day
+              << (wp.climate.enabled ? " (the greenhouse climate)" : " (configured weather)")
               << "\nwater_l " << t.water_applied_l << "\ndrainage_l " << t.drained_l
               << "\nstress_days " << t.stress_days << " (calendar: " << t.stress_day_count
               << ")\net_actual_l " << t.et_actual_l << "\n";
@@ -82,7 +91,8 @@ int main(int argc, char** argv) {
   run->add_option("--containers", containers, "generated containers (0: the config's)")
       ->check(CLI::Range(0, 100000));
   run->add_option("--seed", seed, "overrides sim.seed");
-  run->add_option("--eto", eto, "overrides sim.weather.eto_mm_per_day (mm/day)")
+  run->add_option("--eto", eto,
+                  "overrides sim.weather.eto_mm_per_day (mm/day) and turns the climate off")
       ->check(CLI::Range(0.0, 20.0));
   run->add_flag("--json", json, "one JSON object on stdout");
   CLI11_PARSE(app, argc, argv);
