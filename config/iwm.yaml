@@ -455,7 +455,7 @@ scheduler:
     enabled: true
     bias_drift_pct2_per_day: 0.05
     gate_sigma: 4.0
-    refill_sigma_scale: 1.5
+    refill_sigma_scale: 1.25
     greenhouse_bias_sigma_pct: [25.0, 25.0, 25.0]  # probe, feel, appearance
     min_visit_sigma_pct: 1.5
   ugv_speed_m_s: 0.5

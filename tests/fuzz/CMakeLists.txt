@@ -1,5 +1,6 @@
-# libFuzzer harnesses (label fuzz): the config loader, the PCD/PLY reader and the PointCloud
-# sample from DDS into the soil-surface conversion. They need clang, so a fixture configures
+# libFuzzer harnesses (label fuzz): the config loader, the PCD/PLY reader, the PointCloud
+# sample from DDS into the soil-surface conversion, and the climate topics into the
+# scheduler's climate record. They need clang, so a fixture configures
 # and builds tests/fuzz/project (its own CMake project, clang-14, ASan + UBSan) into
 # <build>/tests/fuzz/build, compiling the sources under test read-only and the IDL's
 # generated C++ of this build; each harness then runs for a bounded time on its seed corpus
@@ -41,10 +42,10 @@ set_tests_properties(fuzz.build PROPERTIES LABELS fuzz TIMEOUT 300 FIXTURES_SETU
 set_tests_properties(fuzz.compile PROPERTIES LABELS fuzz TIMEOUT 900
                      FIXTURES_REQUIRED iwm_fuzz_configured FIXTURES_SETUP iwm_fuzz_built)
 
-foreach(harness config cloud_io pointcloud)
+foreach(harness config cloud_io pointcloud climate)
   set(generator "")
-  if(harness STREQUAL "pointcloud")
-    set(generator "${fuzz_build}/pointcloud_seeds")
+  if(harness STREQUAL "pointcloud" OR harness STREQUAL "climate")
+    set(generator "${fuzz_build}/${harness}_seeds")
   endif()
   add_test(NAME fuzz.${harness}
     COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzer.sh" "${fuzz_build}/${harness}_fuzz"

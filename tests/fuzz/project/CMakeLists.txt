@@ -54,3 +54,18 @@ add_executable(pointcloud_seeds pointcloud_seeds.cpp "${gen}/common.cxx" "${gen}
 target_include_directories(pointcloud_seeds SYSTEM PRIVATE "${gen}")
 target_link_libraries(pointcloud_seeds PRIVATE fastrtps fastcdr)
 set_target_properties(pointcloud_seeds PROPERTIES COMPILE_OPTIONS "-g;-O1" LINK_OPTIONS "")
+
+# The climate topics into the scheduler's climate record (iwm/scheduler/climate_record.hpp).
+add_executable(climate_fuzz climate_fuzz.cpp
+  "${gen}/common.cxx" "${gen}/greenhouse.cxx" "${gen}/greenhousePubSubTypes.cxx"
+  "${src}/common/src/eto.cpp" "${src}/scheduler/src/core/climate_record.cpp")
+target_include_directories(climate_fuzz PRIVATE "${src}/common/include"
+                           "${src}/scheduler/include" "${src}/scheduler/src/adapter")
+target_include_directories(climate_fuzz SYSTEM PRIVATE "${gen}")
+target_link_libraries(climate_fuzz PRIVATE fastrtps fastcdr)
+
+add_executable(climate_seeds climate_seeds.cpp "${gen}/common.cxx" "${gen}/greenhouse.cxx"
+                             "${gen}/greenhousePubSubTypes.cxx")
+target_include_directories(climate_seeds SYSTEM PRIVATE "${gen}")
+target_link_libraries(climate_seeds PRIVATE fastrtps fastcdr)
+set_target_properties(climate_seeds PROPERTIES COMPILE_OPTIONS "-g;-O1" LINK_OPTIONS "")

@@ -1,5 +1,7 @@
 #include "iwm/scheduler/scheduler_node.hpp"
 
+#include "climate_convert.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <atomic>
@@ -278,31 +280,19 @@ struct SchedulerNode::Impl {
       climate_r = std::make_unique<dds::Reader<msg::ClimateSample>>(
           p, t::kClimate, [this](const msg::ClimateSample& c) {
             std::lock_guard<std::mutex> lock(climate_mutex);
-            if (climate_inbox.size() < 10000) climate_inbox.push_back(obs_from(c));
+            if (climate_inbox.size() < 10000) climate_inbox.push_back(climate_obs_from(c));
           });
       forecast_r = std::make_unique<dds::Reader<msg::ClimateForecast>>(
           p, t::kClimateForecast, [this](const msg::ClimateForecast& f) {
-            std::vector<ClimateObs> hours;
-            hours.reserve(f.hours().size());
-            for (const auto& h : f.hours()) {
-              hours.push_back({common::to_seconds(dds::from_msg_time(h.start())),
-                               h.air_temperature_c(), h.relative_humidity_pct(),
-                               h.solar_radiation_w_m2(), h.air_speed_m_s()});
-            }
+            auto hours = forecast_hours_from(f);
             std::lock_guard<std::mutex> lock(climate_mutex);
-            forecast_inbox = {common::to_seconds(dds::from_msg_time(f.header().stamp())),
-                              std::move(hours)};
+            forecast_inbox = {climate_seconds(f.header().stamp()), std::move(hours)};
           });
     }
     clock_r = dds::Reader<msg::SimClock>::with_info(
         p, t::kSimClock, [this](const msg::SimClock& c, const eprosima::fastdds::dds::SampleInfo& info) {
           on_clock(c, info);
         });
-  }
-
-  static ClimateObs obs_from(const msg::ClimateSample& c) {
-    return {common::to_seconds(dds::from_msg_time(c.header().stamp())), c.air_temperature_c(),
-            c.relative_humidity_pct(), c.solar_radiation_w_m2(), c.air_speed_m_s()};
   }
 
   // The climate that came in since the last loop, into the scheduler's record (the water

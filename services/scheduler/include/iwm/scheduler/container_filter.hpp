@@ -31,7 +31,7 @@ struct FilterParams {
   /// A refill is clipped at field capacity with the water's sigma widened by this factor: a
   /// belief that was too sure (its sensors all wrong the same way) would otherwise call a pot
   /// full that is not, and stay sure of it.
-  double refill_sigma_scale = 1.5;
+  double refill_sigma_scale = 1.25;
   /// Doubt that the calibration holds in this greenhouse at all (another probe batch, another
   /// soil, another light), per modality (probe, feel, appearance), pp: added to each bias's
   /// prior beside its between-container sigma, so that a sensor the whole greenhouse reads
