@@ -104,6 +104,23 @@ TEST(ClimateRecord, RefusesWhatCannotBeAndKeepsWhatItHad) {
   EXPECT_NE(disabled.offer(noon_like(kDay)).find("disabled"), std::string::npos);
 }
 
+TEST(ClimateRecord, OnAWallClockTheCalendarGivesTheDayAndTheHour) {
+  ClimateSite s = site();
+  s.epoch_clock = true;
+  s.utc_offset_h = 1.0;
+  const ClimateRecord r(s);
+  // 2026-07-06 10:30 UTC is day 187, 11:30 on a UTC+1 standard clock.
+  const double t = 1783333800.0;
+  const auto [doy, hour] = r.day_and_hour(t);
+  EXPECT_EQ(doy, 187);
+  EXPECT_NEAR(hour, 11.5, 1e-9);
+  ClimateSite season = site();
+  season.start_day_of_year = 152;
+  const auto [d2, h2] = ClimateRecord(season).day_and_hour(35.0 * 86400.0 + 6.0 * 3600.0);
+  EXPECT_EQ(d2, 187);
+  EXPECT_NEAR(h2, 6.0, 1e-9);
+}
+
 TEST(ClimateRecord, KeepsABoundedHistory) {
   ClimateSite s = site();
   s.keep_days = 2.0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <sstream>
 
 namespace iwm::scheduler {
@@ -35,15 +36,29 @@ std::string ClimateRecord::check(const ClimateObs& o) const {
   return "";
 }
 
-double ClimateRecord::eto_rate_mm_per_h(const ClimateObs& o) const {
-  const long day = static_cast<long>(std::floor(o.t_s / kDay));
+std::pair<int, double> ClimateRecord::day_and_hour(double t_s) const {
+  if (site_.epoch_clock) {
+    // Unix time: the calendar's day of the year and the hour of the standard clock.
+    const double local = t_s + site_.utc_offset_h * kHour;
+    const auto secs = static_cast<std::time_t>(std::floor(local));
+    std::tm tm{};
+    gmtime_r(&secs, &tm);
+    const double hour = tm.tm_hour + tm.tm_min / 60.0 + (tm.tm_sec + (local - std::floor(local))) / kHour;
+    return {tm.tm_yday + 1, hour};
+  }
+  const long day = static_cast<long>(std::floor(t_s / kDay));
   const long doy = ((site_.start_day_of_year - 1 + day) % 365 + 365) % 365 + 1;
-  const eto::Site s{site_.altitude_m, site_.latitude_deg, static_cast<int>(doy)};
+  return {static_cast<int>(doy), std::fmod(std::fmod(t_s, kDay) + kDay, kDay) / kHour};
+}
+
+double ClimateRecord::eto_rate_mm_per_h(const ClimateObs& o) const {
+  const auto [doy, hour] = day_and_hour(o.t_s);
+  const eto::Site s{site_.altitude_m, site_.latitude_deg, doy};
   eto::HourlyWeather w;
   w.t_c = o.air_temperature_c;
   w.rh_pct = o.relative_humidity_pct;
   w.wind_m_s = o.air_speed_m_s;
-  w.hour = std::fmod(o.t_s, kDay) / kHour;
+  w.hour = hour;
   w.period_h = 1.0;
   w.longitude_deg = site_.longitude_deg;
   w.utc_offset_h = site_.utc_offset_h;

@@ -117,7 +117,7 @@ common::Schema scheduler_schema() {
                "the scheduler clock's offset from UTC (standard time)");
   s.add_double("climate.altitude_m", cl.altitude_m, "m", -400.0, 4900.0, "above sea level");
   s.add_int("climate.start_day_of_year", cl.start_day_of_year, "", 1, 365,
-            "day of the year of the scheduler clock's day 0");
+            "day of the year of the simulated clock's day 0 (with clock: wall, the calendar's)");
   s.add_double("climate.max_gap_s", cl.max_gap_s, "s", 60.0, 86400.0,
                "station samples further apart leave the gap to the configured ETo");
   s.add_double("climate.keep_days", cl.keep_days, "day", 1.0, 365.0,
@@ -141,6 +141,7 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
   o.refill_k_sigma = p.get_double("refill_k_sigma");
   o.filter.enabled = p.get_bool("filter.enabled");
   o.climate.enabled = p.get_bool("climate.enabled");
+  o.climate.epoch_clock = p.get_string("clock") == "wall";
   o.climate.latitude_deg = p.get_double("climate.latitude_deg");
   o.climate.longitude_deg = p.get_double("climate.longitude_deg");
   o.climate.utc_offset_h = p.get_double("climate.utc_offset_h");

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <deque>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "iwm/common/eto.hpp"
@@ -20,7 +21,10 @@ struct ClimateSite {
   double longitude_deg = -2.4;    ///< east positive
   double utc_offset_h = 0.0;      ///< of the scheduler's clock (the sim clock: season time)
   double altitude_m = 20.0;
-  int start_day_of_year = 152;    ///< day of the year of season day 0
+  int start_day_of_year = 152;    ///< day of the year of season day 0 (season clock only)
+  /// The scheduler's clock is Unix time (scheduler.clock: wall): the day of the year and the
+  /// hour come from the calendar (UTC + utc_offset_h), not from start_day_of_year.
+  bool epoch_clock = false;
   double max_gap_s = 3600.0;      ///< samples further apart do not bridge the gap
   double keep_days = 14.0;        ///< samples older than this are dropped
   double fallback_eto_mm_per_day = 4.0;  ///< without climate data (scheduler.eto_mm_per_day)
@@ -56,6 +60,8 @@ class ClimateRecord : public EtoSource {
   double eto_mm(double t0_s, double t1_s) const override;
   /// FAO-56 eq. 53 ETo rate of one observation, mm/h (the sun's position from its time).
   double eto_rate_mm_per_h(const ClimateObs& o) const;
+  /// Day of the year (1-366) and standard clock hour of a scheduler time.
+  std::pair<int, double> day_and_hour(double t_s) const;
 
   std::size_t samples() const { return samples_.size(); }
   std::size_t forecast_hours() const { return forecast_.size(); }
