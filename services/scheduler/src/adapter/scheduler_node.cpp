@@ -156,6 +156,7 @@ struct SchedulerNode::Impl {
   std::optional<std::pair<double, std::vector<ClimateObs>>> forecast_inbox;
   std::atomic<std::uint64_t> climate_rejects{0};
   std::uint64_t climate_taken = 0;
+  std::atomic<double> eto_24h_mm{0.0}, measured_share_24h{0.0};
 
   std::unique_ptr<dds::HealthReporter> health;  // after the endpoints it watches
 
@@ -215,6 +216,10 @@ struct SchedulerNode::Impl {
              static_cast<std::uint64_t>(scheduler->rejected_irrigation_reports());
     });
     h.counter("rejects.climate", [this] { return static_cast<double>(climate_rejects.load()); });
+    // The reference ET of the last 24 h as the water balance integrated it, and how much of
+    // that day the station's samples covered (the rest: forecast or the configured ETo).
+    h.counter("climate.eto_24h_mm", [this] { return eto_24h_mm.load(); });
+    h.counter("climate.measured_share_24h", [this] { return measured_share_24h.load(); });
     h.counter("rejects.sim_clock", [this] { return static_cast<double>(clock_rejects.load()); });
     h.counter("rejects.irrigation_reports",
               [this] { return static_cast<double>(scheduler->rejected_irrigation_reports()); });
@@ -321,6 +326,10 @@ struct SchedulerNode::Impl {
       const std::string why = scheduler->set_climate_forecast(forecast->first, forecast->second);
       if (!why.empty()) refused("forecast", why);
     }
+    const double now = now_s();
+    const auto& rec = scheduler->climate();
+    eto_24h_mm.store(rec.eto_mm(now - 86400.0, now));
+    measured_share_24h.store(rec.coverage(now - 86400.0, now).measured_s / 86400.0);
   }
 
   // The simulated clock moves only with samples of the configured participant that are
