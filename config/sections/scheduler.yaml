@@ -19,6 +19,11 @@ scheduler:
     max_gap_s: 3600.0
     keep_days: 14.0
   process_noise_mm2_per_day: 3.0
+  et_scale:                        # each container's ET scale, learned (docs/assessment.md §3c)
+    learn: true
+    sigma: 0.1                     # prior 1-sigma about 1 (0.3 without a climate station)
+    drift_per_day: 0.0004
+    min_et_mm: 1.0
   initial_depletion_raw_frac: 0.5  # a new container is believed half way to RAW...
   initial_sigma_raw_frac: 0.8      # ...with this much doubt, so it is visited first
   irrigate_above_raw_frac: 0.3

@@ -86,6 +86,7 @@ TEST(WaterBalance, ForecastOfReachingRaw) {
 TEST(WaterBalance, LearnsTheScaleOfItsOwnEvapotranspiration) {
   WaterBalanceParams p;
   p.eto_mm_per_day = 4.0;
+  p.et_scale_sigma = 0.3;  // no climate station: the configured ET0 may be far off
   const auto c = spec();
   const double taw = c.taw_mm();
   WaterBalance b(c, p, WaterState{0.0, 1.0, 0.0});

@@ -34,7 +34,7 @@ struct WaterBalanceParams {
   /// measured depletion visit after visit (a configured ET0 or Kc that the greenhouse does not
   /// follow). Prior 1-sigma of the factor about 1, and its random-walk growth per day.
   bool learn_et_scale = true;
-  double et_scale_sigma = 0.3;
+  double et_scale_sigma = 0.1;
   double et_scale_drift_per_day = 0.0004;  ///< variance per day (0.02 per day in sigma^2 terms)
   double min_et_for_learning_mm = 1.0;     ///< less ET since the last visit teaches nothing
 };
@@ -42,7 +42,7 @@ struct WaterBalanceParams {
 /// The learned ET scale of one container.
 struct EtScale {
   double scale = 1.0;
-  double variance = 0.09;  ///< of the scale
+  double variance = 0.01;  ///< of the scale (WaterBalance sets et_scale_sigma squared)
   int updates = 0;
   double time_s = 0.0;
 };
