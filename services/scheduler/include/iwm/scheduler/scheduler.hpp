@@ -69,6 +69,9 @@ struct VisitRecord {
 class Scheduler {
  public:
   Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store);
+  // The beliefs point at this object's climate record: neither copied nor moved.
+  Scheduler(const Scheduler&) = delete;
+  Scheduler& operator=(const Scheduler&) = delete;
 
   const common::Greenhouse& greenhouse() const { return gh_; }
   const SchedulerParams& params() const { return params_; }
