@@ -54,6 +54,15 @@ struct Seen {
     std::lock_guard<std::mutex> l(mutex);
     return assessments.size();
   }
+  /// Every assessed container's soil surface seen too (its writer is another service's: a pair
+  /// that can be the one Fast DDS left unmatched).
+  bool surfaces_of_assessed() {
+    std::lock_guard<std::mutex> l(mutex);
+    for (const auto& [id, a] : assessments) {
+      if (surfaces.count(id) == 0) return false;
+    }
+    return !assessments.empty();
+  }
 };
 
 class SecureGraph : public ::testing::Test {
@@ -67,8 +76,8 @@ class SecureGraph : public ::testing::Test {
     ASSERT_TRUE(fs::exists(profile_)) << "run the security.pki fixture first";
     // Fast DDS 2.9.1 under DDS Security now and then leaves a pair of participants or of
     // endpoints unmatched for good (docs/security.md: far less often since the governance
-    // protects at the RTPS level, not per writer). A visit that fails, or whose assessment the
-    // monitor never gets, is retried on a fresh graph and monitor on another domain (at most
+    // protects at the RTPS level, not per writer). A visit that fails, or whose assessment or
+    // soil surface the monitor never gets, is retried on a fresh graph and monitor on another domain (at most
     // three attempts), and says so on stderr.
     constexpr int kAttempts = static_cast<int>(std::size(kDomains));
     for (int attempt = 1; attempt <= kAttempts; ++attempt) {
@@ -87,12 +96,15 @@ class SecureGraph : public ::testing::Test {
         // The scheduler waited for the monitor's acknowledgement before it exited; a monitor
         // without the assessment was never matched with the scheduler.
         const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
-        while (seen_->count_assessments() == 0 && std::chrono::steady_clock::now() < until) {
+        while (!seen_->surfaces_of_assessed() && std::chrono::steady_clock::now() < until) {
           std::this_thread::sleep_for(std::chrono::milliseconds(50));
         }
-        if (seen_->count_assessments() > 0) break;
-        visit_out_ += "\n(the visit completed but the monitor received no assessment: the "
-                      "scheduler/monitor pair was not matched)";
+        if (seen_->surfaces_of_assessed()) break;
+        visit_out_ += seen_->count_assessments() == 0
+                          ? "\n(the visit completed but the monitor received no assessment: the "
+                            "scheduler/monitor pair was not matched)"
+                          : "\n(the visit completed but the monitor received no soil surface: "
+                            "the soil_surface/monitor pair was not matched)";
         if (attempt == kAttempts) break;  // VisitCompletesAndIsPersisted reports it
       }
       std::cerr << "security: visit attempt " << attempt << " failed (logs in " << run_dir
