@@ -326,10 +326,12 @@ struct SchedulerNode::Impl {
       const std::string why = scheduler->set_climate_forecast(forecast->first, forecast->second);
       if (!why.empty()) refused("forecast", why);
     }
+    // The health's last-24-h figures, only when something came in (not every loop).
+    if (samples.empty() && !forecast) return;
     const double now = now_s();
-    const auto& rec = scheduler->climate();
-    eto_24h_mm.store(rec.eto_mm(now - 86400.0, now));
-    measured_share_24h.store(rec.coverage(now - 86400.0, now).measured_s / 86400.0);
+    ClimateRecord::Coverage c;
+    eto_24h_mm.store(scheduler->climate().accumulate(now - 86400.0, now, c));
+    measured_share_24h.store(c.measured_s / 86400.0);
   }
 
   // The simulated clock moves only with samples of the configured participant that are

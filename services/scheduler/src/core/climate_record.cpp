@@ -143,19 +143,25 @@ double ClimateRecord::integrate(const std::deque<Point>& pts, double a, double b
 }
 
 double ClimateRecord::eto_mm(double t0_s, double t1_s) const {
+  Coverage unused;
+  return accumulate(t0_s, t1_s, unused);
+}
+
+ClimateRecord::Coverage ClimateRecord::coverage(double t0_s, double t1_s) const {
+  Coverage c;
+  accumulate(t0_s, t1_s, c);
+  return c;
+}
+
+double ClimateRecord::accumulate(double t0_s, double t1_s, Coverage& c) const {
+  c = Coverage{};
   if (!(t1_s > t0_s)) return 0.0;
   const double configured = site_.fallback_eto_mm_per_day / kDay;  // mm/s
-  if (samples_.empty() && forecast_.empty()) return configured * (t1_s - t0_s);
   double total = 0.0;
-  // Measured where samples cover; the forecast where it covers and no sample does; the rest
-  // at the configured mean. Walk the interval in pieces split where the measured record ends.
+  // Measured where samples cover; the forecast where it covers after the last sample; the rest
+  // (gaps between samples included) at the configured mean.
   const double meas_end = samples_.empty() ? t0_s : std::min(t1_s, samples_.back().t_s);
-  double covered = 0.0;
-  if (meas_end > t0_s) total += integrate(samples_, t0_s, meas_end, site_.max_gap_s, covered);
-  // Inside [t0, meas_end] the gaps the samples did not cover, and all of [meas_end, t1]: the
-  // forecast (or the constant) for them.
-  const double rest_in_measured = std::max(0.0, meas_end - t0_s) - covered;
-  double fc_covered = 0.0;
+  if (meas_end > t0_s) total += integrate(samples_, t0_s, meas_end, site_.max_gap_s, c.measured_s);
   const double after0 = std::max(t0_s, meas_end);
   if (!forecast_.empty() && t1_s > after0) {
     // The forecast's hours run from half an hour before its first midpoint to half an hour
@@ -167,29 +173,13 @@ double ClimateRecord::eto_mm(double t0_s, double t1_s) const {
       const double lead_in = std::max(0.0, std::min(b, forecast_.front().t_s) - a);
       const double lead_out = std::max(0.0, b - std::max(a, forecast_.back().t_s));
       total += forecast_.front().rate * lead_in / kHour + forecast_.back().rate * lead_out / kHour;
-      fc_covered += lead_in + lead_out;
+      c.forecast_s += lead_in + lead_out;
       total += integrate(forecast_, std::max(a, forecast_.front().t_s),
-                         std::min(b, forecast_.back().t_s), 2.0 * kHour, fc_covered);
+                         std::min(b, forecast_.back().t_s), 2.0 * kHour, c.forecast_s);
     }
   }
-  const double rest = rest_in_measured + std::max(0.0, t1_s - after0) - fc_covered;
-  total += configured * std::max(0.0, rest);
-  return total;
-}
-
-ClimateRecord::Coverage ClimateRecord::coverage(double t0_s, double t1_s) const {
-  Coverage c;
-  if (!(t1_s > t0_s)) return c;
-  const double meas_end = samples_.empty() ? t0_s : std::min(t1_s, samples_.back().t_s);
-  if (meas_end > t0_s) integrate(samples_, t0_s, meas_end, site_.max_gap_s, c.measured_s);
-  const double after0 = std::max(t0_s, meas_end);
-  if (!forecast_.empty() && t1_s > after0) {
-    const double a = std::max(after0, forecast_.front().t_s - 0.5 * kHour);
-    const double b = std::min(t1_s, forecast_.back().t_s + 0.5 * kHour);
-    c.forecast_s = std::max(0.0, b - a);
-  }
   c.configured_s = std::max(0.0, (t1_s - t0_s) - c.measured_s - c.forecast_s);
-  return c;
+  return total + configured * c.configured_s;
 }
 
 }  // namespace iwm::scheduler

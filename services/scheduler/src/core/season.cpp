@@ -93,8 +93,8 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
     if (now >= next_forecast_s) {
       const double issued = std::floor(now / 3600.0) * 3600.0;
       std::vector<ClimateObs> hours;
-      for (const auto& c : world.climate().forecast(issued - 1800.0, service.forecast_hours)) {
-        hours.push_back({c.t_s - 1800.0, c.air_temperature_c, c.relative_humidity_pct,
+      for (const auto& c : world.climate().hourly_forecast(issued, service.forecast_hours)) {
+        hours.push_back({c.t_s, c.air_temperature_c, c.relative_humidity_pct,
                          c.solar_radiation_w_m2, c.air_speed_m_s});
       }
       s.set_climate_forecast(issued, hours);

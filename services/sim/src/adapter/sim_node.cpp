@@ -215,12 +215,9 @@ struct SimNode::Impl {
       f.header().stamp(dds::to_msg_time(common::from_seconds(issued)));
       f.header().frame_id("greenhouse");
       f.header().seq(++forecast_seq);
-      // Hour k's mean is taken at its middle: the forecast at issued + k h is the value at
-      // the end of [start, start + 1 h), so start = issued + (k - 1) h and the value is the
-      // climate expected half an hour in.
-      for (const auto& c : world.climate().forecast(issued - 1800.0, options.service.forecast_hours)) {
+      for (const auto& c : world.climate().hourly_forecast(issued, options.service.forecast_hours)) {
         msg::ClimateHour h;
-        h.start(dds::to_msg_time(common::from_seconds(c.t_s - 1800.0)));
+        h.start(dds::to_msg_time(common::from_seconds(c.t_s)));
         h.air_temperature_c(c.air_temperature_c);
         h.relative_humidity_pct(c.relative_humidity_pct);
         h.solar_radiation_w_m2(c.solar_radiation_w_m2);

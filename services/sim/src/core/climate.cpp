@@ -169,4 +169,10 @@ std::vector<ClimateState> Climate::forecast(double issued_s, int hours) const {
   return out;
 }
 
+std::vector<ClimateState> Climate::hourly_forecast(double issued_s, int hours) const {
+  auto out = forecast(issued_s - 1800.0, hours);  // values at issued + (k - 0.5) h
+  for (auto& c : out) c.t_s -= 1800.0;
+  return out;
+}
+
 }  // namespace iwm::sim

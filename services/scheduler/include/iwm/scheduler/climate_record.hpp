@@ -72,6 +72,8 @@ class ClimateRecord : public EtoSource {
     double measured_s = 0.0, forecast_s = 0.0, configured_s = 0.0;
   };
   Coverage coverage(double t0_s, double t1_s) const;
+  /// The ETo of [t0, t1], mm, and where it came from (eto_mm and coverage in one walk).
+  double accumulate(double t0_s, double t1_s, Coverage& c) const;
   const ClimateSite& site() const { return site_; }
 
  private:

@@ -68,6 +68,9 @@ class Climate {
   /// The forecast issued at `issued_s`: `hours` hourly values (the climate at issued + k h,
   /// k = 1..hours) with errors that grow with the lead time and are shared within a day.
   std::vector<ClimateState> forecast(double issued_s, int hours) const;
+  /// The forecast as published: `hours` hourly means, each with t_s = the start of its hour
+  /// (issued, issued + 1 h, ...) and the value expected half an hour in.
+  std::vector<ClimateState> hourly_forecast(double issued_s, int hours) const;
   /// Where and which day of the year it is at t_s.
   eto::Site site(double t_s) const;
   const ClimateParams& params() const { return p_; }
