@@ -363,6 +363,9 @@ probe:
   backend: sim
   iio:
     raw_path: /sys/bus/iio/devices/iio:device0/in_voltage0_raw
+    # the probe thermistor's IIO temperature channel (milli-degC), e.g.
+    # /sys/bus/iio/devices/iio:device0/in_temp0_input; empty: the probe has none
+    temperature_path: ""
   adc:
     bits: 12
     reference_v: 3.3
@@ -382,8 +385,11 @@ probe:
     max_window_s: 10.0
     pace_realtime: true
   compensation:
+    # the resistance is referred to calibration_temperature_c at 2 %/degC with the probe's own
+    # thermistor when it has one (thermistor: true), else with the assumed temperature_c
     temperature_c: 22.0
     calibration_temperature_c: 25.0
+    thermistor: true
   quality:
     rail_margin_counts: 8
     vwc_min: 0.0
@@ -393,6 +399,8 @@ probe:
     contact_sigma: 0.04
     drift_per_use: 0.0005
     soil_temperature_c: 22.0
+    thermistor: true
+    thermistor_sigma_c: 0.3
     seed: 1
   state:
     # the command ledger: executed request ids + readings (SQLite, WAL): auto =

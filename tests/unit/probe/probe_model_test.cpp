@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <optional>
 
 #include "iwm/probe/probe.hpp"
 #include "iwm/probe/soil_models.hpp"
@@ -249,6 +250,84 @@ TEST(ProbeReader, DrySoilIsOutOfRangeAndUnknownContainerRejected) {
   EXPECT_STREQ(quality_name(ProbeQuality::DriftSuspected), "drift_suspected");
 }
 
+TEST(ProbeReader, ThermistorCompensatesTheSoilsTemperature) {
+  SimProbeParams sp;
+  sp.contact_sigma = 0.0;
+  sp.thermistor_sigma_c = 0.0;
+  Rig with(sp);
+  sp.thermistor = false;
+  Rig without(sp);
+  for (Rig* rig : {&with, &without}) {
+    rig->backend.set_truth("warm", {Texture::Medium, 0.2, 34.0});
+    rig->backend.set_truth("cold", {Texture::Medium, 0.2, 12.0});
+  }
+  const ProbeReading warm = with.reader.read("warm", Texture::Medium, 0.01, 1.0);
+  const ProbeReading cold = with.reader.read("cold", Texture::Medium, 0.01, 1.0);
+  ASSERT_EQ(warm.quality, ProbeQuality::Ok) << warm.reason;
+  EXPECT_TRUE(warm.temperature_measured);
+  EXPECT_DOUBLE_EQ(warm.temperature_c, 34.0);
+  EXPECT_DOUBLE_EQ(cold.temperature_c, 12.0);
+  EXPECT_NEAR(warm.vwc, 0.2, 0.006);
+  EXPECT_NEAR(cold.vwc, 0.2, 0.006);
+  // Without the thermistor the reader assumes 22 degC: warm soil conducts better (reads wet),
+  // cold soil reads dry, by far more than the thermistor's residual.
+  const ProbeReading warm_assumed = without.reader.read("warm", Texture::Medium, 0.01, 1.0);
+  const ProbeReading cold_assumed = without.reader.read("cold", Texture::Medium, 0.01, 1.0);
+  EXPECT_FALSE(warm_assumed.temperature_measured);
+  EXPECT_DOUBLE_EQ(warm_assumed.temperature_c, 22.0);
+  EXPECT_GT(warm_assumed.vwc, 0.2 + 0.02);
+  EXPECT_LT(cold_assumed.vwc, 0.2 - 0.02);
+}
+
+namespace {
+/// A probe whose thermistor reads whatever the test says (a broken one: shorted, open, NaN).
+class FixedThermistor final : public ProbeBackend {
+ public:
+  FixedThermistor(ProbeBackend& inner, std::optional<double> t) : inner_(inner), t_(t) {}
+  bool begin(const ProbeContext& ctx, std::string& reason) override { return inner_.begin(ctx, reason); }
+  int sample_raw() override { return inner_.sample_raw(); }
+  std::optional<double> soil_temperature_c() override { return t_; }
+  const char* name() const override { return "fixed-thermistor"; }
+
+ private:
+  ProbeBackend& inner_;
+  std::optional<double> t_;
+};
+}  // namespace
+
+TEST(ProbeReader, AThermistorOutOfRangeIsNotUsed) {
+  SimProbeParams sp;
+  sp.contact_sigma = 0.0;
+  Rig rig(sp);
+  rig.backend.set_truth("c1", {Texture::Medium, 0.2, 22.0});
+  for (const std::optional<double> t :
+       {std::optional<double>(150.0), std::optional<double>(-40.0),
+        std::optional<double>(std::nan("")), std::optional<double>()}) {
+    FixedThermistor broken(rig.backend, t);
+    ProbeReader reader(broken, fit_calibrations(rig.config), ReaderParams{});
+    const ProbeReading r = reader.read("c1", Texture::Medium, 0.01, 0.2);
+    EXPECT_EQ(r.quality, ProbeQuality::Ok) << r.reason;
+    EXPECT_FALSE(r.temperature_measured);
+    EXPECT_DOUBLE_EQ(r.temperature_c, 22.0);
+    EXPECT_NEAR(r.vwc, 0.2, 0.006);
+  }
+  // Switched off in config, a good thermistor is ignored too.
+  FixedThermistor good(rig.backend, 30.0);
+  ReaderParams off;
+  off.use_thermistor = false;
+  ProbeReader reader(good, fit_calibrations(rig.config), off);
+  EXPECT_FALSE(reader.read("c1", Texture::Medium, 0.01, 0.2).temperature_measured);
+}
+
+TEST(ProbeReader, RawReferredToTheCalibrationTemperatureRoundTrips) {
+  AdcFrontEnd fe;
+  const double r30 = probe_resistance_ohm(Texture::Fine, 0.25, 30.0);
+  const double r25 = probe_resistance_ohm(Texture::Fine, 0.25, 25.0);
+  EXPECT_NEAR(resistance_at_calibration_temperature(r30, 30.0, 25.0), r25, 1e-9 * r25);
+  EXPECT_NEAR(raw_at_calibration_temperature(fe, fe.counts(r30), 30.0, 25.0), fe.counts(r25), 1e-6);
+  EXPECT_DOUBLE_EQ(raw_at_calibration_temperature(fe, 1234.0, 25.0, 25.0), 1234.0);
+}
+
 TEST(IioAdcBackend, ReadsCountsFromAFileAndRejectsWhenAbsent) {
   const std::string path = ::testing::TempDir() + "/in_voltage0_raw";
   AdcFrontEnd fe;
@@ -265,6 +344,23 @@ TEST(IioAdcBackend, ReadsCountsFromAFileAndRejectsWhenAbsent) {
   EXPECT_EQ(r.quality, ProbeQuality::Ok) << r.reason;
   EXPECT_DOUBLE_EQ(r.raw, counts);
   EXPECT_NEAR(r.vwc, 0.2, 0.01);
+  EXPECT_FALSE(r.temperature_measured);  // no thermistor channel configured
+  // The thermistor's IIO channel (milli-degC): the reading is compensated with it.
+  const std::string temp_path = ::testing::TempDir() + "/in_temp_input";
+  {
+    std::ofstream f(temp_path);
+    f << "31500\n";
+  }
+  IioAdcBackend with_temp(path, fe.full_scale(), temp_path);
+  ProbeReader reader_t(with_temp, fit_calibrations(probe_config_from(probe_schema().defaults())), rp);
+  const ProbeReading rt = reader_t.read("any", Texture::Medium, 0.01, 0.1);
+  EXPECT_TRUE(rt.temperature_measured);
+  EXPECT_DOUBLE_EQ(rt.temperature_c, 31.5);
+  // The same counts in warmer soil (which conducts better) mean drier soil.
+  EXPECT_LT(rt.vwc, r.vwc - 0.005);
+  IioAdcBackend missing_temp(path, fe.full_scale(), "/nonexistent/in_temp_input");
+  ProbeReader reader_m(missing_temp, fit_calibrations(probe_config_from(probe_schema().defaults())), rp);
+  EXPECT_FALSE(reader_m.read("any", Texture::Medium, 0.01, 0.1).temperature_measured);
   IioAdcBackend missing("/nonexistent/in_voltage0_raw", 4095);
   ProbeReader r2(missing, fit_calibrations(probe_config_from(probe_schema().defaults())), rp);
   const ProbeReading bad = r2.read("any", Texture::Medium, 0.01, 0.1);

@@ -14,7 +14,8 @@ namespace iwm::probe {
 namespace {
 std::unique_ptr<ProbeBackend> make_backend(const ProbeConfig& c) {
   if (c.backend == "iio") {
-    return std::make_unique<IioAdcBackend>(c.iio_raw_path, c.reader.front_end.full_scale());
+    return std::make_unique<IioAdcBackend>(c.iio_raw_path, c.reader.front_end.full_scale(),
+                                           c.iio_temperature_path);
   }
   return std::make_unique<SimProbeBackend>(c.reader.front_end, c.sim);
 }
@@ -150,12 +151,16 @@ void ProbeNode::on_truth(const msg::SimTruth& t) {
     return;
   }
   if (sim_ != nullptr) {
-    // The world's own resistance of this soil now; a world that publishes none (0) leaves
-    // the nominal model at the configured soil temperature.
-    const double r = std::isfinite(t.probe_resistance_ohm()) && t.probe_resistance_ohm() > 0.0
-                         ? t.probe_resistance_ohm()
-                         : 0.0;
-    sim_->set_truth(t.container_id(), {texture, t.vwc(), config_.sim_soil_temperature_c, r});
+    // The world's own resistance of this soil now and its temperature (the simulated
+    // thermistor reads it); a world that publishes no resistance (0) leaves the nominal model
+    // at the configured soil temperature.
+    const bool world_resistance =
+        std::isfinite(t.probe_resistance_ohm()) && t.probe_resistance_ohm() > 0.0;
+    const double r = world_resistance ? t.probe_resistance_ohm() : 0.0;
+    const double temp = world_resistance && std::isfinite(t.soil_temperature_c())
+                            ? t.soil_temperature_c()
+                            : config_.sim_soil_temperature_c;
+    sim_->set_truth(t.container_id(), {texture, t.vwc(), temp, r});
   }
   std::lock_guard<std::mutex> lock(mutex_);
   textures_[t.container_id()] = texture;
@@ -229,6 +234,8 @@ msg::ProbeReading ProbeNode::handle(const msg::ProbeRequest& r) {
   out.resistance_ohm(std::isfinite(pr.resistance_ohm) ? pr.resistance_ohm : 1e12);
   out.vwc(pr.vwc);
   out.vwc_std(pr.vwc_std);
+  out.temperature_c(pr.temperature_c);
+  out.temperature_measured(pr.temperature_measured);
   out.samples(static_cast<std::uint32_t>(pr.samples));
   out.texture(common::texture_name(pr.texture));
   return out;
@@ -259,9 +266,10 @@ void ProbeNode::worker() {
     } else {
       IWM_LOG_INFO("probe_reading",
                    "request={} container={} quality={} raw={:.1f} r_ohm={:.0f} vwc={:.4f} "
-                   "std={:.4f} samples={}",
+                   "std={:.4f} samples={} temp_c={:.2f} ({})",
                    out.request_id(), out.container_id(), out.quality(), out.raw(),
-                   out.resistance_ohm(), out.vwc(), out.vwc_std(), out.samples());
+                   out.resistance_ohm(), out.vwc(), out.vwc_std(), out.samples(),
+                   out.temperature_c(), out.temperature_measured() ? "thermistor" : "assumed");
     }
     if (!writer_.write(out)) {
       IWM_LOG_ERROR("write_failed", "topic={} request={}", dds::topics::kProbeReading.name,

@@ -60,6 +60,7 @@ bool SimProbeBackend::begin(const ProbeContext& ctx, std::string& reason) {
     reason = "no simulated truth for container '" + ctx.container_id + "'";
     return false;
   }
+  temperature_c_ = t->temperature_c;
   const double fraction = std::clamp(ctx.insertion_fraction, 0.0, 1.0);
   if (fraction <= 1e-3) {
     resistance_ohm_ = kResistanceOpenOhm;
@@ -80,10 +81,18 @@ int SimProbeBackend::sample_raw() {
   return fe_.quantise(fe_.voltage(resistance_ohm_) + noise(rng_));
 }
 
+std::optional<double> SimProbeBackend::soil_temperature_c() {
+  if (!params_.thermistor) return std::nullopt;
+  std::normal_distribution<double> noise(0.0, params_.thermistor_sigma_c);
+  return temperature_c_ + noise(rng_);
+}
+
 // ---------------------------------------------------------------- IIO backend
 
-IioAdcBackend::IioAdcBackend(std::string raw_path, int full_scale)
-    : path_(std::move(raw_path)), full_scale_(full_scale) {}
+IioAdcBackend::IioAdcBackend(std::string raw_path, int full_scale, std::string temperature_path)
+    : path_(std::move(raw_path)),
+      full_scale_(full_scale),
+      temperature_path_(std::move(temperature_path)) {}
 
 bool IioAdcBackend::begin(const ProbeContext&, std::string& reason) {
   std::ifstream in(path_);
@@ -100,6 +109,26 @@ int IioAdcBackend::sample_raw() {
   long v = 0;
   if (!in || !(in >> v) || v < 0) return -1;
   return static_cast<int>(std::min<long>(v, full_scale_));
+}
+
+std::optional<double> IioAdcBackend::soil_temperature_c() {
+  if (temperature_path_.empty()) return std::nullopt;
+  std::ifstream in(temperature_path_);
+  double milli_c = 0.0;
+  if (!in || !(in >> milli_c) || !std::isfinite(milli_c)) return std::nullopt;
+  return milli_c / 1000.0;
+}
+
+double resistance_at_calibration_temperature(double resistance_ohm, double temperature_c,
+                                             double calibration_temperature_c) {
+  return resistance_ohm *
+         (1.0 + kResistanceTempCoeffPerC * (temperature_c - calibration_temperature_c));
+}
+
+double raw_at_calibration_temperature(const AdcFrontEnd& fe, double raw, double temperature_c,
+                                      double calibration_temperature_c) {
+  return fe.counts(resistance_at_calibration_temperature(fe.resistance(raw), temperature_c,
+                                                         calibration_temperature_c));
 }
 
 // ---------------------------------------------------------------- calibration
@@ -334,8 +363,16 @@ ProbeReading ProbeReader::read(const std::string& container_id, Texture texture,
   r.pad_uses = ++pad_uses_;
 
   const AdcFrontEnd& fe = params_.front_end;
-  const double temp_factor =
-      1.0 + kResistanceTempCoeffPerC * (params_.temperature_c - params_.calibration_temperature_c);
+  r.temperature_c = params_.temperature_c;
+  if (params_.use_thermistor) {
+    const auto t = backend_.soil_temperature_c();
+    if (t && std::isfinite(*t) && *t >= params_.thermistor_min_c && *t <= params_.thermistor_max_c) {
+      r.temperature_c = *t;
+      r.temperature_measured = true;
+    }
+  }
+  const double temp_factor = resistance_at_calibration_temperature(
+      1.0, r.temperature_c, params_.calibration_temperature_c);
   const auto n =
       static_cast<std::size_t>(std::max(1.0, std::round(window_s * params_.sample_rate_hz)));
   std::vector<double> raw(n), vwc(n);

@@ -45,6 +45,9 @@ const common::Schema& probe_schema() {
                  {"sim", "iio"})
         .add_string("iio.raw_path", "/sys/bus/iio/devices/iio:device0/in_voltage0_raw",
                     "iio backend: file with the raw ADC counts of the divider")
+        .add_string("iio.temperature_path", "",
+                    "iio backend: the probe thermistor's temperature channel (in_temp_input, "
+                    "milli-degC); empty: the probe has none")
         .add_int("adc.bits", 12, "bit", 8, 24, "ADC resolution")
         .add_double("adc.reference_v", 3.3, "V", 0.5, 12.0, "ADC reference = divider supply")
         .add_double("adc.divider_ohm", 10000.0, "ohm", 10.0, 1e7,
@@ -74,6 +77,10 @@ const common::Schema& probe_schema() {
                     "calibration temperature at 2 %/degC")
         .add_double("compensation.calibration_temperature_c", 25.0, "degC", -10.0, 60.0,
                     "temperature of the calibration points")
+        .add_bool("compensation.thermistor", true,
+                  "compensate with the probe's own thermistor when the backend has one (sim: "
+                  "sim.thermistor; iio: iio.temperature_path); a reading of it outside "
+                  "-10..60 degC, or none, falls back to temperature_c")
         .add_int("quality.rail_margin_counts", 8, "counts", 0, 1e6,
                  "mean raw this close to 0 or full scale is out_of_range")
         .add_double("quality.vwc_min", 0.0, "m3/m3", 0.0, 1.0, "plausible VWC, lower")
@@ -84,7 +91,10 @@ const common::Schema& probe_schema() {
         .add_double("sim.drift_per_use", 0.0005, "1/use", 0.0, 1.0,
                     "corrosion: fractional resistance increase per use")
         .add_double("sim.soil_temperature_c", 22.0, "degC", -10.0, 60.0,
-                    "temperature of the simulated soil")
+                    "temperature of the simulated soil when the world publishes none")
+        .add_bool("sim.thermistor", true, "the simulated probe carries a thermistor")
+        .add_double("sim.thermistor_sigma_c", 0.3, "degC", 0.0, 10.0,
+                    "noise of the simulated thermistor per reading (1 sigma)")
         .add_int("sim.seed", 1, "", 0, 4294967295.0, "noise seed")
         .add_string("calibration_model", "power_law",
                     "curve through the calibration points: power_law (least squares) or "
@@ -107,6 +117,7 @@ ProbeConfig probe_config_from(const common::Params& p) {
   ProbeConfig c;
   c.backend = p.get_string("backend");
   c.iio_raw_path = p.get_string("iio.raw_path");
+  c.iio_temperature_path = p.get_string("iio.temperature_path");
   ReaderParams& r = c.reader;
   r.front_end.bits = static_cast<int>(p.get_int("adc.bits"));
   r.front_end.reference_v = p.get_double("adc.reference_v");
@@ -120,6 +131,7 @@ ProbeConfig probe_config_from(const common::Params& p) {
   r.rail_margin_counts = static_cast<int>(p.get_int("quality.rail_margin_counts"));
   r.temperature_c = p.get_double("compensation.temperature_c");
   r.calibration_temperature_c = p.get_double("compensation.calibration_temperature_c");
+  r.use_thermistor = p.get_bool("compensation.thermistor");
   r.pad_uses_at_start = static_cast<std::uint64_t>(p.get_int("pads.uses_at_start"));
   r.drift_suspect_after_uses =
       static_cast<std::uint64_t>(p.get_int("pads.drift_suspect_after_uses"));
@@ -130,6 +142,8 @@ ProbeConfig probe_config_from(const common::Params& p) {
   c.sim.contact_sigma = p.get_double("sim.contact_sigma");
   c.sim.drift_per_use = p.get_double("sim.drift_per_use");
   c.sim.seed = static_cast<std::uint32_t>(p.get_int("sim.seed"));
+  c.sim.thermistor = p.get_bool("sim.thermistor");
+  c.sim.thermistor_sigma_c = p.get_double("sim.thermistor_sigma_c");
   c.sim_soil_temperature_c = p.get_double("sim.soil_temperature_c");
   c.default_window_s = p.get_double("sampling.default_window_s");
   c.max_window_s = p.get_double("sampling.max_window_s");

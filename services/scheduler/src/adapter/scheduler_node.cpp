@@ -72,7 +72,9 @@ SampleEvent event_from(const msg::SampleResult& r) {
 }
 
 ProbeEvent event_from(const msg::ProbeReading& p) {
-  return {p.request_id(), p.quality(), p.reason(), p.vwc(), p.vwc_std(), p.raw(), p.resistance_ohm()};
+  return {p.request_id(), p.quality(), p.reason(),    p.vwc(),
+          p.vwc_std(),    p.raw(),     p.resistance_ohm(), p.temperature_c(),
+          p.temperature_measured()};
 }
 
 const char* mission_kind_name(MissionKind k) {
@@ -274,7 +276,9 @@ struct SchedulerNode::Impl {
     probe_r = std::make_unique<dds::Reader<msg::ProbeReading>>(p, t::kProbeReading, [this](const msg::ProbeReading& r) {
       nlohmann::json j{{"container_id", r.container_id()}, {"quality", r.quality()}, {"reason", r.reason()},
                        {"raw", r.raw()}, {"resistance_ohm", r.resistance_ohm()}, {"vwc", r.vwc()},
-                       {"vwc_std", r.vwc_std()}, {"samples", r.samples()}, {"texture", r.texture()}};
+                       {"vwc_std", r.vwc_std()}, {"samples", r.samples()}, {"texture", r.texture()},
+                       {"temperature_c", r.temperature_c()},
+                       {"temperature_measured", r.temperature_measured()}};
       keep_raw("probe", r.request_id(), r.quality(), j.dump());
       events.push(event_from(r));
     });

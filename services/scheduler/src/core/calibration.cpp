@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iostream>
 #include <iomanip>
+#include <map>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -184,6 +185,7 @@ std::vector<CalibrationVisit> gather_visits(const Store& store, const common::Gr
         };
         if (m.kind == "probe" && m.status == "ok") {
           v.probe_raw = value("raw");
+          if (j.value("temperature_measured", false)) v.probe_temperature_c = value("temperature_c");
         } else if (m.kind == "sample" && m.status == "ok") {
           const auto c = value("soil_compliance_m_per_n");
           if (c && *c > 0.0) v.soil_compliance = c;
@@ -226,19 +228,30 @@ CalibrationResult fit_calibration(const std::vector<CalibrationVisit>& visits,
     tf.model = current.texture[ti];
 
     // Probe: (raw, reference VWC) points, medians of bins along raw, through the probe's own
-    // calibration fit; residuals with the fitted curve.
+    // calibration fit; residuals with the fitted curve. The points are counts at the
+    // calibration temperature (the reader's configured one): a reading the probe's thermistor
+    // compensated is referred to it first, as the reader will refer its readings.
+    std::map<const CalibrationVisit*, double> raw_ref;
     std::vector<const CalibrationVisit*> pv;
     for (const auto* v : vs) {
-      if (v->probe_raw && *v->probe_raw > 0.0 && *v->probe_raw < fe.full_scale()) pv.push_back(v);
+      if (!v->probe_raw || !(*v->probe_raw > 0.0) || !(*v->probe_raw < fe.full_scale())) continue;
+      const double raw = v->probe_temperature_c
+                             ? probe::raw_at_calibration_temperature(fe, *v->probe_raw,
+                                                                     *v->probe_temperature_c,
+                                                                     r.calibration_temperature_c)
+                             : *v->probe_raw;
+      if (!std::isfinite(raw) || !(raw > 0.0) || !(raw < fe.full_scale())) continue;
+      raw_ref[v] = raw;
+      pv.push_back(v);
     }
     if (static_cast<int>(pv.size()) >= opt.min_points) {
-      std::sort(pv.begin(), pv.end(), [](auto* a, auto* b) { return *a->probe_raw < *b->probe_raw; });
+      std::sort(pv.begin(), pv.end(), [&](auto* a, auto* b) { return raw_ref[a] < raw_ref[b]; });
       const std::size_t bins = std::min<std::size_t>(static_cast<std::size_t>(opt.probe_bins), pv.size());
       for (std::size_t b = 0; b < bins; ++b) {
         const std::size_t i0 = b * pv.size() / bins, i1 = (b + 1) * pv.size() / bins;
         std::vector<double> raw, vwc;
         for (std::size_t i = i0; i < i1; ++i) {
-          raw.push_back(*pv[i]->probe_raw);
+          raw.push_back(raw_ref[pv[i]]);
           vwc.push_back(pv[i]->reference_vwc);
         }
         tf.probe_points.push_back({median(raw), median(vwc)});
@@ -264,7 +277,7 @@ CalibrationResult fit_calibration(const std::vector<CalibrationVisit>& visits,
         const auto cal = probe::Calibration::fit(tf.probe_points, fe, probe::Calibration::Model::kPowerLaw);
         std::vector<Residual> res;
         for (const auto* v : pv) {
-          const double theta = cal.vwc(fe.resistance(*v->probe_raw)).vwc;
+          const double theta = cal.vwc(fe.resistance(raw_ref[v])).vwc;
           const double e = theta - v->reference_vwc;
           res.push_back({v->container_id, 100.0 * e / (v->field_capacity - v->wilting_point)});
           probe_err2.push_back(e * e);

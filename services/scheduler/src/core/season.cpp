@@ -41,7 +41,9 @@ void store_measurements(Store& store, const std::string& vid, double now, const 
     const auto& p = *f.probe;
     const nlohmann::json j{{"quality", p.quality}, {"reason", p.reason},
                            {"raw", p.raw},         {"resistance_ohm", p.resistance_ohm},
-                           {"vwc", p.vwc},         {"vwc_std", p.vwc_std}};
+                           {"vwc", p.vwc},         {"vwc_std", p.vwc_std},
+                           {"temperature_c", p.temperature_c},
+                           {"temperature_measured", p.temperature_measured}};
     store.add_measurement(vid, "probe", vid + "/probe", p.quality, now, j.dump());
   }
 }

@@ -183,8 +183,15 @@ struct SensingChain::Impl {
                              {texture, t.vwc, t.soil_temperature_c, t.probe_resistance_ohm});
     const probe::ProbeReading pr = reader->read(t.container_id, texture, depth_m, vp.probe_window_s);
     stats.probe_s += seconds_since(t0);
-    return {"",    probe::quality_name(pr.quality), pr.reason, pr.vwc, pr.vwc_std, pr.raw,
-            std::isfinite(pr.resistance_ohm) ? pr.resistance_ohm : 1e12};
+    return {"",
+            probe::quality_name(pr.quality),
+            pr.reason,
+            pr.vwc,
+            pr.vwc_std,
+            pr.raw,
+            std::isfinite(pr.resistance_ohm) ? pr.resistance_ohm : 1e12,
+            pr.temperature_c,
+            pr.temperature_measured};
   }
 };
 

@@ -57,6 +57,10 @@ class ProbeBackend {
   /// One ADC conversion of the current reading, counts in [0, full_scale]; negative when the
   /// conversion failed (the reading is then rejected).
   virtual int sample_raw() = 0;
+  /// The probe's own soil-temperature sensor (a thermistor beside the pads), degC, read once
+  /// per reading after begin(); nullopt when this probe has none or it could not be read (the
+  /// reader then compensates with the configured temperature).
+  virtual std::optional<double> soil_temperature_c() { return std::nullopt; }
   virtual const char* name() const = 0;
 };
 
@@ -76,6 +80,8 @@ struct SimProbeParams {
   double noise_v = 0.002;         ///< white noise on the divider voltage, V (1 sigma)
   double contact_sigma = 0.04;    ///< per-insertion lognormal spread of pad contact
   double drift_per_use = 0.0005;  ///< corrosion: resistance grows by this fraction per use
+  bool thermistor = true;         ///< the simulated probe carries a thermistor
+  double thermistor_sigma_c = 0.3;  ///< its noise per reading, degC (1 sigma)
   std::uint32_t seed = 1;
 };
 
@@ -90,6 +96,9 @@ class SimProbeBackend final : public ProbeBackend {
 
   bool begin(const ProbeContext& ctx, std::string& reason) override;
   int sample_raw() override;
+  /// The container's soil temperature (SoilTruth::temperature_c) plus the thermistor's noise;
+  /// nullopt without a thermistor.
+  std::optional<double> soil_temperature_c() override;
   const char* name() const override { return "sim"; }
   /// Resistance the current reading sees (after insertion, drift and contact), ohm.
   double current_resistance_ohm() const { return resistance_ohm_; }
@@ -101,22 +110,37 @@ class SimProbeBackend final : public ProbeBackend {
   std::map<std::string, SoilTruth> truth_;
   std::mt19937 rng_;
   double resistance_ohm_ = 0.0;
+  double temperature_c_ = 22.0;  // the current reading's soil
 };
 
 /// A real ADC through the Linux IIO sysfs interface: each conversion reads the integer in
 /// `raw_path` (e.g. /sys/bus/iio/devices/iio:device0/in_voltage0_raw). The pads are wired as in
 /// AdcFrontEnd; the container id is not needed (the pads are wherever the arm put them).
+/// `temperature_path`, when not empty, is the probe thermistor's IIO temperature channel
+/// (`in_temp_input`, milli-degC by the Linux IIO ABI).
 class IioAdcBackend final : public ProbeBackend {
  public:
-  IioAdcBackend(std::string raw_path, int full_scale);
+  IioAdcBackend(std::string raw_path, int full_scale, std::string temperature_path = {});
   bool begin(const ProbeContext& ctx, std::string& reason) override;
   int sample_raw() override;
+  std::optional<double> soil_temperature_c() override;
   const char* name() const override { return "iio"; }
 
  private:
   std::string path_;
   int full_scale_;
+  std::string temperature_path_;
 };
+
+/// Resistance referred to the calibration temperature: the pore water conducts about 2 % more
+/// per degC (kResistanceTempCoeffPerC, the linear correction of electrical conductivity to
+/// 25 degC), so R_cal = R (1 + alpha (T - T_cal)).
+double resistance_at_calibration_temperature(double resistance_ohm, double temperature_c,
+                                             double calibration_temperature_c);
+/// The same for mean ADC counts through the front end (the calibration's points are counts at
+/// the calibration temperature).
+double raw_at_calibration_temperature(const AdcFrontEnd& fe, double raw, double temperature_c,
+                                      double calibration_temperature_c);
 
 /// One calibration sample: mean raw counts of a reading in soil of known VWC.
 struct CalibrationPoint {
@@ -181,6 +205,8 @@ struct ProbeReading {
   double raw = 0.0;             ///< mean counts over the window
   double raw_std = 0.0;         ///< counts
   double resistance_ohm = 0.0;  ///< from the mean counts, before temperature compensation
+  double temperature_c = 0.0;   ///< soil temperature the resistance was compensated with, degC
+  bool temperature_measured = false;  ///< from the probe's thermistor (else the configured one)
   double vwc = 0.0;             ///< m3/m3
   double vwc_std = 0.0;         ///< spread of the per-sample VWC, m3/m3
   std::size_t samples = 0;
@@ -206,6 +232,11 @@ struct ReaderParams {
   int rail_margin_counts = 8;        ///< counts this close to 0 / full scale are out of range
   double temperature_c = 22.0;       ///< assumed soil temperature for compensation, degC
   double calibration_temperature_c = 25.0;
+  /// Compensate with the backend's thermistor when it has one; a reading outside
+  /// [thermistor_min_c, thermistor_max_c] (a broken or shorted sensor) is not used.
+  bool use_thermistor = true;
+  double thermistor_min_c = -10.0;
+  double thermistor_max_c = 60.0;
   std::uint64_t pad_uses_at_start = 0;
   std::uint64_t drift_suspect_after_uses = 400;
   double vwc_min = 0.0;  ///< plausible VWC range, m3/m3
@@ -244,6 +275,7 @@ std::map<Texture, std::vector<CalibrationPoint>> default_calibration_points();
 struct ProbeConfig {
   std::string backend = "sim";  ///< "sim" or "iio"
   std::string iio_raw_path;     ///< iio backend: sysfs file of raw counts
+  std::string iio_temperature_path;  ///< iio backend: thermistor channel (milli-degC), or empty
   ReaderParams reader;
   SimProbeParams sim;
   double sim_soil_temperature_c = 22.0;

@@ -14,7 +14,7 @@ namespace iwm::probe {
 
 struct SyntheticVisitParams {
   std::uint32_t seed = 1;
-  double soil_temperature_mean_c = 22.0;  ///< the reader assumes config compensation.temperature_c
+  double soil_temperature_mean_c = 22.0;  ///< the sim thermistor reads it (probe sim.thermistor)
   double soil_temperature_sigma_c = 2.0;
   double stiffness_container_sigma_log = 0.15;  ///< soil-to-soil variation of ln k
   double compliance_estimate_sigma_log = 0.10;  ///< the arm's estimate error of ln c

@@ -42,6 +42,9 @@ struct CalibrationVisit {
   double time_s = 0.0;
   double reference_vwc = 0.0;
   std::optional<double> probe_raw;          ///< mean counts of an "ok" reading
+  /// The soil temperature the probe's thermistor measured with it, degC (none: the reading
+  /// was compensated with the configured temperature).
+  std::optional<double> probe_temperature_c;
   std::optional<double> soil_compliance;    ///< m/N of an "ok" sample (soil + robot)
   std::optional<double> lightness;          ///< L* of the soil region
   double reference_lightness = 0.0;         ///< L* of the white patch (0: none)

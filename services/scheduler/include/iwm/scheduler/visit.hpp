@@ -104,6 +104,8 @@ struct ProbeEvent {
   double vwc_std = 0;
   double raw = 0;
   double resistance_ohm = 0;
+  double temperature_c = 0;  ///< soil temperature the probe compensated with, degC
+  bool temperature_measured = false;  ///< from the probe's thermistor
 };
 struct IrrigationEvent {
   std::string command_id;
