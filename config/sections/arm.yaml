@@ -64,6 +64,10 @@ arm:
     soil_model: linear
     default_soil_stiffness_n_per_m: 2000.0
     seed: 1
+    # simulated s of arm motion per wall s: 1 = real time; a simulation faster than real time
+    # (tests/bench/graph/run_graph_eval.sh) sets its speed-up so that a visit takes the
+    # simulated time it would take
+    time_scale: 1.0
   service:
     state_rate_hz: 200.0
     feedback_rate_hz: 50.0

@@ -10,6 +10,13 @@
 #   --containers N      containers (default 12)
 #   --days D            simulated days (default 5)
 #   --speedup X         simulated seconds per wall second (default 600)
+#   --device-time T     sim (default): the simulated UGV moves on the world's time
+#                       (ugv.time_scale = the speed-up), the arm 10x faster than real time
+#                       (arm.sim.time_scale 10: its 2 s hold, 0.2 wall s, still leaves the
+#                       probe's DDS round trip time), the probe's window is not held in wall
+#                       time: a visit takes about 20 simulated minutes at 600x; real: all
+#                       move in wall time as in the demo (a visit then takes about 3.5
+#                       simulated hours and the workstation is the bottleneck)
 #   --depletion-fraction P  FAO-56 p of every container (default 0.5: RAW = half of TAW); the
 #                       calibration runs use 0.75 so that visits also see drier soil
 #   --domain N          DDS domain (default 61)
@@ -33,6 +40,7 @@ seed=2026
 containers=12
 days=5
 speedup=600
+device_time=sim
 pfrac=0.5
 domain=61
 out=""
@@ -47,6 +55,7 @@ while [ $# -gt 0 ]; do
     --containers) containers="$2"; shift 2 ;;
     --days) days="$2"; shift 2 ;;
     --speedup) speedup="$2"; shift 2 ;;
+    --device-time) device_time="$2"; shift 2 ;;
     --depletion-fraction) pfrac="$2"; shift 2 ;;
     --domain) domain="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
@@ -55,7 +64,7 @@ while [ $# -gt 0 ]; do
     --set) sets+=("$2"); shift 2 ;;
     --label) label="$2"; shift 2 ;;
     --config-only) config_only=1; shift ;;
-    -h|--help) sed -n '2,28p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,34p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run_graph_eval: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -128,6 +137,14 @@ setkey() {
 }
 setkey sim.seed "$seed"
 setkey sim.speedup "$speedup"
+case "$device_time" in
+  sim)
+    setkey ugv.time_scale "$speedup"
+    setkey arm.sim.time_scale "$(awk -v s="$speedup" 'BEGIN { print (s > 10 ? 10 : (s < 1 ? 1 : s)) }')"
+    setkey probe.sampling.pace_realtime false ;;
+  real) ;;
+  *) echo "run_graph_eval: --device-time must be sim or real, not '$device_time'" >&2; exit 2 ;;
+esac
 for kv in "${physics[@]}"; do setkey "sim.physics.${kv%%=*}" "${kv#*=}"; done
 for kv in "${sets[@]}"; do setkey "${kv%%=*}" "${kv#*=}"; done
 if [ "$calibration" = "none" ]; then
@@ -142,7 +159,7 @@ if [ "$config_only" = 1 ]; then
   exit 0
 fi
 
-echo "graph-eval: seed $seed, $containers containers, $days days at ${speedup}x, domain $domain -> $out"
+echo "graph-eval: seed $seed, $containers containers, $days days at ${speedup}x (devices on $device_time time), domain $domain -> $out"
 [ ${#physics[@]} -eq 0 ] || echo "graph-eval: world physics ${physics[*]}"
 [ -n "$label" ] || label="seed $seed, $containers containers, $days days${physics:+, ${physics[*]}}"
 start=$(date +%s)

@@ -11,6 +11,8 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -27,12 +29,13 @@ namespace msg = iwm::msg;
 namespace t = iwm::dds::topics;
 
 constexpr int kDomain = 167;
+constexpr int kScaledDomain = 169;  // the time-scale test (runs beside the other)
 
 struct Peer {
-  Peer()
-      : participant([] {
+  explicit Peer(int domain = kDomain)
+      : participant([domain] {
           iwm::dds::ParticipantOptions o;
-          o.domain = kDomain;
+          o.domain = domain;
           o.name = "arm_test_peer";
           return o;
         }()),
@@ -181,6 +184,59 @@ TEST(ArmNode, SamplesDedupesRefusesAndCancelsOverDds) {
   node.stop();
   const LoopStats s = node.loop_stats();
   EXPECT_GT(s.ticks, 1000);
+}
+
+// In a simulation faster than real time the simulated arm moves on the simulation's time
+// (sim.time_scale): the same insertion at 20x takes a fraction of the wall time and measures
+// the same soil.
+struct TimedResult {
+  std::optional<msg::SampleResult> result;
+  double wall_s = 0.0;
+};
+
+TimedResult sample_once(const ArmConfig& config, const std::string& id) {
+  const iwm::common::Workstation ws;
+  ArmNode node(config, ws, {kScaledDomain, "iwm_arm_test_" + id, ""});
+  node.start();
+  Peer peer(kScaledDomain);
+  TimedResult out;
+  if (!peer.requests.wait_for_matched(1, 5s) || !peer.truth.wait_for_matched(1, 5s)) return out;
+  msg::SimTruth truth;
+  truth.container_id("c1");
+  truth.soil_stiffness_n_per_m(3000.0);
+  truth.soil_surface_height_m(0.12);
+  truth.stone_depth_m(0.0);
+  peer.truth.write(truth);
+  std::this_thread::sleep_for(300ms);
+  const auto t0 = std::chrono::steady_clock::now();
+  peer.requests.write(request(id, ws.table_z + 0.125));
+  out.result = peer.wait_result(id, 1, 60s);
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  node.stop();
+  return out;
+}
+
+TEST(ArmNode, SimulatedArmRunsOnTheSimulationsTime) {
+  ArmConfig config = default_arm_config();
+  config.state.database = ":memory:";
+  const TimedResult real = sample_once(config, "real-1");
+  config.service.time_scale = 20.0;
+  const TimedResult fast = sample_once(config, "fast-1");
+  ASSERT_TRUE(real.result.has_value());
+  ASSERT_TRUE(fast.result.has_value());
+  ASSERT_EQ(real.result->status(), "ok") << real.result->reason();
+  ASSERT_EQ(fast.result->status(), "ok") << fast.result->reason();
+  // The motion is the same in simulated time (the soil it measures, its settling time, its
+  // trace); the wall time a fraction of it (the DDS round trip stays: a generous bound on a
+  // shared machine).
+  const auto& a = *real.result;
+  const auto& b = *fast.result;
+  EXPECT_NEAR(b.soil_compliance_m_per_n(), a.soil_compliance_m_per_n(), 0.05 * a.soil_compliance_m_per_n());
+  EXPECT_NEAR(b.settling_time_s(), a.settling_time_s(), 0.1 * a.settling_time_s() + 0.05);
+  EXPECT_NEAR(static_cast<double>(b.trace().size()), static_cast<double>(a.trace().size()),
+              0.1 * static_cast<double>(a.trace().size()));
+  EXPECT_GT(real.wall_s, 2.0);
+  EXPECT_LT(fast.wall_s, real.wall_s / 4.0) << "real time " << real.wall_s << " s, x20 " << fast.wall_s << " s";
 }
 
 }  // namespace

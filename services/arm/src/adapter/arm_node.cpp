@@ -210,7 +210,11 @@ void ArmNode::control_loop() {
   ArmMeasurement m = backend.measure();
 
   setup_realtime();
-  const long period_ns = std::lround(dt * 1e9);
+  // steps control steps of dt simulated seconds per wall period (sim.time_scale; 1: one step
+  // per dt of wall time, a real arm's loop).
+  const int steps = std::max(1, static_cast<int>(std::lround(config_.service.time_scale)));
+  const long period_ns =
+      std::lround(dt * static_cast<double>(steps) / config_.service.time_scale * 1e9);
   // Absolute deadlines on CLOCK_MONOTONIC: a late wake-up does not shift the next deadline.
   timespec next{}, last{}, now{};
   clock_gettime(CLOCK_MONOTONIC, &next);
@@ -242,8 +246,12 @@ void ArmNode::control_loop() {
       }
     }
 
-    const Eigen::Vector3d x_c = sampler.step(m);
+    Eigen::Vector3d x_c = sampler.step(m);
     m = backend.exchange(x_c, dt);
+    for (int i = 1; i < steps && sampler.phase() != Phase::Done; ++i) {
+      x_c = sampler.step(m);
+      m = backend.exchange(x_c, dt);
+    }
 
     if (sampler.phase() == Phase::Done) {
       if (std::unique_lock<std::mutex> lock(results_mutex_, std::try_to_lock);

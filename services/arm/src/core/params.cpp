@@ -129,6 +129,9 @@ const Schema& arm_schema() {
                  1e7, "Soil stiffness when no SimTruth of the container is known");
     s.add_int("sim.seed", static_cast<std::int64_t>(a.seed), "", 0, 4294967295.0,
               "Noise and bias seed");
+    s.add_double("sim.time_scale", v.time_scale, "sim s / wall s", 1.0, 1e4,
+                 "Simulated seconds of arm motion per wall second (control steps per wall "
+                 "period; 1 = real time; a simulation faster than real time sets its speed-up)");
     s.add_double("service.state_rate_hz", v.state_rate_hz, "Hz", 100.0, 1000.0,
                  "ArmState publication rate");
     s.add_double("service.feedback_rate_hz", v.feedback_rate_hz, "Hz", 50.0, 1000.0,
@@ -222,6 +225,7 @@ ArmConfig arm_config_from(const Params& p) {
   c.sim.seed = static_cast<unsigned>(p.get_int("sim.seed"));
   c.service.soil_model = soil_model_from_string(p.get_string("sim.soil_model"));
   c.service.default_soil_stiffness_n_per_m = p.get_double("sim.default_soil_stiffness_n_per_m");
+  c.service.time_scale = p.get_double("sim.time_scale");
   c.service.state_rate_hz = p.get_double("service.state_rate_hz");
   c.service.feedback_rate_hz = p.get_double("service.feedback_rate_hz");
   c.service.trace_rate_hz = p.get_double("service.trace_rate_hz");

@@ -19,6 +19,11 @@ struct ServiceConfig {
   double trace_rate_hz = 100.0;                    ///< SampleResult.trace decimation
   double default_soil_stiffness_n_per_m = 2000.0;  ///< when no SimTruth is known
   SoilModel soil_model = SoilModel::Linear;
+  /// Simulated seconds of arm motion per wall second (`sim.time_scale`): the simulated arm
+  /// runs round(time_scale) control steps per wall period, so that in a simulation faster than
+  /// real time (sim.speedup) the arm's motion takes the simulated time it would take, not the
+  /// wall time. 1: real time, as a real arm. At high scales the loop runs as fast as it can.
+  double time_scale = 1.0;
   /// SCHED_FIFO priority of the control thread (1-99); 0 keeps SCHED_OTHER. Logged when the
   /// system refuses it (no CAP_SYS_NICE / RLIMIT_RTPRIO).
   int realtime_priority = 40;
