@@ -80,6 +80,11 @@ sim:
     forecast_cloud_growth_per_h: 0.004
     forecast_rh_sigma_pct: 3.0
     forecast_rh_growth_pct_per_h: 0.08
+  drain_gauge:              # the workstation's tray and load cell under the irrigated pot
+    enabled: true
+    sigma_l: 0.003          # 1-sigma of a reading
+    detect_l: 0.005         # below: reported as 0
+    window_s: 600.0         # collects this long after an irrigation
   weather:                  # used with climate.enabled: false
     eto_mm_per_day: 4.0     # mean daily ET0
     eto_variation: 0.15     # relative 1-sigma, day to day (seeded)
@@ -468,6 +473,13 @@ scheduler:
   initial_sigma_raw_frac: 0.8      # ...with this much doubt, so it is visited first
   irrigate_above_raw_frac: 0.3
   refill_k_sigma: -1.0             # refill 1 sigma past field capacity: the pot is surely full
+  drainage:                        # the drain gauge (iwm/irrigation/drainage): did it fill?
+    enabled: true
+    threshold_l: 0.01              # drained above this: the pot overflowed
+    sigma_floor_l: 0.005
+    taw_sigma_frac: 0.05           # doubt of the TAW the volumes are converted with
+    learn_scatter: true            # each sensor's real visit-to-visit scatter, from the anchors
+    learn_scatter_min_dof: 4
   filter:                          # water and each sensor's persistent bias, per container
     enabled: true
     bias_drift_pct2_per_day: 0.05
@@ -475,6 +487,9 @@ scheduler:
     refill_sigma_scale: 1.25
     greenhouse_bias_sigma_pct: [25.0, 25.0, 25.0]  # probe, feel, appearance
     min_visit_sigma_pct: 1.5
+    learn_scatter: true            # each modality's per-visit variance from the innovations
+    scatter_window: 200            # visits (exponential weighting)
+    scatter_min_visits: 10
   ugv_speed_m_s: 0.5
   planner:
     k_sigma: 2.0

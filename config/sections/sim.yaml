@@ -40,6 +40,11 @@ sim:
     forecast_cloud_growth_per_h: 0.004
     forecast_rh_sigma_pct: 3.0
     forecast_rh_growth_pct_per_h: 0.08
+  drain_gauge:              # the workstation's tray and load cell under the irrigated pot
+    enabled: true
+    sigma_l: 0.003          # 1-sigma of a reading
+    detect_l: 0.005         # below: reported as 0
+    window_s: 600.0         # collects this long after an irrigation
   weather:                  # used with climate.enabled: false
     eto_mm_per_day: 4.0     # mean daily ET0
     eto_variation: 0.15     # relative 1-sigma, day to day (seeded)

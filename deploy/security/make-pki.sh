@@ -62,7 +62,7 @@ umask 077
 # Topics each service publishes and subscribes (services/common/include/iwm/dds/topics.hpp and
 # the table in docs/architecture.md). Every service may follow the simulated clock.
 declare -A pub sub
-pub[iwm_sim]="iwm/sim/clock iwm/sim/truth iwm/greenhouse/climate iwm/greenhouse/climate_forecast"
+pub[iwm_sim]="iwm/sim/clock iwm/sim/truth iwm/greenhouse/climate iwm/greenhouse/climate_forecast iwm/irrigation/drainage"
 sub[iwm_sim]="iwm/ugv/status iwm/irrigation/event"
 pub[iwm_ugv]="iwm/ugv/status iwm/irrigation/event"
 sub[iwm_ugv]="iwm/ugv/mission iwm/irrigation/command iwm/sim/clock"
@@ -75,7 +75,7 @@ sub[iwm_arm]="iwm/arm/sample_request iwm/sim/truth iwm/sim/clock"
 pub[iwm_probe]="iwm/soil/probe_reading"
 sub[iwm_probe]="iwm/probe/request iwm/sim/truth iwm/sim/clock"
 pub[iwm_scheduler]="iwm/ugv/mission iwm/camera/capture_request iwm/arm/sample_request iwm/probe/request iwm/irrigation/command iwm/soil/assessment iwm/greenhouse/container_status iwm/greenhouse/plan"
-sub[iwm_scheduler]="iwm/ugv/status iwm/soil/surface iwm/arm/sample_feedback iwm/arm/sample_result iwm/soil/probe_reading iwm/irrigation/event iwm/sim/clock iwm/greenhouse/climate iwm/greenhouse/climate_forecast"
+sub[iwm_scheduler]="iwm/ugv/status iwm/soil/surface iwm/arm/sample_feedback iwm/arm/sample_result iwm/soil/probe_reading iwm/irrigation/event iwm/irrigation/drainage iwm/sim/clock iwm/greenhouse/climate iwm/greenhouse/climate_forecast"
 # A read-only monitor (dashboards, the tests' observer): soil data, status and outcomes.
 pub[iwm_monitor]=""
 sub[iwm_monitor]="iwm/soil/* iwm/greenhouse/* iwm/ugv/status iwm/arm/sample_result iwm/irrigation/event iwm/health"

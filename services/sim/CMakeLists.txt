@@ -3,6 +3,7 @@
 add_library(iwm_sim_core STATIC
   src/core/world.cpp
   src/core/climate.cpp
+  src/core/drain_gauge.cpp
   src/core/soil_physics.cpp
   src/core/config.cpp)
 add_library(iwm::sim_core ALIAS iwm_sim_core)

@@ -257,6 +257,121 @@ TEST(IrrigationIntake, NonFiniteExcessiveOrUnknownReportsAreRefusedAndCounted) {
   EXPECT_LT(s.belief(rig.id).state().depletion_mm, before);
 }
 
+// ------------------------------------------------------------- drain gauge readings
+
+TEST(DrainageIntake, OncePerAppliedIrrigationEvenBeforeItsReportAndAcrossARestart) {
+  IntakeRig rig;
+  using D = Scheduler::DrainageIntake;
+  {
+    Store store(rig.db);
+    Scheduler s(rig.gh, SchedulerParams{}, store);
+    store.upsert_irrigation({"v1/irrigate", "v1", rig.id, 0.3, "commanded", "", 10.0});
+    // The gauge's reading came before the UGV's report: it waits for it.
+    EXPECT_EQ(s.record_drainage({"v1/irrigate", rig.id, 0.05, 0.003, false, 10.5}), D::Waiting);
+    EXPECT_FALSE(store.drainage("v1/irrigate").has_value());
+    EXPECT_EQ(s.record_irrigation({"v1/irrigate", "v1", rig.id, 0.3, "applied", "", 11.0}),
+              Scheduler::IrrigationIntake::Applied);
+    const auto d = store.drainage("v1/irrigate");
+    ASSERT_TRUE(d.has_value());
+    EXPECT_TRUE(d->overflowed);
+    // Overflowed: the pot is at field capacity.
+    EXPECT_NEAR(s.belief(rig.id).state().depletion_mm, 0.0, 1e-9);
+    EXPECT_EQ(s.record_drainage({"v1/irrigate", rig.id, 0.05, 0.003, false, 12.0}), D::Duplicate);
+  }
+  Store store(rig.db);
+  Scheduler s(rig.gh, SchedulerParams{}, store);
+  EXPECT_EQ(s.record_drainage({"v1/irrigate", rig.id, 0.07, 0.003, false, 13.0}), D::Duplicate);
+  EXPECT_EQ(s.rejected_drainage_reports(), 0);
+}
+
+TEST(DrainageIntake, NonFiniteImpossibleOrUnknownReadingsAreRefusedAndCounted) {
+  IntakeRig rig;
+  Store store(rig.db);
+  Scheduler s(rig.gh, SchedulerParams{}, store);
+  store.upsert_irrigation({"v2/irrigate", "v2", rig.id, 0.1, "commanded", "", 10.0});
+  s.record_irrigation({"v2/irrigate", "v2", rig.id, 0.1, "applied", "", 11.0});
+  const double before = s.belief(rig.id).state().depletion_mm;
+  using D = Scheduler::DrainageIntake;
+  EXPECT_EQ(s.record_drainage({"v2/irrigate", rig.id, std::nan(""), 0.003, false, 12.0}), D::BadValue);
+  EXPECT_EQ(s.record_drainage({"v2/irrigate", rig.id, -0.01, 0.003, false, 12.0}), D::BadValue);
+  EXPECT_EQ(s.record_drainage({"v2/irrigate", rig.id, 0.5, 0.003, false, 12.0}), D::BadValue);  // > applied
+  EXPECT_EQ(s.record_drainage({"v2/irrigate", rig.id, 0.01, std::nan(""), false, 12.0}), D::BadValue);
+  EXPECT_EQ(s.record_drainage({"v9/irrigate", rig.id, 0.01, 0.003, false, 12.0}), D::UnknownCommand);
+  EXPECT_EQ(s.record_drainage({"v2/irrigate", rig.gh.containers.at(1).id, 0.01, 0.003, false, 12.0}),
+            D::UnknownCommand);
+  EXPECT_EQ(s.rejected_drainage_reports(), 6);
+  EXPECT_DOUBLE_EQ(s.belief(rig.id).state().depletion_mm, before);
+  EXPECT_FALSE(store.drainage("v2/irrigate").has_value());
+  // No drainage: the pot was not filled, which is a reading too.
+  EXPECT_EQ(s.record_drainage({"v2/irrigate", rig.id, 0.0, 0.003, false, 12.0}), D::Applied);
+  EXPECT_FALSE(store.drainage("v2/irrigate")->overflowed);
+  // Switched off: on record, not used.
+  SchedulerParams off;
+  off.drainage.enabled = false;
+  Store store2(":memory:");
+  Scheduler s2(rig.gh, off, store2);
+  store2.upsert_irrigation({"v3/irrigate", "v3", rig.id, 0.3, "commanded", "", 10.0});
+  s2.record_irrigation({"v3/irrigate", "v3", rig.id, 0.3, "applied", "", 11.0});
+  const double d2 = s2.belief(rig.id).state().depletion_mm;
+  EXPECT_EQ(s2.record_drainage({"v3/irrigate", rig.id, 0.05, 0.003, false, 12.0}), D::Disabled);
+  EXPECT_DOUBLE_EQ(s2.belief(rig.id).state().depletion_mm, d2);
+}
+
+// What the overflows showed the sensors scatter by is on record with each drainage, so a
+// restarted scheduler assumes no less scatter than the one before it had learned.
+TEST(DrainageIntake, TheScatterLearnedFromOverflowsSurvivesARestart) {
+  IntakeRig rig;
+  const std::array<double, 5> feel_err{-4.0, 2.0, 6.0, -1.0, 3.0};  // sample variance 14.7
+  {
+    Store store(rig.db);
+    for (int k = 0; k < 5; ++k) {
+      const std::string cmd = "v" + std::to_string(k) + "/irrigate";
+      store.upsert_irrigation({cmd, "v" + std::to_string(k), rig.id, 0.3, "applied", "", 10.0 * k});
+      DrainageRow d{cmd, rig.id, 0.05, 0.003, true, 10.0 * k + 1.0};
+      ASSERT_TRUE(store.add_drainage(d));
+      d.anchor_sigma_pct = 1.0;  // anchors' own variance 1 pp^2
+      d.error_pct = {std::nan(""), feel_err[static_cast<std::size_t>(k)], 0.5};
+      store.set_drainage_anchor(d);
+    }
+    const auto a = store.drainage_anchors();
+    ASSERT_EQ(a.size(), 5u);
+    EXPECT_TRUE(std::isnan(a[0].error_pct[0]));
+    EXPECT_DOUBLE_EQ(a[2].error_pct[1], 6.0);
+  }
+  Store store(rig.db);
+  Scheduler s(rig.gh, SchedulerParams{}, store);
+  EXPECT_DOUBLE_EQ(s.learned_visit_var_pct2()[0], 0.0);       // probe: never scored
+  EXPECT_NEAR(s.learned_visit_var_pct2()[1], 14.7 - 1.0, 1e-9);  // feel
+  EXPECT_DOUBLE_EQ(s.learned_visit_var_pct2()[2], 0.0);       // appearance: none beyond the anchors'
+  SchedulerParams no_learning;
+  no_learning.drainage.learn_scatter = false;
+  Scheduler quiet(rig.gh, no_learning, store);
+  EXPECT_DOUBLE_EQ(quiet.learned_visit_var_pct2()[1], 0.0);
+}
+
+// Each container's per-visit scatter learned from the filter's innovations is on record, so
+// a restarted scheduler weighs its sensors as the one before it had learned to.
+TEST(InnovationScatter, WhatAContainersInnovationsShowedSurvivesARestart) {
+  IntakeRig rig;
+  {
+    Store store(rig.db);
+    store.save_innovation_scatter({rig.id, 2, 12, 0.5, 0.5 * 30.0, 100.0});  // appearance: 30 pp^2
+    store.save_innovation_scatter({rig.id, 1, 3, 0.5, 0.5 * 50.0, 100.0});   // feel: too few visits
+    store.save_innovation_scatter({"nobody", 2, 50, 1.0, 99.0, 100.0});     // not in the greenhouse
+  }
+  Store store(rig.db);
+  Scheduler s(rig.gh, SchedulerParams{}, store);
+  const auto v = s.learned_visit_var_pct2(rig.id);
+  EXPECT_DOUBLE_EQ(v[2], 30.0);
+  EXPECT_DOUBLE_EQ(v[1], 0.0);
+  EXPECT_DOUBLE_EQ(v[0], 0.0);
+  EXPECT_DOUBLE_EQ(s.learned_visit_var_pct2(rig.gh.containers.at(1).id)[2], 0.0);
+  SchedulerParams off;
+  off.filter.learn_scatter = false;
+  Scheduler quiet(rig.gh, off, store);
+  EXPECT_DOUBLE_EQ(quiet.learned_visit_var_pct2(rig.id)[2], 0.0);
+}
+
 // ------------------------------------------------------------- report with the truth
 
 TEST(Report, ShowsTheWorldsTruthBesideEachAssessmentInSimulation) {

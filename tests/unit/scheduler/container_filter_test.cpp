@@ -132,5 +132,104 @@ TEST(ContainerFilter, StateRoundTripsAndRejectsGarbage) {
   EXPECT_THROW(ContainerFilter::from_json(R"({"x":[1,2,3],"P":[]})"), std::invalid_argument);
 }
 
+// Every sensor reads 30 pp dry in this greenhouse (a world the calibration never saw): the
+// water balance alone learns that slowly. The drain gauge says by how much each refill
+// overflowed, which measures the water before it, and with it the sensors' biases, at once.
+TEST(ContainerFilter, DrainageMeasuresTheWaterBeforeTheRefillAndTheBiases) {
+  const FilterParams p;
+  auto run = [&](bool gauge) {
+    ContainerFilter f;
+    f.reset(50.0, 20.0, {26.0, 26.0, 26.0});
+    double truth = 55.0;
+    for (int visit = 0; visit < 3; ++visit) {
+      f.update({obs(truth - 30.0, 7.0, 6.0), obs(truth - 30.0, 9.0, 8.0), obs(truth - 30.0, 11.0, 10.0)}, p);
+      const double add = 100.0 - f.aw_pct() + f.sigma_pct();  // one sigma past field capacity
+      const double drained = std::max(0.0, truth + add - 100.0);
+      f.irrigate(add, p.refill_sigma_scale);
+      EXPECT_TRUE(f.awaiting_drainage());
+      if (gauge) {
+        EXPECT_TRUE(f.observe_drainage(drained, 1.0, 0.5).applied);
+        EXPECT_FALSE(f.awaiting_drainage());
+        EXPECT_FALSE(f.observe_drainage(drained, 1.0, 0.5).applied);  // once per irrigation
+      }
+      truth = std::min(100.0, truth + add);
+      f.predict(-40.0, 4.0, 1.0, p);
+      truth -= 40.0;
+    }
+    return f;
+  };
+  const ContainerFilter with = run(true), without = run(false);
+  for (int m = 0; m < 3; ++m) {
+    EXPECT_NEAR(with.bias_pct(m), -30.0, 3.0) << filter_modality_name(m);
+    EXPECT_GT(std::abs(without.bias_pct(m) + 30.0), std::abs(with.bias_pct(m) + 30.0));
+  }
+  EXPECT_NEAR(with.aw_pct(), 60.0, 3.0);
+}
+
+TEST(ContainerFilter, NoDrainageSaysThePotWasNotFilled) {
+  ContainerFilter f;
+  f.reset(40.0, 15.0, {6.0, 8.0, 10.0});
+  f.irrigate(50.0);  // believed: most likely past field capacity
+  EXPECT_GT(f.aw_pct(), 85.0);
+  ASSERT_TRUE(f.observe_drainage(0.0, 1.0, 1.0).applied);
+  // Not filled: 40 + 50 <= 101 cut the wet tail off; the water is below field capacity.
+  EXPECT_LT(f.aw_pct(), 90.0);
+  EXPECT_GT(f.aw_pct(), 60.0);
+  EXPECT_LT(f.sigma_pct(), 15.0);
+  // Overflowed by 10 pp: the water before was 100 + 10 - 50 = 60, now at field capacity.
+  ContainerFilter g;
+  g.reset(40.0, 15.0, {6.0, 8.0, 10.0});
+  g.irrigate(50.0);
+  const DrainageResult r = g.observe_drainage(10.0, 1.0, 1.0);
+  ASSERT_TRUE(r.applied);
+  EXPECT_TRUE(r.overflowed);
+  EXPECT_NEAR(r.water_before_pct, 60.0, 1e-9);
+  EXPECT_NEAR(g.aw_pct(), 100.0, 1e-9);
+  EXPECT_LE(g.sigma_pct(), 1.0 + 1e-9);
+  EXPECT_DOUBLE_EQ(g.covariance()(0, 1), 0.0);
+  // The ET the water balance moved the water by since the irrigation is kept.
+  ContainerFilter h;
+  h.reset(40.0, 15.0, {6.0, 8.0, 10.0});
+  h.irrigate(80.0);
+  h.predict(-5.0, 0.0, 0.1, FilterParams{});
+  ASSERT_TRUE(h.observe_drainage(20.0, 1.0, 1.0).applied);
+  EXPECT_NEAR(h.aw_pct(), 95.0, 1e-9);
+  // Garbage or nothing waiting: refused, nothing changes.
+  EXPECT_FALSE(h.observe_drainage(5.0, 1.0, 1.0).applied);
+  ContainerFilter k;
+  k.reset(40.0, 15.0, {6.0, 8.0, 10.0});
+  k.irrigate(30.0);
+  EXPECT_FALSE(k.observe_drainage(std::nan(""), 1.0, 1.0).applied);
+  EXPECT_FALSE(k.observe_drainage(1.0, 0.0, 1.0).applied);
+  EXPECT_TRUE(k.awaiting_drainage());
+}
+
+TEST(ContainerFilter, AnIrrigationWaitingForItsDrainageSurvivesARestart) {
+  const FilterParams p;
+  ContainerFilter f;
+  f.reset(40.0, 15.0, {6.0, 8.0, 10.0});
+  // The visit before the refill read appearance and probe, not feel.
+  FilterObservation none;
+  f.update({obs(35.0, 7.0, 6.0), none, obs(45.0, 11.0, 10.0)}, p);
+  f.irrigate(70.0);
+  ContainerFilter g = ContainerFilter::from_json(f.to_json());
+  ASSERT_TRUE(g.awaiting_drainage());
+  const DrainageResult rf = f.observe_drainage(10.0, 1.0, 1.0);
+  const DrainageResult rg = g.observe_drainage(10.0, 1.0, 1.0);
+  ASSERT_TRUE(rf.applied);
+  ASSERT_TRUE(rg.applied);
+  EXPECT_DOUBLE_EQ(g.aw_pct(), f.aw_pct());
+  EXPECT_TRUE(g.covariance().isApprox(f.covariance()));
+  // The readings the overflow scores are kept with it: 100 + 10 - 70 = 40 before the refill.
+  for (std::size_t m = 0; m < 3; ++m) {
+    EXPECT_EQ(rg.have[m], rf.have[m]) << m;
+    EXPECT_DOUBLE_EQ(rg.error_pct[m], rf.error_pct[m]) << m;
+  }
+  EXPECT_TRUE(rg.have[0]);
+  EXPECT_FALSE(rg.have[1]);
+  EXPECT_NEAR(rg.error_pct[0], -5.0, 1e-9);
+  EXPECT_NEAR(rg.error_pct[2], 5.0, 1e-9);
+}
+
 }  // namespace
 }  // namespace iwm::scheduler

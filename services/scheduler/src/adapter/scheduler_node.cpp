@@ -152,6 +152,11 @@ struct SchedulerNode::Impl {
   std::unique_ptr<dds::Reader<msg::SimClock>> clock_r;
   std::unique_ptr<dds::Reader<msg::ClimateSample>> climate_r;
   std::unique_ptr<dds::Reader<msg::ClimateForecast>> forecast_r;
+  std::unique_ptr<dds::Reader<msg::DrainageSample>> drainage_r;
+  // The drain gauge's readings as they came in; the main loop hands them to the scheduler.
+  std::mutex drainage_mutex;
+  std::vector<DrainageRow> drainage_inbox;
+  std::atomic<std::uint64_t> drainage_rejects{0};
   // Climate samples and forecasts as they came in; the main loop hands them to the scheduler.
   std::mutex climate_mutex;
   std::vector<ClimateObs> climate_inbox;
@@ -214,9 +219,10 @@ struct SchedulerNode::Impl {
       dds::expect_matched(h, *clock_r, std::string("reader ") + t::kSimClock.name, clock_source);
     }
     h.rejects([this] {
-      return clock_rejects.load() + climate_rejects.load() +
+      return clock_rejects.load() + climate_rejects.load() + drainage_rejects.load() +
              static_cast<std::uint64_t>(scheduler->rejected_irrigation_reports());
     });
+    h.counter("rejects.drainage", [this] { return static_cast<double>(drainage_rejects.load()); });
     h.counter("rejects.climate", [this] { return static_cast<double>(climate_rejects.load()); });
     // The reference ET of the last 24 h as the water balance integrated it, and how much of
     // that day the station's samples covered (the rest: forecast or the configured ETo).
@@ -285,6 +291,14 @@ struct SchedulerNode::Impl {
     irrigation_r = std::make_unique<dds::Reader<msg::IrrigationEvent>>(p, t::kIrrigationEvent, [this](const msg::IrrigationEvent& e) {
       events.push(IrrigationEvent{e.command_id(), e.status(), e.reason(), e.volume_l()});
     });
+    drainage_r = std::make_unique<dds::Reader<msg::DrainageSample>>(
+        p, t::kDrainage, [this](const msg::DrainageSample& d) {
+          std::lock_guard<std::mutex> lock(drainage_mutex);
+          if (drainage_inbox.size() < 10000) {
+            drainage_inbox.push_back({d.command_id(), d.container_id(), d.drained_l(), d.sigma_l(),
+                                      false, climate_seconds(d.header().stamp())});
+          }
+        });
     if (params.climate.enabled) {
       climate_r = std::make_unique<dds::Reader<msg::ClimateSample>>(
           p, t::kClimate, [this](const msg::ClimateSample& c) {
@@ -302,6 +316,31 @@ struct SchedulerNode::Impl {
         p, t::kSimClock, [this](const msg::SimClock& c, const eprosima::fastdds::dds::SampleInfo& info) {
           on_clock(c, info);
         });
+  }
+
+  // The drain gauge's readings since the last loop, into the filter (after their irrigation's
+  // report: one that comes first waits for it in the scheduler); refusals logged and counted.
+  void drain_drainage() {
+    std::vector<DrainageRow> in;
+    {
+      std::lock_guard<std::mutex> lock(drainage_mutex);
+      in.swap(drainage_inbox);
+    }
+    for (auto& d : in) {
+      if (!std::isfinite(d.time_s)) d.time_s = now_s();
+      const auto intake = scheduler->record_drainage(d);
+      using Intake = Scheduler::DrainageIntake;
+      if (intake == Intake::UnknownCommand || intake == Intake::BadValue) {
+        const auto n = ++drainage_rejects;
+        if (n <= 10 || n % 100 == 0) {
+          IWM_LOG_WARN("drainage_refused", "count={} command={} container={} drained_l={} why={}", n,
+                       d.command_id, d.container_id, d.drained_l, to_string(intake));
+        }
+      } else {
+        IWM_LOG_INFO("drainage", "command={} container={} drained_l={:.4f} intake={}", d.command_id,
+                     d.container_id, d.drained_l, to_string(intake));
+      }
+    }
   }
 
   // The climate that came in since the last loop, into the scheduler's record (the water
@@ -632,6 +671,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
     }
     const double now = m.now_s();
     if (m.params.climate.enabled) m.drain_climate();
+    m.drain_drainage();
     m.scheduler->advance(now);
     // The end of a run waits for loose ends: an interrupted visit to resume and any container
     // recorded at the workstation to bring home (a scheduler restarted after its last day

@@ -50,6 +50,22 @@ common::Schema scheduler_schema() {
   s.add_double("refill_k_sigma", d.refill_k_sigma, "", -3.0, 3.0,
                "Refill to field capacity less this many sigma of the depletion; negative: past "
                "it by that many sigma (the excess drains: the pot is surely full)");
+  s.add_bool("drainage.enabled", d.drainage.enabled,
+             "The workstation has a drain gauge: take in its readings (iwm/irrigation/drainage; "
+             "a refill that overflowed measures the water before it, one that did not bounds "
+             "it) and, with the filter, leave the greenhouse-wide refit of the texture lines "
+             "(assessment.refit) off; false without a gauge");
+  s.add_double("drainage.threshold_l", d.drainage.threshold_l, "l", 0.0, 10.0,
+               "Drained above this: the pot overflowed (was filled to field capacity)");
+  s.add_double("drainage.sigma_floor_l", d.drainage.sigma_floor_l, "l", 0.0, 10.0,
+               "The gauge's 1-sigma at least this");
+  s.add_double("drainage.taw_sigma_frac", d.drainage.taw_sigma_frac, "", 0.0, 1.0,
+               "Relative doubt of the TAW the volumes are converted with");
+  s.add_bool("drainage.learn_scatter", d.drainage.learn_scatter,
+             "Learn each sensor's real per-visit scatter from the drain-anchored visits; the "
+             "filter never assumes less");
+  s.add_int("drainage.learn_scatter_min_dof", d.drainage.learn_scatter_min_dof, "", 1, 1000,
+            "Degrees of freedom (anchored revisits) before the learned scatter is used");
   s.add_bool("filter.enabled", d.filter.enabled,
              "Estimate each container's water and its sensors' persistent biases together "
              "(false: fuse each visit's modalities as independent, with the learned offsets)");
@@ -67,6 +83,13 @@ common::Schema scheduler_schema() {
                "A modality further than this many sigma from the container's state is left out");
   s.add_double("filter.min_visit_sigma_pct", d.filter.min_visit_sigma_pct, "pp", 0.1, 50.0,
                "Floor of a modality's per-visit sigma");
+  s.add_bool("filter.learn_scatter", d.filter.learn_scatter,
+             "Learn each container's per-visit variance of each modality from the filter's "
+             "innovations (E[nu^2] less the state's share) and never weigh it as less");
+  s.add_int("filter.scatter_window", d.filter.scatter_window, "visits", 10, 100000,
+            "Visits of a container the learned scatter is exponentially weighted over");
+  s.add_int("filter.scatter_min_visits", d.filter.scatter_min_visits, "visits", 1, 100000,
+            "A container's visits with a modality before its learned scatter is used");
   s.add_double("ugv_speed_m_s", d.ugv_speed_m_s, "m/s", 0.01, 5.0, "UGV speed for plan durations");
   s.add_double("planner.k_sigma", d.planner.k_sigma, "", 0.0, 5.0,
                "Pessimism of the forecast (sigma of the depletion added)");
@@ -152,11 +175,20 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
   o.filter.bias_drift_pct2_per_day = p.get_double("filter.bias_drift_pct2_per_day");
   o.filter.gate_sigma = p.get_double("filter.gate_sigma");
   o.filter.refill_sigma_scale = p.get_double("filter.refill_sigma_scale");
+  o.drainage.enabled = p.get_bool("drainage.enabled");
+  o.drainage.threshold_l = p.get_double("drainage.threshold_l");
+  o.drainage.sigma_floor_l = p.get_double("drainage.sigma_floor_l");
+  o.drainage.taw_sigma_frac = p.get_double("drainage.taw_sigma_frac");
+  o.drainage.learn_scatter = p.get_bool("drainage.learn_scatter");
+  o.drainage.learn_scatter_min_dof = static_cast<int>(p.get_int("drainage.learn_scatter_min_dof"));
   {
     const auto& g = p.get_double_list("filter.greenhouse_bias_sigma_pct");
     for (std::size_t i = 0; i < 3; ++i) o.filter.greenhouse_bias_sigma_pct[i] = g.at(i);
   }
   o.filter.min_visit_sigma_pct = p.get_double("filter.min_visit_sigma_pct");
+  o.filter.learn_scatter = p.get_bool("filter.learn_scatter");
+  o.filter.scatter_window = static_cast<int>(p.get_int("filter.scatter_window"));
+  o.filter.scatter_min_visits = static_cast<int>(p.get_int("filter.scatter_min_visits"));
   o.ugv_speed_m_s = p.get_double("ugv_speed_m_s");
   o.planner.k_sigma = p.get_double("planner.k_sigma");
   o.planner.lead_s = p.get_double("planner.lead_h") * 3600.0;
@@ -197,6 +229,12 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
         s.fallback_eto_mm_per_day = params_.water.eto_mm_per_day;
         return s;
       }()) {
+  // With the drain gauge the filter learns each sensor's bias in each container against the
+  // water the drainage measured; the greenhouse-wide refit of the texture lines against the
+  // probe would move the same sensors' readings under the biases it learned (measured: on a
+  // world with soil colour x1.2 the two together read 15 pp wet and let plants dry, either
+  // alone does not). The refit is the fallback of a workstation without a gauge.
+  if (params_.drainage.enabled && params_.filter.enabled) params_.refit.enabled = false;
   for (const auto& c : gh_.containers) {
     WaterState initial;
     initial.depletion_mm = params_.initial_depletion_raw_frac * c.raw_mm();
@@ -235,6 +273,20 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
     }
     filters_.emplace(c.id, filter);
   }
+  // The scatter learned from the innovations and from the drain-anchored visits, as it stood
+  // when the scheduler stopped.
+  for (const auto& r : store_.innovation_scatter()) {
+    if (gh_.find(r.container_id) != nullptr && r.modality >= 0 && r.modality < 3 &&
+        std::isfinite(r.sum) && std::isfinite(r.weight)) {
+      innovation_[r.container_id][static_cast<std::size_t>(r.modality)] = r;
+    }
+  }
+  if (params_.drainage.enabled && params_.drainage.learn_scatter) {
+    for (const auto& a : store_.drainage_anchors()) {
+      if (gh_.find(a.container_id) != nullptr) learn_scatter(a);
+    }
+  }
+  update_visit_floor();
   for (const auto& r : store_.refits()) {
     if (r.texture == "all") {  // the greenhouse-wide shift
       (r.modality == "feel" ? refits_.feel_shift : refits_.appearance_shift) = probe::LineBelief{
@@ -505,13 +557,15 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
     for (std::size_t i = 0; i < 3; ++i) {
       obs[i] = {est[i].valid, est[i].raw_pct, est[i].sigma_pct, container_sigma[i]};
     }
+    const FilterParams fp = filter_params_for(container_id);
     // Each modality as the user should read it: less the bias learned before this visit.
     std::array<probe::ModalityEstimate, 4> shown = est;
     for (std::size_t i = 0; i < 3; ++i) {
       auto& e = shown[i];
       if (!e.valid) continue;
-      const double r2 = std::max(std::pow(params_.filter.min_visit_sigma_pct, 2),
-                                 e.sigma_pct * e.sigma_pct - container_sigma[i] * container_sigma[i]);
+      const double r2 = std::max({std::pow(fp.min_visit_sigma_pct, 2),
+                                  e.sigma_pct * e.sigma_pct - container_sigma[i] * container_sigma[i],
+                                  fp.visit_var_floor_pct2[i]});
       const double bias = kf.bias_pct(static_cast<int>(i));
       e.raw_pct -= bias;
       e.available_water_pct = std::clamp(e.raw_pct, 0.0, 100.0);
@@ -523,7 +577,8 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
         e.note += (e.note.empty() ? "" : "; ") + n.str();
       }
     }
-    fu = kf.update(obs, params_.filter);
+    fu = kf.update(obs, fp);
+    if (params_.filter.learn_scatter) learn_innovation_scatter(container_id, fu, now_s);
     // The forecast's bias from the measurements alone (less their learned biases).
     if (fu.measured_valid) {
       et_learned = b.learn_et_scale(fu.measured_pct, fu.measured_sigma_pct);
@@ -656,7 +711,195 @@ Scheduler::IrrigationIntake Scheduler::record_irrigation(const IrrigationRow& r)
   }
   rows_.at(r.container_id).last_irrigation_l = r.volume_l;
   persist(r.container_id);
+  if (const auto w = waiting_drainage_.find(r.command_id); w != waiting_drainage_.end()) {
+    const DrainageRow d = w->second;
+    waiting_drainage_.erase(w);
+    row.status = "applied";
+    if (store_.add_drainage(d)) apply_drainage(d, row);
+  }
   return IrrigationIntake::Applied;
+}
+
+Scheduler::DrainageIntake Scheduler::record_drainage(const DrainageRow& in) {
+  const auto sent = store_.irrigation(in.command_id);
+  if (!sent || sent->container_id != in.container_id || gh_.find(in.container_id) == nullptr) {
+    ++rejected_drainage_reports_;
+    return DrainageIntake::UnknownCommand;
+  }
+  // What drains cannot exceed what was applied (the pot was at most at field capacity before);
+  // the gauge's noise aside.
+  const double sigma = std::isfinite(in.sigma_l) ? std::max(in.sigma_l, 0.0) : -1.0;
+  if (!std::isfinite(in.drained_l) || in.drained_l < 0.0 || sigma < 0.0 ||
+      in.drained_l > 1.05 * sent->volume_l + 4.0 * sigma + 1e-3) {
+    ++rejected_drainage_reports_;
+    return DrainageIntake::BadValue;
+  }
+  if (store_.drainage(in.command_id)) return DrainageIntake::Duplicate;
+  DrainageRow d = in;
+  d.overflowed = d.drained_l > params_.drainage.threshold_l;
+  if (sent->status != "applied") {
+    if (sent->status != "commanded") {  // rejected or failed: nothing was applied to drain
+      ++rejected_drainage_reports_;
+      return DrainageIntake::UnknownCommand;
+    }
+    waiting_drainage_[d.command_id] = d;
+    return DrainageIntake::Waiting;
+  }
+  if (!store_.add_drainage(d)) return DrainageIntake::Duplicate;
+  if (!params_.drainage.enabled) return DrainageIntake::Disabled;
+  apply_drainage(d, *sent);
+  return DrainageIntake::Applied;
+}
+
+void Scheduler::apply_drainage(const DrainageRow& d, const IrrigationRow& sent) {
+  if (!params_.drainage.enabled) return;
+  const auto* spec = gh_.find(d.container_id);
+  auto it = beliefs_.find(d.container_id);
+  if (spec == nullptr || it == beliefs_.end()) return;
+  const double taw = spec->taw_mm();
+  const double area = spec->soil_area_m2();
+  const double pct_per_l = 100.0 / (area * taw);  // 1 l over the soil, in pp of TAW
+  const double add_pct = sent.volume_l * pct_per_l;
+  const double gauge_pct = std::max(d.sigma_l, params_.drainage.sigma_floor_l) * pct_per_l;
+  const double sigma_pct =
+      std::max(0.5, std::hypot(gauge_pct, params_.drainage.taw_sigma_frac * add_pct));
+  const double drained_pct = d.drained_l * pct_per_l;
+  const double threshold_pct = params_.drainage.threshold_l * pct_per_l;
+  WaterBalance& b = it->second;
+  if (params_.filter.enabled && filters_.at(d.container_id).initialised()) {
+    sync_filter(d.container_id);
+    ContainerFilter& kf = filters_.at(d.container_id);
+    const DrainageResult res = kf.observe_drainage(drained_pct, sigma_pct, threshold_pct);
+    if (!res.applied) return;
+    if (res.overflowed) {
+      DrainageRow anchored = d;
+      anchored.anchor_sigma_pct = sigma_pct;
+      for (std::size_t m = 0; m < 3; ++m) {
+        if (res.have[m] && std::isfinite(res.error_pct[m])) anchored.error_pct[m] = res.error_pct[m];
+      }
+      store_.set_drainage_anchor(anchored);
+      if (params_.drainage.learn_scatter) learn_scatter(anchored);
+    }
+    if (d.overflowed) {
+      // At field capacity now, known: a fresh anchor for the ET scale as well.
+      b.set_estimate(kf.aw_pct(), kf.sigma_pct());
+    } else {
+      b.set_water(taw * (1.0 - std::clamp(kf.aw_pct(), 0.0, 100.0) / 100.0),
+                  std::pow(taw * kf.sigma_pct() / 100.0, 2));
+    }
+    kf.synced_depletion_mm = b.state().depletion_mm;
+    kf.synced_variance_mm2 = b.state().variance_mm2;
+    store_.save_filter(d.container_id, kf.to_json(), d.time_s);
+  } else if (d.overflowed) {
+    b.set_estimate(100.0, std::max(sigma_pct, 1.0));
+  }
+  persist(d.container_id);
+}
+
+void Scheduler::learn_scatter(const DrainageRow& a) {
+  if (!std::isfinite(a.anchor_sigma_pct)) return;
+  auto& stats = drain_errors_[a.container_id];
+  anchor_var_sum_ += a.anchor_sigma_pct * a.anchor_sigma_pct;
+  ++anchors_;
+  for (std::size_t m = 0; m < 3; ++m) {
+    const double e = a.error_pct[m];
+    if (!std::isfinite(e)) continue;
+    ErrorStats& s = stats[m];
+    ++s.n;
+    const double d = e - s.mean;
+    s.mean += d / s.n;
+    s.m2 += d * (e - s.mean);
+  }
+  // Pooled within-container variance of the errors: the per-visit scatter (each container's
+  // own mean, its persistent bias, taken out), less the anchors' own variance.
+  const double anchor_var = anchor_var_sum_ / std::max(1, anchors_);
+  for (std::size_t m = 0; m < 3; ++m) {
+    double m2 = 0.0;
+    int dof = 0;
+    for (const auto& [cid, st] : drain_errors_) {
+      if (st[m].n < 2) continue;
+      m2 += st[m].m2;
+      dof += st[m].n - 1;
+    }
+    if (dof >= params_.drainage.learn_scatter_min_dof) {
+      anchor_floor_[m] = std::max(0.0, m2 / dof - anchor_var);
+    }
+  }
+  update_visit_floor();
+}
+
+void Scheduler::learn_innovation_scatter(const std::string& id, const FilterUpdate& u,
+                                         double now_s) {
+  const double keep = 1.0 - 1.0 / std::max(1, params_.filter.scatter_window);
+  const double gate = params_.filter.gate_sigma;
+  // Each modality's innovation, an outlier clipped at the gate's width (a wild reading
+  // widens the scatter, it does not own it).
+  std::array<double, 3> nu{}, s2{};
+  int scored = 0;
+  for (std::size_t m = 0; m < 3; ++m) {
+    if (!u.scored[m] || !std::isfinite(u.nu[m]) || !std::isfinite(u.state_var[m])) continue;
+    s2[m] = u.state_var[m] + u.r[m];
+    const double lim = gate * std::sqrt(std::max(s2[m], 0.0));
+    nu[m] = std::clamp(u.nu[m], -lim, lim);
+    ++scored;
+  }
+  // nu_m = e_m - e_a: the sensor's own error less the state's. E[nu_m nu_n] (m != n) is the
+  // state's error variance, whatever the filter claims it is, so nu_m^2 less the mean of
+  // nu_m nu_n over the other modalities estimates r_m without trusting H P H^T (a container
+  // whose water balance is far better or worse than its variance says would otherwise hide
+  // or invent scatter). Weighed by 1/s2^2, the estimate's inverse variance: a visit whose
+  // biases were still unknown says little.
+  if (scored < 2) return;
+  auto& rows = innovation_[id];
+  for (std::size_t m = 0; m < 3; ++m) {
+    if (s2[m] <= 0.0) continue;
+    double cross = 0.0;
+    int n = 0;
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (k == m || s2[k] <= 0.0) continue;
+      cross += nu[m] * nu[k];
+      ++n;
+    }
+    const double x = nu[m] * nu[m] - cross / n;
+    const double w = 1.0 / std::max(s2[m] * s2[m], 1e-6);
+    InnovationScatterRow& st = rows[m];
+    st.container_id = id;
+    st.modality = static_cast<int>(m);
+    ++st.n;
+    st.weight = keep * st.weight + w;
+    st.sum = keep * st.sum + w * x;
+    st.time_s = now_s;
+    store_.save_innovation_scatter(st);
+  }
+}
+
+void Scheduler::update_visit_floor() {
+  params_.filter.visit_var_floor_pct2 = anchor_floor_;
+}
+
+FilterParams Scheduler::filter_params_for(const std::string& id) const {
+  FilterParams fp = params_.filter;
+  if (!fp.learn_scatter) return fp;
+  const auto it = innovation_.find(id);
+  if (it == innovation_.end()) return fp;
+  for (std::size_t m = 0; m < 3; ++m) {
+    const InnovationScatterRow& st = it->second[m];
+    if (st.n < fp.scatter_min_visits || !(st.weight > 0.0)) continue;
+    fp.visit_var_floor_pct2[m] = std::max(fp.visit_var_floor_pct2[m], st.sum / st.weight);
+  }
+  return fp;
+}
+
+const char* to_string(Scheduler::DrainageIntake i) {
+  switch (i) {
+    case Scheduler::DrainageIntake::Applied: return "applied";
+    case Scheduler::DrainageIntake::Waiting: return "waiting";
+    case Scheduler::DrainageIntake::Duplicate: return "duplicate";
+    case Scheduler::DrainageIntake::UnknownCommand: return "unknown_command";
+    case Scheduler::DrainageIntake::BadValue: return "bad_value";
+    case Scheduler::DrainageIntake::Disabled: return "disabled";
+  }
+  return "unknown";
 }
 
 const char* to_string(Scheduler::IrrigationIntake i) {

@@ -68,7 +68,10 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
                                     : common::make_greenhouse(o.containers, o.seed);
   // The world from the config's sim section (soil, crop, weather, physics: the robustness
   // worlds too), its mean ETo from the options.
-  sim::WorldParams wp = sim::world_params_from(sim::sim_schema().load_file(config_file));
+  const common::Params sim_section = sim::sim_schema().load_file(config_file);
+  sim::WorldParams wp = sim::world_params_from(sim_section);
+  // The workstation's drain gauge, as the sim node reads it in the graph.
+  const sim::DrainGaugeParams gauge = sim::service_params_from(sim_section).drain_gauge;
   SchedulerParams params = base;
   if (o.eto_mm_per_day) {
     wp.eto_mm_per_day = *o.eto_mm_per_day;
@@ -192,9 +195,14 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
             pairs.push_back(std::move(p));
           }
           if (rec.decision.volume_l > 0) {
-            world.apply_irrigation(*id, rec.decision.volume_l);
-            store.upsert_irrigation({vid + "/irrigate", vid, *id, rec.decision.volume_l, "commanded", "", now});
-            sched.record_irrigation({vid + "/irrigate", vid, *id, rec.decision.volume_l, "applied", "", now});
+            const std::string cmd = vid + "/irrigate";
+            const sim::IrrigationResult ir = world.apply_irrigation(*id, rec.decision.volume_l);
+            store.upsert_irrigation({cmd, vid, *id, rec.decision.volume_l, "commanded", "", now});
+            sched.record_irrigation({cmd, vid, *id, rec.decision.volume_l, "applied", "", now});
+            if (gauge.enabled) {
+              sched.record_drainage({cmd, *id, sim::drain_gauge_reading(ir.drained_l, cmd, o.seed, gauge),
+                                     gauge.sigma_l, false, now});
+            }
             ++r.irrigations;
           }
           world.set_at_workstation(*id, false);

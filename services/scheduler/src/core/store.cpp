@@ -1,6 +1,8 @@
 #include "iwm/scheduler/store.hpp"
 
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include <memory>
@@ -33,6 +35,10 @@ class Stmt {
     sqlite3_bind_int(stmt_, i, v);
     return *this;
   }
+  Stmt& bind_null(int i) {
+    sqlite3_bind_null(stmt_, i);
+    return *this;
+  }
   /// Steps once: true while a row is available.
   bool step() {
     const int rc = sqlite3_step(stmt_);
@@ -50,6 +56,7 @@ class Stmt {
   }
   double real(int c) const { return sqlite3_column_double(stmt_, c); }
   int integer(int c) const { return sqlite3_column_int(stmt_, c); }
+  bool is_null(int c) const { return sqlite3_column_type(stmt_, c) == SQLITE_NULL; }
 
  private:
   sqlite3* db_;
@@ -115,6 +122,19 @@ const char* kSchemaV4 = R"SQL(
 CREATE TABLE IF NOT EXISTS container_filters(
   container_id TEXT PRIMARY KEY REFERENCES containers(id), state TEXT NOT NULL,
   time_s REAL NOT NULL);
+)SQL";
+
+// Version 5: the drain gauge's reading of each applied irrigation (once per command), and
+// the per-visit scatter of each modality learned from the filter's innovations.
+const char* kSchemaV5 = R"SQL(
+CREATE TABLE IF NOT EXISTS innovation_scatter(
+  container_id TEXT NOT NULL, modality INTEGER NOT NULL, n INTEGER NOT NULL,
+  weight REAL NOT NULL, sum REAL NOT NULL, time_s REAL NOT NULL,
+  PRIMARY KEY(container_id, modality));
+CREATE TABLE IF NOT EXISTS drainage(
+  command_id TEXT PRIMARY KEY, container_id TEXT NOT NULL, drained_l REAL NOT NULL,
+  sigma_l REAL NOT NULL, overflowed INTEGER NOT NULL, time_s REAL NOT NULL,
+  anchor_sigma_pct REAL, err_probe REAL, err_feel REAL, err_appearance REAL);
 )SQL";
 
 ContainerRow row_from(const Stmt& s) {
@@ -194,6 +214,10 @@ void Store::migrate() {
     if (version < 4) {
       exec(kSchemaV4);
       exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '4');");
+    }
+    if (version < 5) {
+      exec(kSchemaV5);
+      exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '5');");
     }
     {
       // This database's instance tag, in every command id it sends: executors keep their
@@ -404,6 +428,82 @@ void Store::upsert_irrigation(const IrrigationRow& r) {
   s.bind(1, r.command_id).bind(2, r.visit_id).bind(3, r.container_id).bind(4, r.volume_l);
   s.bind(5, r.status).bind(6, r.reason).bind(7, r.time_s);
   s.run();
+}
+
+bool Store::add_drainage(const DrainageRow& d) {
+  Stmt s(db_, "INSERT OR IGNORE INTO drainage(command_id, container_id, drained_l, sigma_l, "
+              "overflowed, time_s) VALUES(?,?,?,?,?,?)");
+  s.bind(1, d.command_id).bind(2, d.container_id).bind(3, d.drained_l).bind(4, d.sigma_l);
+  s.bind(5, d.overflowed ? 1 : 0).bind(6, d.time_s);
+  s.run();
+  return sqlite3_changes(db_) > 0;
+}
+
+namespace {
+constexpr const char* kDrainageColumns =
+    "SELECT command_id, container_id, drained_l, sigma_l, overflowed, time_s, "
+    "anchor_sigma_pct, err_probe, err_feel, err_appearance FROM drainage ";
+
+double real_or_nan(const Stmt& s, int c) {
+  return s.is_null(c) ? std::numeric_limits<double>::quiet_NaN() : s.real(c);
+}
+
+DrainageRow drainage_from(const Stmt& s) {
+  DrainageRow d{s.text(0), s.text(1), s.real(2), s.real(3), s.integer(4) != 0, s.real(5)};
+  d.anchor_sigma_pct = real_or_nan(s, 6);
+  for (int m = 0; m < 3; ++m) d.error_pct[static_cast<std::size_t>(m)] = real_or_nan(s, 7 + m);
+  return d;
+}
+}  // namespace
+
+std::optional<DrainageRow> Store::drainage(const std::string& command_id) const {
+  Stmt s(db_, (std::string(kDrainageColumns) + "WHERE command_id=?").c_str());
+  s.bind(1, command_id);
+  if (!s.step()) return std::nullopt;
+  return drainage_from(s);
+}
+
+void Store::set_drainage_anchor(const DrainageRow& d) {
+  Stmt s(db_, "UPDATE drainage SET anchor_sigma_pct=?, err_probe=?, err_feel=?, "
+              "err_appearance=? WHERE command_id=?");
+  const auto bind_or_null = [&s](int i, double v) {
+    if (std::isfinite(v)) {
+      s.bind(i, v);
+    } else {
+      s.bind_null(i);
+    }
+  };
+  bind_or_null(1, d.anchor_sigma_pct);
+  for (int m = 0; m < 3; ++m) bind_or_null(2 + m, d.error_pct[static_cast<std::size_t>(m)]);
+  s.bind(5, d.command_id);
+  s.run();
+}
+
+void Store::save_innovation_scatter(const InnovationScatterRow& r) {
+  Stmt s(db_, "INSERT OR REPLACE INTO innovation_scatter(container_id, modality, n, weight, "
+              "sum, time_s) VALUES(?,?,?,?,?,?)");
+  s.bind(1, r.container_id).bind(2, r.modality).bind(3, r.n).bind(4, r.weight).bind(5, r.sum);
+  s.bind(6, r.time_s);
+  s.run();
+}
+
+std::vector<InnovationScatterRow> Store::innovation_scatter() const {
+  Stmt s(db_, "SELECT container_id, modality, n, weight, sum, time_s FROM innovation_scatter "
+              "ORDER BY container_id, modality");
+  std::vector<InnovationScatterRow> out;
+  while (s.step()) {
+    out.push_back({s.text(0), s.integer(1), s.integer(2), s.real(3), s.real(4), s.real(5)});
+  }
+  return out;
+}
+
+std::vector<DrainageRow> Store::drainage_anchors() const {
+  Stmt s(db_, (std::string(kDrainageColumns) +
+               "WHERE anchor_sigma_pct IS NOT NULL ORDER BY time_s, command_id")
+                  .c_str());
+  std::vector<DrainageRow> out;
+  while (s.step()) out.push_back(drainage_from(s));
+  return out;
 }
 
 std::optional<IrrigationRow> Store::irrigation(const std::string& command_id) const {

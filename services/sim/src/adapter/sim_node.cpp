@@ -68,6 +68,7 @@ struct SimNode::Impl {
         truth_writer(participant, dds::topics::kSimTruth),
         climate_writer(participant, dds::topics::kClimate),
         forecast_writer(participant, dds::topics::kClimateForecast),
+        drainage_writer(participant, dds::topics::kDrainage),
         status_reader(participant, dds::topics::kUgvStatus,
                       [this](const msg::UgvStatus& s) {
                         std::lock_guard<std::mutex> lock(inbox_mutex);
@@ -179,8 +180,28 @@ struct SimNode::Impl {
                    "depletion_mm={:.2f}->{:.2f}",
                    e.command_id(), e.container_id(), r.applied_l, r.drained_l,
                    r.depletion_before_mm, r.depletion_after_mm);
+      publish_drainage(e, r);
     }
     return dirty;
+  }
+
+  /// The drain gauge's reading of what this irrigation drained (the world knows; the gauge
+  /// adds its noise and threshold).
+  void publish_drainage(const msg::IrrigationEvent& e, const IrrigationResult& r) {
+    const DrainGaugeParams& g = options.service.drain_gauge;
+    if (!g.enabled) return;
+    msg::DrainageSample d;
+    d.command_id(e.command_id());
+    d.header().stamp(dds::to_msg_time(world.now()));
+    d.header().frame_id("workstation");
+    d.header().seq(++drainage_seq);
+    d.container_id(e.container_id());
+    d.drained_l(drain_gauge_reading(r.drained_l, e.command_id(), options.service.seed, g));
+    d.sigma_l(g.sigma_l);
+    d.window_s(g.window_s);
+    drainage_writer.write(d);
+    IWM_LOG_INFO("drainage", "command={} container={} gauge_l={:.4f} (world {:.4f})",
+                 e.command_id(), e.container_id(), d.drained_l(), r.drained_l);
   }
 
   /// The climate station's samples and the forecasts due since the last call (simulated time:
@@ -242,10 +263,11 @@ struct SimNode::Impl {
   dds::Writer<msg::SimTruth> truth_writer;
   dds::Writer<msg::ClimateSample> climate_writer;
   dds::Writer<msg::ClimateForecast> forecast_writer;
+  dds::Writer<msg::DrainageSample> drainage_writer;
   static constexpr const char* kStation = "greenhouse";
   double next_station_s = -1.0;
   double next_forecast_s = -1.0;
-  std::uint64_t climate_seq = 0, forecast_seq = 0;
+  std::uint64_t climate_seq = 0, forecast_seq = 0, drainage_seq = 0;
   std::mutex inbox_mutex;
   std::vector<msg::UgvStatus> statuses;
   std::vector<msg::IrrigationEvent> events;

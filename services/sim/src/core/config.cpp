@@ -60,6 +60,14 @@ const common::Schema& sim_schema() {
         .add_double("climate.forecast_period_h", 3.0, "h", 0.25, 48.0,
                     "a forecast is issued every this many simulated hours")
         .add_int("climate.forecast_hours", 48, "h", 1, 72, "hourly values in a forecast")
+        .add_bool("drain_gauge.enabled", true,
+                  "the workstation weighs what drains from each irrigated pot "
+                  "(iwm/irrigation/drainage)")
+        .add_double("drain_gauge.sigma_l", 0.003, "l", 0.0, 1.0, "1-sigma of a reading")
+        .add_double("drain_gauge.detect_l", 0.005, "l", 0.0, 1.0,
+                    "a reading below this is reported as 0")
+        .add_double("drain_gauge.window_s", 600.0, "s", 0.0, 86400.0,
+                    "how long the tray collects after an irrigation")
         .add_double("climate.forecast_t_sigma_c", 0.5, "degC", 0.0, 10.0,
                     "forecast error at lead 0")
         .add_double("climate.forecast_t_growth_c_per_h", 0.03, "degC/h", 0.0, 1.0,
@@ -238,6 +246,7 @@ SimServiceParams service_params_from(const common::Params& p) {
   s.station_period_s = p.get_double("climate.station_period_s");
   s.forecast_period_h = p.get_double("climate.forecast_period_h");
   s.forecast_hours = static_cast<int>(p.get_int("climate.forecast_hours"));
+  s.drain_gauge = drain_gauge_params_from(p);
   return s;
 }
 

@@ -66,6 +66,7 @@ IWM_DDS_PUBSUB(UgvMission)
 IWM_DDS_PUBSUB(UgvStatus)
 IWM_DDS_PUBSUB(IrrigationCommand)
 IWM_DDS_PUBSUB(IrrigationEvent)
+IWM_DDS_PUBSUB(DrainageSample)
 IWM_DDS_PUBSUB(ClimateSample)
 IWM_DDS_PUBSUB(ClimateForecast)
 IWM_DDS_PUBSUB(SimClock)
@@ -121,6 +122,8 @@ inline constexpr Topic<IrrigationCommand> kIrrigationCommand{"iwm/irrigation/com
                                                              QosClass::Command};
 inline constexpr Topic<IrrigationEvent> kIrrigationEvent{"iwm/irrigation/event",
                                                          QosClass::Event};
+// the drain gauge at the workstation (the sim in simulation)
+inline constexpr Topic<DrainageSample> kDrainage{"iwm/irrigation/drainage", QosClass::Event};
 // every service
 inline constexpr Topic<Health> kHealth{"iwm/health", QosClass::State};
 // climate (the greenhouse's station and forecast; the sim in simulation)

@@ -15,7 +15,9 @@
 // so the sigma of a is what is really known. What pins the biases down is the water
 // balance: a refill past field capacity leaves the pot at field capacity whatever the
 // sensors said (irrigate(): the excess drains), and the ET since then is known to its own
-// scale; the sensors read against that.
+// scale; the sensors read against that. Better still, the drain gauge says whether the
+// refill did fill the pot, and by how much it overflowed (observe_drainage()): the water
+// before the refill is then measured, and with it every sensor's bias on that visit.
 // Pure: no DDS.
 
 #include <Eigen/Core>
@@ -38,6 +40,27 @@ struct FilterParams {
   /// wrong is learned against the water balance instead of believed.
   std::array<double, 3> greenhouse_bias_sigma_pct{25.0, 25.0, 25.0};
   double min_visit_sigma_pct = 1.5;       ///< floor of a modality's per-visit sigma, pp
+  /// Per modality, a floor of the per-visit variance, pp^2: what the drain-anchored visits
+  /// showed the sensors really scatter by from visit to visit (Scheduler; 0: none learned).
+  std::array<double, 3> visit_var_floor_pct2{0.0, 0.0, 0.0};
+  /// The Scheduler learns each container's per-visit variance of each modality from the
+  /// innovations of its visits (r = E[nu^2] - H P H^T, weighted by 1/(H P H^T + r)^2 and
+  /// exponentially over scatter_window visits, used from scatter_min_visits on) and never
+  /// weighs a modality as less scattered than that in that container.
+  bool learn_scatter = true;
+  int scatter_window = 200;
+  int scatter_min_visits = 10;
+};
+
+/// What observe_drainage() learned.
+struct DrainageResult {
+  bool applied = false;
+  bool overflowed = false;
+  double water_before_pct = 0.0;  ///< overflowed: the water before the irrigation, measured
+  /// Overflowed: each modality's reading on the visit before the irrigation less that water
+  /// (its whole error on that visit: persistent bias and per-visit scatter).
+  std::array<bool, 3> have{};
+  std::array<double, 3> error_pct{};
 };
 
 /// What one modality says on a visit (its inverse model's estimate, before any correction).
@@ -55,6 +78,11 @@ const char* filter_modality_name(int m);
 struct FilterUpdate {
   std::array<bool, 3> used{};       ///< modalities taken in
   std::array<double, 3> z{};        ///< innovation / its sigma, against the state before
+  /// Per finite modality (gated or not): the innovation nu (pp), the state's share of its
+  /// variance (H P H^T, pp^2) and the per-visit variance r it was weighed with: E[nu^2] =
+  /// H P H^T + r when r is right (the scheduler learns r from them).
+  std::array<bool, 3> scored{};
+  std::array<double, 3> nu{}, state_var{}, r{};
   std::array<std::string, 3> note;  ///< why a valid modality was left out
   double chi2 = 0.0;                ///< sum of z^2 over the used modalities
   int dof = 0;                      ///< used modalities
@@ -74,6 +102,18 @@ class ContainerFilter {
   /// Water added (pp of TAW); what goes beyond field capacity (100 %) drains. The water's row
   /// of the covariance is widened by `sigma_scale` first (see FilterParams).
   void irrigate(double add_pct, double sigma_scale = 1.0);
+  /// The drain gauge's answer to the last irrigate() (pp of TAW): with drained_pct above
+  /// threshold_pct the pot overflowed, so the water before the irrigation was
+  /// a = 100 + drained - added (measured with sigma_pct: the gauge and the TAW the volumes are
+  /// converted with): a Kalman update of the state before the irrigation, the biases through
+  /// their covariance with it, and the water now at field capacity. At or below threshold_pct
+  /// the pot did not overflow: a + added <= 100 + threshold, the state before the irrigation
+  /// conditioned on it (its wet tail cut off), and the water now a + added, not clipped.
+  /// Whatever the predictions moved the water by since irrigate() is kept. Returns false (and
+  /// changes nothing) without an irrigation waiting for its drainage or for non-finite input.
+  DrainageResult observe_drainage(double drained_pct, double sigma_pct, double threshold_pct);
+  /// An irrigation waits for its drainage.
+  bool awaiting_drainage() const { return pending_.active; }
   /// One visit's measurements; a modality inconsistent with the state by more than gate_sigma
   /// is left out (with the reason).
   FilterUpdate update(const std::array<FilterObservation, 3>& obs, const FilterParams& p);
@@ -85,7 +125,8 @@ class ContainerFilter {
   const Eigen::Vector4d& mean() const { return x_; }
   const Eigen::Matrix4d& covariance() const { return P_; }
 
-  /// Persistence: {"x":[4], "P":[16 row-major], "synced_depletion_mm", "synced_variance_mm2"}.
+  /// Persistence: {"x":[4], "P":[16 row-major], "synced_depletion_mm", "synced_variance_mm2",
+  /// "pending": the state before the last irrigation while it waits for its drainage}.
   std::string to_json() const;
   /// Throws std::invalid_argument for a malformed or non-finite state.
   static ContainerFilter from_json(const std::string& json);
@@ -100,6 +141,17 @@ class ContainerFilter {
   bool initialised_ = false;
   Eigen::Vector4d x_ = Eigen::Vector4d::Zero();
   Eigen::Matrix4d P_ = Eigen::Matrix4d::Identity();
+  struct Pending {
+    bool active = false;
+    Eigen::Vector4d x = Eigen::Vector4d::Zero();  ///< before the irrigation (unwidened)
+    Eigen::Matrix4d P = Eigen::Matrix4d::Zero();
+    double add_pct = 0.0;
+    double water_after_pct = 0.0;  ///< x_(0) right after irrigate()
+    std::array<bool, 3> have{};     ///< the last visit's readings (unclipped, pp)
+    std::array<double, 3> obs{};
+  } pending_;
+  std::array<bool, 3> last_have_{};
+  std::array<double, 3> last_obs_{};
 };
 
 }  // namespace iwm::scheduler

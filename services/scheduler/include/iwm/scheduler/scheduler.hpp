@@ -41,6 +41,20 @@ struct SchedulerParams {
   /// The greenhouse's climate station and forecast (`climate.*`): where the water balance's
   /// ETo comes from when they publish (fallback: water.eto_mm_per_day).
   ClimateSite climate;
+  /// The drain gauge (`drainage.*`): whether a refill filled the pot, and the water before it.
+  struct Drainage {
+    bool enabled = true;
+    double threshold_l = 0.01;  ///< drained above this: the pot overflowed
+    double sigma_floor_l = 0.005;  ///< the gauge's sigma at least this, l
+    /// Relative doubt of the TAW the volumes are converted with (the pot's real field
+    /// capacity and depth are not the greenhouse record's exactly).
+    double taw_sigma_frac = 0.05;
+    /// Learn each modality's real per-visit scatter from the drain-anchored visits (the
+    /// spread of a container's errors about their own mean, pooled over the greenhouse) and
+    /// never let the filter assume less; from this many degrees of freedom on.
+    bool learn_scatter = true;
+    int learn_scatter_min_dof = 4;
+  } drainage;
   double initial_depletion_raw_frac = 0.5;  ///< belief of a new container: D_r = this x RAW
   double initial_sigma_raw_frac = 0.8;      ///< and its sigma: unknown, so visited first
   double irrigate_above_raw_frac = 0.3;     ///< irrigate when D_r exceeds this x RAW
@@ -101,6 +115,31 @@ class Scheduler {
   /// command id, persistently (the store says which commands were applied, across restarts),
   /// and only by a finite volume within what was commanded; anything else is refused.
   IrrigationIntake record_irrigation(const IrrigationRow& r);
+  /// What record_drainage did with a drain gauge's reading.
+  enum class DrainageIntake {
+    Applied,          ///< the filter took it in (overflowed or not)
+    Waiting,          ///< its irrigation is not applied yet: kept until it is
+    Duplicate,        ///< this command's drainage was taken in before
+    UnknownCommand,   ///< no such irrigation was sent (or not for this container)
+    BadValue,         ///< not finite, negative, or more than the irrigation could drain
+    Disabled,         ///< drainage.enabled is false: on record, not used
+  };
+  /// A drain gauge's reading of an irrigation: once per command id, persistently; only for an
+  /// irrigation this scheduler sent, with a finite volume within what it applied. One that
+  /// comes before its irrigation's "applied" report waits for it.
+  DrainageIntake record_drainage(const DrainageRow& d);
+  /// Readings refused by record_drainage since start.
+  int rejected_drainage_reports() const { return rejected_drainage_reports_; }
+  /// The per-visit variance floor each modality has learned from the innovations and the
+  /// drain-anchored visits (probe, feel, appearance; pp^2; 0 until enough of either). Rebuilt
+  /// from the store on start.
+  const std::array<double, 3>& learned_visit_var_pct2() const {
+    return params_.filter.visit_var_floor_pct2;
+  }
+  /// The same for one container, with what its own innovations showed (pp^2).
+  std::array<double, 3> learned_visit_var_pct2(const std::string& container_id) const {
+    return filter_params_for(container_id).visit_var_floor_pct2;
+  }
   /// The greenhouse-wide refitted texture lines (iwm/probe/refit.hpp).
   const probe::TextureRefits& refits() const { return refits_; }
   /// Reports refused by record_irrigation since start.
@@ -139,8 +178,33 @@ class Scheduler {
   std::map<std::string, ContainerRow> rows_;
   probe::TextureRefits refits_;
   std::atomic<int> rejected_irrigation_reports_{0};  // read by the health thread
+  std::atomic<int> rejected_drainage_reports_{0};
+  std::map<std::string, DrainageRow> waiting_drainage_;  // by command id, until "applied"
+  // Per container and modality, the errors of the drain-anchored visits (Welford: n, mean,
+  // M2), and the mean variance of the anchors themselves: the learned per-visit scatter.
+  struct ErrorStats {
+    int n = 0;
+    double mean = 0.0, m2 = 0.0;
+  };
+  std::map<std::string, std::array<ErrorStats, 3>> drain_errors_;
+  double anchor_var_sum_ = 0.0;
+  int anchors_ = 0;
+  /// Takes one anchored visit's errors (DrainageRow::error_pct) into the learned scatter.
+  void learn_scatter(const DrainageRow& anchored);
+  std::array<double, 3> anchor_floor_{};  ///< from the drain anchors, pp^2
+  std::map<std::string, std::array<InnovationScatterRow, 3>> innovation_;
+  /// Takes one visit's innovations into the container's learned per-visit variances.
+  void learn_innovation_scatter(const std::string& container_id, const FilterUpdate& u,
+                                double now_s);
+  /// The greenhouse-wide per-visit variance floors (what the anchors learned).
+  void update_visit_floor();
+  /// The filter's parameters for one container: its per-visit variance floors the larger of
+  /// the greenhouse's and what its own innovations showed.
+  FilterParams filter_params_for(const std::string& container_id) const;
+  void apply_drainage(const DrainageRow& d, const IrrigationRow& sent);
 };
 
 const char* to_string(Scheduler::IrrigationIntake i);
+const char* to_string(Scheduler::DrainageIntake i);
 
 }  // namespace iwm::scheduler

@@ -6,6 +6,8 @@
 
 #include <sqlite3.h>
 
+#include <array>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -61,6 +63,34 @@ struct IrrigationRow {
   double time_s = 0;
 };
 
+/// The drain gauge's reading of one applied irrigation.
+struct DrainageRow {
+  std::string command_id;
+  std::string container_id;
+  double drained_l = 0;
+  double sigma_l = 0;
+  bool overflowed = false;  ///< above the scheduler's threshold: the pot was filled
+  double time_s = 0;
+  /// An overflow anchors the visit before it: the anchor's sigma and each modality's error
+  /// against it (probe, feel, appearance: the filter's order; pp of TAW; NaN: not measured or not anchored).
+  /// Kept so that the scatter learned from them survives a restart.
+  double anchor_sigma_pct = std::numeric_limits<double>::quiet_NaN();
+  std::array<double, 3> error_pct{std::numeric_limits<double>::quiet_NaN(),
+                                  std::numeric_limits<double>::quiet_NaN(),
+                                  std::numeric_limits<double>::quiet_NaN()};
+};
+
+/// One container's and modality's learned per-visit scatter (Scheduler): the exponentially
+/// and inverse-variance weighted sum of nu^2 - H P H^T over its visits, the weight, the visits.
+struct InnovationScatterRow {
+  std::string container_id;
+  int modality = 0;  ///< probe 0, feel 1, appearance 2
+  int n = 0;
+  double weight = 0;
+  double sum = 0;
+  double time_s = 0;
+};
+
 struct MissionRow {
   std::string id;
   std::string visit_id;
@@ -111,7 +141,7 @@ class Store {
  public:
   /// 1: the registry, visits, measurements, assessments, decisions, missions, irrigations,
   /// water log. 2: + modality_offsets (the assessment's per-container history offsets).
-  static constexpr int kSchemaVersion = 4;
+  static constexpr int kSchemaVersion = 5;
 
   /// Opens (creating when needed) the database at `path` (":memory:" for tests).
   explicit Store(const std::string& path);
@@ -167,6 +197,15 @@ class Store {
   void upsert_irrigation(const IrrigationRow& r);
   /// The irrigation command of this id, if it was ever sent.
   std::optional<IrrigationRow> irrigation(const std::string& command_id) const;
+  /// Records a drainage reading once per command id: false when one was recorded before.
+  bool add_drainage(const DrainageRow& d);
+  std::optional<DrainageRow> drainage(const std::string& command_id) const;
+  /// Records what an overflow anchored (DrainageRow::anchor_sigma_pct, error_pct).
+  void set_drainage_anchor(const DrainageRow& d);
+  void save_innovation_scatter(const InnovationScatterRow& r);
+  std::vector<InnovationScatterRow> innovation_scatter() const;
+  /// Every anchored drainage, oldest first.
+  std::vector<DrainageRow> drainage_anchors() const;
   std::vector<IrrigationRow> visit_irrigations(const std::string& visit_id) const;
   std::vector<IrrigationRow> irrigations(const std::string& container_id = "") const;
   /// Sum of applied litres.

@@ -7,6 +7,7 @@
 
 #include "iwm/common/config.hpp"
 #include "iwm/common/greenhouse.hpp"
+#include "iwm/sim/drain_gauge.hpp"
 #include "iwm/sim/world.hpp"
 
 namespace iwm::sim {
@@ -28,6 +29,7 @@ struct SimServiceParams {
   double station_period_s = 600.0;  ///< climate station sample period (simulated)
   double forecast_period_h = 3.0;   ///< a climate forecast every this many simulated hours
   int forecast_hours = 48;          ///< hourly values in a forecast
+  DrainGaugeParams drain_gauge;     ///< the workstation's drain gauge (drain_gauge.*)
 };
 SimServiceParams service_params_from(const common::Params& p);
 
