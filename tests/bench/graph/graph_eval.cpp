@@ -113,10 +113,8 @@ void write_outputs(const std::string& dir, const std::vector<ge::Pair>& pairs, c
   std::ofstream(dir + "/summary.json") << to_json(s, label).dump(2) << "\n";
   std::ofstream(dir + "/summary.md") << markdown(s, label);
   // Error against the visit number, one series per texture plus the RMSE per visit number.
-  // The plot library draws no legend: the title names the colours.
-  iwm::plot::Panel panel{"published - truth (pp) by visit; dots: coarse orange, mod. coarse green, "
-                         "medium blue, fine red; black: RMSE",
-                         "visit number of the container", "", {}};
+  iwm::plot::Panel panel{"published available water less the world's truth, by visit",
+                         "visit number of the container", "error, pp", {}};
   const std::map<std::string, cv::Scalar> colour{{"coarse", {40, 160, 230}},
                                                  {"moderately_coarse", {60, 180, 60}},
                                                  {"medium", {200, 120, 40}},
@@ -129,13 +127,14 @@ void write_outputs(const std::string& dir, const std::vector<ge::Pair>& pairs, c
   }
   for (auto& [tex, ser] : points) {
     ser.markers = true;  // the errors of different containers are not a line
+    ser.label = tex == "moderately_coarse" ? "moderately coarse" : tex;
     auto c = colour.find(tex);
     if (c != colour.end()) ser.color = c->second;
     panel.series.push_back(ser);
   }
   if (!s.rmse_by_visit_number.empty()) {
     iwm::plot::Series zero{{1.0, static_cast<double>(s.rmse_by_visit_number.size())}, {0.0, 0.0},
-                           {170, 170, 170}, 1, true};
+                           {170, 170, 170}, 1, true, false, ""};
     panel.series.push_back(zero);
   }
   iwm::plot::Series rmse;
@@ -144,6 +143,7 @@ void write_outputs(const std::string& dir, const std::vector<ge::Pair>& pairs, c
     rmse.y.push_back(s.rmse_by_visit_number[i]);
   }
   rmse.color = cv::Scalar(20, 20, 20);
+  rmse.label = "RMSE of the visit number";
   panel.series.push_back(rmse);
   iwm::plot::write_png(dir + "/error-by-visit.png", {panel}, 720, 420);
 }

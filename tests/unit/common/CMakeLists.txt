@@ -16,3 +16,9 @@ add_executable(iwm_health_test health_test.cpp)
 target_link_libraries(iwm_health_test PRIVATE iwm_dds GTest::gtest_main)
 iwm_target_defaults(iwm_health_test)
 gtest_discover_tests(iwm_health_test PROPERTIES LABELS unit ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")
+
+# The PNG plots of reports and benchmarks: round ticks, legends.
+add_executable(iwm_plot_test plot_test.cpp)
+target_link_libraries(iwm_plot_test PRIVATE iwm_plot GTest::gtest_main)
+iwm_target_defaults(iwm_plot_test)
+gtest_discover_tests(iwm_plot_test PROPERTIES LABELS unit)

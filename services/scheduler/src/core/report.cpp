@@ -120,6 +120,8 @@ bool write_water_plot(const Scheduler& s, const Store& store, const std::string&
     hi.color = {230, 190, 150};
     hi.dashed = true;
     hi.thickness = 1;
+    d.label = "belief";
+    hi.label = "belief + 1 sigma";
     for (const auto& w : log) {
       d.x.push_back(w.time_s / 86400.0);
       d.y.push_back(w.depletion_mm);
@@ -127,29 +129,36 @@ bool write_water_plot(const Scheduler& s, const Store& store, const std::string&
       hi.y.push_back(w.depletion_mm + w.sigma_mm);
     }
     const double t0 = d.x.front(), t1 = d.x.back();
-    plot::Series raw{{t0, t1}, {c.raw_mm(), c.raw_mm()}, {40, 40, 220}, 1, true};
-    plot::Series taw{{t0, t1}, {c.taw_mm(), c.taw_mm()}, {60, 60, 60}, 1, true};
-    plot::Series zero{{t0, t1}, {0.0, 0.0}, {200, 200, 200}, 1, false};
+    plot::Series raw{{t0, t1}, {c.raw_mm(), c.raw_mm()}, {40, 40, 220}, 1, true, false, "RAW"};
+    plot::Series taw{{t0, t1}, {c.taw_mm(), c.taw_mm()}, {60, 60, 60}, 1, true, false, "TAW"};
+    plot::Series zero{{t0, t1}, {0.0, 0.0}, {200, 200, 200}, 1, false, false, ""};
     p.series = {zero, taw, raw, hi, d};
     plot::Series tr;
     tr.color = {170, 40, 170};  // BGR: purple, apart from the grey TAW line
     tr.thickness = 1;
+    tr.label = "world's truth";
     for (const auto& x : truth) {
       if (x.container_id != c.id || x.time_s / 86400.0 < t0 || x.time_s / 86400.0 > t1) continue;
       tr.x.push_back(x.time_s / 86400.0);
       tr.y.push_back(c.taw_mm() * (1.0 - x.available_water_pct / 100.0));
     }
     if (tr.x.size() >= 2) p.series.push_back(tr);
+    bool first = true;
     for (const auto& a : store.assessments(c.id)) {
       const double dep = c.taw_mm() * (1.0 - a.available_water_pct / 100.0);
       const double x = a.time_s / 86400.0, dx = 0.01 * std::max(0.5, t1 - t0);
-      p.series.push_back({{x - dx, x + dx}, {dep, dep}, {40, 160, 40}, 3, false});
+      p.series.push_back({{x - dx, x + dx}, {dep, dep}, {40, 160, 40}, 3, false, false,
+                          first ? "assessment" : ""});
+      first = false;
     }
+    first = true;
     for (const auto& i : store.irrigations(c.id)) {
       if (i.status != "applied") continue;
       const double x = i.time_s / 86400.0;
       const double mm = i.volume_l / c.soil_area_m2();
-      p.series.push_back({{x, x}, {0.0, mm}, {0, 140, 255}, 3, false});  // BGR orange
+      p.series.push_back({{x, x}, {0.0, mm}, {0, 140, 255}, 3, false, false,  // BGR orange
+                          first ? "irrigation, mm" : ""});
+      first = false;
     }
     panels.push_back(std::move(p));
   }
