@@ -33,6 +33,8 @@ scheduler:
     threshold_l: 0.01              # drained above this: the pot overflowed
     sigma_floor_l: 0.005
     taw_sigma_frac: 0.05           # doubt of the TAW the volumes are converted with
+    anchor_refill: true            # refill a container until one refill overflowed
+    miss_step_pct: 5.0             # more water per refill in a row that should have overflowed
     learn_scatter: true            # each sensor's real visit-to-visit scatter, from the anchors
     learn_scatter_min_dof: 4
   filter:                          # water and each sensor's persistent bias, per container

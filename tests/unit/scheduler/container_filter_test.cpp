@@ -204,6 +204,32 @@ TEST(ContainerFilter, NoDrainageSaysThePotWasNotFilled) {
   EXPECT_TRUE(k.awaiting_drainage());
 }
 
+// The scheduler refills a container until one refill overflowed (its sensors' biases then
+// measured), and adds water after each refill that was meant to overflow and did not.
+TEST(ContainerFilter, CountsAnchorsAndRefillsThatShouldHaveOverflowed) {
+  ContainerFilter f;
+  f.reset(60.0, 5.0, {6.0, 8.0, 10.0});
+  EXPECT_EQ(f.anchors(), 0);
+  f.irrigate(45.0);  // believed 105 %: overflow expected
+  ASSERT_TRUE(f.observe_drainage(0.0, 1.0, 1.0).applied);
+  EXPECT_EQ(f.missed_overflows(), 1);
+  f.predict(-50.0, 0.0, 1.0, FilterParams{});  // a day's ET: the pot well short of full
+  f.irrigate(10.0);  // believed short of field capacity: no overflow expected, none missed
+  ASSERT_TRUE(f.observe_drainage(0.0, 1.0, 1.0).applied);
+  EXPECT_EQ(f.missed_overflows(), 1);
+  f.irrigate(60.0);
+  ASSERT_TRUE(f.observe_drainage(0.0, 1.0, 1.0).applied);
+  EXPECT_EQ(f.missed_overflows(), 2);
+  const ContainerFilter g = ContainerFilter::from_json(f.to_json());
+  EXPECT_EQ(g.missed_overflows(), 2);
+  EXPECT_EQ(g.anchors(), 0);
+  f.irrigate(80.0);
+  ASSERT_TRUE(f.observe_drainage(20.0, 1.0, 1.0).overflowed);
+  EXPECT_EQ(f.missed_overflows(), 0);
+  EXPECT_EQ(f.anchors(), 1);
+  EXPECT_EQ(ContainerFilter::from_json(f.to_json()).anchors(), 1);
+}
+
 TEST(ContainerFilter, AnIrrigationWaitingForItsDrainageSurvivesARestart) {
   const FilterParams p;
   ContainerFilter f;

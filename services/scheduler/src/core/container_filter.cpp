@@ -103,6 +103,8 @@ DrainageResult ContainerFilter::observe_drainage(double drained_pct, double sigm
     // to the measurement's sigma at most, and no longer correlated with the biases.
     const double z = 100.0 + drained_pct - add;
     res.overflowed = true;
+    missed_overflows_ = 0;
+    anchors_ = std::min(anchors_ + 1, 1000000);
     res.water_before_pct = z;
     for (std::size_t m = 0; m < 3; ++m) {
       res.have[m] = pending_.have[m];
@@ -125,7 +127,13 @@ DrainageResult ContainerFilter::observe_drainage(double drained_pct, double sigm
     const double s = std::sqrt(std::max(P(0, 0), 1e-12));
     const double beta = (c - m) / s;
     const double cdf = normal_cdf(beta);
-    if (cdf < 1e-9) return res;  // the belief was sure it overflows: leave it to the sensors
+    // P(no overflow) below 1/2: the refill was meant to overflow and did not.
+    if (cdf < 0.5) missed_overflows_ = std::min(5, missed_overflows_ + 1);
+    if (cdf < 1e-9) {  // the belief was sure it overflows: leave the state to the sensors
+      pending_.active = false;
+      res.applied = true;
+      return res;
+    }
     const double lambda = normal_pdf(beta) / cdf;
     const double mean_x = m - s * lambda;
     const double var_x = std::max(1e-6, s * s * (1.0 - beta * lambda - lambda * lambda));
@@ -223,6 +231,8 @@ std::string ContainerFilter::to_json() const {
   j["synced_depletion_mm"] = synced_depletion_mm;
   j["synced_variance_mm2"] = synced_variance_mm2;
   j["synced_time_s"] = synced_time_s;
+  if (missed_overflows_ > 0) j["missed_overflows"] = missed_overflows_;
+  if (anchors_ > 0) j["anchors"] = anchors_;
   if (pending_.active) {
     std::vector<double> pending_p;
     for (int r = 0; r < 4; ++r) {
@@ -267,6 +277,12 @@ ContainerFilter ContainerFilter::from_json(const std::string& text) {
   f.synced_depletion_mm = j.value("synced_depletion_mm", 0.0);
   f.synced_variance_mm2 = j.value("synced_variance_mm2", 0.0);
   f.synced_time_s = j.value("synced_time_s", 0.0);
+  if (j.contains("missed_overflows") && j["missed_overflows"].is_number_integer()) {
+    f.missed_overflows_ = std::clamp(j["missed_overflows"].get<int>(), 0, 5);
+  }
+  if (j.contains("anchors") && j["anchors"].is_number_integer()) {
+    f.anchors_ = std::clamp(j["anchors"].get<int>(), 0, 1000000);
+  }
   if (j.contains("pending") && j["pending"].is_object()) {
     const auto& p = j["pending"];
     bool ok = p.contains("x") && p.contains("P") && p["x"].is_array() && p["P"].is_array() &&

@@ -61,6 +61,12 @@ common::Schema scheduler_schema() {
                "The gauge's 1-sigma at least this");
   s.add_double("drainage.taw_sigma_frac", d.drainage.taw_sigma_frac, "", 0.0, 1.0,
                "Relative doubt of the TAW the volumes are converted with");
+  s.add_bool("drainage.anchor_refill", d.drainage.anchor_refill,
+             "Refill a container whose refills have never overflowed on its visit, below the "
+             "threshold too: the drainage measures the water and the sensors' biases there");
+  s.add_double("drainage.miss_step_pct", d.drainage.miss_step_pct, "pp", 0.0, 50.0,
+               "Water added to a refill, per refill in a row that was expected to overflow "
+               "and did not (pp of TAW): the sensors read wet, the pot never fills");
   s.add_bool("drainage.learn_scatter", d.drainage.learn_scatter,
              "Learn each sensor's real per-visit scatter from the drain-anchored visits; the "
              "filter never assumes less");
@@ -179,6 +185,8 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
   o.drainage.threshold_l = p.get_double("drainage.threshold_l");
   o.drainage.sigma_floor_l = p.get_double("drainage.sigma_floor_l");
   o.drainage.taw_sigma_frac = p.get_double("drainage.taw_sigma_frac");
+  o.drainage.miss_step_pct = p.get_double("drainage.miss_step_pct");
+  o.drainage.anchor_refill = p.get_bool("drainage.anchor_refill");
   o.drainage.learn_scatter = p.get_bool("drainage.learn_scatter");
   o.drainage.learn_scatter_min_dof = static_cast<int>(p.get_int("drainage.learn_scatter_min_dof"));
   {
@@ -628,16 +636,45 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   // threshold, rather than leave it to the next visit.
   const double reach_s = b.time_reaching_raw_s(params_.planner.k_sigma);
   const double next_visit_s = now_s + params_.planner.min_revisit_s;
+  // Refills the belief expected to overflow and that did not (the gauge said so): every
+  // sensor reads wetter than the pot is. Each adds miss_step_pct of TAW until one overflows
+  // and the drainage measures the water.
+  const int missed = params_.drainage.enabled && params_.filter.enabled
+                         ? filters_.at(container_id).missed_overflows()
+                         : 0;
+  const double extra_mm = missed * params_.drainage.miss_step_pct / 100.0 * taw;
+  const auto refill = [&] {
+    const double l = b.refill_litres(params_.refill_k_sigma);
+    return l > 0.0 && extra_mm > 0.0 ? l + spec->litres_for_mm(extra_mm) : l;
+  };
+  // A container whose sensors have never been measured against a known water (no overflow
+  // yet) is refilled on its visit: the drainage then measures the water before it and every
+  // sensor's bias here, instead of the visits believing a calibration this greenhouse may
+  // not follow (measured: a world whose every sensor read 10-20 pp wet stayed 9-11 pp off
+  // for days without irrigating, the truth drying under a belief at 85 %).
+  const bool anchor_refill = params_.drainage.enabled && params_.filter.enabled &&
+                             params_.drainage.anchor_refill &&
+                             filters_.at(container_id).initialised() &&
+                             filters_.at(container_id).anchors() == 0 &&
+                             b.state().depletion_mm > 0.0;
   if (b.state().depletion_mm > threshold) {
-    rec.decision.volume_l = b.refill_litres(params_.refill_k_sigma);
+    rec.decision.volume_l = refill();
     why << ", above " << threshold << " mm: refill to field capacity";
+  } else if (anchor_refill) {
+    rec.decision.volume_l = refill();
+    why << ", below " << threshold << " mm but no refill of this container has overflowed yet "
+        << "(its sensors' biases unmeasured): refill past field capacity for the drain gauge";
   } else if (b.state().depletion_mm > 0.0 && reach_s < next_visit_s + params_.planner.lead_s) {
-    rec.decision.volume_l = b.refill_litres(params_.refill_k_sigma);
+    rec.decision.volume_l = refill();
     why << ", below " << threshold << " mm but the forecast reaches RAW at day "
         << reach_s / 86400.0 << ", before a revisit (day " << next_visit_s / 86400.0
         << ") with " << params_.planner.lead_s / 3600.0 << " h lead: refill to field capacity";
   } else {
     why << ", below " << threshold << " mm";
+  }
+  if (rec.decision.volume_l > 0.0 && missed > 0) {
+    why << "; " << missed << " refill(s) in a row did not overflow: " << extra_mm
+        << " mm more";
   }
   rec.decision.reason = why.str();
 

@@ -114,6 +114,13 @@ class ContainerFilter {
   DrainageResult observe_drainage(double drained_pct, double sigma_pct, double threshold_pct);
   /// An irrigation waits for its drainage.
   bool awaiting_drainage() const { return pending_.active; }
+  /// Refills in a row that the belief expected to overflow (probability > 1/2) and that did
+  /// not: every sensor reads wetter than the pot is, the anchor never comes. The scheduler
+  /// adds water to the next refill for each until one overflows (reset then; at most 5).
+  int missed_overflows() const { return missed_overflows_; }
+  /// Overflows the drain gauge measured since reset(): 0 while no sensor bias in this
+  /// container has been measured against a known water.
+  int anchors() const { return anchors_; }
   /// One visit's measurements; a modality inconsistent with the state by more than gate_sigma
   /// is left out (with the reason).
   FilterUpdate update(const std::array<FilterObservation, 3>& obs, const FilterParams& p);
@@ -126,7 +133,8 @@ class ContainerFilter {
   const Eigen::Matrix4d& covariance() const { return P_; }
 
   /// Persistence: {"x":[4], "P":[16 row-major], "synced_depletion_mm", "synced_variance_mm2",
-  /// "pending": the state before the last irrigation while it waits for its drainage}.
+  /// "pending": the state before the last irrigation while it waits for its drainage,
+  /// "missed_overflows", "anchors"}.
   std::string to_json() const;
   /// Throws std::invalid_argument for a malformed or non-finite state.
   static ContainerFilter from_json(const std::string& json);
@@ -150,6 +158,8 @@ class ContainerFilter {
     std::array<bool, 3> have{};     ///< the last visit's readings (unclipped, pp)
     std::array<double, 3> obs{};
   } pending_;
+  int missed_overflows_ = 0;
+  int anchors_ = 0;
   std::array<bool, 3> last_have_{};
   std::array<double, 3> last_obs_{};
 };

@@ -49,6 +49,12 @@ struct SchedulerParams {
     /// Relative doubt of the TAW the volumes are converted with (the pot's real field
     /// capacity and depth are not the greenhouse record's exactly).
     double taw_sigma_frac = 0.05;
+    /// Added to the next refill per refill in a row that was expected to overflow and did
+    /// not (ContainerFilter::missed_overflows), pp of TAW.
+    double miss_step_pct = 5.0;
+    /// Refill a container none of whose refills has overflowed yet on its visit (below the
+    /// irrigation threshold too): the drainage anchors its sensors' biases.
+    bool anchor_refill = true;
     /// Learn each modality's real per-visit scatter from the drain-anchored visits (the
     /// spread of a container's errors about their own mean, pooled over the greenhouse) and
     /// never let the filter assume less; from this many degrees of freedom on.
