@@ -5,6 +5,7 @@
 
 #include "temp_db.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -180,6 +181,55 @@ TEST(SchedulerRefit, AGreenhouseWideShiftIsLearnedIntoTheTexturesLine) {
   Store store(path);
   Scheduler again(gh, base, store);
   EXPECT_GT(again.refits().feel[static_cast<std::size_t>(common::Texture::Medium)].updates, 50);
+}
+
+// With the drain gauge, a container none of whose refills has overflowed is refilled at its
+// visit even when wet (the drainage then measures its sensors' biases); not again while the
+// gauge has not answered (a workstation without one), and not once a refill has overflowed.
+TEST(SchedulerDrainage, RefillsUntilAnOverflowIsMeasuredButNotWithoutAGauge) {
+  const std::string path = temp_db("iwm_scheduler_anchor_refill_test.db");
+  const auto gh = common::make_greenhouse(8, 3);
+  // The slowest to dry (largest RAW): no visit here is due for a refill by its forecast.
+  const common::ContainerSpec c = *std::max_element(
+      gh.containers.begin(), gh.containers.end(),
+      [](const auto& a, const auto& b) { return a.raw_mm() < b.raw_mm(); });
+  Store store(path);
+  Scheduler s(gh, SchedulerParams{}, store);
+  double t = 3600.0;
+  auto visit = [&](const std::string& id, double truth_pct) {
+    s.begin_visit(id, c.id, t);
+    const VisitRecord r = s.assess_and_decide(id, c.id, findings(c, truth_pct, 0.0, 1), t);
+    s.end_visit(id, c.id, t + 60.0, "completed", "");
+    t += 6.0 * 3600.0;
+    return r;
+  };
+  auto apply = [&](const std::string& id, double litres) {
+    store.upsert_irrigation({id + "/irrigate", id, c.id, litres, "commanded", "", t});
+    EXPECT_EQ(s.record_irrigation({id + "/irrigate", id, c.id, litres, "applied", "", t}),
+              Scheduler::IrrigationIntake::Applied);
+  };
+  const VisitRecord first = visit("v1", 97.0);
+  ASSERT_GT(first.decision.volume_l, 0.0) << first.decision.reason;
+  EXPECT_NE(first.decision.reason.find("no refill of this container has overflowed"),
+            std::string::npos)
+      << first.decision.reason;
+  apply("v1", first.decision.volume_l);
+  // No gauge answered: the next wet visit does not refill again.
+  const VisitRecord second = visit("v2", 97.0);
+  EXPECT_DOUBLE_EQ(second.decision.volume_l, 0.0) << second.decision.reason;
+  // The gauge answers: it overflowed, the container is anchored, wet visits leave it alone.
+  EXPECT_EQ(s.record_drainage({"v1/irrigate", c.id, 0.05, 0.003, false, t}),
+            Scheduler::DrainageIntake::Applied);
+  const VisitRecord third = visit("v3", 97.0);
+  EXPECT_DOUBLE_EQ(third.decision.volume_l, 0.0) << third.decision.reason;
+  // Switched off: a wet first visit is not refilled.
+  SchedulerParams off;
+  off.drainage.anchor_refill = false;
+  Store store2(temp_db("iwm_scheduler_anchor_refill_off_test.db"));
+  Scheduler s2(gh, off, store2);
+  s2.begin_visit("w1", c.id, 3600.0);
+  EXPECT_DOUBLE_EQ(
+      s2.assess_and_decide("w1", c.id, findings(c, 97.0, 0.0, 1), 3600.0).decision.volume_l, 0.0);
 }
 
 }  // namespace

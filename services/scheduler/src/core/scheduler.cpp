@@ -652,10 +652,12 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   // sensor's bias here, instead of the visits believing a calibration this greenhouse may
   // not follow (measured: a world whose every sensor read 10-20 pp wet stayed 9-11 pp off
   // for days without irrigating, the truth drying under a belief at 85 %).
+  // Only while the gauge answers: a container whose last irrigation still waits for its
+  // drainage (a workstation without a gauge left drainage.enabled on) is not refilled again.
+  const ContainerFilter& kf_now = filters_.at(container_id);
   const bool anchor_refill = params_.drainage.enabled && params_.filter.enabled &&
-                             params_.drainage.anchor_refill &&
-                             filters_.at(container_id).initialised() &&
-                             filters_.at(container_id).anchors() == 0 &&
+                             params_.drainage.anchor_refill && kf_now.initialised() &&
+                             kf_now.anchors() == 0 && !kf_now.awaiting_drainage() &&
                              b.state().depletion_mm > 0.0;
   if (b.state().depletion_mm > threshold) {
     rec.decision.volume_l = refill();
