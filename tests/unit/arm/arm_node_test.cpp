@@ -99,6 +99,18 @@ msg::SampleRequest request(const std::string& id, double z) {
   return r;
 }
 
+// The container's true soil as the sim publishes it: 3,000 N/m, surface 0.12 m above the
+// table, no stone; then time for the arm to take it in.
+void write_truth(Peer& peer) {
+  msg::SimTruth truth;
+  truth.container_id("c1");
+  truth.soil_stiffness_n_per_m(3000.0);
+  truth.soil_surface_height_m(0.12);
+  truth.stone_depth_m(0.0);
+  peer.truth.write(truth);
+  std::this_thread::sleep_for(300ms);
+}
+
 TEST(ArmNode, SamplesDedupesRefusesAndCancelsOverDds) {
   const iwm::common::Workstation ws;
   ArmConfig config = default_arm_config();
@@ -114,13 +126,7 @@ TEST(ArmNode, SamplesDedupesRefusesAndCancelsOverDds) {
 
   // The container's true soil: 3,000 N/m, surface 0.12 m above the table; the estimate in the
   // request is 5 mm too high.
-  msg::SimTruth truth;
-  truth.container_id("c1");
-  truth.soil_stiffness_n_per_m(3000.0);
-  truth.soil_surface_height_m(0.12);
-  truth.stone_depth_m(0.0);
-  peer.truth.write(truth);
-  std::this_thread::sleep_for(300ms);
+  write_truth(peer);
 
   const int states_before = peer.state_count.load();
   const auto t0 = std::chrono::steady_clock::now();
@@ -201,13 +207,7 @@ TimedResult sample_once(const ArmConfig& config, const std::string& id) {
   Peer peer(kScaledDomain);
   TimedResult out;
   if (!peer.requests.wait_for_matched(1, 5s) || !peer.truth.wait_for_matched(1, 5s)) return out;
-  msg::SimTruth truth;
-  truth.container_id("c1");
-  truth.soil_stiffness_n_per_m(3000.0);
-  truth.soil_surface_height_m(0.12);
-  truth.stone_depth_m(0.0);
-  peer.truth.write(truth);
-  std::this_thread::sleep_for(300ms);
+  write_truth(peer);
   const auto t0 = std::chrono::steady_clock::now();
   peer.requests.write(request(id, ws.table_z + 0.125));
   out.result = peer.wait_result(id, 1, 60s);

@@ -294,7 +294,6 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
       if (gh_.find(a.container_id) != nullptr) learn_scatter(a);
     }
   }
-  update_visit_floor();
   for (const auto& r : store_.refits()) {
     if (r.texture == "all") {  // the greenhouse-wide shift
       (r.modality == "feel" ? refits_.feel_shift : refits_.appearance_shift) = probe::LineBelief{
@@ -861,10 +860,9 @@ void Scheduler::learn_scatter(const DrainageRow& a) {
       dof += st[m].n - 1;
     }
     if (dof >= params_.drainage.learn_scatter_min_dof) {
-      anchor_floor_[m] = std::max(0.0, m2 / dof - anchor_var);
+      params_.filter.visit_var_floor_pct2[m] = std::max(0.0, m2 / dof - anchor_var);
     }
   }
-  update_visit_floor();
 }
 
 void Scheduler::learn_innovation_scatter(const std::string& id, const FilterUpdate& u,
@@ -910,10 +908,6 @@ void Scheduler::learn_innovation_scatter(const std::string& id, const FilterUpda
     st.time_s = now_s;
     store_.save_innovation_scatter(st);
   }
-}
-
-void Scheduler::update_visit_floor() {
-  params_.filter.visit_var_floor_pct2 = anchor_floor_;
 }
 
 FilterParams Scheduler::filter_params_for(const std::string& id) const {

@@ -197,13 +197,10 @@ class Scheduler {
   int anchors_ = 0;
   /// Takes one anchored visit's errors (DrainageRow::error_pct) into the learned scatter.
   void learn_scatter(const DrainageRow& anchored);
-  std::array<double, 3> anchor_floor_{};  ///< from the drain anchors, pp^2
   std::map<std::string, std::array<InnovationScatterRow, 3>> innovation_;
   /// Takes one visit's innovations into the container's learned per-visit variances.
   void learn_innovation_scatter(const std::string& container_id, const FilterUpdate& u,
                                 double now_s);
-  /// The greenhouse-wide per-visit variance floors (what the anchors learned).
-  void update_visit_floor();
   /// The filter's parameters for one container: its per-visit variance floors the larger of
   /// the greenhouse's and what its own innovations showed.
   FilterParams filter_params_for(const std::string& container_id) const;
