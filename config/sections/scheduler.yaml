@@ -18,7 +18,14 @@ scheduler:
     start_day_of_year: 152         # day 0 of the scheduler's clock
     max_gap_s: 3600.0
     keep_days: 14.0
-  process_noise_mm2_per_day: 3.0
+  process_noise_mm2_per_day: 3.0    # the prior: learned from the visits (process_noise.learn)
+  process_noise:                   # docs/assessment.md: what the forecast really misses by
+    learn: true
+    min_visits: 30                 # pooled revisits before the learned value is used
+    window: 500
+    floor_mm2_per_day: 0.05
+    ceiling_mm2_per_day: 30.0
+    container_min_visits: 8        # then a pot's own, when larger than the greenhouse's
   et_scale:                        # each container's ET scale, learned (docs/assessment.md §3c)
     learn: true
     sigma: 0.1                     # prior 1-sigma about 1 (0.3 without a climate station)

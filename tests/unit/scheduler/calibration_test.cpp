@@ -372,6 +372,33 @@ TEST(InnovationScatter, WhatAContainersInnovationsShowedSurvivesARestart) {
   EXPECT_DOUBLE_EQ(quiet.learned_visit_var_pct2(rig.id)[2], 0.0);
 }
 
+// The process noise learned from the visits is on record (meta), so a restarted scheduler
+// forecasts as surely as the one before it had learned to; a damaged record falls back to the
+// configured prior, and the store's own meta keys cannot be overwritten.
+TEST(ProcessNoise, WhatTheVisitsTaughtSurvivesARestart) {
+  IntakeRig rig;
+  ProcessNoiseLearner taught(SchedulerParams{}.process_noise, 3.0);
+  for (int i = 1; i <= 40; ++i) taught.add(i % 3 + 1.0, 0.2 * (i % 3 + 1.0), 1.0);
+  ASSERT_NEAR(taught.value(), 0.2, 1e-6);
+  {
+    Store store(rig.db);
+    store.set_meta("process_noise", taught.to_json());
+    EXPECT_THROW(store.set_meta("schema_version", "99"), StoreError);
+    EXPECT_THROW(store.set_meta("instance", "x"), StoreError);
+  }
+  {
+    Store store(rig.db);
+    Scheduler s(rig.gh, SchedulerParams{}, store);
+    EXPECT_NEAR(s.process_noise().value(), 0.2, 1e-6);
+    EXPECT_NEAR(s.belief(rig.id).process_noise(), 0.2, 1e-6);
+    store.set_meta("process_noise", "{\"broken\": true}");
+  }
+  Store store(rig.db);
+  Scheduler s(rig.gh, SchedulerParams{}, store);
+  EXPECT_DOUBLE_EQ(s.process_noise().value(), SchedulerParams{}.water.process_noise_mm2_per_day);
+  EXPECT_EQ(s.process_noise().samples(), 0);
+}
+
 // ------------------------------------------------------------- report with the truth
 
 TEST(Report, ShowsTheWorldsTruthBesideEachAssessmentInSimulation) {

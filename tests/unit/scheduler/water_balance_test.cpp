@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
 namespace iwm::scheduler {
 namespace {
 
@@ -29,7 +32,9 @@ TEST(WaterBalance, DepletionGrowsByKcEt0PerDay) {
   WaterBalance b(spec(), p, WaterState{0.0, 1.0, 0.0});
   b.predict(86400.0);
   EXPECT_NEAR(b.state().depletion_mm, 1.05 * 4.0, 1e-9);
-  EXPECT_NEAR(b.state().variance_mm2, 1.0 + p.process_noise_mm2_per_day, 1e-9);
+  // The process noise and the ET scale's doubt over the day's ET.
+  EXPECT_NEAR(b.state().variance_mm2,
+              1.0 + p.process_noise_mm2_per_day + std::pow(p.et_scale_sigma * 1.05 * 4.0, 2), 1e-9);
   b.predict(1000.0);  // the past: no change
   EXPECT_NEAR(b.state().depletion_mm, 1.05 * 4.0, 1e-9);
 }
@@ -120,6 +125,84 @@ TEST(WaterBalance, LearnsTheScaleOfItsOwnEvapotranspiration) {
   fixed.predict(86400.0);
   EXPECT_FALSE(fixed.learn_et_scale(50.0, 4.0));
   EXPECT_DOUBLE_EQ(fixed.et_scale().scale, 1.0);
+}
+
+// Samples of q x days with noise of known variance (weight = 1/variance): the regression finds
+// q within its own standard error, is used only from min_visits on and then errs wide by one
+// standard error, within its floor and ceiling; junk is ignored; the state round-trips.
+TEST(ProcessNoiseLearner, RecoversTheProcessNoiseOfSamplesAndErrsWide) {
+  ProcessNoiseParams p;
+  p.min_visits = 30;
+  ProcessNoiseLearner l(p, 3.0);
+  EXPECT_DOUBLE_EQ(l.value(), 3.0);
+  EXPECT_TRUE(std::isnan(l.estimate()));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> days(0.5, 4.0);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const double q = 0.4;
+  for (int i = 0; i < 29; ++i) {
+    const double t = days(rng);
+    ASSERT_TRUE(l.add(t, q * t + 0.5 * noise(rng), 1.0 / 0.25));
+  }
+  EXPECT_DOUBLE_EQ(l.value(), 3.0);  // not enough revisits yet
+  for (int i = 0; i < 400; ++i) {
+    const double t = days(rng);
+    ASSERT_TRUE(l.add(t, q * t + 0.5 * noise(rng), 1.0 / 0.25));
+  }
+  const double se = l.standard_error();
+  EXPECT_GT(se, 0.0);
+  EXPECT_LT(se, 0.05);
+  EXPECT_NEAR(l.estimate(), q, 3.0 * se);
+  EXPECT_NEAR(l.value(), l.estimate() + se, 1e-12);
+  EXPECT_FALSE(l.add(std::nan(""), 1.0, 1.0));
+  EXPECT_FALSE(l.add(1.0, std::nan(""), 1.0));
+  EXPECT_FALSE(l.add(0.0, 1.0, 1.0));
+  EXPECT_FALSE(l.add(1.0, 1.0, -1.0));
+  EXPECT_EQ(l.samples(), 429);
+  ProcessNoiseLearner back(p, 3.0);
+  back.from_json(l.to_json());
+  EXPECT_DOUBLE_EQ(back.value(), l.value());
+  EXPECT_EQ(back.samples(), l.samples());
+  EXPECT_ANY_THROW(back.from_json("{\"sw_tt\": -1, \"sw_ty\": 0, \"sw_yy\": 0, \"n\": 1, \"samples\": 1}"));
+  EXPECT_ANY_THROW(back.from_json("not json"));
+  // A forecast that misses by nothing: the floor; one that misses by a lot: the ceiling.
+  p.min_visits = 2;
+  ProcessNoiseLearner quiet(p, 3.0), wild(p, 3.0);
+  for (int i = 1; i <= 50; ++i) {
+    quiet.add(i % 4 + 1.0, 0.0, 1.0);
+    wild.add(i % 4 + 1.0, 100.0 * (i % 4 + 1.0), 1.0);
+  }
+  EXPECT_DOUBLE_EQ(quiet.value(), p.floor_mm2_per_day);
+  EXPECT_DOUBLE_EQ(wild.value(), p.ceiling_mm2_per_day);
+  // Switched off: the configured value, whatever was learned.
+  p.learn = false;
+  ProcessNoiseLearner off(p, 3.0);
+  off.from_json(wild.to_json());
+  EXPECT_DOUBLE_EQ(off.value(), 3.0);
+}
+
+// Between estimates the depletion's variance grows by the process noise it is given and by
+// the ET scale's doubt over all the ET since the last estimate (var(scale) E^2, not a sum of
+// daily squares: one scale error misses every day's ET the same way).
+TEST(WaterBalance, ItsVarianceGrowsByTheProcessNoiseItIsGivenAndTheScalesDoubt) {
+  WaterBalanceParams p;
+  p.eto_mm_per_day = 4.0;
+  const double s2 = p.et_scale_sigma * p.et_scale_sigma;
+  const double day_et = 1.05 * 4.0;
+  WaterBalance b(spec(), p, WaterState{0.0, 1.0, 0.0});
+  b.predict(86400.0);
+  EXPECT_NEAR(b.state().variance_mm2, 1.0 + p.process_noise_mm2_per_day + s2 * day_et * day_et,
+              1e-9);
+  b.set_process_noise(0.2);
+  EXPECT_DOUBLE_EQ(b.process_noise(), 0.2);
+  b.predict(2 * 86400.0);
+  EXPECT_NEAR(b.state().variance_mm2,
+              1.0 + p.process_noise_mm2_per_day + 0.2 + s2 * std::pow(2.0 * day_et, 2), 1e-9);
+  // A new estimate starts the ET over: the next day adds one day's share again.
+  b.set_estimate(90.0, 1.0);  // below RAW for the day to come: Ks = 1
+  const double v0 = b.state().variance_mm2;
+  b.predict(3 * 86400.0);
+  EXPECT_NEAR(b.state().variance_mm2, v0 + 0.2 + s2 * day_et * day_et, 1e-9);
 }
 
 }  // namespace

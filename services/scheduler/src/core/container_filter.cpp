@@ -162,6 +162,12 @@ FilterUpdate ContainerFilter::update(const std::array<FilterObservation, 3>& obs
   };
   std::vector<Row> rows;
   double wsum = 0.0, wz = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const int m = k < 2 ? 0 : 1;
+    const int n = k == 0 ? 1 : 2;
+    u.pair_state_cov[static_cast<std::size_t>(k)] =
+        P_(0, 0) + P_(0, 1 + m) + P_(0, 1 + n) + P_(1 + m, 1 + n);
+  }
   for (int m = 0; m < 3; ++m) {
     const auto& o = obs[static_cast<std::size_t>(m)];
     if (!o.valid) continue;

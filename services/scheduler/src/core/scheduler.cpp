@@ -31,7 +31,24 @@ common::Schema scheduler_schema() {
   s.add_double("eto_mm_per_day", d.water.eto_mm_per_day, "mm/day", 0.0, 20.0,
                "Reference evapotranspiration the water balance forecasts with");
   s.add_double("process_noise_mm2_per_day", d.water.process_noise_mm2_per_day, "mm^2/day", 0.0,
-               100.0, "Growth of the depletion variance per day (model error)");
+               100.0,
+               "Growth of the depletion variance per day (model error); with "
+               "process_noise.learn the prior of what the visits show");
+  s.add_bool("process_noise.learn", d.process_noise.learn,
+             "Learn the process noise from the visits' innovations, pooled over the greenhouse "
+             "(docs/assessment.md)");
+  s.add_int("process_noise.min_visits", d.process_noise.min_visits, "visits", 2, 100000,
+            "Revisits before the learned process noise replaces the configured one");
+  s.add_int("process_noise.window", d.process_noise.window, "visits", 10, 1000000,
+            "Revisits the learned process noise is exponentially weighted over");
+  s.add_double("process_noise.floor_mm2_per_day", d.process_noise.floor_mm2_per_day, "mm^2/day",
+               0.0, 100.0, "The learned process noise is never below this");
+  s.add_double("process_noise.ceiling_mm2_per_day", d.process_noise.ceiling_mm2_per_day,
+               "mm^2/day", 0.0, 1000.0, "The learned process noise is never above this");
+  s.add_int("process_noise.container_min_visits", d.process_noise.container_min_visits, "visits",
+            2, 100000,
+            "A container's own revisits before its own estimate counts (the larger of the "
+            "greenhouse's and its own is used)");
   s.add_bool("et_scale.learn", d.water.learn_et_scale,
              "Learn each container's ET scale from the measured depletion (the forecast's bias)");
   s.add_double("et_scale.sigma", d.water.et_scale_sigma, "", 0.01, 2.0,
@@ -160,6 +177,17 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
   SchedulerParams o;
   o.water.eto_mm_per_day = p.get_double("eto_mm_per_day");
   o.water.process_noise_mm2_per_day = p.get_double("process_noise_mm2_per_day");
+  o.process_noise.learn = p.get_bool("process_noise.learn");
+  o.process_noise.min_visits = static_cast<int>(p.get_int("process_noise.min_visits"));
+  o.process_noise.window = static_cast<int>(p.get_int("process_noise.window"));
+  o.process_noise.floor_mm2_per_day = p.get_double("process_noise.floor_mm2_per_day");
+  o.process_noise.ceiling_mm2_per_day = p.get_double("process_noise.ceiling_mm2_per_day");
+  o.process_noise.container_min_visits =
+      static_cast<int>(p.get_int("process_noise.container_min_visits"));
+  if (o.process_noise.floor_mm2_per_day > o.process_noise.ceiling_mm2_per_day) {
+    throw common::ConfigError("scheduler.process_noise.floor_mm2_per_day",
+                              "above scheduler.process_noise.ceiling_mm2_per_day");
+  }
   o.water.learn_et_scale = p.get_bool("et_scale.learn");
   o.water.et_scale_sigma = p.get_double("et_scale.sigma");
   o.water.et_scale_drift_per_day = p.get_double("et_scale.drift_per_day");
@@ -243,6 +271,30 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
   // world with soil colour x1.2 the two together read 15 pp wet and let plants dry, either
   // alone does not). The refit is the fallback of a workstation without a gauge.
   if (params_.drainage.enabled && params_.filter.enabled) params_.refit.enabled = false;
+  // The process noise as the visits before this start taught it (a damaged record: the
+  // configured prior again).
+  process_noise_ = ProcessNoiseLearner(params_.process_noise, params_.water.process_noise_mm2_per_day);
+  if (const auto m = store_.meta("process_noise")) {
+    try {
+      process_noise_.from_json(*m);
+    } catch (const std::exception&) {
+      process_noise_ = ProcessNoiseLearner(params_.process_noise,
+                                           params_.water.process_noise_mm2_per_day);
+    }
+  }
+  ProcessNoiseParams own = params_.process_noise;
+  own.min_visits = own.container_min_visits;
+  for (const auto& c : gh_.containers) {
+    ProcessNoiseLearner l(own, params_.water.process_noise_mm2_per_day);
+    if (const auto m = store_.meta("process_noise/" + c.id)) {
+      try {
+        l.from_json(*m);
+      } catch (const std::exception&) {
+        l = ProcessNoiseLearner(own, params_.water.process_noise_mm2_per_day);
+      }
+    }
+    own_process_noise_.emplace(c.id, l);
+  }
   for (const auto& c : gh_.containers) {
     WaterState initial;
     initial.depletion_mm = params_.initial_depletion_raw_frac * c.raw_mm();
@@ -254,6 +306,7 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
     auto row = store_.container(c.id);
     if (!row) throw StoreError("container '" + c.id + "' missing after registration");
     WaterBalance belief(c, params_.water, row->water);
+    belief.set_process_noise(process_noise_of(c.id));
     if (params_.climate.enabled) belief.set_eto_source(&climate_);
     if (const auto e = store_.et_scale(c.id)) {
       belief.set_et_scale({e->scale, e->variance, e->updates, e->time_s});
@@ -332,7 +385,8 @@ double Scheduler::visit_duration_s(const std::string& id) const {
   return 2.0 * d / params_.ugv_speed_m_s + params_.planner.service_s;
 }
 
-std::optional<std::string> Scheduler::due_now(double now_s) const {
+std::optional<std::string> Scheduler::due_now(
+    double now_s, const std::function<bool(const std::string&)>& eligible) const {
   // Of the containers due now, the one whose pessimistic forecast reaches RAW first (so a
   // batch of equally uncertain newcomers is visited driest-first).
   std::optional<std::string> best;
@@ -340,6 +394,7 @@ std::optional<std::string> Scheduler::due_now(double now_s) const {
   for (const auto& c : gh_.containers) {
     const auto& r = rows_.at(c.id);
     if (r.location != "slot") continue;
+    if (eligible && !eligible(c.id)) continue;
     const auto& b = beliefs_.at(c.id);
     if (planner_.due(b, r.last_visit_s).first > now_s) continue;
     const double reach = b.time_reaching_raw_s(params_.planner.k_sigma);
@@ -408,6 +463,23 @@ nlohmann::json filter_json(const ContainerFilter& kf, const FilterUpdate& u, boo
                                      {"used", u.used[static_cast<std::size_t>(m)]}};
   }
   return {{"enabled", enabled}, {"bias", bias}, {"chi2", u.chi2}, {"dof", u.dof}};
+}
+
+/// The process noise this container's forecast grows by, and where it comes from.
+nlohmann::json process_noise_json(const ProcessNoiseLearner& pooled, const ProcessNoiseParams& p,
+                                  const ProcessNoiseLearner& own, double used) {
+  auto one = [](const ProcessNoiseLearner& l) {
+    nlohmann::json j{{"revisits", l.samples()}};
+    if (std::isfinite(l.estimate())) {
+      j["estimate_mm2_per_day"] = l.estimate();
+      j["standard_error_mm2_per_day"] = l.standard_error();
+    }
+    return j;
+  };
+  return {{"mm2_per_day", used},
+          {"learned", p.learn && pooled.samples() >= p.min_visits},
+          {"greenhouse", one(pooled)},
+          {"container", one(own)}};
 }
 
 double chi2_quantile_95(int dof) {
@@ -550,6 +622,12 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   probe::RefitUpdate refit;
   FilterUpdate fu;
   if (params_.filter.enabled) {
+    // A revisit: the filter's water grew by the balance's process noise since it last took
+    // the balance's variance (what learn_process_noise checks against the innovations).
+    const bool revisit = filters_.at(container_id).initialised();
+    const double days_since =
+        std::max(0.0, (b.state().time_s - filters_.at(container_id).synced_time_s) / 86400.0);
+    const double q_used = b.process_noise();
     sync_filter(container_id);
     ContainerFilter& kf = filters_.at(container_id);
     feat.prior = probe::PriorFeature{kf.aw_pct(), kf.sigma_pct()};
@@ -586,6 +664,9 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
     }
     fu = kf.update(obs, fp);
     if (params_.filter.learn_scatter) learn_innovation_scatter(container_id, fu, now_s);
+    if (params_.process_noise.learn && revisit && days_since > 0.0) {
+      learn_process_noise(*spec, fu, days_since, q_used);
+    }
     // The forecast's bias from the measurements alone (less their learned biases).
     if (fu.measured_valid) {
       et_learned = b.learn_et_scale(fu.measured_pct, fu.measured_sigma_pct);
@@ -693,7 +774,10 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
                         {"et_scale", {{"scale", b.et_scale().scale},
                                       {"sigma", std::sqrt(b.et_scale().variance)},
                                       {"updates", b.et_scale().updates},
-                                      {"updated", et_learned}}}};
+                                      {"updated", et_learned}}},
+                        {"process_noise", process_noise_json(process_noise_, params_.process_noise,
+                                                             own_process_noise_.at(container_id),
+                                                             process_noise_of(container_id))}};
   store_.add_assessment({visit_id, container_id, now_s, rec.assessment.available_water_pct,
                          rec.assessment.band, rec.assessment.confidence, detail.dump()});
   store_.add_decision(visit_id, container_id, now_s, rec.decision.volume_l > 0,
@@ -908,6 +992,58 @@ void Scheduler::learn_innovation_scatter(const std::string& id, const FilterUpda
     st.time_s = now_s;
     store_.save_innovation_scatter(st);
   }
+}
+
+void Scheduler::learn_process_noise(const common::ContainerSpec& spec, const FilterUpdate& u,
+                                   double days, double q_used) {
+  // As learn_innovation_scatter: nu_m = e_m - e_a, so E[nu_m nu_n] (m != n) is what the
+  // state's error really was (plus the covariance of the two biases' errors, which the
+  // filter's H_m P H_n^T claims too). The excess of the product over that claim is process
+  // noise the balance did not grow by; added to what it did grow by (q_used x days), one
+  // sample of q x days, in mm^2.
+  const double k = 100.0 / spec.taw_mm();
+  const double gate = params_.filter.gate_sigma;
+  std::array<double, 3> nu{}, s2{};
+  std::array<bool, 3> ok{};
+  for (std::size_t m = 0; m < 3; ++m) {
+    if (!u.scored[m] || !std::isfinite(u.nu[m]) || !std::isfinite(u.state_var[m])) continue;
+    s2[m] = u.state_var[m] + u.r[m];
+    if (!(s2[m] > 0.0)) continue;
+    const double lim = gate * std::sqrt(s2[m]);
+    nu[m] = std::clamp(u.nu[m], -lim, lim);
+    ok[m] = true;
+  }
+  static constexpr std::array<std::array<std::size_t, 2>, 3> kPairs{{{0, 1}, {0, 2}, {1, 2}}};
+  double y = 0.0, var = 0.0;
+  int pairs = 0;
+  for (std::size_t p = 0; p < 3; ++p) {
+    const auto [m, n] = kPairs[p];
+    if (!ok[m] || !ok[n] || !std::isfinite(u.pair_state_cov[p])) continue;
+    y += (nu[m] * nu[n] - u.pair_state_cov[p]) / (k * k) + q_used * days;
+    // Var of a product of two jointly Gaussian errors: s_m s_n + cov^2 (pp^4), in mm^4.
+    var += (s2[m] * s2[n] + u.pair_state_cov[p] * u.pair_state_cov[p]) / std::pow(k, 4);
+    ++pairs;
+  }
+  if (pairs == 0) return;
+  y /= pairs;
+  var /= pairs;
+  const double w = 1.0 / std::max(var, 1e-9);
+  if (!process_noise_.add(days, y, w)) return;
+  store_.set_meta("process_noise", process_noise_.to_json());
+  ProcessNoiseLearner& own = own_process_noise_.at(spec.id);
+  own.add(days, y, w);
+  store_.set_meta("process_noise/" + spec.id, own.to_json());
+  for (auto& [id, belief] : beliefs_) belief.set_process_noise(process_noise_of(id));
+}
+
+double Scheduler::process_noise_of(const std::string& id) const {
+  const double pooled = process_noise_.value();
+  const auto it = own_process_noise_.find(id);
+  if (!params_.process_noise.learn || it == own_process_noise_.end() ||
+      it->second.samples() < params_.process_noise.container_min_visits) {
+    return pooled;
+  }
+  return std::max(pooled, it->second.value());
 }
 
 FilterParams Scheduler::filter_params_for(const std::string& id) const {

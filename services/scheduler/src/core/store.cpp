@@ -242,6 +242,21 @@ std::string Store::instance_tag() const {
   return s.step() ? s.text(0) : std::string();
 }
 
+std::optional<std::string> Store::meta(const std::string& key) const {
+  Stmt s(db_, "SELECT value FROM meta WHERE key=?");
+  s.bind(1, key);
+  if (!s.step()) return std::nullopt;
+  return s.text(0);
+}
+
+void Store::set_meta(const std::string& key, const std::string& value) {
+  if (key == "schema_version" || key == "instance") {
+    throw StoreError("meta key '" + key + "' is the store's own");
+  }
+  Stmt s(db_, "INSERT OR REPLACE INTO meta(key, value) VALUES(?, ?)");
+  s.bind(1, key).bind(2, value).step();
+}
+
 int Store::schema_version() const {
   Stmt s(db_, "SELECT value FROM meta WHERE key='schema_version'");
   return s.step() ? std::stoi(s.text(0)) : 0;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
 
 namespace iwm::scheduler {
 
@@ -55,8 +57,12 @@ void WaterBalance::predict(double time_s) {
     const double days = dt / kDay;
     const double et = etc_between(state_.time_s, state_.time_s + dt);
     state_.depletion_mm = std::clamp(state_.depletion_mm + et, 0.0, spec_.taw_mm());
+    // The doubt of the ET scale: the ET since the last estimate is known to its sigma, so
+    // the depletion's variance grows by var(scale) x ((E + dE)^2 - E^2), E at scale 1.
+    const double e0 = et_since_mm_;
     if (et_.scale > 0.0) et_since_mm_ += et / et_.scale;
-    state_.variance_mm2 += params_.process_noise_mm2_per_day * days;
+    state_.variance_mm2 += params_.process_noise_mm2_per_day * days +
+                           std::max(0.0, et_.variance) * (et_since_mm_ * et_since_mm_ - e0 * e0);
     state_.time_s += dt;
   }
 }
@@ -162,6 +168,62 @@ double WaterBalance::sigma_mm() const { return std::sqrt(std::max(0.0, state_.va
 
 double WaterBalance::available_water_pct() const {
   return 100.0 * (1.0 - state_.depletion_mm / spec_.taw_mm());
+}
+
+bool ProcessNoiseLearner::add(double days, double y_mm2, double weight) {
+  if (!std::isfinite(days) || !std::isfinite(y_mm2) || !std::isfinite(weight) || !(days > 0.0) ||
+      !(weight > 0.0)) {
+    return false;
+  }
+  const double keep = 1.0 - 1.0 / std::max(1, params_.window);
+  sw_tt_ = keep * sw_tt_ + weight * days * days;
+  sw_ty_ = keep * sw_ty_ + weight * days * y_mm2;
+  sw_yy_ = keep * sw_yy_ + weight * y_mm2 * y_mm2;
+  n_ = keep * n_ + 1.0;
+  ++samples_;
+  return true;
+}
+
+double ProcessNoiseLearner::estimate() const {
+  if (samples_ < 2 || !(sw_tt_ > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  return sw_ty_ / sw_tt_;
+}
+
+double ProcessNoiseLearner::standard_error() const {
+  const double q = estimate();
+  if (!std::isfinite(q) || n_ <= 1.0) return std::numeric_limits<double>::quiet_NaN();
+  // Weighted residuals about the fit, their variance per unit weight over n - 1 dof.
+  const double rss = std::max(0.0, sw_yy_ - 2.0 * q * sw_ty_ + q * q * sw_tt_);
+  return std::sqrt(rss / (n_ - 1.0) / sw_tt_);
+}
+
+double ProcessNoiseLearner::value() const {
+  if (!params_.learn || samples_ < params_.min_visits) return prior_;
+  const double q = estimate() + standard_error();
+  if (!std::isfinite(q)) return prior_;
+  return std::clamp(q, params_.floor_mm2_per_day, params_.ceiling_mm2_per_day);
+}
+
+std::string ProcessNoiseLearner::to_json() const {
+  return nlohmann::json{{"sw_tt", sw_tt_}, {"sw_ty", sw_ty_}, {"sw_yy", sw_yy_},
+                        {"n", n_},         {"samples", samples_}}
+      .dump();
+}
+
+void ProcessNoiseLearner::from_json(const std::string& s) {
+  const auto j = nlohmann::json::parse(s);
+  const double tt = j.at("sw_tt").get<double>(), ty = j.at("sw_ty").get<double>(),
+               yy = j.at("sw_yy").get<double>(), n = j.at("n").get<double>();
+  const int samples = j.at("samples").get<int>();
+  if (!std::isfinite(tt) || !std::isfinite(ty) || !std::isfinite(yy) || !std::isfinite(n) ||
+      tt < 0.0 || yy < 0.0 || n < 0.0 || samples < 0) {
+    throw std::invalid_argument("process noise state out of range: " + s);
+  }
+  sw_tt_ = tt;
+  sw_ty_ = ty;
+  sw_yy_ = yy;
+  n_ = n;
+  samples_ = samples;
 }
 
 }  // namespace iwm::scheduler

@@ -83,6 +83,11 @@ struct FilterUpdate {
   /// H P H^T + r when r is right (the scheduler learns r from them).
   std::array<bool, 3> scored{};
   std::array<double, 3> nu{}, state_var{}, r{};
+  /// The state's share of E[nu_m nu_n] for the pairs (probe, feel), (probe, appearance),
+  /// (feel, appearance): H_m P H_n^T before the visit. Any excess of the measured cross
+  /// products over it is error the state had and the filter did not claim (the scheduler
+  /// learns the water balance's process noise from it).
+  std::array<double, 3> pair_state_cov{};
   std::array<std::string, 3> note;  ///< why a valid modality was left out
   double chi2 = 0.0;                ///< sum of z^2 over the used modalities
   int dof = 0;                      ///< used modalities

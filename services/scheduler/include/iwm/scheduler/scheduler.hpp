@@ -4,6 +4,7 @@
 // `simulate-season` drive this same class.
 
 #include <atomic>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -25,6 +26,9 @@ namespace iwm::scheduler {
 
 struct SchedulerParams {
   WaterBalanceParams water;
+  /// The water balance's process noise learned from the visits (`process_noise.*`); the
+  /// configured water.process_noise_mm2_per_day is its prior.
+  ProcessNoiseParams process_noise;
   PlannerParams planner;
   VisitParams visit;
   probe::AssessmentParams assessment;
@@ -100,7 +104,11 @@ class Scheduler {
   /// Advances every belief to `now_s`.
   void advance(double now_s);
   /// The next container to visit at `now_s`, if any is due.
-  std::optional<std::string> due_now(double now_s) const;
+  std::optional<std::string> due_now(double now_s) const { return due_now(now_s, nullptr); }
+  /// The same among the containers `eligible` accepts (a fleet: those whose workstation is
+  /// free); null accepts every one.
+  std::optional<std::string> due_now(
+      double now_s, const std::function<bool(const std::string&)>& eligible) const;
   std::vector<PlannedVisit> plan(double now_s, double horizon_s) const;
 
   /// Assessment and decision for a visit's findings; assimilates the assessment into the
@@ -146,6 +154,11 @@ class Scheduler {
   std::array<double, 3> learned_visit_var_pct2(const std::string& container_id) const {
     return filter_params_for(container_id).visit_var_floor_pct2;
   }
+  /// The water balance's process noise as learned so far (persisted in the store's meta).
+  const ProcessNoiseLearner& process_noise() const { return process_noise_; }
+  /// What one container's forecast uses: the greenhouse's, or its own when its own revisits
+  /// show more (mm^2/day).
+  double process_noise_of(const std::string& container_id) const;
   /// The greenhouse-wide refitted texture lines (iwm/probe/refit.hpp).
   const probe::TextureRefits& refits() const { return refits_; }
   /// Reports refused by record_irrigation since start.
@@ -198,6 +211,12 @@ class Scheduler {
   /// Takes one anchored visit's errors (DrainageRow::error_pct) into the learned scatter.
   void learn_scatter(const DrainageRow& anchored);
   std::map<std::string, std::array<InnovationScatterRow, 3>> innovation_;
+  ProcessNoiseLearner process_noise_;                       ///< pooled over the greenhouse
+  std::map<std::string, ProcessNoiseLearner> own_process_noise_;  ///< each container's own
+  /// Takes one revisit's innovations into the learned process noise: `days` since the
+  /// filter last took the water balance's variance, `q_used` the process noise it grew by.
+  void learn_process_noise(const common::ContainerSpec& spec, const FilterUpdate& u,
+                           double days, double q_used);
   /// Takes one visit's innovations into the container's learned per-visit variances.
   void learn_innovation_scatter(const std::string& container_id, const FilterUpdate& u,
                                 double now_s);

@@ -153,6 +153,11 @@ class Store {
   /// Random tag of this database ("i" + 8 hex digits), made when the database is created:
   /// part of every command id, so ids never repeat across databases.
   std::string instance_tag() const;
+  /// A value of the meta table (empty optional when absent) and its writer, for small
+  /// greenhouse-wide state (the learned process noise); the reserved keys schema_version and
+  /// instance are refused.
+  std::optional<std::string> meta(const std::string& key) const;
+  void set_meta(const std::string& key, const std::string& value);
 
   /// Adds containers not yet known with their initial belief; existing rows are kept (a
   /// restart resumes from the database). Returns how many were added.

@@ -39,6 +39,55 @@ struct WaterBalanceParams {
   double min_et_for_learning_mm = 1.0;     ///< less ET since the last visit teaches nothing
 };
 
+/// Learning the water balance's process noise q (mm^2/day) from the visits, pooled over the
+/// greenhouse (`scheduler.process_noise.*`). The configured q is a prior guess; what the
+/// forecast really misses by between visits depends on the climate station, the learned ET
+/// scales and the pots. Too wide a q makes every belief too uncertain too soon: the planner
+/// visits and refills long before a container needs it.
+struct ProcessNoiseParams {
+  bool learn = true;
+  int min_visits = 30;        ///< pooled revisits before the learned q is used
+  int window = 500;           ///< revisits the estimate is exponentially weighted over
+  double floor_mm2_per_day = 0.05;
+  double ceiling_mm2_per_day = 30.0;
+  /// A container's own revisits before its own estimate counts: it then uses the larger of
+  /// the greenhouse's and its own (a pot whose forecast misses by more than the rest's).
+  int container_min_visits = 8;
+};
+
+/// q from one sample per revisit: y, what the prior's error variance really was (estimated
+/// by the scheduler from the innovations' cross products, which do not trust the filter's
+/// own variance) less everything the filter claimed for it but the process noise since the
+/// last visit, in mm^2, against the `days` since that visit: E[y] = q days. A weighted
+/// regression through the origin, exponentially forgotten; used as q-hat + 1 standard error
+/// (the forecast errs wide while it learns), within [floor, ceiling].
+class ProcessNoiseLearner {
+ public:
+  ProcessNoiseLearner() = default;
+  ProcessNoiseLearner(ProcessNoiseParams p, double prior_mm2_per_day)
+      : params_(p), prior_(prior_mm2_per_day) {}
+  /// One revisit (finite, days > 0, weight > 0; anything else is ignored: returns false).
+  bool add(double days, double y_mm2, double weight);
+  /// Revisits learned from (exponentially weighted count).
+  double visits() const { return n_; }
+  int samples() const { return samples_; }
+  /// The regression's q (mm^2/day) and its standard error; NaN before two samples.
+  double estimate() const;
+  double standard_error() const;
+  /// What the water balance should use: the prior until min_visits, then the estimate plus
+  /// one standard error, clamped to [floor, ceiling].
+  double value() const;
+  /// Persisted form (the store's meta table); from_json throws on a malformed string.
+  std::string to_json() const;
+  void from_json(const std::string& s);
+
+ private:
+  ProcessNoiseParams params_;
+  double prior_ = 3.0;
+  double sw_tt_ = 0.0, sw_ty_ = 0.0, sw_yy_ = 0.0, n_ = 0.0;
+  int samples_ = 0;
+};
+
 /// The learned ET scale of one container.
 struct EtScale {
   double scale = 1.0;
@@ -65,6 +114,9 @@ class WaterBalance {
   /// set, else the configured eto_mm_per_day spread evenly over the day. Not owned; must
   /// outlive the balance (the Scheduler owns both).
   void set_eto_source(const EtoSource* source) { eto_ = source; }
+  /// The process noise from now on (ProcessNoiseLearner::value()), mm^2/day.
+  void set_process_noise(double mm2_per_day) { params_.process_noise_mm2_per_day = mm2_per_day; }
+  double process_noise() const { return params_.process_noise_mm2_per_day; }
   /// Advances the belief to `time_s` (no-op for earlier times).
   void predict(double time_s);
   /// Replaces the belief by a posterior computed elsewhere (the assessment fuses this belief as
