@@ -169,6 +169,12 @@ int main(int argc, char** argv) {
                              ->check(CLI::Range(1, 100000));
   season_cmd->add_option("--days", season.days, "Simulated days")->required()->check(CLI::Range(0.01, 3650.0));
   season_cmd->add_option("--seed", season.seed, "Seed of the world and the measurements");
+  season_cmd->add_option("--ugvs", season.ugvs, "UGVs carrying containers (default 1)")
+      ->check(CLI::Range(1, 64));
+  season_cmd->add_option("--workstations", season.workstations,
+                         "Workstations, spread along the rows; each container goes to the "
+                         "nearest (default 1)")
+      ->check(CLI::Range(1, 64));
   season_cmd->add_option("--eto", season.eto_mm_per_day,
                          "Mean reference evapotranspiration, mm/day: the configured-ETo weather "
                          "instead of the greenhouse climate (both the world and the plan)")
@@ -287,7 +293,17 @@ int main(int argc, char** argv) {
                        {"visits", r.visits},          {"irrigations", r.irrigations},
                        {"assessment_rmse_pct", r.assessment_rmse_pct},
                        {"min_available_water_pct", r.min_available_water_pct},
+                       {"ugvs", r.ugvs},              {"workstations", r.workstations},
                        {"wall_s", wall_s}};
+      // Containers the fleet could not reach in time (planner: its belief's mean reaching RAW;
+      // oracle: the truth), one per episode; empty when capacity sufficed.
+      j["at_risk"] = nlohmann::json::array();
+      for (const auto& a : r.at_risk) {
+        j["at_risk"].push_back({{"container_id", a.container_id},
+                                {"flagged_day", a.flagged_s / 86400.0},
+                                {"reaches_raw_day", a.reaches_raw_s / 86400.0},
+                                {"earliest_visit_day", a.earliest_visit_s / 86400.0}});
+      }
       if (season.policy == "planner") {
         const auto& st = r.sensing;
         j["sensing"] = {{"visits", st.visits},     {"renders", st.renders},
@@ -295,6 +311,7 @@ int main(int argc, char** argv) {
                         {"colour_s", st.colour_s}, {"arm_s", st.arm_s},
                         {"probe_s", st.probe_s}};
         j["truth"] = truth_score::to_json(r.truth);
+        j["process_noise_mm2_per_day"] = r.process_noise_mm2_per_day;
       }
       std::cout << j.dump() << "\n";
       return 0;

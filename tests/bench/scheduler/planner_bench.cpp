@@ -41,7 +41,7 @@ void BM_Plan7Days(benchmark::State& state) {
   }
   state.counters["visits_planned"] = static_cast<double>(planned);
 }
-BENCHMARK(BM_Plan7Days)->Arg(24)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Plan7Days)->Arg(24)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 
 // Baseline: one forecast per container.
 void BM_ForecastEachOnce(benchmark::State& state) {
@@ -52,7 +52,7 @@ void BM_ForecastEachOnce(benchmark::State& state) {
     benchmark::DoNotOptimize(acc);
   }
 }
-BENCHMARK(BM_ForecastEachOnce)->Arg(24)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ForecastEachOnce)->Arg(24)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -255,6 +255,7 @@ ContainerTruth World::make_truth(const State& s) const {
   t.vwc = spec.field_capacity - s.depletion_mm / (1000.0 * spec.root_depth_m);
   t.available_water_pct = t.taw_mm > 0.0 ? 100.0 * (1.0 - s.depletion_mm / t.taw_mm) : 0.0;
   t.kc = crop_coefficient(params_.crop, day() - spec.planted_day);
+  t.et_factor = s.et_factor;
   t.ks = water_stress_coefficient(s.depletion_mm, t.taw_mm, t.raw_mm);
   // What the sensors see of the soil: the world's own physics of this container's soil. The
   // per-visit draws (where the tip lands, the daylight on the workstation) change on arrival.

@@ -7,13 +7,19 @@
 //   planner : this scheduler (forecast, uncertainty, assimilation)
 //   timer   : a fixed-interval irrigation of every container with a fixed depth, no sensing
 //             (how OpenSprinkler-style controllers irrigate)
-//   oracle  : knows the true depletion; refills exactly when a container reaches RAW less a
-//             margin (the lower bound on water for zero stress)
+//   oracle  : knows the true depletion and each container's true ET rate; refills exactly,
+//             as late as the fleet allows: per workstation, earliest deadline (the margin
+//             below RAW) first, each started when waiting another step would make it or one
+//             queued behind it late (the lower bound on water for zero stress, and a
+//             reference for visits)
+// A fleet of `ugvs` UGVs and `workstations` workstations (each container served by the
+// nearest); when the queue cannot reach a container before it reaches RAW, it is `at_risk`.
 
 #include <cstdint>
 #include <string>
 
 #include <optional>
+#include <vector>
 
 #include "iwm/scheduler/scheduler.hpp"
 #include "iwm/scheduler/sensing_chain.hpp"
@@ -31,6 +37,8 @@ struct SeasonOptions {
   std::optional<double> eto_mm_per_day;
   std::string policy = "planner";
   double step_s = 600;             ///< simulation step
+  int ugvs = 1;
+  int workstations = 1;
   double oracle_margin_raw_frac = 0.9;  ///< oracle refills at this fraction of RAW
   /// Config of the sensors and of the world's physics (sections workstation, camera,
   /// soil_surface, arm, probe and its calibration file, sim.physics); empty: the shipped
@@ -47,11 +55,22 @@ struct SeasonOptions {
   std::string references_csv;
 };
 
+/// A container the fleet's queue could not reach before it reached RAW: when that was seen,
+/// when it reaches RAW, and the earliest the queue could start its visit (simulated s).
+struct AtRisk {
+  std::string container_id;
+  double flagged_s = 0;
+  double reaches_raw_s = 0;
+  double earliest_visit_s = 0;
+};
+
 struct SeasonResult {
   std::string policy;
   double eto_mm_per_day = 0;  ///< the world's mean daily ETo over the season
   bool climate = false;       ///< the world had its climate and the scheduler its station
   int containers = 0;
+  int ugvs = 1;
+  int workstations = 1;
   double water_l = 0;
   double stress_days = 0;   ///< container-days with D_r > RAW (time-integrated)
   double drainage_l = 0;
@@ -60,6 +79,8 @@ struct SeasonResult {
   int irrigations = 0;
   double assessment_rmse_pct = 0;  ///< planner: assessment vs truth over the visits
   double min_available_water_pct = 100;
+  std::vector<AtRisk> at_risk;  ///< one per episode, in the order seen
+  double process_noise_mm2_per_day = 0;  ///< planner: the water balance's, as learned at the end
   SensingStats sensing;  ///< planner: what the sensing chain did and what it cost
   truth_score::Score truth;  ///< planner: the assessments against the world's truth
 };

@@ -83,6 +83,8 @@ struct ContainerTruth {
   double raw_mm = 0.0;
   double available_water_pct = 0.0;  ///< 100 (1 - D_r / TAW)
   double kc = 0.0;                   ///< crop coefficient now
+  /// This container's own ET against Kc ET0 (its plant, its exposure): ETc = Kc factor ET0 Ks.
+  double et_factor = 1.0;
   double ks = 1.0;                   ///< water stress coefficient now
   /// Contact stiffness the probe tip meets on this visit (soil only, not the robot), N/m.
   double soil_stiffness_n_per_m = 0.0;
