@@ -20,6 +20,16 @@ set_tests_properties(integration.scheduler_restart PROPERTIES
   LABELS "integration;fault" TIMEOUT 480 RUN_SERIAL TRUE
   ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")
 
+add_executable(iwm_disk_full_test disk_full_test.cpp)
+target_link_libraries(iwm_disk_full_test PRIVATE SQLite::SQLite3 GTest::gtest_main)
+target_compile_definitions(iwm_disk_full_test PRIVATE
+  IWM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" IWM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+iwm_target_defaults(iwm_disk_full_test)
+add_test(NAME integration.database_full COMMAND iwm_disk_full_test)
+set_tests_properties(integration.database_full PROPERTIES
+  LABELS "integration;fault" TIMEOUT 480 RUN_SERIAL TRUE
+  ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")
+
 # Every executable answers --help with its configuration schema, and refuses a malformed
 # config naming the key, before it creates any DDS entity. The bad file has one wrong value in
 # each service's own section.

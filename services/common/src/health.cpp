@@ -160,10 +160,23 @@ msg::Health HealthReporter::snapshot() {
   }
   h.unmatched_peers(unmatched);
   std::string state = state_;
-  if (state == "ok" && (!unmatched.empty() || restart_.load())) state = "degraded";
+  std::string problem;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    problem = problem_;
+  }
+  if (!problem.empty()) detail = detail.empty() ? problem : problem + "; " + detail;
+  if (state == "ok" && (!unmatched.empty() || restart_.load() || !problem.empty())) {
+    state = "degraded";
+  }
   h.state(state);
   h.detail(detail);
   return h;
+}
+
+void HealthReporter::set_problem(std::string problem) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  problem_ = std::move(problem);
 }
 
 void HealthReporter::run() {

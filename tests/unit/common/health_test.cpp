@@ -95,6 +95,22 @@ TEST(Health, APeerThatIsNotRunningIsNotAFaultToRestartFor) {
   EXPECT_NE(s.detail().find("not discovered"), std::string::npos) << s.detail();
 }
 
+// A problem the service reports (the scheduler's database refusing writes) makes it degraded
+// with the reason first in the detail, and clearing it makes it ok again.
+TEST(Health, AReportedProblemDegradesTheStateUntilItIsCleared) {
+  Participant svc(opts(159, "iwm_scheduler_under_test"));
+  HealthReporter h(svc);
+  h.start();
+  EXPECT_EQ(h.snapshot().state(), "ok");
+  h.set_problem("database refuses writes (disk full)");
+  const auto s = h.snapshot();
+  EXPECT_EQ(s.state(), "degraded");
+  EXPECT_EQ(s.detail().rfind("database refuses writes (disk full)", 0), 0u) << s.detail();
+  h.set_problem("");
+  EXPECT_EQ(h.snapshot().state(), "ok");
+  EXPECT_TRUE(h.snapshot().detail().empty());
+}
+
 // Last: it requests the process's shutdown. The peer is there, its writer never comes (what the
 // Fast DDS 2.9.1 secure-pair fault looks like from this side): the watchdog asks for a restart.
 TEST(Health, ZWatchdogAsksForARestartWhenAPresentPeerNeverMatches) {

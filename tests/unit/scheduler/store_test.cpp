@@ -5,6 +5,7 @@
 #include "temp_db.hpp"
 
 #include <cstdio>
+#include <sqlite3.h>
 
 namespace iwm::scheduler {
 namespace {
@@ -118,6 +119,30 @@ TEST(Store, UnopenablePathIsAClearError) {
   } catch (const StoreError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent-dir/x.db"), std::string::npos);
   }
+}
+
+}  // namespace
+}  // namespace iwm::scheduler
+
+namespace iwm::scheduler {
+namespace {
+
+// writable() answers whether a write goes through now, without throwing: no while another
+// connection holds the write lock (after the busy timeout), yes again once it lets go.
+TEST(Store, SaysWhetherItTakesAWriteNow) {
+  const std::string path = iwm::testing::temp_db("writable.db");
+  Store store(path);
+  EXPECT_TRUE(store.writable());
+  sqlite3* other = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &other), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(other, "BEGIN IMMEDIATE;", nullptr, nullptr, nullptr), SQLITE_OK);
+  EXPECT_FALSE(store.writable());
+  EXPECT_THROW(store.set_meta("k", "v"), StoreError);
+  ASSERT_EQ(sqlite3_exec(other, "COMMIT;", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(other);
+  EXPECT_TRUE(store.writable());
+  store.set_meta("k", "v");
+  EXPECT_EQ(store.meta("k").value_or(""), "v");
 }
 
 }  // namespace

@@ -168,6 +168,16 @@ struct SchedulerNode::Impl {
   std::unique_ptr<dds::HealthReporter> health;  // after the endpoints it watches
 
   std::optional<VisitRow> resume;  // an interrupted visit to go on with
+  common::Greenhouse greenhouse;    // the scheduler is rebuilt from it and the database
+  // Irrigation reports refused (the scheduler's count, kept across open_state()), for the
+  // health thread, which must not read the scheduler the main loop may rebuild.
+  std::atomic<int> irrigation_rejects{0};
+  int irrigation_rejects_before = 0;
+  // A write the database refused (full disk, read-only file system): no command is sent and
+  // no visit started until it takes writes again (probed every few seconds).
+  std::string db_problem;
+  double db_probe_wall_s = 0.0;
+  std::atomic<bool> database_ok{true};
   double last_recovery_wall_s = -1e18;
 
   // Commands of the current visit, retired when it ends (see Writer::retire).
@@ -202,6 +212,27 @@ struct SchedulerNode::Impl {
     raw_measurements.emplace_back(kind, request_id, status, payload);
   }
 
+  /// The scheduler's state from the database, as on a start: the beliefs, learned models and
+  /// the visit to go on with. Also after the database refused a write and takes them again:
+  /// what is in memory may then be ahead of what is on record, and only the record counts.
+  void open_state() {
+    auto fresh = std::make_unique<Scheduler>(greenhouse, params, *store);  // may throw: kept
+    if (scheduler) irrigation_rejects_before += scheduler->rejected_irrigation_reports();
+    scheduler = std::move(fresh);
+    resume.reset();
+    auto unfinished = store->unfinished_visits();
+    // One UGV runs one visit at a time: the newest unfinished visit is resumed once the graph
+    // is up (run()); any older one can only be a leftover and is closed.
+    if (!unfinished.empty()) {
+      resume = unfinished.back();
+      unfinished.pop_back();
+    }
+    for (const auto& v : unfinished) {
+      store->end_visit(v.id, v.started_s, "interrupted", "superseded by a newer visit");
+      IWM_LOG_WARN("visit_interrupted", "visit={} container={}", v.id, v.container_id);
+    }
+  }
+
   void create_health() {
     health = std::make_unique<dds::HealthReporter>(*participant);
     auto& h = *health;
@@ -220,7 +251,7 @@ struct SchedulerNode::Impl {
     }
     h.rejects([this] {
       return clock_rejects.load() + climate_rejects.load() + drainage_rejects.load() +
-             static_cast<std::uint64_t>(scheduler->rejected_irrigation_reports());
+             static_cast<std::uint64_t>(irrigation_rejects.load());
     });
     h.counter("rejects.drainage", [this] { return static_cast<double>(drainage_rejects.load()); });
     h.counter("rejects.climate", [this] { return static_cast<double>(climate_rejects.load()); });
@@ -230,7 +261,8 @@ struct SchedulerNode::Impl {
     h.counter("climate.measured_share_24h", [this] { return measured_share_24h.load(); });
     h.counter("rejects.sim_clock", [this] { return static_cast<double>(clock_rejects.load()); });
     h.counter("rejects.irrigation_reports",
-              [this] { return static_cast<double>(scheduler->rejected_irrigation_reports()); });
+              [this] { return static_cast<double>(irrigation_rejects.load()); });
+    h.counter("database.writable", [this] { return database_ok.load() ? 1.0 : 0.0; });
     h.start();
   }
 
@@ -606,18 +638,8 @@ SchedulerNode::SchedulerNode(const common::ServiceOptions& opts, const common::P
   impl_->sim_clock.set_limits(
       {params.get_double("sim_clock.max_speedup"), params.get_double("sim_clock.max_jump_s")});
   impl_->store = std::make_unique<Store>(params.get_string("database"));
-  impl_->scheduler = std::make_unique<Scheduler>(std::move(gh), impl_->params, *impl_->store);
-  auto unfinished = impl_->store->unfinished_visits();
-  // One UGV runs one visit at a time: the newest unfinished visit is resumed once the graph is
-  // up (run()); any older one can only be a leftover and is closed.
-  if (!unfinished.empty()) {
-    impl_->resume = unfinished.back();
-    unfinished.pop_back();
-  }
-  for (const auto& v : unfinished) {
-    impl_->store->end_visit(v.id, v.started_s, "interrupted", "superseded by a newer visit");
-    IWM_LOG_WARN("visit_interrupted", "visit={} container={}", v.id, v.container_id);
-  }
+  impl_->greenhouse = std::move(gh);
+  impl_->open_state();
   impl_->create_entities();
   impl_->create_health();
 }
@@ -669,6 +691,36 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
       m.health->loop_tick(std::chrono::duration<double, std::milli>(t - loop_started).count());
       loop_started = t;
     }
+    if (!m.db_problem.empty()) {
+      // The database refuses writes: send nothing that could not be recorded; events wait in
+      // their queue. When it takes a write again, go on from what it has on record (the
+      // visit in progress is resumed as after a restart; the executors answer what they did
+      // from their ledgers).
+      if (wall_s() - m.db_probe_wall_s >= 2.0) {
+        m.db_probe_wall_s = wall_s();
+        if (m.store->writable()) {
+          try {
+            visit.reset();
+            m.open_state();
+            visit_serial = std::max(visit_serial, static_cast<int>(m.store->visits().size()));
+            IWM_LOG_INFO("database_writable", "the database takes writes again after: {}",
+                         m.db_problem);
+            m.progress(run, "scheduler: the database takes writes again: resuming from its record");
+            m.db_problem.clear();
+            m.database_ok = true;
+            m.health->set_problem("");
+          } catch (const StoreError& e) {
+            m.db_problem = e.what();  // refused again: still holding
+          }
+        }
+      }
+      if (!m.db_problem.empty()) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        continue;
+      }
+    }
+    try {
+    m.irrigation_rejects = m.irrigation_rejects_before + m.scheduler->rejected_irrigation_reports();
     const double now = m.now_s();
     if (m.params.climate.enabled) m.drain_climate();
     m.drain_drainage();
@@ -844,6 +896,18 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
       for (const auto& c : m.scheduler->greenhouse().containers) m.publish_status(c.id);
       m.publish_plan(m.now_s());
       last_status = wall_s();
+    }
+    } catch (const StoreError& e) {
+      m.db_problem = e.what();
+      m.db_probe_wall_s = wall_s();
+      m.database_ok = false;
+      IWM_LOG_ERROR("database_unwritable",
+                    "{}; no command is sent and no visit started until it takes writes again",
+                    e.what());
+      m.health->set_problem(std::string("database refuses writes (") + e.what() +
+                            "): no command sent until it takes them");
+      m.progress(run, std::string("scheduler: the database refuses writes (") + e.what() +
+                          "): holding every command until it takes them");
     }
   }
   // Let reliable readers get the last status before the participant goes.

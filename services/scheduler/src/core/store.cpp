@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <chrono>
 #include <random>
 
 #include <memory>
@@ -255,6 +256,26 @@ void Store::set_meta(const std::string& key, const std::string& value) {
   }
   Stmt s(db_, "INSERT OR REPLACE INTO meta(key, value) VALUES(?, ?)");
   s.bind(1, key).bind(2, value).step();
+}
+
+bool Store::writable() {
+  try {
+    exec("BEGIN IMMEDIATE;");
+    try {
+      Stmt s(db_, "INSERT OR REPLACE INTO meta(key, value) VALUES('writable_probe', ?)");
+      s.bind(1, std::to_string(std::chrono::duration_cast<std::chrono::seconds>(
+                                   std::chrono::system_clock::now().time_since_epoch())
+                                   .count()))
+          .step();
+      exec("COMMIT;");
+      return true;
+    } catch (const StoreError&) {
+      exec("ROLLBACK;");
+      return false;
+    }
+  } catch (const StoreError&) {
+    return false;
+  }
 }
 
 int Store::schema_version() const {

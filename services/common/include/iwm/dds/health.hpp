@@ -60,6 +60,9 @@ class HealthReporter {
   void counter(std::string name, std::function<double()> value);
   /// Inputs refused since start (the sum of the service's reject counters).
   void rejects(std::function<std::uint64_t()> count);
+  /// A problem the service has now (state "degraded", the text first in the detail); "" when
+  /// it is over. Thread-safe.
+  void set_problem(std::string problem);
   /// The main loop's last iteration (called from that loop; lock-free).
   void loop_tick(double period_ms);
   /// Starts publishing; sends READY=1 to systemd.
@@ -96,6 +99,7 @@ class HealthReporter {
   std::int64_t started_ns_ = 0;
   std::uint64_t seq_ = 0;
   std::string state_ = "starting";
+  std::string problem_;  ///< guarded by mutex_
   std::thread thread_;
 };
 

@@ -158,6 +158,10 @@ class Store {
   /// instance are refused.
   std::optional<std::string> meta(const std::string& key) const;
   void set_meta(const std::string& key, const std::string& value);
+  /// Whether the database takes a write now (a full disk, a file system remounted read-only,
+  /// a lock held elsewhere say no): one small write in its own transaction, rolled back on
+  /// failure. Never throws.
+  bool writable();
 
   /// Adds containers not yet known with their initial belief; existing rows are kept (a
   /// restart resumes from the database). Returns how many were added.
