@@ -6,6 +6,15 @@
 #                           --discovery-server IP:PORT) [options]
 #
 # Options:
+#   --pki DIR         DDS Security (the default for two hosts): DIR is what
+#                     deploy/security/make-pki.sh --out DIR made, on the machine that keeps the
+#                     CA keys. This role's identities and permissions, the CA certificates and
+#                     the governance are installed in /etc/iwm/pki (never a CA key); the
+#                     services run on the secure profile, regenerated with the host's
+#                     transports at every start
+#   --insecure        an open domain instead (a closed network only: docs/security.md says
+#                     what anyone on the domain can then do); one of --pki and --insecure is
+#                     required
 #   --role R          workstation (camera, soil_surface, arm, probe [, sim], discovery server)
 #                     or ugv (ugv, scheduler)
 #   --address IP      this computer's address on the Wi-Fi/LAN link
@@ -29,8 +38,8 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 src="$(dirname "$here")"
 
 role="" address="" peers="" server="" domain=0 with_sim=0 prefix=/usr/local bin_dir=""
-build_dir="" build_tree="" user=iwm root="" force=0
-usage() { sed -n '2,27p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+build_dir="" build_tree="" user=iwm root="" force=0 pki="" insecure=0
+usage() { sed -n '2,36p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "install-units: $*" >&2; exit 2; }
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -47,6 +56,8 @@ while [ $# -gt 0 ]; do
     --user) user="$2"; shift 2 ;;
     --root) root="$2"; shift 2 ;;
     --force) force=1; shift ;;
+    --pki) pki="$2"; shift 2 ;;
+    --insecure) insecure=1; shift ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
@@ -58,6 +69,24 @@ case "$role" in
   *) die "--role must be workstation or ugv" ;;
 esac
 [ "$with_sim" = 1 ] && services="sim $services"
+if [ -n "$pki" ] && [ "$insecure" = 1 ]; then die "give --pki DIR or --insecure, not both"; fi
+if [ -z "$pki" ] && [ "$insecure" = 0 ]; then
+  die "two hosts share a network, so the graph runs with DDS Security: give --pki DIR (made by
+  deploy/security/make-pki.sh --out DIR where the CA keys are kept), or --insecure for an open
+  domain on a closed network (docs/security.md: anyone on it reads everything and can command)"
+fi
+if [ -n "$pki" ]; then
+  [ -d "$pki" ] || die "--pki $pki: no such directory"
+  pki="$(cd "$pki" && pwd)"
+  for f in ca/identity_ca.pem ca/permissions_ca.pem governance.p7s; do
+    [ -f "$pki/$f" ] || die "--pki $pki: no $f (make it with deploy/security/make-pki.sh --out $pki)"
+  done
+  for svc in $services; do
+    for f in "identities/iwm_$svc.pem" "identities/iwm_$svc.key" "permissions/iwm_$svc.p7s"; do
+      [ -f "$pki/$f" ] || die "--pki $pki: no $f for iwm_$svc (make-pki.sh --out $pki issues it)"
+    done
+  done
+fi
 [[ "$domain" =~ ^[0-9]+$ ]] && [ "$domain" -le 232 ] || die "--domain must be 0..232"
 [[ "$user" =~ ^[a-z_][a-z0-9_-]*$ ]] || die "--user '$user' is not a user name"
 [ -n "$bin_dir" ] || bin_dir="$prefix/bin"
@@ -71,7 +100,10 @@ lib_dir="$prefix/lib/iwm"
 doc_dir="$prefix/share/doc/iwm"
 unit_dir=/etc/systemd/system
 target="iwm-$role.target"
-profile="$etc_dir/dds/$role.xml"
+transport_profile="$etc_dir/dds/$role.xml"
+pki_dir="$etc_dir/pki"
+profile="$transport_profile"
+[ -n "$pki" ] && profile="$pki_dir/secure.xml"
 server_ip="" server_port=11811
 if [ -n "$server" ]; then
   server_ip="${server%%:*}"
@@ -96,6 +128,7 @@ if [ -n "$build_dir" ]; then
   done
 fi
 install -m 0755 "$here/gen-profile.sh" "$root$lib_dir/gen-profile.sh"
+install -m 0755 "$here/security/make-pki.sh" "$root$lib_dir/make-pki.sh"
 install -m 0755 "$here/shm-clean.sh" "$root$lib_dir/shm-clean.sh"
 install -m 0644 "$src/docs/deploy.md" "$root$doc_dir/deploy.md"
 install -m 0644 "$src/config/dds/qos.xml" "$root$etc_dir/dds/qos.xml"
@@ -106,7 +139,30 @@ install -m 0644 "$src/config/dds/loopback.xml" "$root$etc_dir/dds/loopback.xml"
 # (iwm_scheduler calibrate) is kept like the config.
 [ -f "$root$etc_dir/calibration.yaml" ] && [ "$force" = 0 ] ||
   install -m 0644 "$src/config/calibration.yaml" "$root$etc_dir/calibration.yaml"
-env "${gen_env[@]}" "$here/gen-profile.sh" --output "$root$profile"
+env "${gen_env[@]}" "$here/gen-profile.sh" --output "$root$transport_profile"
+if [ -n "$pki" ]; then
+  # This host's share of the PKI: the CA certificates (never their keys), the governance, and
+  # the identity and permissions of each service of the role; a private key readable by the
+  # service user only.
+  mkdir -p "$root$pki_dir/ca" "$root$pki_dir/identities" "$root$pki_dir/permissions"
+  install -m 0644 "$pki/ca/identity_ca.pem" "$pki/ca/permissions_ca.pem" "$root$pki_dir/ca/"
+  install -m 0644 "$pki/governance.p7s" "$root$pki_dir/governance.p7s"
+  [ -f "$pki/governance.xml" ] && install -m 0644 "$pki/governance.xml" "$root$pki_dir/governance.xml"
+  owner=()
+  [ -z "$root" ] && id "$user" >/dev/null 2>&1 && owner=(-o "$user")
+  for svc in $services; do
+    install -m 0644 "$pki/identities/iwm_$svc.pem" "$root$pki_dir/identities/"
+    install -m 0600 "${owner[@]}" "$pki/identities/iwm_$svc.key" "$root$pki_dir/identities/"
+    install -m 0644 "$pki/permissions/iwm_$svc.p7s" "$root$pki_dir/permissions/"
+    [ -f "$pki/permissions/iwm_$svc.xml" ] &&
+      install -m 0644 "$pki/permissions/iwm_$svc.xml" "$root$pki_dir/permissions/"
+  done
+  # The secure profile from the host's transports (iwm-profile.service writes it again at
+  # every start); its file:// paths are the installed ones, also when staged below --root.
+  "$here/security/make-pki.sh" --profiles-only --out "$root$pki_dir" \
+      --transport-profile "$root$transport_profile" >/dev/null
+  [ -z "$root" ] || sed -i "s|$root/|/|g" "$root$profile"
+fi
 
 env_file="$root$etc_dir/iwm.env"
 if [ -f "$env_file" ] && [ "$force" = 0 ]; then
@@ -121,6 +177,8 @@ IWM_DOMAIN=$domain
 IWM_CONFIG=$etc_dir/iwm.yaml
 IWM_CONFIG_DIR=$etc_dir
 IWM_DDS_PROFILE=$profile
+IWM_DDS_TRANSPORT_PROFILE=$transport_profile
+IWM_SECURITY=$([ -n "$pki" ] && echo pki || echo none)
 IWM_LOG_LEVEL=info
 IWM_HOST_ADDRESS=$address
 IWM_PEER_ADDRESSES=$peers
@@ -164,6 +222,11 @@ done
 chmod 0644 "$root$unit_dir/$target"
 
 echo "install-units: $role: ${units[*]} and $target in $root$unit_dir; settings in $root$etc_dir/iwm.env"
+if [ -n "$pki" ]; then
+  echo "install-units: DDS Security on: identities of ${services// /, } in $root$pki_dir, profile $root$profile"
+else
+  echo "install-units: WARNING: an open DDS domain (--insecure): anyone on the network reads the soil data and can command the arm and the UGV (docs/security.md)"
+fi
 if [ -z "$root" ]; then
   id "$user" >/dev/null 2>&1 || echo "install-units: create the service user first: useradd --system $user"
   if command -v systemctl >/dev/null && [ -d /run/systemd/system ]; then

@@ -22,11 +22,14 @@ lacks() { ! grep -q -- "$2" "$1"; }
 
 ws="$work/ws"
 ugv="$work/ugv"
+# The workstation on an open domain (said explicitly), the UGV with DDS Security from a PKI
+# made by one command.
 "$src/deploy/install-units.sh" --role workstation --address 192.168.50.10 \
-  --discovery-server 192.168.50.10:11811 --with-sim --domain 7 --root "$ws" --build-tree "$build" ||
-  { echo "FAIL install workstation"; exit 1; }
+  --discovery-server 192.168.50.10:11811 --with-sim --domain 7 --root "$ws" --build-tree "$build" \
+  --insecure || { echo "FAIL install workstation"; exit 1; }
+"$src/deploy/security/make-pki.sh" --out "$work/pki" >/dev/null || { echo "FAIL make-pki"; exit 1; }
 "$src/deploy/install-units.sh" --role ugv --address 192.168.50.20 --peers 192.168.50.10 \
-  --domain 7 --root "$ugv" --build-tree "$build" || { echo "FAIL install ugv"; exit 1; }
+  --domain 7 --root "$ugv" --build-tree "$build" --pki "$work/pki" || { echo "FAIL install ugv"; exit 1; }
 
 u="$ws/etc/systemd/system"
 for svc in sim camera soil_surface arm probe discovery profile; do
@@ -68,8 +71,36 @@ check "ugv profile binds its address" has "$p" "<address>192.168.50.20</address>
 check "ugv profile has the workstation as initial peer" has "$p" "<locator><udpv4><address>192.168.50.10</address></udpv4></locator>"
 check "ugv profile is no discovery client" lacks "$p" "CLIENT"
 
+check "workstation env says the domain is open" has "$ws/etc/iwm/iwm.env" "^IWM_SECURITY=none$"
+# The UGV's share of the PKI: its two services' identities, the CA certificates, no CA key,
+# nobody else's identity; the services run on the secure profile, with the host's transports
+# and the installed paths.
+k="$ugv/etc/iwm/pki"
+for n in iwm_ugv iwm_scheduler; do
+  check "ugv has the identity of $n" test -f "$k/identities/$n.pem"
+  check "the private key of $n is 0600" test "$(stat -c %a "$k/identities/$n.key")" = 600
+  check "ugv has the permissions of $n" test -f "$k/permissions/$n.p7s"
+done
+check "ugv has no identity of the camera" test ! -e "$k/identities/iwm_camera.key"
+check "no CA private key is installed" bash -c "! ls '$k/ca/' | grep -q '\.key$'"
+check "the CA certificates are installed" test -f "$k/ca/identity_ca.pem" -a -f "$k/ca/permissions_ca.pem"
+check "env names the secure profile" has "$ugv/etc/iwm/iwm.env" "^IWM_DDS_PROFILE=/etc/iwm/pki/secure.xml$"
+check "env names the transports" has "$ugv/etc/iwm/iwm.env" "^IWM_DDS_TRANSPORT_PROFILE=/etc/iwm/dds/ugv.xml$"
+check "env says DDS Security is on" has "$ugv/etc/iwm/iwm.env" "^IWM_SECURITY=pki$"
+sx="$k/secure.xml"
+check "secure profile for the scheduler" has "$sx" 'profile_name="iwm_participant.iwm_scheduler"'
+check "secure profile for the ugv" has "$sx" 'profile_name="iwm_participant.iwm_ugv"'
+check "no secure profile for the camera" lacks "$sx" 'iwm_participant.iwm_camera'
+check "secure profile authenticates with PKI-DH" has "$sx" "builtin.PKI-DH"
+check "secure profile points at the installed key" has "$sx" "file:///etc/iwm/pki/identities/iwm_ugv.key"
+check "secure profile has no staging path" lacks "$sx" "$ugv"
+check "secure profile has the host's address" has "$sx" "<address>192.168.50.20</address>"
+check "secure profile has no plain participant" lacks "$sx" 'profile_name="iwm_participant"'
+check "the profile unit makes the secure profile at start" has "$u/iwm-profile.service" "make-pki.sh --profiles-only --out /etc/iwm/pki"
+check "make-pki.sh is installed for it" test -x "$ugv/usr/local/lib/iwm/make-pki.sh"
+
 # Every generated profile is well-formed XML.
-for x in "$ws/etc/iwm/dds/workstation.xml" "$ugv/etc/iwm/dds/ugv.xml"; do
+for x in "$ws/etc/iwm/dds/workstation.xml" "$ugv/etc/iwm/dds/ugv.xml" "$ugv/etc/iwm/pki/secure.xml"; do
   check "$(basename "$x") parses" python3 -c "import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])" "$x"
 done
 
@@ -91,13 +122,18 @@ sed -i 's/^IWM_HOST_ADDRESS=.*/IWM_HOST_ADDRESS=192.168.60.20/' "$ugv/etc/iwm/iw
 (set -a; . "$ugv/etc/iwm/iwm.env"; set +a
  "$ugv/usr/local/lib/iwm/gen-profile.sh" --output "$work/regen.xml")
 check "profile regenerated from iwm.env" has "$work/regen.xml" "<address>192.168.60.20</address>"
+"$ugv/usr/local/lib/iwm/make-pki.sh" --profiles-only --out "$k" --transport-profile "$work/regen.xml" >/dev/null
+check "secure profile regenerated with the new address" has "$sx" "<address>192.168.60.20</address>"
 # A re-install keeps the host's env file.
 "$src/deploy/install-units.sh" --role ugv --address 192.168.50.20 --peers 192.168.50.10 \
-  --root "$ugv" --build-tree "$build" >/dev/null
+  --root "$ugv" --build-tree "$build" --pki "$work/pki" >/dev/null
 check "re-install keeps iwm.env" has "$ugv/etc/iwm/iwm.env" "^IWM_HOST_ADDRESS=192.168.60.20$"
 
 # Bad input is refused with a reason and installs nothing.
-check "bad address refused" bash -c "! '$src/deploy/install-units.sh' --role ugv --address 10.0.0.300 --peers 10.0.0.1 --root '$work/bad' 2>'$work/bad.err' && grep -q 'not an IPv4' '$work/bad.err' && test ! -e '$work/bad/etc'"
+check "bad address refused" bash -c "! '$src/deploy/install-units.sh' --role ugv --address 10.0.0.300 --peers 10.0.0.1 --insecure --root '$work/bad' 2>'$work/bad.err' && grep -q 'not an IPv4' '$work/bad.err' && test ! -e '$work/bad/etc'"
+check "neither --pki nor --insecure refused" bash -c "! '$src/deploy/install-units.sh' --role ugv --address 10.0.0.3 --peers 10.0.0.1 --root '$work/bad3' 2>'$work/bad3.err' && grep -q 'DDS Security' '$work/bad3.err' && test ! -e '$work/bad3/etc'"
+"$src/deploy/security/make-pki.sh" --out "$work/pki-ugv-only" --only iwm_ugv >/dev/null
+check "a PKI without the scheduler's identity refused" bash -c "! '$src/deploy/install-units.sh' --role ugv --address 10.0.0.3 --peers 10.0.0.1 --pki '$work/pki-ugv-only' --root '$work/bad4' 2>'$work/bad4.err' && grep -q 'iwm_scheduler' '$work/bad4.err' && test ! -e '$work/bad4/etc'"
 check "bad role refused" bash -c "! '$src/deploy/install-units.sh' --role tractor --address 10.0.0.3 --root '$work/bad2'"
 check "peers or server required" bash -c "! '$src/deploy/gen-profile.sh' --role ugv --address 10.0.0.3"
 
