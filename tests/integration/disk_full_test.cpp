@@ -52,7 +52,8 @@ TEST(Integration, AFullDiskHoldsTheVisitAndTheSchedulerResumesWhenItCanWriteAgai
   EXPECT_EQ(sql_count(db, "SELECT COUNT(*) FROM visits WHERE status<>'completed'"), 0);
   EXPECT_EQ(sql_count(db, "SELECT COUNT(*) FROM containers WHERE location<>'slot'"), 0);
   EXPECT_EQ(sql_count(db, "SELECT COUNT(*) FROM decisions"), 2);
-  EXPECT_EQ(sql_count(db, "SELECT COUNT(*) FROM missions WHERE type='fetch' AND state='succeeded'"), 2);
+  EXPECT_EQ(
+      sql_count(db, "SELECT COUNT(*) FROM missions WHERE type='fetch' AND state='succeeded'"), 2);
   const int decided = sql_count(db, "SELECT COUNT(*) FROM decisions WHERE irrigate=1");
   EXPECT_EQ(sql_count(db, "SELECT COUNT(*) FROM irrigations WHERE status='applied'"), decided);
   sqlite3_close(db);

@@ -163,7 +163,8 @@ TEST(ProcessNoiseLearner, RecoversTheProcessNoiseOfSamplesAndErrsWide) {
   back.from_json(l.to_json());
   EXPECT_DOUBLE_EQ(back.value(), l.value());
   EXPECT_EQ(back.samples(), l.samples());
-  EXPECT_ANY_THROW(back.from_json("{\"sw_tt\": -1, \"sw_ty\": 0, \"sw_yy\": 0, \"n\": 1, \"samples\": 1}"));
+  EXPECT_ANY_THROW(
+      back.from_json("{\"sw_tt\": -1, \"sw_ty\": 0, \"sw_yy\": 0, \"n\": 1, \"samples\": 1}"));
   EXPECT_ANY_THROW(back.from_json("not json"));
   // A forecast that misses by nothing: the floor; one that misses by a lot: the ceiling.
   p.min_visits = 2;

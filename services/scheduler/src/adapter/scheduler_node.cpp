@@ -720,183 +720,190 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
       }
     }
     try {
-    m.irrigation_rejects = m.irrigation_rejects_before + m.scheduler->rejected_irrigation_reports();
-    const double now = m.now_s();
-    if (m.params.climate.enabled) m.drain_climate();
-    m.drain_drainage();
-    m.scheduler->advance(now);
-    // The end of a run waits for loose ends: an interrupted visit to resume and any container
-    // recorded at the workstation to bring home (a scheduler restarted after its last day
-    // must not leave them).
-    const bool loose_ends = visit || m.resume || [&] {
-      for (const auto& c : m.scheduler->greenhouse().containers) {
-        if (m.scheduler->row(c.id).location == "workstation") return true;
-      }
-      return false;
-    }();
-    const bool run_over = (run.max_sim_days > 0 && now / 86400.0 >= run.max_sim_days) ||
-                          (run.max_visits > 0 && summary.visits >= run.max_visits);
-    if (run_over && !loose_ends) break;
-
-    if (!visit && m.resume) {
-      // Go on with the visit a crash interrupted, from what the database says was confirmed.
-      const VisitRow v = *m.resume;
-      m.resume.reset();
-      int generation = 1;
-      const ResumePoint p = resume_point(m.summarise(v, generation));
-      IWM_LOG_WARN("visit_resumed", "visit={} container={} step={} resend={} why={}", v.id,
-                   v.container_id, step_name(p.step), p.resend_id, p.why);
-      if (p.step == VisitStep::Done) {
-        m.scheduler->set_location(v.container_id, "slot");
-        m.scheduler->end_visit(v.id, v.container_id, now, p.outcome,
-                               p.outcome == "completed" ? "" : "resumed: " + p.why);
-        m.progress(run, "[" + v.id + "] visit " + p.outcome + " (closed after a restart: " + p.why + ")");
-      } else {
-        visit = m.make_visit(v.id, v.container_id);
-        for (const auto& c : visit->resume(p, generation, wall_s())) m.send(c, v.id);
-      }
-    }
-
-    if (!visit && wall_s() - m.last_recovery_wall_s > 60.0) {
-      // A container recorded at the workstation with no visit running (its return failed, or
-      // a crash came between the two): bring it home before anything else is fetched.
-      for (const auto& c : m.scheduler->greenhouse().containers) {
-        if (m.scheduler->row(c.id).location != "workstation") continue;
-        m.last_recovery_wall_s = wall_s();
-        char vid[64];
-        std::snprintf(vid, sizeof(vid), "v%05d-%s", ++visit_serial, c.id.c_str());
-        m.scheduler->begin_visit(vid, c.id, now);
-        visit = m.make_visit(vid, c.id);
-        ResumePoint p;
-        p.step = VisitStep::Return;
-        p.why = c.id + " is recorded at the workstation with no visit running: returning it";
-        IWM_LOG_WARN("container_recovery", "visit={} container={}", vid, c.id);
-        for (const auto& cmd : visit->resume(p, 1, wall_s())) m.send(cmd, vid);
-        break;
-      }
-    }
-
-    if (!visit && !run_over) {
-      if (auto id = m.scheduler->due_now(now)) {
-        char vid[64];
-        std::snprintf(vid, sizeof(vid), "v%05d-%s", ++visit_serial, id->c_str());
-        const std::string visit_id = vid;
-        visit = m.make_visit(visit_id, *id);
-        m.scheduler->begin_visit(visit_id, *id, now);
-        m.progress(run, "[" + visit_id + "] visit starts (day " + std::to_string(now / 86400.0).substr(0, 5) + ")");
-        for (const auto& c : visit->start(wall_s())) m.send(c, visit_id);
-      }
-    }
-
-    if (!visit && wall_s() - last_idle_note > 20.0) {
-      // Between visits the sim clock runs on: say where the season is and what comes next.
-      const auto next = m.scheduler->plan(now, 7 * 86400.0);
-      char line[256];
-      if (next.empty()) {
-        std::snprintf(line, sizeof(line), "scheduler: day %.2f, no visit due within 7 days", now / 86400.0);
-      } else {
-        std::snprintf(line, sizeof(line), "scheduler: day %.2f, next visit %s at day %.2f (%s)",
-                      now / 86400.0, next.front().container_id.c_str(), next.front().start_s / 86400.0,
-                      next.front().reason.c_str());
-      }
-      m.progress(run, line);
-      last_idle_note = wall_s();
-    }
-
-    auto ev = m.events.pop(std::chrono::milliseconds(50));
-    if (visit) {
-      std::vector<Command> cmds;
-      if (ev) {
-        if (const auto* me = std::get_if<MissionEvent>(&*ev)) {
-          // The UGV also reports an irrigation command as a mission of its own; that is on
-          // record as an irrigation (IrrigationEvent below), not as a fetch/return, and must
-          // not move the container.
-          const std::string prefix = visit->id() + "/";
-          const bool ours = me->mission_id.rfind(prefix, 0) == 0;
-          const std::string tail = ours ? me->mission_id.substr(prefix.size()) : std::string();
-          const bool is_fetch = tail.find("fetch-") != std::string::npos;
-          const bool is_return = tail.find("return-") != std::string::npos;
-          if (ours && (is_fetch || is_return)) {
-            const char* state = me->outcome == MissionOutcome::Succeeded ? "succeeded"
-                                : me->outcome == MissionOutcome::Failed  ? "failed"
-                                : me->outcome == MissionOutcome::Rejected ? "rejected"
-                                                                          : "active";
-            m.store->upsert_mission(me->mission_id, visit->id(), is_fetch ? "fetch" : "return",
-                                    visit->container().id, state, me->reason);
-            // Only the outstanding mission moves the container (a late status of an earlier
-            // mission of this visit, republished after a restart, does not).
-            if (me->outcome == MissionOutcome::Succeeded && me->mission_id == visit->pending_id()) {
-              m.scheduler->set_location(visit->container().id, is_fetch ? "workstation" : "slot");
-            }
-          }
+      m.irrigation_rejects =
+          m.irrigation_rejects_before + m.scheduler->rejected_irrigation_reports();
+      const double now = m.now_s();
+      if (m.params.climate.enabled) m.drain_climate();
+      m.drain_drainage();
+      m.scheduler->advance(now);
+      // The end of a run waits for loose ends: an interrupted visit to resume and any container
+      // recorded at the workstation to bring home (a scheduler restarted after its last day
+      // must not leave them).
+      const bool loose_ends = visit || m.resume || [&] {
+        for (const auto& c : m.scheduler->greenhouse().containers) {
+          if (m.scheduler->row(c.id).location == "workstation") return true;
         }
-        bool deliver = true;  // a refused irrigation report never reaches the visit
-        if (const auto* ie = std::get_if<IrrigationEvent>(&*ev)) {
-          if (ie->command_id.rfind(visit->id() + "/", 0) == 0) {
-            const auto intake = m.scheduler->record_irrigation(
-                {ie->command_id, visit->id(), visit->container().id, ie->volume_l, ie->status,
-                 ie->reason, m.now_s()});
-            using Intake = Scheduler::IrrigationIntake;
-            if (intake == Intake::UnknownCommand || intake == Intake::BadVolume) {
-              IWM_LOG_WARN("irrigation_report_refused",
-                           "command={} status={} volume_l={} why={} refused_total={}",
-                           ie->command_id, ie->status, ie->volume_l, to_string(intake),
-                           m.scheduler->rejected_irrigation_reports());
-              deliver = false;  // the visit waits for a valid report or times out
-            }
-            if (intake == Intake::Duplicate) {
-              IWM_LOG_INFO("irrigation_report_duplicate", "command={} (counted once)",
-                           ie->command_id);
-            }
-          }
-        }
-        if (deliver) cmds = visit->on_event(*ev, wall_s());
-      }
-      auto tick = visit->on_tick(wall_s());
-      cmds.insert(cmds.end(), tick.begin(), tick.end());
-      for (const auto& n : visit->take_notes()) {
-        m.progress(run, "[" + visit->id() + "] " + step_name(n.step) + ": " + n.text);
-      }
-      for (const auto& c : cmds) m.send(c, visit->id());
-      // Every measurement is on record as soon as it arrives, not only when the visit decides.
-      m.store_raw(visit->id());
-      if (visit->finished()) {
-        m.store_raw(visit->id());
-        const double t_end = m.now_s();
-        m.scheduler->end_visit(visit->id(), visit->container().id, t_end, visit->outcome(),
-                               visit->outcome_reason());
-        ++summary.visits;
-        if (visit->outcome() == "completed") {
-          ++summary.completed;
+        return false;
+      }();
+      const bool run_over = (run.max_sim_days > 0 && now / 86400.0 >= run.max_sim_days) ||
+                            (run.max_visits > 0 && summary.visits >= run.max_visits);
+      if (run_over && !loose_ends) break;
+
+      if (!visit && m.resume) {
+        // Go on with the visit a crash interrupted, from what the database says was confirmed.
+        const VisitRow v = *m.resume;
+        m.resume.reset();
+        int generation = 1;
+        const ResumePoint p = resume_point(m.summarise(v, generation));
+        IWM_LOG_WARN("visit_resumed", "visit={} container={} step={} resend={} why={}", v.id,
+                     v.container_id, step_name(p.step), p.resend_id, p.why);
+        if (p.step == VisitStep::Done) {
+          m.scheduler->set_location(v.container_id, "slot");
+          m.scheduler->end_visit(v.id, v.container_id, now, p.outcome,
+                                 p.outcome == "completed" ? "" : "resumed: " + p.why);
+          m.progress(run, "[" + v.id + "] visit " + p.outcome +
+                              " (closed after a restart: " + p.why + ")");
         } else {
-          ++summary.failed;
-          if (summary.first_failure.empty()) summary.first_failure = visit->id() + ": " + visit->outcome_reason();
+          visit = m.make_visit(v.id, v.container_id);
+          for (const auto& c : visit->resume(p, generation, wall_s())) m.send(c, v.id);
         }
-        summary.water_l += visit->irrigated_l();
+      }
+
+      if (!visit && wall_s() - m.last_recovery_wall_s > 60.0) {
+        // A container recorded at the workstation with no visit running (its return failed, or
+        // a crash came between the two): bring it home before anything else is fetched.
+        for (const auto& c : m.scheduler->greenhouse().containers) {
+          if (m.scheduler->row(c.id).location != "workstation") continue;
+          m.last_recovery_wall_s = wall_s();
+          char vid[64];
+          std::snprintf(vid, sizeof(vid), "v%05d-%s", ++visit_serial, c.id.c_str());
+          m.scheduler->begin_visit(vid, c.id, now);
+          visit = m.make_visit(vid, c.id);
+          ResumePoint p;
+          p.step = VisitStep::Return;
+          p.why = c.id + " is recorded at the workstation with no visit running: returning it";
+          IWM_LOG_WARN("container_recovery", "visit={} container={}", vid, c.id);
+          for (const auto& cmd : visit->resume(p, 1, wall_s())) m.send(cmd, vid);
+          break;
+        }
+      }
+
+      if (!visit && !run_over) {
+        if (auto id = m.scheduler->due_now(now)) {
+          char vid[64];
+          std::snprintf(vid, sizeof(vid), "v%05d-%s", ++visit_serial, id->c_str());
+          const std::string visit_id = vid;
+          visit = m.make_visit(visit_id, *id);
+          m.scheduler->begin_visit(visit_id, *id, now);
+          m.progress(run, "[" + visit_id + "] visit starts (day " +
+                              std::to_string(now / 86400.0).substr(0, 5) + ")");
+          for (const auto& c : visit->start(wall_s())) m.send(c, visit_id);
+        }
+      }
+
+      if (!visit && wall_s() - last_idle_note > 20.0) {
+        // Between visits the sim clock runs on: say where the season is and what comes next.
+        const auto next = m.scheduler->plan(now, 7 * 86400.0);
         char line[256];
-        std::snprintf(line, sizeof(line), "[%s] visit %s%s%s (irrigated %.3f l)", visit->id().c_str(),
-                      visit->outcome().c_str(), visit->outcome_reason().empty() ? "" : ": ",
-                      visit->outcome_reason().c_str(), visit->irrigated_l());
+        if (next.empty()) {
+          std::snprintf(line, sizeof(line), "scheduler: day %.2f, no visit due within 7 days",
+                        now / 86400.0);
+        } else {
+          std::snprintf(line, sizeof(line), "scheduler: day %.2f, next visit %s at day %.2f (%s)",
+                        now / 86400.0, next.front().container_id.c_str(),
+                        next.front().start_s / 86400.0, next.front().reason.c_str());
+        }
         m.progress(run, line);
-        m.publish_status(visit->container().id);
-        m.publish_plan(t_end);
-        m.retire_commands();
-        visit.reset();
+        last_idle_note = wall_s();
       }
-    }
-    if (now - last_water_log >= 1800.0) {
-      // The belief every half simulated hour, for the report's plots.
-      for (const auto& c : m.scheduler->greenhouse().containers) {
-        const auto& b = m.scheduler->belief(c.id);
-        m.store->add_water_sample(c.id, {now, b.state().depletion_mm, b.sigma_mm()});
+
+      auto ev = m.events.pop(std::chrono::milliseconds(50));
+      if (visit) {
+        std::vector<Command> cmds;
+        if (ev) {
+          if (const auto* me = std::get_if<MissionEvent>(&*ev)) {
+            // The UGV also reports an irrigation command as a mission of its own; that is on
+            // record as an irrigation (IrrigationEvent below), not as a fetch/return, and must
+            // not move the container.
+            const std::string prefix = visit->id() + "/";
+            const bool ours = me->mission_id.rfind(prefix, 0) == 0;
+            const std::string tail = ours ? me->mission_id.substr(prefix.size()) : std::string();
+            const bool is_fetch = tail.find("fetch-") != std::string::npos;
+            const bool is_return = tail.find("return-") != std::string::npos;
+            if (ours && (is_fetch || is_return)) {
+              const char* state = me->outcome == MissionOutcome::Succeeded  ? "succeeded"
+                                  : me->outcome == MissionOutcome::Failed   ? "failed"
+                                  : me->outcome == MissionOutcome::Rejected ? "rejected"
+                                                                            : "active";
+              m.store->upsert_mission(me->mission_id, visit->id(), is_fetch ? "fetch" : "return",
+                                      visit->container().id, state, me->reason);
+              // Only the outstanding mission moves the container (a late status of an earlier
+              // mission of this visit, republished after a restart, does not).
+              if (me->outcome == MissionOutcome::Succeeded &&
+                  me->mission_id == visit->pending_id()) {
+                m.scheduler->set_location(visit->container().id, is_fetch ? "workstation" : "slot");
+              }
+            }
+          }
+          bool deliver = true;  // a refused irrigation report never reaches the visit
+          if (const auto* ie = std::get_if<IrrigationEvent>(&*ev)) {
+            if (ie->command_id.rfind(visit->id() + "/", 0) == 0) {
+              const auto intake = m.scheduler->record_irrigation(
+                  {ie->command_id, visit->id(), visit->container().id, ie->volume_l, ie->status,
+                   ie->reason, m.now_s()});
+              using Intake = Scheduler::IrrigationIntake;
+              if (intake == Intake::UnknownCommand || intake == Intake::BadVolume) {
+                IWM_LOG_WARN("irrigation_report_refused",
+                             "command={} status={} volume_l={} why={} refused_total={}",
+                             ie->command_id, ie->status, ie->volume_l, to_string(intake),
+                             m.scheduler->rejected_irrigation_reports());
+                deliver = false;  // the visit waits for a valid report or times out
+              }
+              if (intake == Intake::Duplicate) {
+                IWM_LOG_INFO("irrigation_report_duplicate", "command={} (counted once)",
+                             ie->command_id);
+              }
+            }
+          }
+          if (deliver) cmds = visit->on_event(*ev, wall_s());
+        }
+        auto tick = visit->on_tick(wall_s());
+        cmds.insert(cmds.end(), tick.begin(), tick.end());
+        for (const auto& n : visit->take_notes()) {
+          m.progress(run, "[" + visit->id() + "] " + step_name(n.step) + ": " + n.text);
+        }
+        for (const auto& c : cmds) m.send(c, visit->id());
+        // Every measurement is on record as soon as it arrives, not only when the visit decides.
+        m.store_raw(visit->id());
+        if (visit->finished()) {
+          m.store_raw(visit->id());
+          const double t_end = m.now_s();
+          m.scheduler->end_visit(visit->id(), visit->container().id, t_end, visit->outcome(),
+                                 visit->outcome_reason());
+          ++summary.visits;
+          if (visit->outcome() == "completed") {
+            ++summary.completed;
+          } else {
+            ++summary.failed;
+            if (summary.first_failure.empty())
+              summary.first_failure = visit->id() + ": " + visit->outcome_reason();
+          }
+          summary.water_l += visit->irrigated_l();
+          char line[256];
+          std::snprintf(line, sizeof(line), "[%s] visit %s%s%s (irrigated %.3f l)",
+                        visit->id().c_str(), visit->outcome().c_str(),
+                        visit->outcome_reason().empty() ? "" : ": ",
+                        visit->outcome_reason().c_str(), visit->irrigated_l());
+          m.progress(run, line);
+          m.publish_status(visit->container().id);
+          m.publish_plan(t_end);
+          m.retire_commands();
+          visit.reset();
+        }
       }
-      last_water_log = now;
-    }
-    if (wall_s() - last_status > 5.0) {
-      for (const auto& c : m.scheduler->greenhouse().containers) m.publish_status(c.id);
-      m.publish_plan(m.now_s());
-      last_status = wall_s();
-    }
+      if (now - last_water_log >= 1800.0) {
+        // The belief every half simulated hour, for the report's plots.
+        for (const auto& c : m.scheduler->greenhouse().containers) {
+          const auto& b = m.scheduler->belief(c.id);
+          m.store->add_water_sample(c.id, {now, b.state().depletion_mm, b.sigma_mm()});
+        }
+        last_water_log = now;
+      }
+      if (wall_s() - last_status > 5.0) {
+        for (const auto& c : m.scheduler->greenhouse().containers) m.publish_status(c.id);
+        m.publish_plan(m.now_s());
+        last_status = wall_s();
+      }
     } catch (const StoreError& e) {
       m.db_problem = e.what();
       m.db_probe_wall_s = wall_s();

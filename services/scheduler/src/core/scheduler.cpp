@@ -273,7 +273,8 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
   if (params_.drainage.enabled && params_.filter.enabled) params_.refit.enabled = false;
   // The process noise as the visits before this start taught it (a damaged record: the
   // configured prior again).
-  process_noise_ = ProcessNoiseLearner(params_.process_noise, params_.water.process_noise_mm2_per_day);
+  process_noise_ =
+      ProcessNoiseLearner(params_.process_noise, params_.water.process_noise_mm2_per_day);
   if (const auto m = store_.meta("process_noise")) {
     try {
       process_noise_.from_json(*m);

@@ -152,7 +152,9 @@ double edf_slack(std::vector<Deadline>& d, double now, double period_s, std::vec
   for (std::size_t j = 0; j < d.size(); ++j) {
     const double start = now + static_cast<double>(j) * period_s;
     slack = std::min(slack, d[j].deadline_s - start);
-    if (late != nullptr && start > d[j].deadline_s) late->push_back({d[j].index, d[j].deadline_s, start});
+    if (late != nullptr && start > d[j].deadline_s) {
+      late->push_back({d[j].index, d[j].deadline_s, start});
+    }
   }
   return slack;
 }
@@ -196,8 +198,8 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
       const auto c = world.climate().measure(
           next_station_s,
           static_cast<std::uint64_t>(std::llround(next_station_s / service.station_period_s)));
-      s.offer_climate({c.t_s, c.air_temperature_c, c.relative_humidity_pct,
-                       c.solar_radiation_w_m2, c.air_speed_m_s});
+      s.offer_climate({c.t_s, c.air_temperature_c, c.relative_humidity_pct, c.solar_radiation_w_m2,
+                       c.air_speed_m_s});
     }
     if (now >= next_forecast_s) {
       const double issued = std::floor(now / 3600.0) * 3600.0;
@@ -244,14 +246,14 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
   int n_assessed = 0;
   // Timer depth: generous enough for the peak crop demand over one interval (as a grower sets
   // a fixed schedule so the hottest week does not stress the plants).
-  const double timer_mm = params.timer_volume_mm > 0
-                              ? params.timer_volume_mm
-                              : 1.3 * 1.05 * params.water.eto_mm_per_day *
-                                    params.timer_interval_s / 86400.0;
+  const double timer_mm = params.timer_volume_mm > 0 ? params.timer_volume_mm
+                                                     : 1.3 * 1.05 * params.water.eto_mm_per_day *
+                                                           params.timer_interval_s / 86400.0;
   Fleet fleet(gh, o.ugvs, o.workstations, params.ugv_speed_m_s, params.planner.service_s);
   // The queue's pace: the longest visit (so that a queue of far containers is not late).
   double longest_visit_s = 0.0;
-  for (const auto& c : gh.containers) longest_visit_s = std::max(longest_visit_s, fleet.visit_s(c.id));
+  for (const auto& c : gh.containers)
+    longest_visit_s = std::max(longest_visit_s, fleet.visit_s(c.id));
   // Visits start on the simulation's steps: a UGV or workstation free mid-step waits for the
   // next one.
   const auto on_steps = [&](double s) { return std::ceil(s / o.step_s - 1e-9) * o.step_s; };
@@ -277,20 +279,20 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
     if (!(interval_s > o.step_s) || !std::isfinite(first)) return;
     for (double d = first + interval_s; d < now + horizon_s; d += interval_s) g.push_back({d, i});
   };
-  const auto check_risk = [&](const std::function<std::pair<double, double>(std::size_t)>& deadline_of,
-                              double now) {
-    std::vector<std::vector<Deadline>> groups(static_cast<std::size_t>(fleet.workstations()));
-    for (std::size_t i = 0; i < gh.containers.size(); ++i) {
-      const auto [first, interval] = deadline_of(i);
-      push_rounds(groups[static_cast<std::size_t>(fleet.workstation_of(gh.containers[i].id))], i,
-                  first, interval, now, 0.0);
-    }
-    for (auto& g : groups) {
-      std::vector<Late> late;
-      edf_slack(g, now, period_s, &late);
-      flag_late(late, now);
-    }
-  };
+  const auto check_risk =
+      [&](const std::function<std::pair<double, double>(std::size_t)>& deadline_of, double now) {
+        std::vector<std::vector<Deadline>> groups(static_cast<std::size_t>(fleet.workstations()));
+        for (std::size_t i = 0; i < gh.containers.size(); ++i) {
+          const auto [first, interval] = deadline_of(i);
+          push_rounds(groups[static_cast<std::size_t>(fleet.workstation_of(gh.containers[i].id))],
+                      i, first, interval, now, 0.0);
+        }
+        for (auto& g : groups) {
+          std::vector<Late> late;
+          edf_slack(g, now, period_s, &late);
+          flag_late(late, now);
+        }
+      };
   double next_risk_check = world.now_s();
   const auto visit_planner = [&](const std::string& id, double now) {
     const auto& spec = *gh.find(id);
@@ -328,10 +330,9 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
           return v(it == p.a.modalities.end() ? nullptr : &it->second);
         };
         pairs_out << now << ',' << id << ',' << p.a.texture << ',' << p.visit_number << ','
-                  << truth.available_water_pct << ',' << p.a.aw_pct << ','
-                  << p.a.sigma_pct << ',' << p.a.confidence << ',' << p.a.band << ','
-                  << mod("probe") << ',' << mod("feel") << ',' << mod("appearance") << ','
-                  << mod("prior") << ',' << truth.vwc << ','
+                  << truth.available_water_pct << ',' << p.a.aw_pct << ',' << p.a.sigma_pct << ','
+                  << p.a.confidence << ',' << p.a.band << ',' << mod("probe") << ',' << mod("feel")
+                  << ',' << mod("appearance") << ',' << mod("prior") << ',' << truth.vwc << ','
                   << (f.probe ? f.probe->vwc : 0.0) << '\n';
       }
       pairs.push_back(std::move(p));
@@ -385,21 +386,22 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
       feed_climate(sched, now);
       sched.advance(now);
       for (int u = fleet.free_ugv(now); u >= 0; u = fleet.free_ugv(now)) {
-        const auto id = sched.due_now(now, [&](const std::string& c) {
-          return fleet.station_ready(c, now);
-        });
+        const auto id =
+            sched.due_now(now, [&](const std::string& c) { return fleet.station_ready(c, now); });
         if (!id) break;
         fleet.dispatch(u, *id, now);
         open_risk.erase(*id);
         visit_planner(*id, now);
       }
       if (now >= next_risk_check) {
-        check_risk([&](std::size_t i) {
-          const auto& b = sched.belief(gh.containers[i].id);
-          const double etc = b.etc_mm_per_day(now) * b.et_scale().scale;
-          return std::pair{b.time_reaching_raw_s(0.0),
-                           etc > 0.0 ? b.spec().raw_mm() / etc * 86400.0 : 0.0};
-        }, now);
+        check_risk(
+            [&](std::size_t i) {
+              const auto& b = sched.belief(gh.containers[i].id);
+              const double etc = b.etc_mm_per_day(now);  // Kc Ks ET0 x the learned scale
+              return std::pair{b.time_reaching_raw_s(0.0),
+                               etc > 0.0 ? b.spec().raw_mm() / etc * 86400.0 : 0.0};
+            },
+            now);
         next_risk_check = now + 3600.0;
       }
     } else if (o.policy == "timer") {
@@ -418,20 +420,23 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
       const std::vector<sim::ContainerTruth> truths = world.truths();
       for (int h = 0; h < kEtoHours; ++h) {
         eto_cum[static_cast<std::size_t>(h) + 1] =
-            eto_cum[static_cast<std::size_t>(h)] + world.eto_between(now + h * 3600.0, now + (h + 1) * 3600.0);
+            eto_cum[static_cast<std::size_t>(h)] +
+            world.eto_between(now + h * 3600.0, now + (h + 1) * 3600.0);
       }
       std::vector<std::vector<Deadline>> groups(static_cast<std::size_t>(fleet.workstations()));
       for (std::size_t i = 0; i < truths.size(); ++i) {
         const auto& t = truths[i];
         push_rounds(groups[static_cast<std::size_t>(fleet.workstation_of(t.container_id))], i,
                     oracle_deadline(t, now, o.oracle_margin_raw_frac),
-                    oracle_interval(t, o.oracle_margin_raw_frac), now,
-                    t.depletion_mm / t.raw_mm);
+                    oracle_interval(t, o.oracle_margin_raw_frac), now, t.depletion_mm / t.raw_mm);
       }
       if (now >= next_risk_check) {  // at risk: the truth's RAW itself out of the queue's reach
-        check_risk([&](std::size_t i) {
-          return std::pair{oracle_deadline(truths[i], now, 1.0), oracle_interval(truths[i], 1.0)};
-        }, now);
+        check_risk(
+            [&](std::size_t i) {
+              return std::pair{oracle_deadline(truths[i], now, 1.0),
+                               oracle_interval(truths[i], 1.0)};
+            },
+            now);
       }
       for (auto& g : groups) {
         const double slack = edf_slack(g, now, period_s, nullptr);
