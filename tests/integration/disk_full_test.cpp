@@ -42,6 +42,7 @@ TEST(Integration, AFullDiskHoldsTheVisitAndTheSchedulerResumesWhenItCanWriteAgai
   EXPECT_NE(out.find("visit steps while full: 0"), std::string::npos) << out << run;
   EXPECT_NE(run.find("the database refuses writes"), std::string::npos) << run;
   EXPECT_NE(run.find("the database takes writes again"), std::string::npos) << run;
+  EXPECT_NE(run.find("resumed after the database took writes again"), std::string::npos) << run;
   const std::string sched_log = read_file(dir / "logs" / "scheduler.log") + run;
   EXPECT_NE(sched_log.find("database_unwritable"), std::string::npos) << sched_log;
 

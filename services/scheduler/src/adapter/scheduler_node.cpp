@@ -14,6 +14,7 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <utility>
 
 #include "iwm/common/clock.hpp"
 #include "iwm/common/log.hpp"
@@ -168,6 +169,7 @@ struct SchedulerNode::Impl {
   std::unique_ptr<dds::HealthReporter> health;  // after the endpoints it watches
 
   std::optional<VisitRow> resume;  // an interrupted visit to go on with
+  std::string resume_after = "a restart";  // what interrupted it (the visit's log says)
   common::Greenhouse greenhouse;    // the scheduler is rebuilt from it and the database
   // Irrigation reports refused (the scheduler's count, kept across open_state()), for the
   // health thread, which must not read the scheduler the main loop may rebuild.
@@ -702,6 +704,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
           try {
             visit.reset();
             m.open_state();
+            m.resume_after = "the database took writes again";
             visit_serial = std::max(visit_serial, static_cast<int>(m.store->visits().size()));
             IWM_LOG_INFO("database_writable", "the database takes writes again after: {}",
                          m.db_problem);
@@ -743,6 +746,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
         // Go on with the visit a crash interrupted, from what the database says was confirmed.
         const VisitRow v = *m.resume;
         m.resume.reset();
+        const std::string after = std::exchange(m.resume_after, "a restart");
         int generation = 1;
         const ResumePoint p = resume_point(m.summarise(v, generation));
         IWM_LOG_WARN("visit_resumed", "visit={} container={} step={} resend={} why={}", v.id,
@@ -751,11 +755,11 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
           m.scheduler->set_location(v.container_id, "slot");
           m.scheduler->end_visit(v.id, v.container_id, now, p.outcome,
                                  p.outcome == "completed" ? "" : "resumed: " + p.why);
-          m.progress(run, "[" + v.id + "] visit " + p.outcome +
-                              " (closed after a restart: " + p.why + ")");
+          m.progress(run, "[" + v.id + "] visit " + p.outcome + " (closed after " + after +
+                              ": " + p.why + ")");
         } else {
           visit = m.make_visit(v.id, v.container_id);
-          for (const auto& c : visit->resume(p, generation, wall_s())) m.send(c, v.id);
+          for (const auto& c : visit->resume(p, generation, wall_s(), after)) m.send(c, v.id);
         }
       }
 

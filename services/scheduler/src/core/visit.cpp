@@ -90,11 +90,12 @@ ResumePoint resume_point(const VisitRecordSummary& r) {
   return p;
 }
 
-std::vector<Command> Visit::resume(const ResumePoint& p, int generation, double now_s) {
+std::vector<Command> Visit::resume(const ResumePoint& p, int generation, double now_s,
+                                   const std::string& after) {
   id_tag_ = "r" + std::to_string(generation) + ".";
   attempt_ = 0;
   at_workstation_ = p.step != VisitStep::Fetch;
-  note("resumed after a restart: " + p.why);
+  note("resumed after " + after + ": " + p.why);
   if (p.decided) decision_ = Decision{p.volume_l, "decided before the restart"};
   if (p.step == VisitStep::Irrigate && !decision_) decision_ = Decision{p.volume_l, "resumed"};
   if (p.step == VisitStep::Irrigate) decision_->volume_l = p.volume_l;

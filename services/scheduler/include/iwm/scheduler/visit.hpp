@@ -199,10 +199,11 @@ class Visit {
 
   /// Commands to start the visit (the fetch mission).
   std::vector<Command> start(double now_s);
-  /// Commands to go on with an interrupted visit of the same id from `p` (after a restart).
-  /// New commands get ids tagged "r<generation>." so they never collide with the ones sent
-  /// before the interruption. `p.step` must not be Done.
-  std::vector<Command> resume(const ResumePoint& p, int generation, double now_s);
+  /// Commands to go on with an interrupted visit of the same id from `p` (after a restart, or
+  /// what `after` says interrupted it). New commands get ids tagged "r<generation>." so they
+  /// never collide with the ones sent before the interruption. `p.step` must not be Done.
+  std::vector<Command> resume(const ResumePoint& p, int generation, double now_s,
+                              const std::string& after = "a restart");
   /// Tags every new command id with `tag` (the database's instance tag, Store::instance_tag):
   /// "<visit>/[r<generation>.]<tag>.<what>-<n>". Empty: no tag.
   void set_instance_tag(std::string tag) { instance_tag_ = tag.empty() ? tag : tag + "."; }
