@@ -8,8 +8,6 @@
 #include <unistd.h>
 
 #include <filesystem>
-#include <regex>
-#include <set>
 
 #include "graph_test_util.hpp"
 
@@ -60,16 +58,8 @@ TEST(Integration, AFullDiskHoldsTheVisitAndTheSchedulerResumesWhenItCanWriteAgai
   sqlite3_close(db);
 
   // The world applied each irrigation once.
-  const std::string sim_log = read_file(dir / "logs" / "sim.log");
-  std::regex applied(R"(irrigation_applied.*command=(\S+))");
-  std::multiset<std::string> commands;
-  for (auto it = std::sregex_iterator(sim_log.begin(), sim_log.end(), applied);
-       it != std::sregex_iterator(); ++it) {
-    commands.insert((*it)[1].str());
-  }
-  EXPECT_EQ(static_cast<int>(commands.size()), decided) << sim_log;
-  for (const auto& c : commands) EXPECT_EQ(commands.count(c), 1u) << c << " applied twice";
-  std::filesystem::remove_all(dir);
+  testing::expect_each_irrigation_applied_once(read_file(dir / "logs" / "sim.log"), decided);
+  if (!HasFailure()) std::filesystem::remove_all(dir);  // kept for a look when it failed
 }
 
 }  // namespace

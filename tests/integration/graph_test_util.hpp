@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
+#include <set>
 #include <string>
 
 namespace iwm::testing {
@@ -37,6 +39,19 @@ inline int count_lines_with(const std::string& text, const std::string& needle) 
     pos += needle.size();
   }
   return n;
+}
+
+/// The simulated world logs every irrigation command it applies (`irrigation_applied ...
+/// command=ID`): `decided` of them, each once.
+inline void expect_each_irrigation_applied_once(const std::string& sim_log, int decided) {
+  const std::regex applied(R"(irrigation_applied.*command=(\S+))");
+  std::multiset<std::string> commands;
+  for (auto it = std::sregex_iterator(sim_log.begin(), sim_log.end(), applied);
+       it != std::sregex_iterator(); ++it) {
+    commands.insert((*it)[1].str());
+  }
+  EXPECT_EQ(static_cast<int>(commands.size()), decided) << sim_log;
+  for (const auto& c : commands) EXPECT_EQ(commands.count(c), 1u) << c << " applied twice";
 }
 
 /// True when a process of the graph on `domain` is still running.

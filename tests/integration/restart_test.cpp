@@ -8,8 +8,6 @@
 
 #include <filesystem>
 #include <map>
-#include <regex>
-#include <set>
 
 #include "graph_test_util.hpp"
 
@@ -68,15 +66,7 @@ TEST(Integration, SchedulerKilledMidVisitResumesFromItsDatabase) {
   sqlite3_close(sdb);
 
   // The world got each irrigation once: the simulated world logs every command it applies.
-  const std::string sim_log = read_file(dir / "logs" / "sim.log");
-  std::regex applied(R"(irrigation_applied.*command=(\S+))");
-  std::multiset<std::string> commands;
-  for (auto it = std::sregex_iterator(sim_log.begin(), sim_log.end(), applied);
-       it != std::sregex_iterator(); ++it) {
-    commands.insert((*it)[1].str());
-  }
-  EXPECT_EQ(static_cast<int>(commands.size()), decided) << sim_log;
-  for (const auto& c : commands) EXPECT_EQ(commands.count(c), 1u) << c << " applied twice";
+  testing::expect_each_irrigation_applied_once(read_file(dir / "logs" / "sim.log"), decided);
 
   EXPECT_FALSE(testing::graph_processes_left(kDomain)) << "processes of the graph are still running";
   if (!HasFailure()) std::filesystem::remove_all(dir);
