@@ -7,6 +7,7 @@ add_library(iwm_scheduler_core STATIC
   src/core/visit.cpp
   src/core/store.cpp
   src/core/scheduler.cpp
+  src/core/operator.cpp
   src/core/report.cpp
   src/core/truth_score.cpp
   src/core/container_filter.cpp

@@ -154,6 +154,13 @@ struct SchedulerNode::Impl {
   std::unique_ptr<dds::Reader<msg::ClimateSample>> climate_r;
   std::unique_ptr<dds::Reader<msg::ClimateForecast>> forecast_r;
   std::unique_ptr<dds::Reader<msg::DrainageSample>> drainage_r;
+  std::unique_ptr<dds::Reader<msg::OperatorCommand>> operator_r;
+  std::unique_ptr<dds::Writer<msg::OperatorEvent>> operator_w;
+  // Operators' commands as they came in; the main loop takes them one by one (a command is
+  // dropped from here only once the scheduler recorded it).
+  std::mutex operator_mutex;
+  std::deque<OperatorRow> operator_inbox;
+  std::atomic<std::uint64_t> operator_rejects{0};
   // The drain gauge's readings as they came in; the main loop hands them to the scheduler.
   std::mutex drainage_mutex;
   std::vector<DrainageRow> drainage_inbox;
@@ -253,8 +260,9 @@ struct SchedulerNode::Impl {
     }
     h.rejects([this] {
       return clock_rejects.load() + climate_rejects.load() + drainage_rejects.load() +
-             static_cast<std::uint64_t>(irrigation_rejects.load());
+             operator_rejects.load() + static_cast<std::uint64_t>(irrigation_rejects.load());
     });
+    h.counter("rejects.operator", [this] { return static_cast<double>(operator_rejects.load()); });
     h.counter("rejects.drainage", [this] { return static_cast<double>(drainage_rejects.load()); });
     h.counter("rejects.climate", [this] { return static_cast<double>(climate_rejects.load()); });
     // The reference ET of the last 24 h as the water balance integrated it, and how much of
@@ -346,10 +354,72 @@ struct SchedulerNode::Impl {
             forecast_inbox = {climate_seconds(f.header().stamp()), std::move(hours)};
           });
     }
+    operator_w = std::make_unique<dds::Writer<msg::OperatorEvent>>(p, t::kOperatorEvent);
+    operator_r = std::make_unique<dds::Reader<msg::OperatorCommand>>(
+        p, t::kOperatorCommand, [this](const msg::OperatorCommand& c) {
+          OperatorRow r;
+          r.command_id = c.command_id();
+          r.action = c.action();
+          r.container_id = c.container_id();
+          r.volume_l = c.volume_ml() / 1000.0;
+          r.hours = c.hours();
+          r.source = c.source();
+          std::lock_guard<std::mutex> lock(operator_mutex);
+          if (operator_inbox.size() < 1000) {
+            operator_inbox.push_back(std::move(r));
+          } else {
+            operator_rejects.fetch_add(1);  // a flood: refused, said in the health's rejects
+          }
+        });
     clock_r = dds::Reader<msg::SimClock>::with_info(
         p, t::kSimClock, [this](const msg::SimClock& c, const eprosima::fastdds::dds::SampleInfo& info) {
           on_clock(c, info);
         });
+  }
+
+  void publish_operator_event(const OperatorRow& r, const std::string& status,
+                              const std::string& reason) {
+    msg::OperatorEvent e;
+    e.command_id(r.command_id);
+    e.header(dds::make_header(clock().now(), "greenhouse", seq));
+    e.action(r.action);
+    e.container_id(r.container_id);
+    e.status(status);
+    e.reason(reason);
+    operator_w->write(e);
+    IWM_LOG_INFO("operator_command", "command={} action={} container={} source=\"{}\" status={} "
+                 "reason=\"{}\"", r.command_id, r.action, r.container_id, r.source, status, reason);
+  }
+
+  // Operators' commands since the last loop, each recorded and answered; then what the visits
+  // did with earlier ones.
+  void drain_operator(const RunOptions& run, double now) {
+    for (;;) {
+      OperatorRow r;
+      {
+        std::lock_guard<std::mutex> lock(operator_mutex);
+        if (operator_inbox.empty()) break;
+        r = operator_inbox.front();
+      }
+      const auto answer = scheduler->take_operator_command(r, now);  // may throw StoreError
+      {
+        std::lock_guard<std::mutex> lock(operator_mutex);
+        operator_inbox.pop_front();
+      }
+      if (answer.status == "rejected") operator_rejects.fetch_add(1);
+      publish_operator_event(r, answer.status, answer.reason);
+      progress(run, "scheduler: operator " + r.action +
+                        (r.container_id.empty() ? "" : " " + r.container_id) + " (" +
+                        r.command_id + "): " + answer.status + ": " + answer.reason);
+      if (!r.container_id.empty() && scheduler->greenhouse().find(r.container_id) != nullptr) {
+        publish_status(r.container_id);
+      }
+      publish_plan(now);
+    }
+    for (const auto& u : scheduler->take_operator_updates()) {
+      publish_operator_event(u, u.status, u.reason);
+      if (scheduler->greenhouse().find(u.container_id) != nullptr) publish_status(u.container_id);
+    }
   }
 
   // The drain gauge's readings since the last loop, into the filter (after their irrigation's
@@ -543,6 +613,7 @@ struct SchedulerNode::Impl {
         std::min(1e12, b.time_reaching_raw_s(params.planner.k_sigma)))));
     s.last_irrigation_l(r.last_irrigation_l);
     s.visits(static_cast<uint32_t>(r.visits));
+    s.operator_hold(scheduler->operator_hold(id, now_s()));
     status_w->write(s);
   }
 
@@ -557,6 +628,7 @@ struct SchedulerNode::Impl {
       pv.reason(v.reason);
       p.visits().push_back(pv);
     }
+    p.paused(scheduler->schedule_paused());
     plan_w->write(p);
   }
 
@@ -728,6 +800,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
       const double now = m.now_s();
       if (m.params.climate.enabled) m.drain_climate();
       m.drain_drainage();
+      m.drain_operator(run, now);
       m.scheduler->advance(now);
       // The end of a run waits for loose ends: an interrupted visit to resume and any container
       // recorded at the workstation to bring home (a scheduler restarted after its last day
@@ -807,7 +880,9 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
                         now / 86400.0, next.front().container_id.c_str(),
                         next.front().start_s / 86400.0, next.front().reason.c_str());
         }
-        m.progress(run, line);
+        m.progress(run, std::string(line) +
+                            (m.scheduler->schedule_paused() ? " (schedule paused by an operator)"
+                                                            : ""));
         last_idle_note = wall_s();
       }
 

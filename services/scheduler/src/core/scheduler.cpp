@@ -335,6 +335,19 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
     }
     filters_.emplace(c.id, filter);
   }
+  load_operator_commands();
+  {
+    // What the database's rows mean without the greenhouse's config: each container's
+    // capacities, for readers of the record (iwm_dashboard --database).
+    nlohmann::json g = nlohmann::json::array();
+    for (const auto& c : gh_.containers) {
+      g.push_back({{"id", c.id}, {"slot", c.slot}, {"texture", common::texture_name(c.texture)},
+                   {"taw_mm", c.taw_mm()}, {"raw_mm", c.raw_mm()},
+                   {"litres_per_mm", c.litres_for_mm(1.0)}});
+    }
+    const std::string text = nlohmann::json{{"containers", g}}.dump();
+    if (store_.meta("greenhouse") != text) store_.set_meta("greenhouse", text);
+  }
   // The scatter learned from the innovations and from the drain-anchored visits, as it stood
   // when the scheduler stopped.
   for (const auto& r : store_.innovation_scatter()) {
@@ -388,6 +401,14 @@ double Scheduler::visit_duration_s(const std::string& id) const {
 
 std::optional<std::string> Scheduler::due_now(
     double now_s, const std::function<bool(const std::string&)>& eligible) const {
+  if (schedule_paused_) return std::nullopt;  // an operator paused the schedule
+  // An operator's visit first, in the order asked (not of a paused container).
+  for (const auto& o : operator_visits_) {
+    if (paused_.count(o.container_id) != 0) continue;
+    if (rows_.at(o.container_id).location != "slot") continue;
+    if (eligible && !eligible(o.container_id)) continue;
+    return o.container_id;
+  }
   // Of the containers due now, the one whose pessimistic forecast reaches RAW first (so a
   // batch of equally uncertain newcomers is visited driest-first).
   std::optional<std::string> best;
@@ -396,6 +417,7 @@ std::optional<std::string> Scheduler::due_now(
     const auto& r = rows_.at(c.id);
     if (r.location != "slot") continue;
     if (eligible && !eligible(c.id)) continue;
+    if (operator_blocked(c.id, now_s)) continue;
     const auto& b = beliefs_.at(c.id);
     if (planner_.due(b, r.last_visit_s).first > now_s) continue;
     const double reach = b.time_reaching_raw_s(params_.planner.k_sigma);
@@ -414,8 +436,18 @@ std::vector<PlannedVisit> Scheduler::plan(double now_s, double horizon_s) const 
     b.push_back(&beliefs_.at(c.id));
     last.push_back(rows_.at(c.id).last_visit_s);
   }
-  return planner_.plan(b, last, now_s, horizon_s,
-                       [this](const std::string& id) { return visit_duration_s(id); });
+  auto p = planner_.plan(b, last, now_s, horizon_s,
+                         [this](const std::string& id) { return visit_duration_s(id); });
+  // What operators held back is not in the plan (a skip until it ends).
+  std::vector<PlannedVisit> out;
+  out.reserve(p.size());
+  for (auto& v : p) {
+    if (paused_.count(v.container_id) != 0) continue;
+    const auto s = skip_until_s_.find(v.container_id);
+    if (s != skip_until_s_.end() && v.start_s < s->second) continue;
+    out.push_back(std::move(v));
+  }
+  return out;
 }
 
 namespace {
@@ -760,6 +792,7 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
         << " mm more";
   }
   rec.decision.reason = why.str();
+  apply_operator_irrigation(visit_id, container_id, rec.decision);
 
   nlohmann::json detail{{"sigma_pct", rec.assessment.sigma_pct},
                         {"band_description", rec.assessment.band_description},
@@ -1086,11 +1119,13 @@ const char* to_string(Scheduler::IrrigationIntake i) {
 void Scheduler::begin_visit(const std::string& visit_id, const std::string& container_id,
                             double now_s) {
   store_.begin_visit({visit_id, container_id, now_s, -1, "running", ""});
+  operator_visit_started(visit_id, container_id);
 }
 
 void Scheduler::end_visit(const std::string& visit_id, const std::string& container_id,
                           double now_s, const std::string& outcome, const std::string& reason) {
   store_.end_visit(visit_id, now_s, outcome, reason);
+  operator_visit_ended(visit_id, outcome, reason);
   auto& r = rows_.at(container_id);
   r.last_visit_s = now_s;
   ++r.visits;

@@ -380,11 +380,21 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
     return mm_per_s > 0.0 ? raw_frac * t.raw_mm / mm_per_s : 0.0;
   };
 
+  double next_water_log = world.now_s();
   while (world.now_s() < end) {
     const double now = world.now_s();
     if (o.policy == "planner") {
       feed_climate(sched, now);
       sched.advance(now);
+      if (!o.database.empty() && now >= next_water_log) {
+        // The belief every 6 simulated hours in a saved database (as the node logs it), for
+        // the report's and the dashboard's charts.
+        for (const auto& c : gh.containers) {
+          const auto& b = sched.belief(c.id);
+          store.add_water_sample(c.id, {now, b.state().depletion_mm, b.sigma_mm()});
+        }
+        next_water_log = now + 6 * 3600.0;
+      }
       for (int u = fleet.free_ugv(now); u >= 0; u = fleet.free_ugv(now)) {
         const auto id =
             sched.due_now(now, [&](const std::string& c) { return fleet.station_ready(c, now); });

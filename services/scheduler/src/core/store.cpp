@@ -138,6 +138,14 @@ CREATE TABLE IF NOT EXISTS drainage(
   anchor_sigma_pct REAL, err_probe REAL, err_feel REAL, err_appearance REAL);
 )SQL";
 
+// Version 6: operators' commands (the dashboard, scripts) and what became of them.
+const char* kSchemaV6 = R"SQL(
+CREATE TABLE IF NOT EXISTS operator_commands(
+  command_id TEXT PRIMARY KEY, action TEXT NOT NULL, container_id TEXT NOT NULL,
+  volume_l REAL NOT NULL, hours REAL NOT NULL, source TEXT NOT NULL, status TEXT NOT NULL,
+  reason TEXT NOT NULL, time_s REAL NOT NULL, visit_id TEXT NOT NULL);
+)SQL";
+
 ContainerRow row_from(const Stmt& s) {
   ContainerRow r;
   r.id = s.text(0);
@@ -219,6 +227,10 @@ void Store::migrate() {
     if (version < 5) {
       exec(kSchemaV5);
       exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '5');");
+    }
+    if (version < 6) {
+      exec(kSchemaV6);
+      exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '6');");
     }
     {
       // This database's instance tag, in every command id it sends: executors keep their
@@ -444,6 +456,53 @@ std::optional<DecisionRow> Store::decision(const std::string& visit_id) const {
   s.bind(1, visit_id);
   if (!s.step()) return std::nullopt;
   return DecisionRow{s.text(0), s.real(1), s.integer(2) != 0, s.real(3), s.text(4)};
+}
+
+bool Store::add_operator_command(const OperatorRow& r) {
+  Stmt s(db_, "INSERT OR IGNORE INTO operator_commands(command_id, action, container_id, "
+              "volume_l, hours, source, status, reason, time_s, visit_id) "
+              "VALUES(?,?,?,?,?,?,?,?,?,?)");
+  s.bind(1, r.command_id).bind(2, r.action).bind(3, r.container_id).bind(4, r.volume_l);
+  s.bind(5, r.hours).bind(6, r.source).bind(7, r.status).bind(8, r.reason).bind(9, r.time_s);
+  s.bind(10, r.visit_id);
+  s.run();
+  return sqlite3_changes(db_) > 0;
+}
+
+void Store::update_operator_command(const std::string& command_id, const std::string& status,
+                                    const std::string& reason, const std::string& visit_id) {
+  Stmt s(db_, "UPDATE operator_commands SET status=?, reason=?, visit_id=? WHERE command_id=?");
+  s.bind(1, status).bind(2, reason).bind(3, visit_id).bind(4, command_id);
+  s.run();
+}
+
+namespace {
+constexpr const char* kOperatorColumns =
+    "SELECT command_id, action, container_id, volume_l, hours, source, status, reason, time_s, "
+    "visit_id FROM operator_commands ";
+OperatorRow operator_row_from(const Stmt& s) {
+  return {s.text(0), s.text(1), s.text(2), s.real(3), s.real(4),
+          s.text(5), s.text(6), s.text(7), s.real(8), s.text(9)};
+}
+}  // namespace
+
+std::optional<OperatorRow> Store::operator_command(const std::string& command_id) const {
+  const std::string sql = std::string(kOperatorColumns) + "WHERE command_id=?";
+  Stmt s(db_, sql.c_str());
+  s.bind(1, command_id);
+  if (!s.step()) return std::nullopt;
+  return operator_row_from(s);
+}
+
+std::vector<OperatorRow> Store::operator_commands(const std::string& container_id) const {
+  const std::string sql =
+      std::string(kOperatorColumns) +
+      (container_id.empty() ? "ORDER BY rowid" : "WHERE container_id=? ORDER BY rowid");
+  Stmt s(db_, sql.c_str());
+  if (!container_id.empty()) s.bind(1, container_id);
+  std::vector<OperatorRow> out;
+  while (s.step()) out.push_back(operator_row_from(s));
+  return out;
 }
 
 std::vector<IrrigationRow> Store::visit_irrigations(const std::string& visit_id) const {

@@ -69,6 +69,8 @@ IWM_DDS_PUBSUB(IrrigationEvent)
 IWM_DDS_PUBSUB(DrainageSample)
 IWM_DDS_PUBSUB(ClimateSample)
 IWM_DDS_PUBSUB(ClimateForecast)
+IWM_DDS_PUBSUB(OperatorCommand)
+IWM_DDS_PUBSUB(OperatorEvent)
 IWM_DDS_PUBSUB(SimClock)
 IWM_DDS_PUBSUB(SimTruth)
 #undef IWM_DDS_PUBSUB
@@ -130,6 +132,10 @@ inline constexpr Topic<Health> kHealth{"iwm/health", QosClass::State};
 inline constexpr Topic<ClimateSample> kClimate{"iwm/greenhouse/climate", QosClass::Sensor};
 inline constexpr Topic<ClimateForecast> kClimateForecast{"iwm/greenhouse/climate_forecast",
                                                          QosClass::State};
+// operator actions (the dashboard, scripts) and the scheduler's answers
+inline constexpr Topic<OperatorCommand> kOperatorCommand{"iwm/operator/command",
+                                                         QosClass::Command};
+inline constexpr Topic<OperatorEvent> kOperatorEvent{"iwm/operator/event", QosClass::Event};
 // simulation only
 inline constexpr Topic<SimClock> kSimClock{"iwm/sim/clock", QosClass::Sensor};
 inline constexpr Topic<SimTruth> kSimTruth{"iwm/sim/truth", QosClass::State};

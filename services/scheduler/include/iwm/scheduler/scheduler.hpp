@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -168,6 +169,28 @@ class Scheduler {
                  const std::string& outcome, const std::string& reason);
   void set_location(const std::string& container_id, const std::string& location);
 
+  /// An operator's command (iwm/operator/command: the dashboard, a script), validated,
+  /// recorded and put into effect like the scheduler's own decisions: "visit" puts the
+  /// container first in due_now, "irrigate" too and its visit irrigates the operator's volume
+  /// instead of the decision (recorded with both), "pause"/"resume" and "skip" keep a
+  /// container from being visited, "pause_schedule"/"resume_schedule" every container. The
+  /// answer's status is "accepted" (executed later: a visit), "executed" (in effect now),
+  /// "rejected" (the reason says why; recorded, nothing done) or "duplicate" (that id was
+  /// taken before: its recorded status, not executed again). Survives a restart (the store's
+  /// operator_commands).
+  struct OperatorAnswer {
+    std::string status;
+    std::string reason;
+  };
+  OperatorAnswer take_operator_command(OperatorRow cmd, double now_s);
+  /// Operator commands whose status changed since the last call (a visit ran them, or was
+  /// abandoned before it could), for the node to publish.
+  std::vector<OperatorRow> take_operator_updates();
+  bool schedule_paused() const { return schedule_paused_; }
+  /// What keeps a container from its planned visits ("" none): "paused", "skipped until day
+  /// D", or "visit requested" (an operator's visit waits).
+  std::string operator_hold(const std::string& container_id, double now_s) const;
+
   const WaterBalance& belief(const std::string& id) const;
   /// A climate station sample / the latest forecast; "" or why it was refused.
   std::string offer_climate(const ClimateObs& o) { return climate_.offer(o); }
@@ -224,6 +247,22 @@ class Scheduler {
   /// the greenhouse's and what its own innovations showed.
   FilterParams filter_params_for(const std::string& container_id) const;
   void apply_drainage(const DrainageRow& d, const IrrigationRow& sent);
+  // Operator commands in effect (rebuilt from the store on start).
+  bool schedule_paused_ = false;
+  std::set<std::string> paused_;
+  std::map<std::string, double> skip_until_s_;
+  std::vector<OperatorRow> operator_visits_;  ///< visit / irrigate, in the order taken
+  std::vector<OperatorRow> operator_updates_;
+  void load_operator_commands();
+  /// The operator's visit waiting for this container, if any (irrigate before visit).
+  const OperatorRow* operator_visit_for(const std::string& container_id) const;
+  /// Applies a waiting "irrigate" to a visit's decision (in assess_and_decide).
+  void apply_operator_irrigation(const std::string& visit_id, const std::string& container_id,
+                                 Decision& d);
+  void operator_visit_started(const std::string& visit_id, const std::string& container_id);
+  void operator_visit_ended(const std::string& visit_id, const std::string& outcome,
+                            const std::string& reason);
+  bool operator_blocked(const std::string& container_id, double now_s) const;
 };
 
 const char* to_string(Scheduler::IrrigationIntake i);

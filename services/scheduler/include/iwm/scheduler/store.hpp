@@ -91,6 +91,20 @@ struct InnovationScatterRow {
   double time_s = 0;
 };
 
+/// An operator's command (the dashboard, a script) and what became of it (schema version 6).
+struct OperatorRow {
+  std::string command_id;
+  std::string action;  ///< visit, irrigate, pause, resume, skip, pause_schedule, resume_schedule
+  std::string container_id;  ///< "" for the schedule's actions
+  double volume_l = 0;       ///< irrigate: the operator's volume
+  double hours = 0;          ///< skip: how long
+  std::string source;        ///< who sent it
+  std::string status;        ///< "accepted", "executed", "rejected"
+  std::string reason;
+  double time_s = 0;         ///< when it was taken (the scheduler's clock)
+  std::string visit_id;      ///< visit / irrigate: the visit that executed it
+};
+
 struct MissionRow {
   std::string id;
   std::string visit_id;
@@ -141,7 +155,7 @@ class Store {
  public:
   /// 1: the registry, visits, measurements, assessments, decisions, missions, irrigations,
   /// water log. 2: + modality_offsets (the assessment's per-container history offsets).
-  static constexpr int kSchemaVersion = 5;
+  static constexpr int kSchemaVersion = 6;
 
   /// Opens (creating when needed) the database at `path` (":memory:" for tests).
   explicit Store(const std::string& path);
@@ -219,6 +233,15 @@ class Store {
   std::vector<IrrigationRow> irrigations(const std::string& container_id = "") const;
   /// Sum of applied litres.
   double applied_litres() const;
+
+  /// Records an operator command once per id: false when that id was recorded before.
+  bool add_operator_command(const OperatorRow& r);
+  /// Updates a recorded command's status, reason and visit.
+  void update_operator_command(const std::string& command_id, const std::string& status,
+                               const std::string& reason, const std::string& visit_id);
+  std::optional<OperatorRow> operator_command(const std::string& command_id) const;
+  /// Every operator command in the order taken (container_id "" : all).
+  std::vector<OperatorRow> operator_commands(const std::string& container_id = "") const;
 
   /// Inserts or replaces the row of (container_id, modality).
   void save_offset(const OffsetRow& r);
