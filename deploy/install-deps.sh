@@ -12,6 +12,8 @@ packages=(
   libeigen3-dev libpcl-dev libopencv-dev liboctomap-dev
   # config, logging, CLI, JSON, persistence, systemd readiness and watchdog (sd_notify)
   libyaml-cpp-dev libspdlog-dev libcli11-dev nlohmann-json3-dev libsqlite3-dev sqlite3 libsystemd-dev
+  # the dashboard: HTTP(S) server, charts served from this host (no CDN)
+  libcpp-httplib-dev libjs-chart.js
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # the launcher and the system tests
@@ -22,6 +24,11 @@ packages=(
 if [ "${IWM_WITH_INTEROP:-1}" = "1" ]; then
   # another vendor's DDS for the interop tests (idlc generates C from our IDL)
   packages+=(cyclonedds-dev cyclonedds-tools)
+fi
+
+if [ "${IWM_WITH_BROWSER:-1}" = "1" ]; then
+  # the dashboard's tests in a real browser (ctest label browser): headless Chromium, Selenium
+  packages+=(chromium chromium-driver python3-selenium)
 fi
 
 missing=()

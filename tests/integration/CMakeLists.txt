@@ -36,8 +36,9 @@ set_tests_properties(integration.database_full PROPERTIES
 file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/bad_config.yaml"
      "sim:\n  speedup: fast\nugv:\n  capacity: x\ncamera:\n  noise:\n    baseline_m: abc\n"
      "soil_surface:\n  plane:\n    max_tilt_deg: abc\narm:\n  control_rate_hz: abc\n"
-     "probe:\n  adc:\n    bits: abc\nscheduler:\n  eto_mm_per_day: abc\n")
-foreach(svc sim camera soil_surface arm probe ugv scheduler)
+     "probe:\n  adc:\n    bits: abc\nscheduler:\n  eto_mm_per_day: abc\n"
+     "dashboard:\n  rate_per_s: abc\n")
+foreach(svc sim camera soil_surface arm probe ugv scheduler dashboard)
   add_test(NAME cli.help.${svc} COMMAND iwm_${svc} --help)
   set_tests_properties(cli.help.${svc} PROPERTIES LABELS unit
                        PASS_REGULAR_EXPRESSION "--config.*--domain.*Configuration \\(section")

@@ -185,7 +185,7 @@ TEST(ShippedConfig, IwmYamlIsTheMergeOfTheSections) {
   const std::string dir = IWM_TEST_CONFIG_DIR;
   const YAML::Node merged = YAML::LoadFile(dir + "/iwm.yaml");
   for (const char* section : {"workstation", "greenhouse", "sim", "ugv", "camera", "soil_surface",
-                              "arm", "probe", "scheduler"}) {
+                              "arm", "probe", "scheduler", "dashboard"}) {
     const YAML::Node part = YAML::LoadFile(dir + "/sections/" + section + ".yaml");
     ASSERT_TRUE(merged[section]) << section << " missing from iwm.yaml";
     EXPECT_EQ(YAML::Dump(merged[section]), YAML::Dump(part[section]))
