@@ -177,6 +177,11 @@ EOF
 EOF
   participant_xml iwm_participant.iwm_scheduler off
   cat <<EOF
+    <!-- The dashboard moves only small samples too; without shared memory it also leaves out
+         the segment every SHM participant maps. -->
+EOF
+  participant_xml iwm_participant.iwm_dashboard off
+  cat <<EOF
   </profiles>
 </dds>
 EOF

@@ -16,7 +16,7 @@
 #                     what anyone on the domain can then do); one of --pki and --insecure is
 #                     required
 #   --role R          workstation (camera, soil_surface, arm, probe [, sim], discovery server)
-#                     or ugv (ugv, scheduler)
+#                     or ugv (ugv, scheduler, dashboard)
 #   --address IP      this computer's address on the Wi-Fi/LAN link
 #   --peers "IP ..."  the other computer(s): unicast initial peers, no multicast
 #   --discovery-server IP:PORT
@@ -65,7 +65,7 @@ done
 
 case "$role" in
   workstation) services="camera soil_surface arm probe" ;;
-  ugv) services="ugv scheduler" ;;
+  ugv) services="ugv scheduler dashboard" ;;
   *) die "--role must be workstation or ugv" ;;
 esac
 [ "$with_sim" = 1 ] && services="sim $services"

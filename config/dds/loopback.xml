@@ -79,5 +79,31 @@
       </rtps>
     </participant>
 
+    <!-- The dashboard too (small samples only): without shared memory it also leaves out the
+         32 MB segment every SHM participant maps (its resident memory, docs/BENCHMARKS.md). -->
+    <participant profile_name="iwm_participant.iwm_dashboard">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>iwm_udp_loopback</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>2</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>5</count>
+              <period><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+          <initialPeersList>
+            <locator>
+              <udpv4><address>127.0.0.1</address></udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+
   </profiles>
 </dds>

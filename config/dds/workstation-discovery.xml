@@ -99,5 +99,41 @@
         </builtin>
       </rtps>
     </participant>
+    <!-- The dashboard moves only small samples too; without shared memory it also leaves out
+         the segment every SHM participant maps. -->
+    <participant profile_name="iwm_participant.iwm_dashboard">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>iwm_udp_link</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>CLIENT</discoveryProtocol>
+            <discoveryServersList>
+              <!-- The GUID prefix of "fast-discovery-server -i 0". -->
+              <RemoteServer prefix="44.53.00.5f.45.50.52.4f.53.49.4d.41">
+                <metatrafficUnicastLocatorList>
+                  <locator>
+                    <udpv4><address>192.168.50.10</address><port>11811</port></udpv4>
+                  </locator>
+                </metatrafficUnicastLocatorList>
+              </RemoteServer>
+            </discoveryServersList>
+            <clientAnnouncementPeriod><sec>1</sec></clientAnnouncementPeriod>
+            <leaseDuration><sec>30</sec></leaseDuration>
+            <leaseAnnouncement><sec>3</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>5</count>
+              <period><nanosec>200000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+          <!-- Unicast only: no multicast listener, nothing sent to 239.255.0.1. -->
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>192.168.50.10</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+        </builtin>
+      </rtps>
+    </participant>
   </profiles>
 </dds>

@@ -83,5 +83,33 @@
         </builtin>
       </rtps>
     </participant>
+    <!-- The dashboard moves only small samples too; without shared memory it also leaves out
+         the segment every SHM participant maps. -->
+    <participant profile_name="iwm_participant.iwm_dashboard">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>iwm_udp_link</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>30</sec></leaseDuration>
+            <leaseAnnouncement><sec>3</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>5</count>
+              <period><nanosec>200000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+          <!-- Unicast only: no multicast listener, nothing sent to 239.255.0.1. -->
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>192.168.50.10</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>192.168.50.10</address></udpv4></locator>
+            <locator><udpv4><address>192.168.50.20</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
   </profiles>
 </dds>

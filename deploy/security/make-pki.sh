@@ -74,14 +74,17 @@ pub[iwm_arm]="iwm/arm/state iwm/arm/sample_feedback iwm/arm/sample_result"
 sub[iwm_arm]="iwm/arm/sample_request iwm/sim/truth iwm/sim/clock"
 pub[iwm_probe]="iwm/soil/probe_reading"
 sub[iwm_probe]="iwm/probe/request iwm/sim/truth iwm/sim/clock"
-pub[iwm_scheduler]="iwm/ugv/mission iwm/camera/capture_request iwm/arm/sample_request iwm/probe/request iwm/irrigation/command iwm/soil/assessment iwm/greenhouse/container_status iwm/greenhouse/plan"
-sub[iwm_scheduler]="iwm/ugv/status iwm/soil/surface iwm/arm/sample_feedback iwm/arm/sample_result iwm/soil/probe_reading iwm/irrigation/event iwm/irrigation/drainage iwm/sim/clock iwm/greenhouse/climate iwm/greenhouse/climate_forecast"
+pub[iwm_scheduler]="iwm/ugv/mission iwm/camera/capture_request iwm/arm/sample_request iwm/probe/request iwm/irrigation/command iwm/soil/assessment iwm/greenhouse/container_status iwm/greenhouse/plan iwm/operator/event"
+sub[iwm_scheduler]="iwm/ugv/status iwm/soil/surface iwm/arm/sample_feedback iwm/arm/sample_result iwm/soil/probe_reading iwm/irrigation/event iwm/irrigation/drainage iwm/sim/clock iwm/greenhouse/climate iwm/greenhouse/climate_forecast iwm/operator/command"
+# The dashboard: everything a grower sees, and operators' commands to the scheduler.
+pub[iwm_dashboard]="iwm/operator/command"
+sub[iwm_dashboard]="iwm/soil/* iwm/greenhouse/* iwm/ugv/status iwm/irrigation/event iwm/operator/event iwm/health iwm/sim/truth"
 # A read-only monitor (dashboards, the tests' observer): soil data, status and outcomes.
 pub[iwm_monitor]=""
 sub[iwm_monitor]="iwm/soil/* iwm/greenhouse/* iwm/ugv/status iwm/arm/sample_result iwm/irrigation/event iwm/health"
-names="iwm_sim iwm_ugv iwm_camera iwm_soil_surface iwm_arm iwm_probe iwm_scheduler iwm_monitor"
+names="iwm_sim iwm_ugv iwm_camera iwm_soil_surface iwm_arm iwm_probe iwm_scheduler iwm_dashboard iwm_monitor"
 # Every service says how it is (iwm/health, docs/architecture.md "Health and watchdog").
-for n in iwm_sim iwm_ugv iwm_camera iwm_soil_surface iwm_arm iwm_probe iwm_scheduler; do
+for n in iwm_sim iwm_ugv iwm_camera iwm_soil_surface iwm_arm iwm_probe iwm_scheduler iwm_dashboard; do
   pub[$n]="${pub[$n]} iwm/health"
 done
 for t in "${tools[@]}"; do

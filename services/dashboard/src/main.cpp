@@ -1,6 +1,11 @@
 // iwm_dashboard: the grower's live web view of the greenhouse over DDS, with operators'
 // actions sent to the scheduler.
+#include <malloc.h>
+
+#include <atomic>
+#include <chrono>
 #include <filesystem>
+#include <thread>
 #include <iostream>
 #include <memory>
 
@@ -37,7 +42,15 @@ int main(int argc, char** argv) {
                "simulation: chart the world's truth (iwm/sim/truth) beside the estimates");
   app.add_flag("--create-token", create_token,
                "create the token file when missing, print its path and exit (installers)");
+  std::string export_dir;
+  auto* export_cmd = app.add_subcommand(
+      "export", "write the pages as a static HTML report of the record (--database) and exit");
+  export_cmd->add_option("--out", export_dir, "directory for report.html and static/")->required();
   CLI11_PARSE(app, argc, argv);
+  // Each HTTP thread would get a malloc arena of its own and keep what a 1,000-container
+  // overview's documents freed (measured: 136 MB resident after 50 parallel overviews, from
+  // 47 MB): two arenas keep the dashboard within its 100 MB (docs/BENCHMARKS.md).
+  mallopt(M_ARENA_MAX, 2);
   try {
     common::init_logging("dashboard", opts.log_level);
   } catch (const std::exception& e) {
@@ -58,12 +71,14 @@ int main(int argc, char** argv) {
     cfg.server.insecure_http = cfg.server.insecure_http || insecure_http;
     cfg.sim_truth = cfg.sim_truth || sim_truth;
 
-    const auto dir = std::filesystem::path(cfg.token_file).parent_path();
-    if (!dir.empty()) std::filesystem::create_directories(dir);
-    cfg.server.token = dashboard::load_or_create_token(cfg.token_file);
-    if (create_token) {
-      std::cout << cfg.token_file << "\n";
-      return 0;
+    if (!export_cmd->parsed()) {  // a report takes no actions: no token
+      const auto dir = std::filesystem::path(cfg.token_file).parent_path();
+      if (!dir.empty()) std::filesystem::create_directories(dir);
+      cfg.server.token = dashboard::load_or_create_token(cfg.token_file);
+      if (create_token) {
+        std::cout << cfg.token_file << "\n";
+        return 0;
+      }
     }
     // The containers of the greenhouse's config (section `greenhouse`), shown before the
     // scheduler's first status arrives.
@@ -83,6 +98,26 @@ int main(int argc, char** argv) {
     }
     std::unique_ptr<dashboard::HistoryDb> history;
     if (!cfg.database.empty()) history = std::make_unique<dashboard::HistoryDb>(cfg.database);
+    if (export_cmd->parsed()) {
+      if (!history) {
+        std::cerr << "iwm_dashboard export: --database FILE is required\n";
+        return 2;
+      }
+      // No DDS: the record only; actions are refused by the page itself.
+      struct NoActions : dashboard::ActionSink {
+        dashboard::ActionResult send(const dashboard::OperatorAction&,
+                                     std::chrono::milliseconds) override {
+          return {"", "rejected", "a report takes no actions", true};
+        }
+      } none;
+      dashboard::LiveState live;
+      dashboard::DashboardServer documents(cfg.server, live, history.get(), none, known);
+      std::vector<std::string> ids;
+      for (const auto& c : history->containers()) ids.push_back(c.id);
+      std::cout << dashboard::export_static(documents, ids, cfg.server.chart_js, export_dir)
+                << "\n";
+      return 0;
+    }
 
     common::install_shutdown_handlers();
     dashboard::LiveState live;
@@ -94,7 +129,18 @@ int main(int argc, char** argv) {
               << "; operator token in " << cfg.token_file << ")" << std::endl;
     IWM_LOG_INFO("serving", "url={} domain={} database=\"{}\" token_file={}", server.url(),
                  opts.domain, cfg.database, cfg.token_file);
+    // What a burst of requests freed goes back to the system within seconds (malloc keeps
+    // it otherwise): the resident memory follows the load, not its peak.
+    std::atomic<bool> trimming{true};
+    std::thread trimmer([&trimming] {
+      while (trimming) {
+        for (int i = 0; i < 50 && trimming; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        malloc_trim(0);
+      }
+    });
     common::block_until_shutdown();
+    trimming = false;
+    trimmer.join();
     server.stop();
     IWM_LOG_INFO("stopped", "service={}", "dashboard");
     if (node.restart_requested()) return iwm::dds::kWatchdogExitCode;

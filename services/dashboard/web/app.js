@@ -26,7 +26,18 @@ function message(text, error) {
   m.textContent = text || '';
   m.className = error ? 'error' : '';
 }
+// A static snapshot (iwm_dashboard export: the run report) carries its documents instead of
+// the API: no live stream, no actions.
+const STATIC = window.IWM_STATIC || null;
 async function getJson(url) {
+  if (STATIC) {
+    if (url.startsWith('/api/containers/')) {
+      const c = STATIC.containers[decodeURIComponent(url.slice(16))];
+      if (!c) throw new Error('not in this report: ' + url);
+      return c;
+    }
+    return STATIC[url.slice(5)];
+  }
   const r = await fetch(url, { cache: 'no-store' });
   if (!r.ok) throw new Error(url + ': ' + r.status + ' ' + (await r.text()));
   return r.json();
@@ -43,6 +54,7 @@ function setRendered(route, t0) {
 // ---- operator actions ----
 function token() { return sessionStorage.getItem('iwm_token') || ''; }
 async function act(path, body) {
+  if (STATIC) return message('This is a report of a finished run: actions need the live dashboard.', true);
   const headers = { 'Content-Type': 'application/json' };
   if (token()) headers.Authorization = 'Bearer ' + token();
   try {
@@ -97,9 +109,10 @@ async function renderOverview(view, t0) {
 function onStatusOverview(c) {
   const old = document.getElementById('tile-' + c.id);
   if (!old || !state.overview) return;
-  const prev = state.overview.containers.find((x) => x.id === c.id) || {};
-  const merged = Object.assign({}, prev, c);
-  merged.band = bandOf(c.available_water_pct);
+  const i = state.overview.containers.findIndex((x) => x.id === c.id);
+  const merged = Object.assign({}, i >= 0 ? state.overview.containers[i] : {}, c);
+  merged.band = bandOf(merged.available_water_pct);
+  if (i >= 0) state.overview.containers[i] = merged;
   const t = tile(merged);
   t.classList.add('flash');
   old.replaceWith(t);
@@ -119,7 +132,8 @@ async function renderContainer(view, id, t0) {
     el('div', {}, el('b', { text: c.taw_mm.toFixed(1) + ' mm' }), 'TAW'),
     el('div', {}, el('b', { text: c.raw_mm.toFixed(1) + ' mm' }), 'RAW (' + pct(c.raw_pct) + ' line)'),
     el('div', {}, el('b', { text: String(c.visits) }), 'visits'),
-    el('div', {}, el('b', { text: c.location }), c.operator_hold || 'no operator hold')));
+    el('div', {}, el('b', { id: 'fact-location', text: c.location }),
+       el('span', { id: 'fact-hold', text: c.operator_hold || 'no operator hold' }))));
   const ml = el('input', { id: 'irrigate-ml', type: 'number', min: '1', step: '10', value: '200' });
   const hours = el('input', { id: 'skip-hours', type: 'number', min: '1', step: '1', value: '24' });
   const base = '/api/containers/' + encodeURIComponent(c.id);
@@ -144,17 +158,18 @@ async function renderContainer(view, id, t0) {
     }
     steps.append(st);
     visits.append(el('tr', {}, el('td', { text: v.visit_id }), el('td', { text: day(v.started_s) }),
-                     el('td', { class: 'num', text: (v.duration_s / 60).toFixed(1) + ' min' }),
+                     el('td', { class: 'num', text: v.status === 'running' ? 'running' : (v.duration_s / 60).toFixed(1) + ' min' }),
                      el('td', { text: v.status + (v.reason ? ': ' + v.reason : '') }), el('td', {}, steps)));
   }
   view.append(el('h2', { text: 'Visits' }), visits);
   const ev = el('table', { id: 'events' }, el('tr', {}, ...['kind', 'id', 'status', 'reason'].map((h) => el('th', { text: h }))));
-  for (const e of [...d.events].reverse()) {
-    ev.append(el('tr', {}, el('td', { text: e.kind + (e.action ? ' ' + e.action : '') }), el('td', { text: e.id }),
-                  el('td', { text: e.status }), el('td', { text: e.reason })));
-  }
+  for (const e of [...d.events].reverse()) ev.append(eventRow(e));
   view.append(el('h2', { text: 'Events since the dashboard started' }), ev);
   setRendered('container', t0);
+}
+function eventRow(e) {
+  return el('tr', {}, el('td', { text: e.kind + (e.action ? ' ' + e.action : '') }), el('td', { text: e.id }),
+            el('td', { text: e.status }), el('td', { text: e.reason }));
 }
 function drawContainerChart(d) {
   const c = d.container;
@@ -213,7 +228,8 @@ async function renderPlan(view, t0) {
     t.append(el('tr', {}, el('td', { class: 'num', text: String(i + 1) }),
                 el('td', {}, el('a', { href: '#/container/' + encodeURIComponent(v.container_id), text: v.container_id })),
                 el('td', { text: v.slot || '' }), el('td', { text: day(v.due_s) }),
-                el('td', { class: 'num', text: ((v.due_s - p.now_s) / 3600).toFixed(1) + ' h' }), el('td', { text: v.reason })));
+                el('td', { class: 'num', text: v.due_s - p.now_s < 180 ? 'now' : ((v.due_s - p.now_s) / 3600).toFixed(1) + ' h' }),
+                el('td', { text: v.reason })));
   });
   view.append(t);
   const box = el('div', { class: 'chart-box small' }, el('canvas', { id: 'plan-chart' }));
@@ -324,11 +340,19 @@ function connectLive() {
     if (state.container && state.route === '#/container/' + encodeURIComponent(c.id)) {
       const f = document.querySelector('#fact-aw b');
       if (f) f.textContent = pct(c.available_water_pct);
+      document.getElementById('fact-location').textContent = c.location;
+      document.getElementById('fact-hold').textContent = c.operator_hold || 'no operator hold';
     }
   });
   es.addEventListener('assessment', (e) => {
     seen(e);
     const a = JSON.parse(e.data);
+    if (state.route === '#/' || state.route === '') {
+      onStatusOverview({ id: a.container_id, confidence: a.confidence, last_assessment: a });
+    }
+    // When each assessment was on the page (the browser test measures the delay).
+    window.iwmSeen = window.iwmSeen || {};
+    window.iwmSeen[a.container_id + '@' + a.visit_id] = Date.now();
     document.body.dataset.lastAssessment = a.container_id + '@' + a.visit_id;
     if (state.container && state.route === '#/container/' + encodeURIComponent(a.container_id) && state.charts.length) {
       const ch = state.charts[0];
@@ -341,6 +365,10 @@ function connectLive() {
   es.addEventListener('event', (e) => {
     seen(e);
     const x = JSON.parse(e.data);
+    const table = document.getElementById('events');
+    if (table && state.route === '#/container/' + encodeURIComponent(x.container_id)) {
+      table.firstChild.after(eventRow(x));  // newest first, under the header
+    }
     if (x.kind === 'operator') message('operator ' + x.action + (x.container_id ? ' ' + x.container_id : '') + ': ' + x.status + ' — ' + x.reason, x.status === 'rejected');
   });
   es.addEventListener('resync', (e) => { seen(e); route(); });
@@ -352,7 +380,12 @@ document.addEventListener('DOMContentLoaded', () => {
   document.getElementById('schedule-toggle').addEventListener('click', (e) =>
     act(e.target.dataset.paused === '1' ? '/api/schedule/resume' : '/api/schedule/pause'));
   window.addEventListener('hashchange', route);
+  if (STATIC) document.body.classList.add('static');  // a report: no actions, no token
   route();
+  if (STATIC) {
+    document.getElementById('live').textContent = 'report';
+    return;
+  }
   connectLive();
   refreshHealthBadge();
   setInterval(refreshHealthBadge, 5000);

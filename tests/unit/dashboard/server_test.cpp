@@ -204,6 +204,31 @@ TEST_F(Fixture, ALiveStreamCarriesANewAssessmentWithinASecond) {
   EXPECT_NE(seen.find("\"visit_id\":\"v7\""), std::string::npos) << seen;
 }
 
+TEST(DashboardExport, WritesTheSamePagesWithTheirDataAsAStaticReport) {
+  LiveState live;
+  RecordingSink sink;
+  ServerOptions o;
+  ContainerLive c = container("c01", 55.0);
+  c.operator_hold = "</script><script>alert(1)</script>";  // text from the graph, escaped
+  DashboardServer documents(o, live, nullptr, sink, {c});
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("iwm-dash-export-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  const std::string report = export_static(documents, {"c01"}, o.chart_js, dir.string());
+  std::ifstream in(report);
+  const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(html.find("src=\"static/data.js\""), std::string::npos);
+  EXPECT_NE(html.find("src=\"static/chart.min.js\""), std::string::npos);
+  EXPECT_EQ(html.find("\"/static/"), std::string::npos);  // relative: it opens from file://
+  std::ifstream d(dir / "static" / "data.js");
+  const std::string data((std::istreambuf_iterator<char>(d)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(data.rfind("window.IWM_STATIC = ", 0), 0u);
+  EXPECT_EQ(data.find("</script>"), std::string::npos);
+  EXPECT_NE(data.find("\"c01\""), std::string::npos);
+  EXPECT_GT(std::filesystem::file_size(dir / "static" / "chart.min.js"), 100000u);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(DashboardServer, RefusesToServeBeyondLoopbackWithoutTls) {
   LiveState live;
   RecordingSink sink;

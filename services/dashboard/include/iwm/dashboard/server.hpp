@@ -117,9 +117,24 @@ class DashboardServer {
   std::thread thread_;
   int port_ = 0;
   std::atomic<int> streams_{0};
+  // The overview's text, reused for a second while nothing live changed (a greenhouse of
+  // 1,000 containers open in many tabs builds it once).
+  std::string overview_text();
+  std::mutex overview_mutex_;
+  std::string overview_cache_;
+  std::uint64_t overview_seq_ = ~0ull;
+  std::chrono::steady_clock::time_point overview_at_;
   std::mutex bucket_mutex_;
   std::map<std::string, Bucket> buckets_;
 };
+
+/// Writes the dashboard's pages as a static snapshot of the record into `dir` (report.html,
+/// static/: the same pages and charts, their data in static/data.js instead of the API, no
+/// live stream and no actions): the run report's HTML beside its Markdown. Returns the
+/// report's path; throws std::runtime_error when a file cannot be written or Chart.js is
+/// missing.
+std::string export_static(const DashboardServer& documents, const std::vector<std::string>& ids,
+                          const std::string& chart_js, const std::string& dir);
 
 /// The token in `file`, or a new one (32 random bytes, hex) written there with mode 0600 when
 /// the file does not exist. Throws std::runtime_error when the file is readable by others or
