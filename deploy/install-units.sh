@@ -164,6 +164,18 @@ if [ -n "$pki" ]; then
   [ -z "$root" ] || sed -i "s|$root/|/|g" "$root$profile"
 fi
 
+if [[ " $services " == *" dashboard "* ]]; then
+  # The operators' token of the dashboard (docs/dashboard.md), made now, readable by the
+  # service user only; kept when there is one.
+  token_file="$root/var/lib/iwm/dashboard.token"
+  if [ ! -s "$token_file" ]; then
+    mkdir -p "$(dirname "$token_file")"
+    (umask 077 && openssl rand -hex 32 >"$token_file")
+    [ -z "$root" ] && id "$user" >/dev/null 2>&1 && chown "$user" "$token_file"
+    echo "install-units: the dashboard's operator token is in /var/lib/iwm/dashboard.token (0600)"
+  fi
+fi
+
 env_file="$root$etc_dir/iwm.env"
 if [ -f "$env_file" ] && [ "$force" = 0 ]; then
   echo "install-units: keeping the existing $etc_dir/iwm.env (--force replaces it)"

@@ -66,6 +66,9 @@ done
 check "ugv target wants ugv and scheduler" has "$u/iwm-ugv.target" "Wants=iwm-profile.service iwm-ugv.service iwm-scheduler.service"
 check "scheduler keeps its database in /var/lib/iwm" has "$u/iwm-scheduler.service" "--database \${IWM_DATABASE}"
 check "scheduler has a state directory" has "$u/iwm-scheduler.service" "^StateDirectory=iwm"
+check "ugv has iwm-dashboard.service on the scheduler's database" has "$u/iwm-dashboard.service" "--database \${IWM_DATABASE}"
+check "the dashboard's token was made at install, 0600" test "$(stat -c %a "$ugv/var/lib/iwm/dashboard.token")" = 600
+check "the dashboard's token is 64 hex digits" grep -Eq '^[0-9a-f]{64}$' "$ugv/var/lib/iwm/dashboard.token"
 p="$ugv/etc/iwm/dds/ugv.xml"
 check "ugv profile binds its address" has "$p" "<address>192.168.50.20</address>"
 check "ugv profile has the workstation as initial peer" has "$p" "<locator><udpv4><address>192.168.50.10</address></udpv4></locator>"

@@ -47,7 +47,8 @@ function destroyCharts() {
   state.charts = [];
 }
 function setRendered(route, t0) {
-  window.iwmRenderMs = performance.now() - t0;
+  window.iwmRenderedAt = performance.now();  // since the navigation started
+  window.iwmRenderMs = window.iwmRenderedAt - t0;
   document.body.dataset.rendered = route;
 }
 
@@ -101,7 +102,8 @@ async function renderOverview(view, t0) {
     s.style.setProperty('--c', colour);
     legend.append(s);
   }
-  view.append(el('h2', { text: o.containers.length + ' containers' + (o.alerts ? ' · ' + o.alerts + ' alerts' : '') }),
+  const plural = (n, w) => n + ' ' + w + (n === 1 ? '' : 's');
+  view.append(el('h2', { text: plural(o.containers.length, 'container') + (o.alerts ? ' · ' + plural(o.alerts, 'alert') : '') }),
               legend, filter, grid);
   updateClock(o.now_s, o.schedule_paused);
   setRendered('overview', t0);
@@ -151,12 +153,16 @@ async function renderContainer(view, id, t0) {
   const visits = el('table', { id: 'visits' }, el('tr', {}, ...['visit', 'started', 'duration', 'status', 'steps'].map((h) => el('th', { text: h }))));
   for (const v of d.visits) {
     const steps = el('details', {}, el('summary', { text: v.steps.length + ' steps' }));
-    const st = el('table', {}, el('tr', {}, ...['step', 'status', 'at', 'took'].map((h) => el('th', { text: h }))));
-    for (const s of v.steps) {
-      st.append(el('tr', {}, el('td', { text: s.step }), el('td', { text: s.status }),
-                    el('td', { text: day(s.time_s) }), el('td', { class: 'num', text: s.duration_s.toFixed(0) + ' s' })));
-    }
-    steps.append(st);
+    // The steps' table is built when opened: a page of 50 visits draws 50 rows, not 400.
+    steps.addEventListener('toggle', () => {
+      if (!steps.open || steps.querySelector('table')) return;
+      const st = el('table', {}, el('tr', {}, ...['step', 'status', 'at', 'took'].map((h) => el('th', { text: h }))));
+      for (const s of v.steps) {
+        st.append(el('tr', {}, el('td', { text: s.step }), el('td', { text: s.status }),
+                      el('td', { text: day(s.time_s) }), el('td', { class: 'num', text: s.duration_s.toFixed(0) + ' s' })));
+      }
+      steps.append(st);
+    });
     visits.append(el('tr', {}, el('td', { text: v.visit_id }), el('td', { text: day(v.started_s) }),
                      el('td', { class: 'num', text: v.status === 'running' ? 'running' : (v.duration_s / 60).toFixed(1) + ' min' }),
                      el('td', { text: v.status + (v.reason ? ': ' + v.reason : '') }), el('td', {}, steps)));
@@ -206,7 +212,8 @@ function drawContainerChart(d) {
     type: 'line',
     data: { datasets },
     options: {
-      animation: false, parsing: true, normalized: true, maintainAspectRatio: false,
+      // Data as {x, y} sorted by x: no parsing (the server thins long lines, chart_points).
+      animation: false, parsing: false, normalized: true, maintainAspectRatio: false,
       interaction: { mode: 'nearest', intersect: false },
       scales: {
         x: { type: 'linear', title: { display: true, text: 'day of the season' }, ticks: { maxTicksLimit: 12 } },

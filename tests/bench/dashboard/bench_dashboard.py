@@ -9,8 +9,9 @@
   - the dashboard's resident memory after those pages and 200 API reads.
 
 Render time is the page's own measure (window.iwmRenderMs: from the route's start to its DOM
-and charts drawn, the documents fetched over HTTP) and the full load (navigation start to
-rendered, performance.now()), each the median of N loads. Prints a Markdown table.
+and charts drawn, the documents fetched over HTTP) and the full load (from the navigation's
+start to the same moment, window.iwmRenderedAt: the page, its scripts and Chart.js loaded and
+parsed too), each the median of N loads. Prints a Markdown table.
 """
 import argparse
 import os
@@ -86,7 +87,7 @@ def measure(d, url, route, name, runs):
         while time.time() < end and d.execute_script("return document.body.dataset.rendered") != name:
             time.sleep(0.01)
         own.append(d.execute_script("return window.iwmRenderMs"))
-        full.append(d.execute_script("return performance.now()"))
+        full.append(d.execute_script("return window.iwmRenderedAt"))
     return statistics.median(own), statistics.median(full), min(own), max(own)
 
 

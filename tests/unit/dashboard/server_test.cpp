@@ -54,7 +54,7 @@ ContainerLive container(const std::string& id, double aw) {
   return c;
 }
 
-struct Fixture : ::testing::Test {
+struct DashboardHttp : ::testing::Test {
   LiveState live;
   RecordingSink sink;
   std::unique_ptr<DashboardServer> server;
@@ -76,7 +76,7 @@ struct Fixture : ::testing::Test {
   void TearDown() override { server->stop(); }
 };
 
-TEST_F(Fixture, TheOverviewHasEveryContainerWithItsBandAndAlerts) {
+TEST_F(DashboardHttp, TheOverviewHasEveryContainerWithItsBandAndAlerts) {
   live.on_status(container("c02", 30.0));  // below RAW (50 %): an alert
   auto c = client();
   const auto res = c.Get("/api/overview");
@@ -100,7 +100,7 @@ TEST_F(Fixture, TheOverviewHasEveryContainerWithItsBandAndAlerts) {
   EXPECT_EQ(c.Get("/api/containers/zz")->status, 404);
 }
 
-TEST_F(Fixture, AnActionWithoutAValidTokenIsRefusedAndNothingIsSent) {
+TEST_F(DashboardHttp, AnActionWithoutAValidTokenIsRefusedAndNothingIsSent) {
   auto c = client();
   auto res = c.Post("/api/containers/c01/visit", "", "application/json");
   ASSERT_TRUE(res);
@@ -113,7 +113,7 @@ TEST_F(Fixture, AnActionWithoutAValidTokenIsRefusedAndNothingIsSent) {
   EXPECT_TRUE(sink.actions().empty());
 }
 
-TEST_F(Fixture, AnActionWithTheTokenReachesTheSinkWithItsValues) {
+TEST_F(DashboardHttp, AnActionWithTheTokenReachesTheSinkWithItsValues) {
   auto c = client();
   const httplib::Headers auth{{"Authorization", "Bearer " + kToken}};
   auto res = c.Post("/api/containers/c01/irrigate", auth, R"({"ml": 250})", "application/json");
@@ -148,7 +148,7 @@ TEST_F(Fixture, AnActionWithTheTokenReachesTheSinkWithItsValues) {
   EXPECT_EQ(sink.actions().size(), 4u);
 }
 
-TEST_F(Fixture, ActionsAreRateLimitedPerClientWrongTokensIncluded) {
+TEST_F(DashboardHttp, ActionsAreRateLimitedPerClientWrongTokensIncluded) {
   ServerOptions o;
   o.burst = 3;
   o.rate_per_s = 0.01;
@@ -170,7 +170,7 @@ TEST_F(Fixture, ActionsAreRateLimitedPerClientWrongTokensIncluded) {
   EXPECT_TRUE(sink.actions().empty());
 }
 
-TEST_F(Fixture, ALiveStreamCarriesANewAssessmentWithinASecond) {
+TEST_F(DashboardHttp, ALiveStreamCarriesANewAssessmentWithinASecond) {
   std::atomic<bool> got{false};
   std::atomic<bool> hello{false};
   std::string seen;
@@ -246,6 +246,48 @@ TEST(DashboardServer, RefusesToServeBeyondLoopbackWithoutTls) {
   EXPECT_TRUE(DashboardServer::loopback("127.0.0.1"));
   EXPECT_TRUE(DashboardServer::loopback("::1"));
   EXPECT_FALSE(DashboardServer::loopback("192.168.1.5"));
+}
+
+TEST(DashboardServer, ServesHttpsWithACertificateBeyondLoopbackToo) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("iwm-dash-tls-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string cert = (dir / "cert.pem").string(), key = (dir / "key.pem").string();
+  const std::string cmd = "openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:P-256 -nodes "
+                          "-days 1 -subj /CN=localhost -keyout " + key + " -out " + cert +
+                          " 2>/dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  LiveState live;
+  RecordingSink sink;
+  ServerOptions o;
+  o.host = "0.0.0.0";  // beyond loopback: allowed with TLS
+  o.port = 0;
+  o.token = kToken;
+  o.tls_cert = cert;
+  o.tls_key = key;
+  DashboardServer s(o, live, nullptr, sink, {container("c01", 70.0)});
+  s.start();
+  EXPECT_EQ(s.url().rfind("https://", 0), 0u) << s.url();
+  httplib::SSLClient c("127.0.0.1", s.port());
+  c.enable_server_certificate_verification(false);  // self-signed for the test
+  const auto res = c.Post("/api/containers/c01/visit", {{"Authorization", "Bearer " + kToken}},
+                          "", "application/json");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 202);
+  httplib::Client plain("127.0.0.1", s.port());
+  EXPECT_FALSE(plain.Get("/api/overview"));  // no plain HTTP on the TLS port
+  s.stop();
+  // A key that does not match is refused with the files named.
+  ServerOptions bad = o;
+  bad.tls_key = cert;
+  DashboardServer b(bad, live, nullptr, sink, {});
+  try {
+    b.start();
+    FAIL() << "started with a certificate as its key";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(cert), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(DashboardToken, IsCreatedPrivateAndRefusedWhenOthersCanReadIt) {
