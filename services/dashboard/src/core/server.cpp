@@ -96,8 +96,7 @@ std::string export_static(const DashboardServer& documents, const std::vector<st
   const std::string chart = read_file(chart_js);
   if (chart.empty()) throw std::runtime_error("Chart.js not found at " + chart_js);
   fs::create_directories(fs::path(dir) / "static");
-  nlohmann::json containers = nlohmann::json::object();
-  for (const auto& id : ids) containers[id] = documents.container(id);
+  const nlohmann::json containers = documents.containers(ids);
   const nlohmann::json data{{"overview", documents.overview()},
                             {"plan", documents.plan()},
                             {"health", documents.health()},
@@ -321,7 +320,18 @@ std::string DashboardServer::overview_text() {
 }
 
 nlohmann::json DashboardServer::container(const std::string& id) const {
-  const auto all = merged();
+  return container_of(id, merged());
+}
+
+nlohmann::json DashboardServer::containers(const std::vector<std::string>& ids) const {
+  const auto all = merged();  // once for all of them
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& id : ids) out[id] = container_of(id, all);
+  return out;
+}
+
+nlohmann::json DashboardServer::container_of(const std::string& id,
+                                             const std::map<std::string, ContainerLive>& all) const {
   const auto it = all.find(id);
   if (it == all.end()) return nullptr;
   nlohmann::json out{{"container", to_json(it->second)}};

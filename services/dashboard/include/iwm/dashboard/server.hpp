@@ -90,6 +90,8 @@ class DashboardServer {
   nlohmann::json overview() const;
   /// null when the container is unknown.
   nlohmann::json container(const std::string& id) const;
+  /// Several, by id (the static report): the registry read once.
+  nlohmann::json containers(const std::vector<std::string>& ids) const;
   nlohmann::json plan() const;
   nlohmann::json health() const;
   nlohmann::json water() const;
@@ -105,6 +107,8 @@ class DashboardServer {
   bool take_token(const std::string& client);  // rate limit
   bool known(const std::string& id) const;
   std::map<std::string, ContainerLive> merged() const;
+  nlohmann::json container_of(const std::string& id,
+                              const std::map<std::string, ContainerLive>& all) const;
   void routes();
 
   ServerOptions o_;
