@@ -204,6 +204,8 @@ void DashboardServer::stop() {
 bool DashboardServer::take_token(const std::string& client) {
   std::lock_guard<std::mutex> lock(bucket_mutex_);
   const auto now = std::chrono::steady_clock::now();
+  // A scan of addresses: start over (before taking a reference into the map).
+  if (buckets_.size() >= 10000 && buckets_.count(client) == 0) buckets_.clear();
   auto [it, fresh] = buckets_.try_emplace(client, Bucket{o_.burst, now});
   auto& b = it->second;
   if (!fresh) {
@@ -211,7 +213,6 @@ bool DashboardServer::take_token(const std::string& client) {
                         b.tokens + o_.rate_per_s * std::chrono::duration<double>(now - b.last).count());
     b.last = now;
   }
-  if (buckets_.size() > 10000) buckets_.clear();  // a scan of addresses: start over
   if (b.tokens < 1.0) return false;
   b.tokens -= 1.0;
   return true;
