@@ -54,6 +54,7 @@ cleanup
 pids=()
 
 echo "== the running graph"
+export -f dashboard_url  # for the command launch.sh runs
 "$root/deploy/launch.sh" --domain "$domain" --log-dir "$dir/logs" -- bash -c '
   dir="$1"; dash="$2"; sched="$3"; domain="$4"; py="$5"; here="$6"; shots="$7"
   "$sched" --domain "$domain" --config "$IWM_CONFIG" --database "$dir/live.db" --visits 0 \
@@ -64,12 +65,9 @@ echo "== the running graph"
     --listen 127.0.0.1:0 --token-file "$dir/token" > "$dir/dashboard-live.log" 2>&1 &
   d=$!
   rc=1
-  url="$(for _ in $(seq 1 100); do u="$(sed -n "s/^iwm_dashboard: serving \(http[^ ]*\) .*/\1/p" "$dir/dashboard-live.log" | head -1)"; [ -n "$u" ] && { echo "$u"; break; }; sleep 0.1; done)"
-  if [ -n "$url" ]; then
+  if url="$(dashboard_url "$dir/dashboard-live.log")"; then
     "$py" "$here/dashboard_browser.py" live "$url" "$dir/live.db" "$dir/scheduler.log" "$dir/token" "$shots"
     rc=$?
-  else
-    echo "the dashboard did not start:"; cat "$dir/dashboard-live.log"
   fi
   kill -TERM "$d" "$s" 2>/dev/null; wait "$d" "$s" 2>/dev/null
   exit $rc' _ "$dir" "$dash" "$sched" "$domain" "$py" "$here" "$shots"

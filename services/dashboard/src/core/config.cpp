@@ -1,7 +1,8 @@
 #include "iwm/dashboard/config.hpp"
 
 #include <cstdlib>
-#include <unistd.h>
+
+#include "iwm/common/ledger.hpp"
 
 namespace iwm::dashboard {
 
@@ -54,13 +55,9 @@ DashboardConfig dashboard_config_from(const common::Params& p) {
   DashboardConfig c;
   parse_listen(p.get_string("listen"), "dashboard.listen", c.server.host, c.server.port);
   c.token_file = p.get_string("token_file");
-  if (c.token_file == "auto" || c.token_file.empty()) {
-    const char* xdg = std::getenv("XDG_STATE_HOME");
-    c.token_file = xdg != nullptr && *xdg != '\0'
-                       ? std::string(xdg) + "/iwm/dashboard.token"
-                       : "/tmp/iwm-state-" + std::to_string(static_cast<long>(::getuid())) +
-                             "/dashboard.token";
-  }
+  // auto: beside the services' other state, as the ledgers resolve it.
+  if (c.token_file.empty()) c.token_file = "auto";
+  c.token_file = common::resolve_state_path(c.token_file, "dashboard.token");
   c.database = p.get_string("database");
   c.server.tls_cert = p.get_string("tls_cert");
   c.server.tls_key = p.get_string("tls_key");
