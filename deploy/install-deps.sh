@@ -16,6 +16,8 @@ packages=(
   libcpp-httplib-dev libjs-chart.js
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # pseudo-terminals for the device tests (the serial probe)
+  socat
   # the launcher and the system tests
   procps psmisc iproute2
   # two-host system tests (namespaces, packet loss), DDS Security PKI, libFuzzer harnesses

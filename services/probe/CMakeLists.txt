@@ -15,7 +15,8 @@ add_library(iwm_probe_core STATIC
   src/core/probe.cpp
   src/core/probe_config.cpp
   src/core/commands.cpp
-  src/core/synthetic.cpp)
+  src/core/synthetic.cpp
+  src/core/serial.cpp)
 add_library(iwm::probe_core ALIAS iwm_probe_core)
 target_include_directories(iwm_probe_core PUBLIC include)
 target_link_libraries(iwm_probe_core PUBLIC iwm_assessment iwm_common

@@ -30,6 +30,14 @@ set_tests_properties(integration.database_full PROPERTIES
   LABELS "integration;fault" TIMEOUT 480 RUN_SERIAL TRUE
   ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")
 
+# The serial probe end to end: `iwm_probe read` on a socat pseudo-terminal, then the service
+# refusing to start without its device (tests/unit/probe/serial_test.cpp has the faults).
+add_test(NAME device.probe_serial
+         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/probe_serial_cli_test.sh" $<TARGET_FILE:iwm_probe>
+                 "${PROJECT_SOURCE_DIR}/tests/unit/probe/data/serial_session.txt")
+set_tests_properties(device.probe_serial PROPERTIES LABELS "integration;device" TIMEOUT 60
+                     SKIP_RETURN_CODE 77)
+
 # Every executable answers --help with its configuration schema, and refuses a malformed
 # config naming the key, before it creates any DDS entity. The bad file has one wrong value in
 # each service's own section.

@@ -1,4 +1,5 @@
-// iwm_probe: the probe service (no subcommand), or `assess` / `calibrate` on the command line.
+// iwm_probe: the probe service (no subcommand), or `assess` / `calibrate` / `read` on the
+// command line.
 #include <CLI/CLI.hpp>
 #include <iostream>
 
@@ -43,6 +44,16 @@ int main(int argc, char** argv) {
   calibrate->add_option("--synthesize", ca.synthesize,
                         "instead: N simulated lab samples of known VWC (sim backend)");
   calibrate->add_option("--seed", ca.seed, "seed of the synthesized samples");
+  probe::ReadArgs ra;
+  auto* read = app.add_subcommand(
+      "read", "read the configured device backend (probe.backend iio or serial) without DDS");
+  read->add_option("--texture", ra.texture, "calibration: coarse, moderately_coarse, medium, fine")
+      ->capture_default_str();
+  read->add_option("--depth", ra.depth_m, "insertion depth the reading assumes, m")
+      ->capture_default_str();
+  read->add_option("--window", ra.window_s, "averaging window, s")->capture_default_str();
+  read->add_option("--count", ra.count, "readings to take")->capture_default_str();
+  read->add_flag("--json", ra.json, "one JSON object per reading");
   app.require_subcommand(0, 1);
   CLI11_PARSE(app, argc, argv);
 
@@ -67,6 +78,7 @@ int main(int argc, char** argv) {
 
   if (*assess) return probe::assess_command(aa, ap, std::cout, std::cerr);
   if (*calibrate) return probe::calibrate_command(ca, *config, std::cout, std::cerr);
+  if (*read) return probe::read_command(ra, *config, std::cout, std::cerr);
 
   try {
     common::install_shutdown_handlers();

@@ -1,8 +1,10 @@
-add_executable(iwm_probe_test probe_model_test.cpp assessment_test.cpp history_test.cpp refit_test.cpp)
+add_executable(iwm_probe_test probe_model_test.cpp assessment_test.cpp history_test.cpp refit_test.cpp
+                              serial_test.cpp)
 target_link_libraries(iwm_probe_test PRIVATE iwm_probe_core iwm_assessment nlohmann_json::nlohmann_json SQLite::SQLite3
                                              GTest::gtest_main)
 target_compile_definitions(iwm_probe_test PRIVATE
-  IWM_PROBE_SECTION="${PROJECT_SOURCE_DIR}/config/sections/probe.yaml")
+  IWM_PROBE_SECTION="${PROJECT_SOURCE_DIR}/config/sections/probe.yaml"
+  IWM_SERIAL_SESSION="${CMAKE_CURRENT_SOURCE_DIR}/data/serial_session.txt")
 target_include_directories(iwm_probe_test PRIVATE "${PROJECT_SOURCE_DIR}/tests/unit")
 iwm_target_defaults(iwm_probe_test)
 gtest_discover_tests(iwm_probe_test PROPERTIES LABELS unit)

@@ -3,10 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include "pty_device.hpp"
 #include "temp_db.hpp"
 
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -15,6 +17,7 @@
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/dds/topics.hpp"
+#include "iwm/probe/serial.hpp"
 
 namespace iwm::probe {
 namespace {
@@ -166,6 +169,88 @@ TEST(ProbeNode, RepeatedIdAfterRestartRepublishesTheStoredReading) {
     }
     node.stop();
   }
+}
+
+}  // namespace
+}  // namespace iwm::probe
+
+namespace iwm::probe {
+namespace {
+
+/// A device backend over DDS: the serial probe on a pty peer streaming at 100 Hz. The node
+/// takes the container's texture from the registry and never subscribes to the world's truth
+/// (only the simulated backend does); a port that cannot be opened stops the node with the
+/// reason.
+TEST(ProbeNode, SerialBackendReadsTheDeviceAndNotTheTruth) {
+  const std::filesystem::path dir = std::filesystem::path(temp_db("serial")).parent_path();
+  const std::filesystem::path link = dir / "ttyIWMNODE";
+  ProbeConfig cfg = test_config(":memory:");
+  cfg.backend = "serial";
+  cfg.serial.device = link.string();
+  cfg.serial.connect_timeout_s = 0.5;
+
+  dds::ParticipantOptions po;
+  po.domain = kDomain;
+  po.name = "probe_serial_node";
+  dds::Participant node_participant(po);
+  try {
+    ProbeNode absent(node_participant, cfg, {{"c1", Texture::Medium}});
+    FAIL() << "a node without its port started";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'serial' cannot start"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot open " + link.string()), std::string::npos)
+        << e.what();
+  }
+
+  iwm::testing::PtyDevice dev(link);
+  std::atomic<bool> streaming{true};
+  std::thread firmware([&] {
+    for (std::uint32_t seq = 0; streaming; ++seq) {
+      dev.send(format_serial_line({seq & 0xFFFFu, 1900 + static_cast<int>(seq % 3), 23.0}) +
+               "\r\n");
+      std::this_thread::sleep_for(10ms);
+    }
+  });
+  struct Join {
+    std::atomic<bool>& flag;
+    std::thread& t;
+    ~Join() {
+      flag = false;
+      t.join();
+    }
+  } join{streaming, firmware};
+
+  ProbeNode node(node_participant, cfg, {{"c1", Texture::Medium}});
+  po.name = "probe_serial_peer";
+  dds::Participant peer(po);
+  dds::Writer<msg::SimTruth> truth(peer, dds::topics::kSimTruth);
+  dds::Writer<msg::ProbeRequest> requests(peer, dds::topics::kProbeRequest);
+  dds::Reader<msg::ProbeReading> readings(peer, dds::topics::kProbeReading);
+  ASSERT_TRUE(requests.wait_for_matched(1, 5s));
+  ASSERT_TRUE(readings.wait_for_matched(1, 5s));
+
+  ASSERT_TRUE(requests.write(request("s1", "c1", 0.01)));
+  auto r1 = wait_for(readings, "s1");
+  ASSERT_TRUE(r1);
+  EXPECT_EQ(r1->quality(), "ok") << r1->reason();
+  EXPECT_EQ(r1->texture(), "medium");
+  EXPECT_EQ(r1->samples(), 10u);
+  EXPECT_GE(r1->raw(), 1900.0);
+  EXPECT_LE(r1->raw(), 1902.0);
+  EXPECT_NEAR(r1->temperature_c(), 23.0, 1e-9);
+
+  ASSERT_TRUE(requests.write(request("s2", "nowhere", 0.01)));
+  auto r2 = wait_for(readings, "s2");
+  ASSERT_TRUE(r2);
+  EXPECT_EQ(r2->quality(), "rejected");
+  EXPECT_NE(r2->reason().find("not in the greenhouse registry"), std::string::npos)
+      << r2->reason();
+  // This node reads no truth; a sim-backend node on the same domain does (the check can fail).
+  EXPECT_FALSE(truth.wait_for_matched(1, 1s));
+  node.stop();
+  ProbeNode sim(node_participant, test_config(":memory:"));
+  EXPECT_TRUE(truth.wait_for_matched(1, 5s));
+  sim.stop();
 }
 
 }  // namespace

@@ -2,22 +2,28 @@
 
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 #include "iwm/common/clock.hpp"
 #include "iwm/common/log.hpp"
 #include "iwm/common/shutdown.hpp"
 #include "iwm/dds/cdr.hpp"
 #include "iwm/dds/convert.hpp"
+#include "iwm/probe/serial.hpp"
 
 namespace iwm::probe {
 
 namespace {
-std::unique_ptr<ProbeBackend> make_backend(const ProbeConfig& c) {
-  if (c.backend == "iio") {
-    return std::make_unique<IioAdcBackend>(c.iio_raw_path, c.reader.front_end.full_scale(),
-                                           c.iio_temperature_path);
+/// The configured backend, checked: one that cannot start throws with the reason.
+std::unique_ptr<ProbeBackend> start_backend(const ProbeConfig& c) {
+  auto b = make_probe_backend(c);
+  std::string why;
+  if (!b->ready(why)) {
+    throw std::runtime_error(std::string("probe backend '") + b->name() +
+                             "' cannot start: " + why);
   }
-  return std::make_unique<SimProbeBackend>(c.reader.front_end, c.sim);
+  IWM_LOG_INFO("probe_backend", "backend={}", b->name());
+  return b;
 }
 
 /// What a request asks, so that an id reused for another request is told apart from a repeat.
@@ -31,15 +37,19 @@ std::string signature(const msg::ProbeRequest& r) {
 ProbeNode::ProbeNode(dds::Participant& participant, ProbeConfig config,
                      std::map<std::string, Texture> registry)
     : config_(std::move(config)),
-      backend_(make_backend(config_)),
+      backend_(start_backend(config_)),
       sim_(dynamic_cast<SimProbeBackend*>(backend_.get())),
       reader_(*backend_, fit_calibrations(config_), config_.reader),
       registry_(std::move(registry)),
       ledger_(common::open_ledger(config_.state, "probe.db", "probe/" + config_.state_scope)),
       writer_(participant, dds::topics::kProbeReading) {
   seq_ = ledger_->counter("reading_seq");
-  truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
-      participant, dds::topics::kSimTruth, [this](const msg::SimTruth& t) { on_truth(t); });
+  // Only the simulation reads the world's truth; a device backend takes the texture from the
+  // greenhouse registry.
+  if (sim_ != nullptr) {
+    truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
+        participant, dds::topics::kSimTruth, [this](const msg::SimTruth& t) { on_truth(t); });
+  }
   request_reader_ = std::make_unique<dds::Reader<msg::ProbeRequest>>(
       participant, dds::topics::kProbeRequest,
       [this](const msg::ProbeRequest& r) { on_request(r); });
@@ -53,6 +63,18 @@ ProbeNode::ProbeNode(dds::Participant& participant, ProbeConfig config,
   health_->counter("ledger.repeats", [this] { return double(ledger_->stats().repeats); });
   health_->counter("ledger.conflicts", [this] { return double(ledger_->stats().conflicts); });
   health_->counter("ledger.write_errors", [this] { return double(ledger_->stats().write_errors); });
+  if (const auto* serial = dynamic_cast<const SerialProbeBackend*>(backend_.get())) {
+    health_->counter("serial.connected",
+                     [serial] { return serial->stats().connected ? 1.0 : 0.0; });
+    health_->counter("serial.disconnects",
+                     [serial] { return double(serial->stats().disconnects); });
+    health_->counter("serial.bad_lines", [serial] {
+      const SerialStats s = serial->stats();
+      return double(s.bad_checksum + s.malformed + s.overlong);
+    });
+    health_->counter("serial.lost_samples",
+                     [serial] { return double(serial->stats().lost_samples); });
+  }
   health_->start();
   // Last: a constructor that throws before this leaves no thread to terminate the process.
   thread_ = std::thread([this] { worker(); });

@@ -1,5 +1,7 @@
 #include "iwm/probe/commands.hpp"
 
+#include "iwm/probe/serial.hpp"
+
 #include <cmath>
 #include <iomanip>
 #include <iterator>
@@ -195,6 +197,84 @@ int calibrate_command(const CalibrateArgs& args, const ProbeConfig& config, std:
       << " ohm, n = " << cal.power_law_exponent() << "\n";
   out << calibration_yaml(texture, knots);
   return 0;
+}
+
+int read_command(const ReadArgs& args, const ProbeConfig& config, std::ostream& out,
+                 std::ostream& err) {
+  Texture texture;
+  try {
+    texture = common::texture_from_name(args.texture);
+  } catch (const std::invalid_argument&) {
+    err << "error: --texture '" << args.texture
+        << "' is unknown (coarse, moderately_coarse, medium, fine)\n";
+    return 2;
+  }
+  if (!check_range(err, "--depth", args.depth_m, 0.0, 0.5, "m") ||
+      !check_range(err, "--window", args.window_s, 0.0, config.max_window_s, "s")) {
+    return 2;
+  }
+  if (args.count < 1 || args.count > 100000) {
+    err << "error: --count " << args.count << " is out of range [1, 100000]\n";
+    return 2;
+  }
+  if (config.backend == "sim") {
+    err << "error: probe.backend is sim: the simulated probe reads the world's truth over DDS; "
+           "`read` is for a device backend (iio, serial)\n";
+    return 2;
+  }
+  std::unique_ptr<ProbeBackend> backend;
+  try {
+    backend = make_probe_backend(config);
+  } catch (const std::exception& e) {
+    err << "error: " << e.what() << "\n";
+    return 2;
+  }
+  std::string why;
+  if (!backend->ready(why)) {
+    err << "error: probe backend '" << backend->name() << "' cannot start: " << why << "\n";
+    return 3;
+  }
+  ProbeReader reader(*backend, fit_calibrations(config), config.reader);
+  bool all_ok = true;
+  for (int i = 0; i < args.count; ++i) {
+    const ProbeReading r = reader.read("bench", texture, args.depth_m, args.window_s);
+    all_ok = all_ok && r.quality == ProbeQuality::Ok;
+    if (args.json) {
+      nlohmann::json j{{"reading", i + 1},
+                       {"quality", quality_name(r.quality)},
+                       {"reason", r.reason},
+                       {"raw", r.raw},
+                       {"raw_std", r.raw_std},
+                       {"resistance_ohm", r.resistance_ohm},
+                       {"temperature_c", r.temperature_c},
+                       {"temperature_measured", r.temperature_measured},
+                       {"vwc", r.vwc},
+                       {"vwc_std", r.vwc_std},
+                       {"samples", r.samples},
+                       {"texture", common::texture_name(texture)}};
+      out << j.dump() << "\n";
+    } else {
+      out << "reading " << (i + 1) << ": " << quality_name(r.quality);
+      if (r.quality != ProbeQuality::Rejected) {
+        out << " raw " << std::fixed << std::setprecision(1) << r.raw << " +/- " << r.raw_std
+            << " counts, " << std::setprecision(0) << r.resistance_ohm << " ohm, "
+            << std::setprecision(1) << r.temperature_c << " degC"
+            << (r.temperature_measured ? " (thermistor)" : " (configured)") << ", vwc "
+            << std::setprecision(3) << r.vwc << " m3/m3, " << r.samples << " samples";
+      }
+      if (!r.reason.empty()) out << " (" << r.reason << ")";
+      out << "\n";
+    }
+  }
+  if (const auto* serial = dynamic_cast<const SerialProbeBackend*>(backend.get())) {
+    const SerialStats s = serial->stats();
+    err << "serial " << config.serial.device << ": " << s.samples << " samples, "
+        << s.dropped_stale << " stale dropped, " << s.bad_checksum << " bad checksums, "
+        << s.malformed << " malformed, " << s.overlong << " overlong, " << s.lost_samples
+        << " lost (" << s.seq_gaps << " gaps), " << s.stalls << " stalls, " << s.disconnects
+        << " disconnects, " << s.connects << " connects\n";
+  }
+  return all_ok ? 0 : 1;
 }
 
 }  // namespace iwm::probe

@@ -379,7 +379,9 @@ ProbeReading ProbeReader::read(const std::string& container_id, Texture texture,
   for (std::size_t i = 0; i < n; ++i) {
     const int c = backend_.sample_raw();
     if (c < 0) {
-      r.reason = std::string("ADC conversion failed (") + backend_.name() + " backend)";
+      r.reason = std::string("ADC conversion failed (") + backend_.name() + " backend";
+      const std::string why = backend_.last_error();
+      r.reason += why.empty() ? std::string(")") : ": " + why + ")";
       return r;
     }
     raw[i] = c;

@@ -3,6 +3,7 @@
 
 #include "iwm/probe/assessment.hpp"
 #include "iwm/probe/probe.hpp"
+#include "iwm/probe/serial.hpp"
 
 namespace iwm::probe {
 namespace {
@@ -40,14 +41,27 @@ const common::Schema& probe_schema() {
                  "assessment models from `iwm_scheduler calibrate`), relative to this file; "
                  "empty: none")
         .add_string("backend", "sim",
-                 "where raw counts come from: sim (SimTruth through the soil models) or iio "
-                 "(a real ADC via Linux IIO sysfs)",
-                 {"sim", "iio"})
+                 "where raw counts come from: sim (SimTruth through the soil models), iio "
+                 "(a real ADC via Linux IIO sysfs) or serial (a microcontroller streaming "
+                 "checksummed lines, docs/probe-serial.md)",
+                 {"sim", "iio", "serial"})
         .add_string("iio.raw_path", "/sys/bus/iio/devices/iio:device0/in_voltage0_raw",
                     "iio backend: file with the raw ADC counts of the divider")
         .add_string("iio.temperature_path", "",
                     "iio backend: the probe thermistor's temperature channel (in_temp_input, "
                     "milli-degC); empty: the probe has none")
+        .add_string("serial.device", "/dev/ttyACM0",
+                    "serial backend: the port (best a /dev/serial/by-id/ link, stable across "
+                    "re-plugging)")
+        .add_int("serial.baud", 115200, "baud", 9600, 921600,
+                 "serial backend: 9600, 19200, 38400, 57600, 115200, 230400, 460800 or 921600")
+        .add_double("serial.sample_timeout_s", 0.5, "s", 0.01, 10.0,
+                    "serial backend: a reading fails when no valid line comes for this long")
+        .add_double("serial.connect_timeout_s", 3.0, "s", 0.05, 60.0,
+                    "serial backend: time to (re)open the port and see a valid line at the "
+                    "start of a reading (and at service start)")
+        .add_int("serial.max_line_bytes", 96, "B", 16, 4096,
+                 "serial backend: longer lines are dropped as garbage")
         .add_int("adc.bits", 12, "bit", 8, 24, "ADC resolution")
         .add_double("adc.reference_v", 3.3, "V", 0.5, 12.0, "ADC reference = divider supply")
         .add_double("adc.divider_ohm", 10000.0, "ohm", 10.0, 1e7,
@@ -118,8 +132,19 @@ ProbeConfig probe_config_from(const common::Params& p) {
   c.backend = p.get_string("backend");
   c.iio_raw_path = p.get_string("iio.raw_path");
   c.iio_temperature_path = p.get_string("iio.temperature_path");
+  c.serial.device = p.get_string("serial.device");
+  c.serial.baud = static_cast<int>(p.get_int("serial.baud"));
+  try {
+    serial_speed_constant(c.serial.baud);
+  } catch (const std::invalid_argument& e) {
+    throw common::ConfigError("serial.baud", e.what());
+  }
+  c.serial.sample_timeout_s = p.get_double("serial.sample_timeout_s");
+  c.serial.connect_timeout_s = p.get_double("serial.connect_timeout_s");
+  c.serial.max_line_bytes = static_cast<std::size_t>(p.get_int("serial.max_line_bytes"));
   ReaderParams& r = c.reader;
   r.front_end.bits = static_cast<int>(p.get_int("adc.bits"));
+  c.serial.full_scale = r.front_end.full_scale();
   r.front_end.reference_v = p.get_double("adc.reference_v");
   r.front_end.divider_ohm = p.get_double("adc.divider_ohm");
   r.sample_rate_hz = p.get_double("sampling.rate_hz");
@@ -207,6 +232,20 @@ std::map<Texture, Calibration> fit_calibrations(const ProbeConfig& c) {
     }
   }
   return out;
+}
+
+}  // namespace iwm::probe
+
+namespace iwm::probe {
+
+std::unique_ptr<ProbeBackend> make_probe_backend(const ProbeConfig& c) {
+  if (c.backend == "iio") {
+    return std::make_unique<IioAdcBackend>(c.iio_raw_path, c.reader.front_end.full_scale(),
+                                           c.iio_temperature_path);
+  }
+  if (c.backend == "serial") return std::make_unique<SerialProbeBackend>(c.serial);
+  if (c.backend == "sim") return std::make_unique<SimProbeBackend>(c.reader.front_end, c.sim);
+  throw common::ConfigError("backend", "unknown backend '" + c.backend + "'");
 }
 
 }  // namespace iwm::probe

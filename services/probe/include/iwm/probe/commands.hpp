@@ -2,6 +2,7 @@
 // The command-line subcommands of iwm_probe, as functions (the executable only parses flags):
 //   iwm_probe assess --vwc V --texture T [--compliance C] [--lightness L] [--json]
 //   iwm_probe calibrate --texture T (--samples FILE | --synthesize N) [--seed S]
+//   iwm_probe read --texture T [--depth M] [--window S] [--count N] [--json]
 // Each returns the process exit code and writes results to `out`, problems to `err`.
 
 #include <optional>
@@ -50,5 +51,20 @@ struct CalibrateArgs {
 /// diagnostics (err). Exit 2 on bad input.
 int calibrate_command(const CalibrateArgs& args, const ProbeConfig& config, std::ostream& out,
                       std::ostream& err);
+
+struct ReadArgs {
+  std::string texture = "medium";  ///< calibration to read with
+  double depth_m = 0.05;           ///< insertion depth the reading assumes, m
+  double window_s = 1.0;
+  int count = 1;
+  bool json = false;
+};
+
+/// Reads `count` times from the configured device backend (iio, serial) without DDS: the
+/// bench check of a probe on its port. One line per reading (JSON with --json), then the
+/// serial link's counters. Exit 0 when every reading is ok, 1 when one is not, 2 on bad input,
+/// 3 when the backend cannot start (the reason on `err`).
+int read_command(const ReadArgs& args, const ProbeConfig& config, std::ostream& out,
+                 std::ostream& err);
 
 }  // namespace iwm::probe

@@ -61,6 +61,15 @@ class ProbeBackend {
   /// per reading after begin(); nullopt when this probe has none or it could not be read (the
   /// reader then compensates with the configured temperature).
   virtual std::optional<double> soil_temperature_c() { return std::nullopt; }
+  /// Why the last begin() or conversion failed, when the backend knows more than "failed"
+  /// (the serial port stalled, the device was unplugged); empty otherwise.
+  virtual std::string last_error() const { return {}; }
+  /// Whether the device answers (checked once at service start: a backend that cannot start
+  /// stops the service with the reason). The simulation is always ready.
+  virtual bool ready(std::string& reason) {
+    (void)reason;
+    return true;
+  }
   virtual const char* name() const = 0;
 };
 
@@ -83,6 +92,18 @@ struct SimProbeParams {
   bool thermistor = true;         ///< the simulated probe carries a thermistor
   double thermistor_sigma_c = 0.3;  ///< its noise per reading, degC (1 sigma)
   std::uint32_t seed = 1;
+};
+
+/// The serial backend's port and timing (serial.hpp, docs/probe-serial.md).
+struct SerialProbeParams {
+  std::string device = "/dev/ttyACM0";  ///< the port (a udev /dev/serial/by-id/ link is best)
+  int baud = 115200;
+  double sample_timeout_s = 0.5;   ///< a reading fails when no valid line comes for this long
+  double connect_timeout_s = 3.0;  ///< begin(): open the port and see a valid line within this
+  double reconnect_backoff_s = 0.1;      ///< first wait between opening attempts, doubled...
+  double reconnect_backoff_max_s = 1.0;  ///< ...up to this
+  std::size_t max_line_bytes = 96;
+  int full_scale = 4095;  ///< from the ADC bits: a larger raw value is a malformed line
 };
 
 /// Simulated pads in the simulated soil of each container (SoilTruth::resistance_ohm).
@@ -124,6 +145,7 @@ class IioAdcBackend final : public ProbeBackend {
   bool begin(const ProbeContext& ctx, std::string& reason) override;
   int sample_raw() override;
   std::optional<double> soil_temperature_c() override;
+  bool ready(std::string& reason) override { return begin(ProbeContext{}, reason); }
   const char* name() const override { return "iio"; }
 
  private:
@@ -273,9 +295,10 @@ const common::Schema& probe_schema();
 std::map<Texture, std::vector<CalibrationPoint>> default_calibration_points();
 
 struct ProbeConfig {
-  std::string backend = "sim";  ///< "sim" or "iio"
+  std::string backend = "sim";  ///< "sim", "iio" or "serial"
   std::string iio_raw_path;     ///< iio backend: sysfs file of raw counts
   std::string iio_temperature_path;  ///< iio backend: thermistor channel (milli-degC), or empty
+  SerialProbeParams serial;          ///< serial backend
   ReaderParams reader;
   SimProbeParams sim;
   double sim_soil_temperature_c = 22.0;
@@ -290,6 +313,8 @@ struct ProbeConfig {
 };
 /// Throws ConfigError naming e.g. "probe.calibration.medium[3]".
 ProbeConfig probe_config_from(const common::Params& p);
+/// The backend the config names (sim, iio, serial); not yet checked with ready().
+std::unique_ptr<ProbeBackend> make_probe_backend(const ProbeConfig& c);
 /// Fits every texture's calibration; ConfigError when a texture is missing or unusable.
 std::map<Texture, Calibration> fit_calibrations(const ProbeConfig& c);
 

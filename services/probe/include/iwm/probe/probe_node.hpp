@@ -1,5 +1,6 @@
 #pragma once
-// The probe service on DDS: subscribes ProbeRequest and SimTruth, reads on a worker thread
+// The probe service on DDS: subscribes ProbeRequest (and SimTruth, with the simulated backend
+// only), reads through the configured backend (sim, iio, serial) on a worker thread
 // (never in the DDS listener) and publishes ProbeReading keyed by container. A repeated
 // request_id (same container, depth and window) republishes the stored reading instead of
 // reading again, also after a restart: executed requests live in the command ledger
@@ -24,9 +25,11 @@ namespace iwm::probe {
 
 class ProbeNode {
  public:
-  /// Creates the entities (throws DdsError) and starts the worker. `registry` gives the texture
-  /// of containers the greenhouse config knows (the iio backend needs it; with the sim backend
-  /// SimTruth's texture wins and a container without SimTruth is rejected).
+  /// Creates the entities (throws DdsError) and starts the worker; throws std::runtime_error
+  /// with the reason when the configured backend cannot start (no port, silent device).
+  /// `registry` gives the texture of containers the greenhouse config knows (the device
+  /// backends need it; with the sim backend SimTruth's texture wins and a container without
+  /// SimTruth is rejected).
   ProbeNode(dds::Participant& participant, ProbeConfig config,
             std::map<std::string, Texture> registry = {});
   ~ProbeNode();
