@@ -375,6 +375,13 @@ probe:
     # the probe thermistor's IIO temperature channel (milli-degC), e.g.
     # /sys/bus/iio/devices/iio:device0/in_temp0_input; empty: the probe has none
     temperature_path: ""
+  # a microcontroller streaming one checksummed line per conversion (docs/probe-serial.md)
+  serial:
+    device: /dev/ttyACM0
+    baud: 115200
+    sample_timeout_s: 0.5
+    connect_timeout_s: 3.0
+    max_line_bytes: 96
   adc:
     bits: 12
     reference_v: 3.3
