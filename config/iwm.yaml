@@ -126,6 +126,7 @@ sim:
 # iwm_ugv: UGV missions with the simulated backend. Defaults equal the schema
 # (iwm_ugv --help prints it).
 ugv:
+  backend: sim              # the vehicle: sim (a real UGV is one more UgvBackend)
   ugv_id: ugv1
   speed_m_per_s: 0.5
   handling_s: 15.0          # pick up / put down
@@ -155,7 +156,7 @@ ugv:
 
 # Camera service (iwm_camera). Defaults equal the schema in services/camera/src/core/camera_config.cpp.
 camera:
-  backend: sim                 # sim | file
+  backend: sim                 # sim | playback (recorded clouds from file.path)
   frame_id: camera_optical
   resolution: 640x480          # 640x480 | 848x480 (D435 depth intrinsics)
   depth_min_m: 0.17            # m, D435 minimum Z at 640x480
@@ -163,7 +164,7 @@ camera:
   stream_rate_hz: 0.0          # Hz, 0: capture only on CaptureRequest
   arm_state_timeout_s: 2.0     # s, wait for an ArmState before refusing a capture
   file:
-    path: ""                   # file backend: a .pcd/.ply or a directory of them
+    path: ""                   # playback backend: a .pcd/.ply or a directory of them
     loop: true
   noise:                       # D435 depth error model
     enabled: true

@@ -1,6 +1,7 @@
 # iwm_ugv: UGV missions with the simulated backend. Defaults equal the schema
 # (iwm_ugv --help prints it).
 ugv:
+  backend: sim              # the vehicle: sim (a real UGV is one more UgvBackend)
   ugv_id: ugv1
   speed_m_per_s: 0.5
   handling_s: 15.0          # pick up / put down

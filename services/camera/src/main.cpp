@@ -12,7 +12,7 @@
 
 int main(int argc, char** argv) {
   using namespace iwm;
-  CLI::App app{"iwm_camera: RGB-D camera service (simulated D435 or file playback)"};
+  CLI::App app{"iwm_camera: RGB-D camera service (simulated D435 or playback of recorded clouds)"};
   common::ServiceOptions opts;
   const common::Schema& schema = camera::camera_schema();
   common::add_service_options(app, opts, schema);
@@ -56,12 +56,8 @@ int main(int argc, char** argv) {
   if (*render) return camera::render_command(ra, cfg, ws, std::cout, std::cerr);
 
   try {
-    std::unique_ptr<camera::CameraBackend> backend;
-    if (cfg.backend == "file") {
-      backend = std::make_unique<camera::FileBackend>(cfg.file_path, cfg.file_loop, cfg.intrinsics);
-    } else {
-      backend = std::make_unique<camera::SimBackend>(cfg.intrinsics, cfg.noise, cfg.scene);
-    }
+    std::unique_ptr<camera::CameraBackend> backend = camera::make_camera_backend(cfg);
+    IWM_LOG_INFO("camera_backend", "backend={}", backend->name());
     common::install_shutdown_handlers();
     iwm::dds::Participant participant({opts.domain, "iwm_camera", opts.profile_file});
     camera::CameraNode node(participant, cfg, ws, std::move(backend));

@@ -28,8 +28,7 @@ int main(int argc, char** argv) {
         !opts.config_file.empty() && YAML::LoadFile(opts.config_file)["greenhouse"]
             ? iwm::common::load_greenhouse(opts.config_file)
             : iwm::common::greenhouse_from(iwm::common::greenhouse_schema().defaults());
-    auto backend = std::make_unique<iwm::ugv::SimulatedBackend>(gh.layout.ugv_home, up.path,
-                                                                up.speed_m_per_s, up.failures);
+    auto backend = iwm::ugv::make_ugv_backend(gh, up);
     auto core = std::make_unique<iwm::ugv::UgvCore>(gh, up, std::move(backend));
     iwm::common::install_shutdown_handlers();
     iwm::ugv::UgvNode node(std::move(core), {opts.domain, opts.profile_file, sp});

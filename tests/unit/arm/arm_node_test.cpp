@@ -241,3 +241,25 @@ TEST(ArmNode, SimulatedArmRunsOnTheSimulationsTime) {
 
 }  // namespace
 }  // namespace iwm::arm
+
+namespace iwm::arm {
+namespace {
+
+// The backend comes from the config through make_arm_device; a name this build lacks stops
+// the node with the reason before any control thread runs.
+TEST(ArmNode, BackendNotBuiltIsRefusedWithTheReason) {
+  ArmConfig config = default_arm_config();
+  config.state.database = ":memory:";
+  config.service.backend = "franka";
+  const iwm::common::Workstation ws;
+  try {
+    ArmNode node(config, ws, {kDomain, "iwm_arm_test_backend", ""});
+    FAIL() << "an arm without its backend started";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("arm.backend 'franka' is not built"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace iwm::arm

@@ -391,3 +391,24 @@ TEST(UgvCore, RefusesAStateThatDoesNotFitTheGreenhouse) {
   EXPECT_TRUE(core.restore(w).has_value());
   EXPECT_EQ(core.status().location, "home");  // unchanged
 }
+
+namespace {
+
+// The vehicle comes from the config: the simulated one by default; a name this build lacks is
+// refused with the reason (the service then exits non-zero).
+TEST(UgvBackendFactory, SimByDefaultAndUnknownRefused) {
+  const Greenhouse gh = layout();
+  UgvParams p = params();
+  const auto b = make_ugv_backend(gh, p);
+  EXPECT_NEAR((b->position() - gh.layout.ugv_home).norm(), 0.0, 1e-12);
+  EXPECT_EQ(ugv_params_from(ugv_schema().defaults()).backend, "sim");
+  p.backend = "amr";
+  try {
+    make_ugv_backend(gh, p);
+    FAIL() << "an unknown vehicle was made";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("ugv.backend 'amr' is not built"), std::string::npos);
+  }
+}
+
+}  // namespace

@@ -93,11 +93,8 @@ ArmNode::ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
         std::lock_guard<std::mutex> lock(inbox_mutex_);
         inbox_.push_back(r);
       });
-  truth_reader_ = std::make_unique<iwm::dds::Reader<msg::SimTruth>>(
-      *participant_, t::kSimTruth, [this](const msg::SimTruth& s) {
-        std::lock_guard<std::mutex> lock(truth_mutex_);
-        truth_[s.container_id()] = s;
-      });
+  device_ = make_arm_device(config_, ws_, *participant_);
+  IWM_LOG_INFO("arm_backend", "backend={}", device_->name());
   health_ = std::make_unique<iwm::dds::HealthReporter>(*participant_);
   iwm::dds::expect_matched(*health_, *request_reader_,
                            std::string("reader ") + t::kSampleRequest.name, "iwm_scheduler");
@@ -202,7 +199,7 @@ long diff_ns(const timespec& a, const timespec& b) {
 
 void ArmNode::control_loop() {
   const double dt = config_.sampler.dt;
-  SimArm backend(config_.sim, SoilSpec{});
+  ArmBackend& backend = device_->backend();
   backend.reset_to(home_tip_);
   Sampler sampler(config_.sampler);
   sampler.set_home(home_tip_);
@@ -232,7 +229,7 @@ void ArmNode::control_loop() {
         Job job = std::move(jobs_.front());
         jobs_.pop_front();
         lock.unlock();
-        backend.set_soil(job.soil);
+        if (job.prep.apply) job.prep.apply();
         std::string reason;
         if (!sampler.start(job.request, m, &reason)) {
           SampleResult r;
@@ -292,27 +289,6 @@ void ArmNode::control_loop() {
       add_ns(next, period_ns);
     }
   }
-}
-
-SoilSpec ArmNode::soil_for(const SampleRequest& r) {
-  SoilSpec soil;
-  soil.model = config_.service.soil_model;
-  std::lock_guard<std::mutex> lock(truth_mutex_);
-  const auto it = truth_.find(r.container_id);
-  if (it == truth_.end()) {
-    soil.stiffness_n_per_m = config_.service.default_soil_stiffness_n_per_m;
-    soil.surface_z = r.target.z();
-    IWM_LOG_WARN("no_sim_truth", "container={} soil_stiffness_n_per_m={} surface=estimate",
-                 r.container_id, soil.stiffness_n_per_m);
-    return soil;
-  }
-  const auto& t = it->second;
-  soil.stiffness_n_per_m = t.soil_stiffness_n_per_m() > 0.0
-                               ? t.soil_stiffness_n_per_m()
-                               : config_.service.default_soil_stiffness_n_per_m;
-  soil.surface_z = ws_.table_z + t.soil_surface_height_m();
-  soil.stone_depth_m = t.stone_depth_m();
-  return soil;
 }
 
 std::optional<std::string> ArmNode::reachable(const SampleRequest& r) const {
@@ -425,12 +401,11 @@ void ArmNode::handle_request(const msg::SampleRequest& req) {
     publish_rejected(req, "rejected", *why);
     return;
   }
-  Job job{r, soil_for(r)};
+  Job job{r, device_->prepare(r)};
   IWM_LOG_INFO("sample_accepted",
-               "request={} container={} target=({:.4f},{:.4f},{:.4f}) force_n={} soil_n_per_m={} "
-               "true_surface_z={:.4f} stone_depth_m={}",
+               "request={} container={} target=({:.4f},{:.4f},{:.4f}) force_n={} device=\"{}\"",
                id, r.container_id, r.target.x(), r.target.y(), r.target.z(), r.force_n,
-               job.soil.stiffness_n_per_m, job.soil.surface_z, job.soil.stone_depth_m);
+               job.prep.log);
   std::lock_guard<std::mutex> lock(jobs_mutex_);
   jobs_.push_back(std::move(job));
 }

@@ -1,7 +1,7 @@
 #pragma once
 // The DDS side of iwm_arm. Threads: the control loop (1 kHz, owns the Sampler and the backend,
 // never touches DDS), the publisher (ArmState, SampleFeedback, SampleResult, request
-// bookkeeping: the command ledger, validation, the container's soil from SimTruth) and the DDS
+// bookkeeping: the command ledger, validation, the device's preparation of each job) and the DDS
 // listener threads (only hand samples over). They meet in mutex-guarded boxes that are held
 // for a copy at most; the control loop only ever try_locks.
 
@@ -22,7 +22,7 @@
 #include "iwm/arm/kinematics.hpp"
 #include "iwm/arm/params.hpp"
 #include "iwm/arm/sampler.hpp"
-#include "iwm/arm/sim_backend.hpp"
+#include "arm_device.hpp"
 #include "iwm/common/ledger.hpp"
 #include "iwm/common/workstation.hpp"
 #include "iwm/dds/endpoint.hpp"
@@ -57,7 +57,7 @@ class ArmNode {
  private:
   struct Job {
     SampleRequest request;
-    SoilSpec soil;
+    ArmDevice::Preparation prep;
   };
   struct Snapshot {
     ArmMeasurement m;
@@ -79,7 +79,6 @@ class ArmNode {
   void publish_state(const Snapshot& s);
   void publish_feedback(const Snapshot& s);
   std::optional<std::string> reachable(const SampleRequest& r) const;
-  SoilSpec soil_for(const SampleRequest& r);
 
   ArmConfig config_;
   iwm::common::Workstation ws_;
@@ -93,15 +92,13 @@ class ArmNode {
   std::unique_ptr<iwm::dds::Writer<iwm::msg::SampleFeedback>> feedback_writer_;
   std::unique_ptr<iwm::dds::Writer<iwm::msg::SampleResult>> result_writer_;
   std::unique_ptr<iwm::dds::Reader<iwm::msg::SampleRequest>> request_reader_;
-  std::unique_ptr<iwm::dds::Reader<iwm::msg::SimTruth>> truth_reader_;
+  std::unique_ptr<ArmDevice> device_;  // the backend (sim reads iwm/sim/truth itself)
   std::unique_ptr<iwm::dds::HealthReporter> health_;  // after the endpoints it watches
   std::atomic<std::uint64_t> rejects_{0};             // requests refused
 
   // listener -> publisher
   std::mutex inbox_mutex_;
   std::deque<iwm::msg::SampleRequest> inbox_;
-  std::mutex truth_mutex_;
-  std::map<std::string, iwm::msg::SimTruth> truth_;
   // publisher -> control
   std::mutex jobs_mutex_;
   std::deque<Job> jobs_;

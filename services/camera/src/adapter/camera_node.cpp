@@ -28,8 +28,11 @@ CameraNode::CameraNode(dds::Participant& participant, CameraConfig config, commo
   if (!info_writer_.write(info)) throw std::runtime_error("cannot publish CameraInfo");
   arm_reader_ = std::make_unique<dds::Reader<msg::ArmState>>(
       participant, dds::topics::kArmState, [this](const msg::ArmState& a) { on_arm(a); });
-  truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
-      participant, dds::topics::kSimTruth, [this](const msg::SimTruth& t) { on_truth(t); });
+  // Only the simulated camera renders the world's truth; a device backend never reads it.
+  if (backend_->name() == "sim") {
+    truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
+        participant, dds::topics::kSimTruth, [this](const msg::SimTruth& t) { on_truth(t); });
+  }
   request_reader_ = std::make_unique<dds::Reader<msg::CaptureRequest>>(
       participant, dds::topics::kCaptureRequest,
       [this](const msg::CaptureRequest& r) { on_request(r); });

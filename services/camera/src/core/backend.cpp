@@ -1,4 +1,5 @@
 #include "iwm/camera/backend.hpp"
+#include "iwm/camera/camera_config.hpp"
 
 #include <algorithm>
 #include <filesystem>
@@ -38,12 +39,12 @@ FileBackend::FileBackend(const std::string& path, bool loop, Intrinsics intrinsi
   } else if (fs::is_regular_file(path, ec)) {
     files_.push_back(path);
   }
-  if (files_.empty()) throw std::runtime_error("file backend: no .pcd/.ply at '" + path + "'");
+  if (files_.empty()) throw std::runtime_error("playback backend: no .pcd/.ply at '" + path + "'");
 }
 
 Frame FileBackend::capture(const Eigen::Isometry3d& T_base_camera, const CaptureContext&) {
   if (next_ >= files_.size()) {
-    if (!loop_) throw std::runtime_error("file backend: end of the file sequence");
+    if (!loop_) throw std::runtime_error("playback backend: end of the recorded sequence");
     next_ = 0;
   }
   Frame f;
@@ -53,6 +54,20 @@ Frame FileBackend::capture(const Eigen::Isometry3d& T_base_camera, const Capture
   f.intrinsics.width = f.cloud.width;
   f.intrinsics.height = f.cloud.height;
   return f;
+}
+
+}  // namespace iwm::camera
+
+namespace iwm::camera {
+
+std::unique_ptr<CameraBackend> make_camera_backend(const CameraConfig& config) {
+  if (config.backend == "playback" || config.backend == "file") {
+    return std::make_unique<FileBackend>(config.file_path, config.file_loop, config.intrinsics);
+  }
+  if (config.backend == "sim") {
+    return std::make_unique<SimBackend>(config.intrinsics, config.noise, config.scene);
+  }
+  throw std::runtime_error("camera.backend '" + config.backend + "' is not built (sim, playback)");
 }
 
 }  // namespace iwm::camera

@@ -7,7 +7,10 @@ namespace iwm::camera {
 const common::Schema& camera_schema() {
   static const common::Schema schema = [] {
     common::Schema s("camera");
-    s.add_string("backend", "sim", "camera backend", {"sim", "file"})
+    s.add_string("backend", "sim",
+                 "camera backend: sim (the simulated D435 renders the world's truth) or playback "
+                 "(recorded .pcd/.ply clouds from file.path; `file` is its former name)",
+                 {"sim", "playback", "file"})
         .add_string("frame_id", "camera_optical", "frame id of the published clouds")
         .add_string("resolution", "640x480", "depth stream (D435 intrinsics)",
                     {"640x480", "848x480"})
@@ -16,8 +19,8 @@ const common::Schema& camera_schema() {
         .add_double("stream_rate_hz", 0.0, "Hz", 0.0, 90.0, "free-running rate; 0: on request")
         .add_double("arm_state_timeout_s", 2.0, "s", 0.0, 60.0,
                     "wait for an arm state before refusing a capture")
-        .add_string("file.path", "", "file backend: a .pcd/.ply file or a directory of them")
-        .add_bool("file.loop", true, "file backend: start again after the last file")
+        .add_string("file.path", "", "playback backend: a .pcd/.ply file or a directory of them")
+        .add_bool("file.loop", true, "playback backend: start again after the last file")
         .add_bool("noise.enabled", true, "simulate D435 depth errors")
         .add_double("noise.subpixel", 0.08, "px", 0.0, 1.0,
                     "disparity RMS: sigma_z = z^2 * subpixel / (f * baseline)")
@@ -68,6 +71,7 @@ CameraConfig camera_config_from(const common::Params& p, const common::Workstati
   CameraConfig c;
   c.state = common::ledger_options(p);
   c.backend = p.get_string("backend");
+  if (c.backend == "file") c.backend = "playback";
   c.frame_id = p.get_string("frame_id");
   const std::string res = p.get_string("resolution");
   c.intrinsics = Intrinsics::d435(res == "848x480" ? 848 : 640, 480);
@@ -80,8 +84,8 @@ CameraConfig camera_config_from(const common::Params& p, const common::Workstati
   c.arm_state_timeout_s = p.get_double("arm_state_timeout_s");
   c.file_path = p.get_string("file.path");
   c.file_loop = p.get_bool("file.loop");
-  if (c.backend == "file" && c.file_path.empty()) {
-    throw common::ConfigError("camera.file.path", "required when backend is 'file'");
+  if (c.backend == "playback" && c.file_path.empty()) {
+    throw common::ConfigError("camera.file.path", "required when backend is 'playback'");
   }
   auto& n = c.noise;
   n.enabled = p.get_bool("noise.enabled");

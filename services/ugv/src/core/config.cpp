@@ -7,7 +7,11 @@ namespace iwm::ugv {
 const common::Schema& ugv_schema() {
   static const common::Schema schema = [] {
     common::Schema s("ugv");
-    s.add_string("ugv_id", "ugv1", "key of the UgvStatus samples")
+    s.add_string("backend", "sim",
+                 "the vehicle: sim (drives the greenhouse layout at speed_m_per_s with the "
+                 "configured failures); a real UGV is one more UgvBackend",
+                 {"sim"})
+        .add_string("ugv_id", "ugv1", "key of the UgvStatus samples")
         .add_double("speed_m_per_s", 0.5, "m/s", 0.01, 10.0, "driving speed")
         .add_double("handling_s", 15.0, "s", 0.0, 3600.0, "time to pick up or put down")
         .add_string("path", "manhattan", "path metric between layout points",
@@ -43,6 +47,7 @@ const common::Schema& ugv_schema() {
 
 UgvParams ugv_params_from(const common::Params& p) {
   UgvParams u;
+  u.backend = p.get_string("backend");
   u.ugv_id = p.get_string("ugv_id");
   if (u.ugv_id.empty()) throw common::ConfigError("ugv.ugv_id", "must not be empty");
   u.speed_m_per_s = p.get_double("speed_m_per_s");

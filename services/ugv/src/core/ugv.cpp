@@ -550,3 +550,16 @@ std::vector<IrrigationEvent> UgvCore::take_irrigation_events() {
 }
 
 }  // namespace iwm::ugv
+
+namespace iwm::ugv {
+
+std::unique_ptr<UgvBackend> make_ugv_backend(const common::Greenhouse& gh,
+                                             const UgvParams& params) {
+  if (params.backend == "sim") {
+    return std::make_unique<SimulatedBackend>(gh.layout.ugv_home, params.path,
+                                              params.speed_m_per_s, params.failures);
+  }
+  throw std::runtime_error("ugv.backend '" + params.backend + "' is not built (sim)");
+}
+
+}  // namespace iwm::ugv

@@ -57,7 +57,7 @@ class SimBackend final : public CameraBackend {
 class FileBackend final : public CameraBackend {
  public:
   FileBackend(const std::string& path, bool loop, Intrinsics intrinsics);
-  std::string name() const override { return "file"; }
+  std::string name() const override { return "playback"; }
   Intrinsics intrinsics() const override { return intrinsics_; }
   Frame capture(const Eigen::Isometry3d& T_base_camera, const CaptureContext& ctx) override;
   const std::vector<std::string>& files() const { return files_; }
@@ -68,5 +68,10 @@ class FileBackend final : public CameraBackend {
   std::size_t next_ = 0;
   Intrinsics intrinsics_;
 };
+
+struct CameraConfig;
+/// The backend `config.backend` names (sim, playback). Throws std::runtime_error with the reason
+/// when it cannot start (playback: no .pcd/.ply at file.path).
+std::unique_ptr<CameraBackend> make_camera_backend(const CameraConfig& config);
 
 }  // namespace iwm::camera

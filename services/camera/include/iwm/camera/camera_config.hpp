@@ -12,7 +12,7 @@
 namespace iwm::camera {
 
 struct CameraConfig {
-  std::string backend = "sim";  ///< "sim" or "file"
+  std::string backend = "sim";  ///< "sim" or "playback" ("file" in a config reads as playback)
   std::string frame_id = "camera_optical";
   Intrinsics intrinsics;
   NoiseParams noise;

@@ -74,6 +74,7 @@ enum class IrrigationMode {
 };
 
 struct UgvParams {
+  std::string backend = "sim";  ///< the vehicle (make_ugv_backend)
   std::string ugv_id = "ugv1";
   double speed_m_per_s = 0.5;
   double handling_s = 15.0;  ///< to pick up or put down a container
@@ -90,6 +91,11 @@ struct UgvParams {
 /// Schema of section `ugv` (defaults equal config/sections/ugv.yaml), and the conversion.
 const common::Schema& ugv_schema();
 UgvParams ugv_params_from(const common::Params& p);
+class UgvBackend;
+/// The vehicle `params.backend` names, starting at the layout's UGV home; std::runtime_error
+/// with the reason when this build has no such backend.
+std::unique_ptr<UgvBackend> make_ugv_backend(const common::Greenhouse& gh,
+                                             const UgvParams& params);
 /// Adapter timing from the same section.
 struct UgvServiceParams {
   double time_scale = 10.0;  ///< simulated seconds per wall second for mission execution
