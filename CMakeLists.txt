@@ -41,7 +41,7 @@ find_package(SQLite3 REQUIRED)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 find_package(PCL 1.12 REQUIRED COMPONENTS common io octree sample_consensus segmentation filters)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
 find_package(octomap REQUIRED)
 
 # Where executables find config/ and the DDS profiles when IWM_CONFIG_DIR is not set.

@@ -10,6 +10,8 @@ packages=(
   libfastrtps-dev fastddsgen fastdds-tools
   # algorithms
   libeigen3-dev libpcl-dev libopencv-dev liboctomap-dev
+  # ChArUco detection for the hand-eye calibration (OpenCV aruco)
+  libopencv-contrib-dev
   # config, logging, CLI, JSON, persistence, systemd readiness and watchdog (sd_notify)
   libyaml-cpp-dev libspdlog-dev libcli11-dev nlohmann-json3-dev libsqlite3-dev sqlite3 libsystemd-dev
   # the dashboard: HTTP(S) server, charts served from this host (no CDN)

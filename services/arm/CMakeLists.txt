@@ -19,10 +19,21 @@ target_include_directories(iwm_arm_adapter PUBLIC src/adapter)
 target_link_libraries(iwm_arm_adapter PUBLIC iwm_arm_core iwm_dds Threads::Threads)
 iwm_target_defaults(iwm_arm_adapter)
 
-# The executable: the `simulate` subcommand and main.
+# Hand-eye calibration: the ChArUco board simulated and detected (OpenCV aruco), AX = XB and
+# the reprojection refinement. Pure: no DDS.
+add_library(iwm_arm_calib STATIC
+  src/calibration/charuco_sim.cpp
+  src/calibration/hand_eye.cpp)
+target_include_directories(iwm_arm_calib PUBLIC include)
+target_link_libraries(iwm_arm_calib PUBLIC iwm_arm_core ${OpenCV_LIBS})
+target_include_directories(iwm_arm_calib SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+iwm_target_defaults(iwm_arm_calib)
+
+# The executable: the `simulate` and `calibrate-hand-eye` subcommands and main.
 add_executable(iwm_arm
   src/main.cpp
-  src/cli/simulate_command.cpp)
+  src/cli/simulate_command.cpp
+  src/cli/calibrate_command.cpp)
 target_include_directories(iwm_arm PRIVATE src)
-target_link_libraries(iwm_arm PRIVATE iwm_arm_adapter nlohmann_json::nlohmann_json)
+target_link_libraries(iwm_arm PRIVATE iwm_arm_adapter iwm_arm_calib nlohmann_json::nlohmann_json)
 iwm_target_defaults(iwm_arm)

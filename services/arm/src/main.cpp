@@ -1,11 +1,13 @@
 // iwm_arm: the arm service (adaptive compliant soil sampling). With no subcommand it runs as a
-// DDS service; `simulate` runs one sampling in the simulated backend and prints JSON.
+// DDS service; `simulate` runs one sampling in the simulated backend and prints JSON;
+// `calibrate-hand-eye` estimates T_f^c from views of a ChArUco board.
 #include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
 
 #include "arm_node.hpp"
 #include "iwm/dds/health.hpp"
+#include "cli/calibrate_command.hpp"
 #include "cli/simulate_command.hpp"
 #include "iwm/arm/params.hpp"
 #include "iwm/common/cli.hpp"
@@ -20,6 +22,8 @@ int main(int argc, char** argv) {
   iwm::common::add_service_options(app, opts, iwm::arm::arm_schema());
   iwm::arm::cli::SimulateOptions sim;
   auto* simulate = iwm::arm::cli::add_simulate_command(app, sim);
+  iwm::arm::cli::CalibrateOptions cal;
+  auto* calibrate = iwm::arm::cli::add_calibrate_command(app, cal);
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -29,7 +33,10 @@ int main(int argc, char** argv) {
     const iwm::arm::ArmConfig config = iwm::arm::arm_config_from(*params);
     if (simulate->parsed()) return iwm::arm::cli::run_simulate(sim, config);
 
-    const auto ws = iwm::common::load_workstation(opts.config_file);
+    const auto ws = opts.config_file.empty()
+                        ? iwm::common::workstation_from(iwm::common::workstation_schema().defaults())
+                        : iwm::common::load_workstation(opts.config_file);
+    if (calibrate->parsed()) return iwm::arm::cli::run_calibrate(cal, ws);
     iwm::common::install_shutdown_handlers();
     iwm::arm::ArmNode node(config, ws, {opts.domain, "iwm_arm", opts.profile_file});
     node.run();
