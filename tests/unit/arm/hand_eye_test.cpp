@@ -49,6 +49,39 @@ TEST(HandEye, EveryMethodSolvesExactMotions) {
   }
 }
 
+// Debian's OpenCV 4.6: with large motions between views Tsai and Daniilidis come out tens of
+// degrees off (measured 39 and 18 deg here) while still rigid. Their AX = XB residuals give
+// them away; the others are right to 0.01 deg.
+TEST(HandEye, MethodsGoneWrongOnLargeMotionsAreMarked) {
+  const Eigen::Isometry3d X = true_mounting();
+  const Eigen::Isometry3d Y = pose({0, 0, 1}, 20.0, {0.1, 0.5, 0.0});
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::vector<Eigen::Isometry3d> F, C;
+  for (int i = 0; i < 10; ++i) {
+    const Eigen::Isometry3d Fi =
+        pose({g(rng), g(rng), g(rng)}, 60.0 * std::abs(g(rng)), {0.1 * g(rng), 0.4, 0.4});
+    F.push_back(Fi);
+    // the board's pose as PnP gives it: 0.01 deg and 0.1 mm of noise
+    C.push_back(pose({g(rng), g(rng), g(rng)}, 0.01, 1e-4 * Eigen::Vector3d(g(rng), g(rng), g(rng))) *
+                (Fi * X).inverse() * Y);
+  }
+  int wrong = 0, right = 0;
+  for (const auto& m : solve_ax_xb(F, C)) {
+    const double err = rotation_angle_deg(m.T_flange_camera.rotation(), X.rotation());
+    if (m.valid) {
+      ++right;
+      EXPECT_LT(err, 0.05) << m.name;
+    } else {
+      ++wrong;
+      EXPECT_NE(m.note.find("inconsistent"), std::string::npos) << m.name << " " << m.note;
+      EXPECT_GT(err, 1.0) << m.name;
+    }
+  }
+  EXPECT_GE(wrong, 1);  // the fault is there (a fixed OpenCV would make this 0: then drop it)
+  EXPECT_GE(right, 3);
+}
+
 TEST(HandEye, RefusesDegeneratePoseSets) {
   EXPECT_NE(degenerate_reason({}).find("at least 3"), std::string::npos);
   std::vector<Eigen::Isometry3d> small, one_axis;

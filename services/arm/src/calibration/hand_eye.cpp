@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <opencv2/calib3d.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -342,6 +343,22 @@ std::vector<MethodResult> solve_ax_xb(const std::vector<Eigen::Isometry3d>& F,
       ax_xb_residuals(F, C, m.T_flange_camera, m.rotation_residual_deg, m.translation_residual_m);
     }
     out.push_back(m);
+  }
+  // A rigid answer can still be wrong: Debian's OpenCV 4.6 Tsai and Daniilidis return rotations
+  // tens of degrees off when the motions between views are large (tested). A method whose
+  // AX = XB residual is far above the best one's is marked so.
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& m : out) {
+    if (m.valid) best = std::min(best, m.rotation_residual_deg);
+  }
+  for (auto& m : out) {
+    if (m.valid && m.rotation_residual_deg > std::max(1.0, 20.0 * best)) {
+      m.valid = false;
+      char buf[120];
+      std::snprintf(buf, sizeof buf, "inconsistent: AX = XB residual %.3f deg (best %.3f deg)",
+                    m.rotation_residual_deg, best);
+      m.note = buf;
+    }
   }
   return out;
 }
