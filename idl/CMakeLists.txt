@@ -43,3 +43,32 @@ target_include_directories(iwm_idl SYSTEM PUBLIC "${gen_dir}" "${gen_dir}/iwm/ms
 target_link_libraries(iwm_idl PUBLIC fastrtps fastcdr)
 target_compile_features(iwm_idl PUBLIC cxx_std_20)
 set_target_properties(iwm_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# ROS 2's conventions on the same DDS (the `ros2` config section, docs/interop.md): the standard
+# messages iwm mirrors its soil data to, and iwm_msgs (deploy/ros2/iwm_msgs has the same as a
+# ROS 2 package). Generated like the rest, into their own library.
+set(IWM_ROS2_IDL_FILES builtin_interfaces std_msgs geometry_msgs iwm_msgs)
+set(ros2_gen_dir "${CMAKE_CURRENT_BINARY_DIR}/generated/ros2")
+file(MAKE_DIRECTORY "${ros2_gen_dir}")
+set(ros2_idl_paths)
+set(ros2_gen_outputs)
+set(ros2_gen_sources)
+foreach(name IN LISTS IWM_ROS2_IDL_FILES)
+  list(APPEND ros2_idl_paths "${CMAKE_CURRENT_SOURCE_DIR}/ros2/${name}.idl")
+  foreach(suffix "" PubSubTypes)
+    list(APPEND ros2_gen_outputs "${ros2_gen_dir}/${name}${suffix}.cxx" "${ros2_gen_dir}/${name}${suffix}.h")
+    list(APPEND ros2_gen_sources "${ros2_gen_dir}/${name}${suffix}.cxx")
+  endforeach()
+endforeach()
+add_custom_command(
+  OUTPUT ${ros2_gen_outputs}
+  COMMAND ${FASTDDSGEN} ${FASTDDSGEN_FLAGS} -I "${CMAKE_CURRENT_SOURCE_DIR}/ros2" -d "${ros2_gen_dir}"
+          ${ros2_idl_paths}
+  DEPENDS ${ros2_idl_paths}
+  COMMENT "fastddsgen: generating C++ for the ROS 2 messages ${IWM_ROS2_IDL_FILES}"
+  VERBATIM)
+add_library(iwm_ros2_idl STATIC ${ros2_gen_sources})
+target_include_directories(iwm_ros2_idl SYSTEM PUBLIC "${ros2_gen_dir}")
+target_link_libraries(iwm_ros2_idl PUBLIC fastrtps fastcdr)
+target_compile_features(iwm_ros2_idl PUBLIC cxx_std_20)
+set_target_properties(iwm_ros2_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)

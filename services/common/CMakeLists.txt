@@ -25,6 +25,11 @@ add_library(iwm_dds STATIC
   src/convert.cpp
   src/health.cpp)
 add_library(iwm::dds ALIAS iwm_dds)
+
+# The ROS 2 mirror of the soil data (`ros2.enabled`): the services that publish it link it.
+add_library(iwm_ros2 STATIC src/ros2.cpp)
+target_link_libraries(iwm_ros2 PUBLIC iwm_dds iwm_ros2_idl)
+iwm_target_defaults(iwm_ros2)
 target_include_directories(iwm_dds PUBLIC include)
 target_link_libraries(iwm_dds PUBLIC iwm_common iwm_idl fastrtps fastcdr Threads::Threads)
 # sd_notify (readiness and the systemd watchdog) when libsystemd is there; without it the

@@ -35,7 +35,7 @@ iwm_target_defaults(iwm_calibration)
 
 add_library(iwm_scheduler_adapter STATIC src/adapter/scheduler_node.cpp)
 target_include_directories(iwm_scheduler_adapter PUBLIC include)
-target_link_libraries(iwm_scheduler_adapter PUBLIC iwm_scheduler_core iwm_dds
+target_link_libraries(iwm_scheduler_adapter PUBLIC iwm_scheduler_core iwm_dds iwm_ros2
                                             PRIVATE nlohmann_json::nlohmann_json)
 iwm_target_defaults(iwm_scheduler_adapter)
 

@@ -25,7 +25,7 @@ if(TARGET iwm_dds)
   add_library(iwm_soil_surface_adapter STATIC src/adapter/soil_surface_node.cpp
                                               src/adapter/convert.cpp)
   target_include_directories(iwm_soil_surface_adapter PUBLIC src)
-  target_link_libraries(iwm_soil_surface_adapter PUBLIC iwm_soil_surface_core iwm_dds)
+  target_link_libraries(iwm_soil_surface_adapter PUBLIC iwm_soil_surface_core iwm_dds iwm_ros2)
   iwm_target_defaults(iwm_soil_surface_adapter)
 
   add_executable(iwm_soil_surface src/main.cpp src/detect_command.cpp)

@@ -29,6 +29,26 @@ add_custom_command(
   COMMENT "idlc: generating Cyclone DDS C types for ${cyclone_idl}"
   VERBATIM)
 
+# The ROS 2 messages of the ros2 mirror (idl/ros2), as rmw_cyclonedds would type them.
+set(cyclone_ros2_idl builtin_interfaces std_msgs geometry_msgs iwm_msgs)
+set(cyclone_ros2_outputs)
+set(cyclone_ros2_inputs)
+set(idlc_ros2_cmds)
+foreach(name IN LISTS cyclone_ros2_idl)
+  list(APPEND cyclone_sources "${cyclone_gen}/${name}.c")
+  list(APPEND cyclone_ros2_outputs "${cyclone_gen}/${name}.c" "${cyclone_gen}/${name}.h")
+  list(APPEND cyclone_ros2_inputs "${PROJECT_SOURCE_DIR}/idl/ros2/${name}.idl")
+  list(APPEND idlc_ros2_cmds COMMAND ${IWM_IDLC} -t -Wno-implicit-extensibility
+       -I "${PROJECT_SOURCE_DIR}/idl/ros2" -o "${cyclone_gen}" "${PROJECT_SOURCE_DIR}/idl/ros2/${name}.idl")
+endforeach()
+add_custom_command(
+  OUTPUT ${cyclone_ros2_outputs}
+  COMMAND ${CMAKE_COMMAND} -E make_directory "${cyclone_gen}"
+  ${idlc_ros2_cmds}
+  DEPENDS ${cyclone_ros2_inputs}
+  COMMENT "idlc: generating Cyclone DDS C types for the ROS 2 messages"
+  VERBATIM)
+
 add_executable(iwm_cyclone_echo cyclone_echo.c ${cyclone_sources})
 target_include_directories(iwm_cyclone_echo PRIVATE "${cyclone_gen}")
 target_link_libraries(iwm_cyclone_echo PRIVATE CycloneDDS::ddsc m)

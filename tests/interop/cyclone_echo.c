@@ -4,7 +4,12 @@
  * instance handle the sample arrived on and whether that handle is the one Cyclone computes
  * from the sample's own key (the writer's key hash and ours agree).
  *
- *   iwm_cyclone_echo [--domain N] [--timeout S]
+ *   iwm_cyclone_echo [--domain N] [--timeout S] [--ros2]
+ *
+ * With --ros2 it also subscribes to the ROS 2 mirror of the same data (ros2.enabled): the
+ * topics rt/iwm/soil/surface, rt/iwm/soil/surface/target, rt/iwm/soil/assessment and
+ * rt/iwm/greenhouse/container_status with ROS 2's type names (iwm_msgs::msg::dds_::..._,
+ * geometry_msgs::msg::dds_::PointStamped_), as rmw_cyclonedds would.
  *
  * Runs until SIGINT/SIGTERM or S seconds (default 120). CYCLONEDDS_URI selects the network
  * (tests/interop/cyclone-loopback.xml keeps it on 127.0.0.1). Exit status 0 when at least one
@@ -17,7 +22,9 @@
 #include <string.h>
 
 #include "dds/dds.h"
+#include "geometry_msgs.h"
 #include "greenhouse.h"
+#include "iwm_msgs.h"
 #include "soil.h"
 
 static volatile sig_atomic_t stop_requested = 0;
@@ -133,6 +140,72 @@ static void print_status(const iwm_msg_ContainerStatus* c, const dds_sample_info
   printf(",\"visits\":%u}\n", c->visits);
 }
 
+/* The ROS 2 mirror: no key; the header is ROS 2's (stamp sec/nanosec, frame_id). */
+static void put_ros_common(const char* topic, const char* container_id,
+                           const struct std_msgs_msg_dds__Header_* h) {
+  printf("{\"topic\":\"%s\",\"container_id\":", topic);
+  put_str(container_id);
+  printf(",\"stamp_sec\":%d,\"stamp_nanosec\":%u,\"frame_id\":", h->stamp.sec, h->stamp.nanosec);
+  put_str(h->frame_id);
+}
+
+static void put_point(const char* name, const struct geometry_msgs_msg_dds__Point_* p) {
+  printf(",\"%s\":[", name);
+  put_num(p->x);
+  putchar(',');
+  put_num(p->y);
+  putchar(',');
+  put_num(p->z);
+  putchar(']');
+}
+
+static void print_ros_surface(const iwm_msgs_msg_dds__SoilSurface_* s, const dds_sample_info_t* info,
+                              dds_entity_t reader) {
+  (void)info;
+  (void)reader;
+  put_ros_common("rt/iwm/soil/surface", s->container_id, &s->header);
+  printf(",\"request_id\":");
+  put_str(s->request_id);
+  printf(",\"status\":");
+  put_str(s->status);
+  put_point("center", &s->center);
+  put_point("target", &s->target);
+  printf(",\"inliers\":%u}\n", s->inliers);
+}
+
+static void print_ros_target(const geometry_msgs_msg_dds__PointStamped_* p,
+                             const dds_sample_info_t* info, dds_entity_t reader) {
+  (void)info;
+  (void)reader;
+  put_ros_common("rt/iwm/soil/surface/target", "", &p->header);
+  put_point("point", &p->point);
+  printf("}\n");
+}
+
+static void print_ros_assessment(const iwm_msgs_msg_dds__SoilAssessment_* a,
+                                 const dds_sample_info_t* info, dds_entity_t reader) {
+  (void)info;
+  (void)reader;
+  put_ros_common("rt/iwm/soil/assessment", a->container_id, &a->header);
+  printf(",\"visit_id\":");
+  put_str(a->visit_id);
+  printf(",\"available_water_pct\":");
+  put_num(a->available_water_pct);
+  printf(",\"band\":");
+  put_str(a->band);
+  printf(",\"modalities\":%u}\n", a->modalities._length);
+}
+
+static void print_ros_status(const iwm_msgs_msg_dds__ContainerStatus_* c,
+                             const dds_sample_info_t* info, dds_entity_t reader) {
+  (void)info;
+  (void)reader;
+  put_ros_common("rt/iwm/greenhouse/container_status", c->container_id, &c->header);
+  printf(",\"available_water_pct\":");
+  put_num(c->available_water_pct);
+  printf(",\"visits\":%u}\n", c->visits);
+}
+
 typedef void (*print_fn)(const void*, const dds_sample_info_t*, dds_entity_t);
 
 struct topic_reader {
@@ -162,6 +235,7 @@ static int drain(struct topic_reader* tr) {
 int main(int argc, char** argv) {
   long domain = 0;
   double timeout_s = 120.0;
+  int ros2 = 0;
   for (int i = 1; i < argc; ++i) {
     if (strcmp(argv[i], "--domain") == 0 && i + 1 < argc) {
       char* end = NULL;
@@ -177,9 +251,12 @@ int main(int argc, char** argv) {
         fprintf(stderr, "cyclone_echo: --timeout must be > 0 seconds\n");
         return 2;
       }
+    } else if (strcmp(argv[i], "--ros2") == 0) {
+      ros2 = 1;
     } else if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-      printf("usage: iwm_cyclone_echo [--domain N] [--timeout S]\n"
-             "Prints iwm soil surfaces, assessments and container statuses as JSON lines.\n");
+      printf("usage: iwm_cyclone_echo [--domain N] [--timeout S] [--ros2]\n"
+             "Prints iwm soil surfaces, assessments and container statuses as JSON lines;\n"
+             "--ros2: also their ROS 2 mirror (rt/iwm/..., ROS 2 type names).\n");
       return 0;
     } else {
       fprintf(stderr, "cyclone_echo: unknown argument '%s' (see --help)\n", argv[i]);
@@ -206,11 +283,21 @@ int main(int argc, char** argv) {
       {"iwm/soil/assessment", &iwm_msg_SoilAssessment_desc, (print_fn)print_assessment, 0, 0},
       {"iwm/greenhouse/container_status", &iwm_msg_ContainerStatus_desc, (print_fn)print_status, 0,
        0},
+      {"rt/iwm/soil/surface", &iwm_msgs_msg_dds__SoilSurface__desc, (print_fn)print_ros_surface, 0,
+       0},
+      {"rt/iwm/soil/surface/target", &geometry_msgs_msg_dds__PointStamped__desc,
+       (print_fn)print_ros_target, 0, 0},
+      {"rt/iwm/soil/assessment", &iwm_msgs_msg_dds__SoilAssessment__desc,
+       (print_fn)print_ros_assessment, 0, 0},
+      {"rt/iwm/greenhouse/container_status", &iwm_msgs_msg_dds__ContainerStatus__desc,
+       (print_fn)print_ros_status, 0, 0},
   };
-  const int n_readers = (int)(sizeof readers / sizeof readers[0]);
+  const int n_readers = ros2 ? (int)(sizeof readers / sizeof readers[0]) : 3;
   const dds_entity_t waitset = dds_create_waitset(participant);
   int rc = 0;
   for (int i = 0; i < n_readers && rc == 0; ++i) {
+    /* The ROS 2 mirror keeps its last 10 samples (not one per key: it has none). */
+    if (i == 3) dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 10);
     const dds_entity_t topic = dds_create_topic(participant, readers[i].desc, readers[i].name, NULL, NULL);
     if (topic < 0) {
       fprintf(stderr, "cyclone_echo: topic %s: %s\n", readers[i].name, dds_strretcode(-topic));
@@ -232,8 +319,8 @@ int main(int argc, char** argv) {
     fprintf(stderr, "cyclone_echo: ready on domain %ld\n", domain);
     const dds_time_t deadline = dds_time() + (dds_duration_t)(timeout_s * 1e9);
     while (!stop_requested && dds_time() < deadline) {
-      dds_attach_t triggered[3];
-      const dds_return_t n = dds_waitset_wait(waitset, triggered, 3, DDS_MSECS(200));
+      dds_attach_t triggered[8];
+      const dds_return_t n = dds_waitset_wait(waitset, triggered, 8, DDS_MSECS(200));
       if (n < 0) {
         fprintf(stderr, "cyclone_echo: wait: %s\n", dds_strretcode(-n));
         rc = 2;

@@ -6,6 +6,7 @@
 #include <sqlite3.h>
 
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -58,12 +59,24 @@ TEST(Interop, CycloneSubscriberDecodesTheSoilDataOfAVisit) {
   fs::create_directories(dir);
   const std::string db = (dir / "iwm.db").string();
   const std::string jsonl = (dir / "cyclone.jsonl").string();
+  // The shipped config with the ROS 2 mirror on (ros2.enabled), beside the calibration file
+  // it names relative to itself.
+  const std::string config = (dir / "iwm.yaml").string();
+  {
+    std::string text = testing::read_text(src + "/config/iwm.yaml");
+    const std::string off = "ros2:\n  enabled: false";
+    const auto at = text.find(off);
+    ASSERT_NE(at, std::string::npos) << "config/iwm.yaml has no ros2.enabled: false";
+    text.replace(at, off.size(), "ros2:\n  enabled: true");
+    std::ofstream(config) << text;
+    fs::copy_file(src + "/config/calibration.yaml", dir / "calibration.yaml");
+  }
   const std::string cmd =
       "IWM_BUILD_DIR=" + bin + " timeout 300 " + src + "/deploy/launch.sh --domain " +
-      std::to_string(kDomain) + " --log-dir " + (dir / "logs").string() + " -- " +
-      std::string(IWM_INTEROP_DIR) + "/echo_during_visit.sh " + IWM_CYCLONE_ECHO + " " + jsonl +
-      " -- " + bin + "/services/scheduler/iwm_scheduler --domain " + std::to_string(kDomain) +
-      " --config " + src + "/config/iwm.yaml --database " + db + " --visits 1";
+      std::to_string(kDomain) + " --config " + config + " --log-dir " + (dir / "logs").string() +
+      " -- " + std::string(IWM_INTEROP_DIR) + "/echo_during_visit.sh " + IWM_CYCLONE_ECHO + " " +
+      jsonl + " --ros2 -- " + bin + "/services/scheduler/iwm_scheduler --domain " +
+      std::to_string(kDomain) + " --config " + config + " --database " + db + " --visits 1";
   std::string out;
   const int rc = testing::run_command(cmd, &out);
   ASSERT_EQ(rc, 0) << out;
@@ -87,6 +100,7 @@ TEST(Interop, CycloneSubscriberDecodesTheSoilDataOfAVisit) {
   // Keys: the instance each sample arrived on is the one Cyclone computes from its key, and
   // there is exactly one instance per container id on each topic.
   for (const auto& [topic, samples] : by_topic) {
+    if (topic.rfind("rt/", 0) == 0) continue;  // the ROS 2 mirror has no key
     std::map<std::string, std::string> instance_of;
     std::set<std::string> instances;
     for (const auto& j : samples) {
@@ -160,6 +174,38 @@ TEST(Interop, CycloneSubscriberDecodesTheSoilDataOfAVisit) {
     EXPECT_EQ(st["visits"].get<int>(), c[0] == visited ? 1 : 0) << c[0];
   }
   EXPECT_EQ(last_status[visited]["location"], "slot");
+
+  // The ROS 2 mirror, read by Cyclone with ROS 2's topic and type names: the same data.
+  const auto& ros_surfaces = by_topic["rt/iwm/soil/surface"];
+  const auto& ros_targets = by_topic["rt/iwm/soil/surface/target"];
+  const auto& ros_assessments = by_topic["rt/iwm/soil/assessment"];
+  const auto& ros_statuses = by_topic["rt/iwm/greenhouse/container_status"];
+  ASSERT_EQ(ros_surfaces.size(), surfaces.size()) << out;
+  ASSERT_FALSE(ros_targets.empty()) << out;
+  ASSERT_EQ(ros_assessments.size(), assessments.size()) << out;
+  ASSERT_FALSE(ros_statuses.empty()) << out;
+  const json* ros_surface = nullptr;
+  for (const auto& j : ros_surfaces) {
+    if (j["request_id"] == s["request_id"]) ros_surface = &j;
+  }
+  ASSERT_NE(ros_surface, nullptr) << "no ROS 2 soil surface for " << s["request_id"];
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_DOUBLE_EQ((*ros_surface)["target"][i].get<double>(), s["target"][i].get<double>());
+    EXPECT_DOUBLE_EQ(ros_targets.back()["point"][i].get<double>(), s["target"][i].get<double>());
+  }
+  EXPECT_EQ((*ros_surface)["frame_id"], "base");
+  EXPECT_EQ(ros_targets.back()["frame_id"], "base");
+  const json& ra = ros_assessments.back();
+  EXPECT_EQ(ra["container_id"], a["container_id"]);
+  EXPECT_EQ(ra["visit_id"], a["visit_id"]);
+  EXPECT_DOUBLE_EQ(ra["available_water_pct"].get<double>(), a["available_water_pct"].get<double>());
+  EXPECT_EQ(ra["band"], a["band"]);
+  EXPECT_EQ(ra["modalities"].get<std::size_t>(), a["modalities"].size());
+  EXPECT_GT(ra["stamp_sec"].get<long long>(), 0);
+  std::map<std::string, json> ros_last_status;
+  for (const auto& j : ros_statuses) ros_last_status[j["container_id"]] = j;
+  EXPECT_EQ(ros_last_status.size(), containers.size());
+  EXPECT_EQ(ros_last_status[visited]["visits"].get<int>(), 1);
   fs::remove_all(dir);
 }
 

@@ -159,7 +159,8 @@ YAML::Node lookup(const YAML::Node& root, const std::string& dotted) {
 const std::set<std::string>& known_sections() {
   static const std::set<std::string> s{"workstation", "greenhouse", "sim",   "camera",
                                        "soil_surface", "arm",        "probe", "ugv",
-                                       "scheduler",    "assessment", "dashboard"};
+                                       "scheduler",    "assessment", "dashboard",
+                                       "ros2"};
   return s;
 }
 
@@ -337,7 +338,7 @@ Params Schema::load_node(const YAML::Node& root, const std::string& origin) cons
       if (known_sections().count(name) == 0) {
         throw ConfigError(name,
                           "unknown section (known: workstation, greenhouse, sim, camera, "
-                          "soil_surface, arm, probe, ugv, scheduler, assessment, dashboard)",
+                          "soil_surface, arm, probe, ugv, scheduler, assessment, dashboard, ros2)",
                           origin);
       }
     }

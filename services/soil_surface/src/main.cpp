@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
         static_cast<std::size_t>(params->get_int("service.max_pending_requests"));
     no.state = common::ledger_options(*params);
     no.ledger_scope = "soil_surface/domain-" + std::to_string(opts.domain);
+    no.ros2 = iwm::dds::load_ros2_options(opts.config_file);
   } catch (const common::ConfigError& e) {
     std::cerr << "configuration rejected: " << e.what() << "\n";
     return 2;

@@ -20,6 +20,18 @@ bool check_range(std::ostream& err, const char* name, double v, double lo, doubl
   return false;
 }
 
+/// The --texture of a subcommand; false (the error on `err`) when it is not an NRCS group.
+bool parse_texture(const std::string& name, std::ostream& err, Texture& out) {
+  try {
+    out = common::texture_from_name(name);
+    return true;
+  } catch (const std::invalid_argument&) {
+    err << "error: --texture '" << name
+        << "' is unknown (coarse, moderately_coarse, medium, fine)\n";
+    return false;
+  }
+}
+
 }  // namespace
 
 std::string assessment_json(const Assessment& a, int indent) {
@@ -51,13 +63,7 @@ std::string assessment_json(const Assessment& a, int indent) {
 int assess_command(const AssessArgs& args, const AssessmentParams& params, std::ostream& out,
                    std::ostream& err) {
   VisitFeatures f;
-  try {
-    f.texture = common::texture_from_name(args.texture);
-  } catch (const std::invalid_argument&) {
-    err << "error: --texture '" << args.texture
-        << "' is unknown (coarse, moderately_coarse, medium, fine)\n";
-    return 2;
-  }
+  if (!parse_texture(args.texture, err, f.texture)) return 2;
   const auto hyd = common::typical_hydraulics(f.texture);
   f.field_capacity = args.field_capacity.value_or(hyd.field_capacity);
   f.wilting_point = args.wilting_point.value_or(hyd.wilting_point);
@@ -140,13 +146,7 @@ int assess_command(const AssessArgs& args, const AssessmentParams& params, std::
 int calibrate_command(const CalibrateArgs& args, const ProbeConfig& config, std::ostream& out,
                       std::ostream& err) {
   Texture texture;
-  try {
-    texture = common::texture_from_name(args.texture);
-  } catch (const std::invalid_argument&) {
-    err << "error: --texture '" << args.texture
-        << "' is unknown (coarse, moderately_coarse, medium, fine)\n";
-    return 2;
-  }
+  if (!parse_texture(args.texture, err, texture)) return 2;
   std::vector<CalibrationPoint> points;
   if (args.synthesize > 0) {
     SimProbeParams sp = config.sim;
@@ -202,13 +202,7 @@ int calibrate_command(const CalibrateArgs& args, const ProbeConfig& config, std:
 int read_command(const ReadArgs& args, const ProbeConfig& config, std::ostream& out,
                  std::ostream& err) {
   Texture texture;
-  try {
-    texture = common::texture_from_name(args.texture);
-  } catch (const std::invalid_argument&) {
-    err << "error: --texture '" << args.texture
-        << "' is unknown (coarse, moderately_coarse, medium, fine)\n";
-    return 2;
-  }
+  if (!parse_texture(args.texture, err, texture)) return 2;
   if (!check_range(err, "--depth", args.depth_m, 0.0, 0.5, "m") ||
       !check_range(err, "--window", args.window_s, 0.0, config.max_window_s, "s")) {
     return 2;

@@ -19,6 +19,7 @@
 #include "iwm/common/clock.hpp"
 #include "iwm/common/log.hpp"
 #include "iwm/common/shutdown.hpp"
+#include "iwm/dds/ros2.hpp"
 #include "iwm/dds/convert.hpp"
 #include "iwm/dds/health.hpp"
 #include "iwm/dds/endpoint.hpp"
@@ -144,6 +145,7 @@ struct SchedulerNode::Impl {
   std::unique_ptr<dds::Writer<msg::SoilAssessment>> assessment_w;
   std::unique_ptr<dds::Writer<msg::ContainerStatus>> status_w;
   std::unique_ptr<dds::Writer<msg::Plan>> plan_w;
+  std::unique_ptr<dds::Ros2GreenhouseMirror> ros2;  // null unless ros2.enabled
   std::unique_ptr<dds::Reader<msg::UgvStatus>> ugv_r;
   std::unique_ptr<dds::Reader<msg::SoilSurface>> surface_r;
   std::unique_ptr<dds::Reader<msg::SampleFeedback>> feedback_r;
@@ -291,6 +293,7 @@ struct SchedulerNode::Impl {
     assessment_w = std::make_unique<dds::Writer<msg::SoilAssessment>>(p, t::kSoilAssessment);
     status_w = std::make_unique<dds::Writer<msg::ContainerStatus>>(p, t::kContainerStatus);
     plan_w = std::make_unique<dds::Writer<msg::Plan>>(p, t::kPlan);
+    ros2 = dds::make_ros2_mirror<dds::Ros2GreenhouseMirror>(p, dds::load_ros2_options(opts.config_file));
 
     ugv_r = std::make_unique<dds::Reader<msg::UgvStatus>>(p, t::kUgvStatus, [this](const msg::UgvStatus& s) {
       events.push(MissionEvent{s.mission_id(), outcome_from(s.mission_state()), s.reason()});
@@ -591,6 +594,7 @@ struct SchedulerNode::Impl {
     out.compliance_m_per_n(f.sample ? f.sample->soil_compliance_m_per_n : 0.0);
     out.lightness(f.surface ? f.surface->lightness : 0.0);
     assessment_w->write(out);
+    if (ros2) ros2->publish(out);
   }
 
   void publish_status(const std::string& id) {
@@ -615,6 +619,7 @@ struct SchedulerNode::Impl {
     s.visits(static_cast<uint32_t>(r.visits));
     s.operator_hold(scheduler->operator_hold(id, now_s()));
     status_w->write(s);
+    if (ros2) ros2->publish(s);
   }
 
   void publish_plan(double now) {

@@ -40,6 +40,7 @@ SoilSurfaceNode::SoilSurfaceNode(dds::Participant& participant, NodeOptions opti
       pipeline_(opt_.settings),
       writer_(participant, dds::topics::kSoilSurface),
       ledger_(common::open_ledger(opt_.state, "soil_surface.db", opt_.ledger_scope)) {
+  ros2_ = dds::make_ros2_mirror<dds::Ros2SoilSurfaceMirror>(participant, opt_.ros2);
   request_reader_ = std::make_unique<dds::Reader<msg::CaptureRequest>>(
       participant, dds::topics::kCaptureRequest,
       [this](const msg::CaptureRequest& r) { on_request(r); });
@@ -191,6 +192,7 @@ void SoilSurfaceNode::publish(const Detection& d, const std::string& container,
   if (!writer_.write(m)) {
     IWM_LOG_ERROR("write_failed", "topic={} request={}", dds::topics::kSoilSurface.name, request);
   }
+  if (ros2_) ros2_->publish(m);
 }
 
 void SoilSurfaceNode::process(const QueuedCloud& q) {

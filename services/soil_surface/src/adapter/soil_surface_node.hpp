@@ -19,6 +19,7 @@
 #include "iwm/common/clock.hpp"
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/health.hpp"
+#include "iwm/dds/ros2.hpp"
 #include "iwm/soil_surface/pipeline.hpp"
 
 namespace iwm::soil_surface {
@@ -32,6 +33,7 @@ struct NodeOptions {
   /// The command ledger (state.*; main sets it from the config, whose default is "auto").
   common::LedgerOptions state{":memory:"};
   std::string ledger_scope = "soil_surface";  ///< main: "soil_surface/domain-<N>"
+  dds::Ros2Options ros2;  ///< the `ros2` section: also publish as ROS 2 topics
 };
 
 class SoilSurfaceNode {
@@ -70,6 +72,7 @@ class SoilSurfaceNode {
   NodeOptions opt_;
   SoilSurfacePipeline pipeline_;
   dds::Writer<msg::SoilSurface> writer_;
+  std::unique_ptr<dds::Ros2SoilSurfaceMirror> ros2_;  // null unless ros2.enabled
   std::unique_ptr<dds::Reader<msg::CaptureRequest>> request_reader_;
   std::unique_ptr<dds::Reader<msg::PointCloud>> cloud_reader_;
   std::unique_ptr<dds::Reader<msg::Image>> image_reader_;
