@@ -44,6 +44,7 @@ check "camera runs the build tree's binary" has "$u/iwm-camera.service" "ExecSta
 check "camera cleans stale shared memory first" has "$u/iwm-camera.service" "^ExecStartPre=-.*/shm-clean.sh$"
 check "the cleaner the units run is installed" test -x "$ws/usr/local/lib/iwm/shm-clean.sh"
 check "probe keeps its state in /var/lib/iwm" has "$u/iwm-probe.service" "^Environment=XDG_STATE_HOME=/var/lib"
+check "probe may open a serial port (group dialout)" has "$u/iwm-probe.service" "^SupplementaryGroups=dialout"
 check "discovery server listens on the workstation" has "$u/iwm-discovery.service" "fast-discovery-server -i 0 -l \${IWM_DISCOVERY_ADDRESS} -p \${IWM_DISCOVERY_PORT}"
 e="$ws/etc/iwm/iwm.env"
 check "env names the domain" has "$e" "^IWM_DOMAIN=7$"
