@@ -47,7 +47,7 @@ set_target_properties(iwm_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # ROS 2's conventions on the same DDS (the `ros2` config section, docs/interop.md): the standard
 # messages iwm mirrors its soil data to, and iwm_msgs (deploy/ros2/iwm_msgs has the same as a
 # ROS 2 package). Generated like the rest, into their own library.
-set(IWM_ROS2_IDL_FILES builtin_interfaces std_msgs geometry_msgs iwm_msgs)
+set(IWM_ROS2_IDL_FILES builtin_interfaces std_msgs geometry_msgs sensor_msgs iwm_msgs)
 set(ros2_gen_dir "${CMAKE_CURRENT_BINARY_DIR}/generated/ros2")
 file(MAKE_DIRECTORY "${ros2_gen_dir}")
 set(ros2_idl_paths)

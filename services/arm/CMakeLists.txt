@@ -16,7 +16,7 @@ iwm_target_defaults(iwm_arm_core)
 # The DDS adapter (ArmNode): the only place that converts messages <-> domain types.
 add_library(iwm_arm_adapter STATIC src/adapter/arm_node.cpp src/adapter/arm_device.cpp)
 target_include_directories(iwm_arm_adapter PUBLIC src/adapter)
-target_link_libraries(iwm_arm_adapter PUBLIC iwm_arm_core iwm_dds Threads::Threads)
+target_link_libraries(iwm_arm_adapter PUBLIC iwm_arm_core iwm_dds iwm_ros2 Threads::Threads)
 iwm_target_defaults(iwm_arm_adapter)
 
 # Hand-eye calibration: the ChArUco board simulated and detected (OpenCV aruco), AX = XB and

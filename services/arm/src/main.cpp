@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
                         : iwm::common::load_workstation(opts.config_file);
     if (calibrate->parsed()) return iwm::arm::cli::run_calibrate(cal, ws);
     iwm::common::install_shutdown_handlers();
-    iwm::arm::ArmNode node(config, ws, {opts.domain, "iwm_arm", opts.profile_file});
+    iwm::arm::ArmNode node(config, ws, {opts.domain, "iwm_arm", opts.profile_file},
+                           iwm::dds::load_ros2_options(opts.config_file));
     node.run();
     return node.restart_requested() ? iwm::dds::kWatchdogExitCode : 0;
   } catch (const iwm::common::ConfigError& e) {

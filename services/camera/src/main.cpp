@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "adapter/camera_node.hpp"
+#include "adapter/ros2_backend.hpp"
 #include "iwm/dds/health.hpp"
 #include "iwm/camera/backend.hpp"
 #include "iwm/common/cli.hpp"
@@ -12,7 +13,8 @@
 
 int main(int argc, char** argv) {
   using namespace iwm;
-  CLI::App app{"iwm_camera: RGB-D camera service (simulated D435 or playback of recorded clouds)"};
+  CLI::App app{"iwm_camera: RGB-D camera service (simulated D435, playback of recorded clouds, or a ROS 2 "
+      "camera driver's PointCloud2)"};
   common::ServiceOptions opts;
   const common::Schema& schema = camera::camera_schema();
   common::add_service_options(app, opts, schema);
@@ -56,10 +58,12 @@ int main(int argc, char** argv) {
   if (*render) return camera::render_command(ra, cfg, ws, std::cout, std::cerr);
 
   try {
-    std::unique_ptr<camera::CameraBackend> backend = camera::make_camera_backend(cfg);
-    IWM_LOG_INFO("camera_backend", "backend={}", backend->name());
     common::install_shutdown_handlers();
     iwm::dds::Participant participant({opts.domain, "iwm_camera", opts.profile_file});
+    std::unique_ptr<camera::CameraBackend> backend =
+        cfg.backend == "ros2" ? std::make_unique<camera::Ros2CameraBackend>(participant, cfg)
+                              : camera::make_camera_backend(cfg);
+    IWM_LOG_INFO("camera_backend", "backend={}", backend->name());
     camera::CameraNode node(participant, cfg, ws, std::move(backend));
     IWM_LOG_INFO("ready", "service={}", "camera");
     common::block_until_shutdown();

@@ -18,6 +18,8 @@ constexpr Topic<gm::PointStamped_> kCenter{"rt/iwm/soil/surface/center", QosClas
 constexpr Topic<rt::SoilAssessment_> kAssessment{"rt/iwm/soil/assessment", QosClass::State};
 constexpr Topic<rt::ContainerStatus_> kStatus{"rt/iwm/greenhouse/container_status",
                                               QosClass::State};
+constexpr Topic<sensor_msgs::msg::dds_::JointState_> kJointStates{"rt/joint_states",
+                                                                  QosClass::Sensor};
 
 gm::Point_ point(const msg::Vector3& v) {
   gm::Point_ p;
@@ -180,6 +182,42 @@ void Ros2GreenhouseMirror::publish(const msg::ContainerStatus& c) {
   status_.write(ros2::to_ros(c));
 }
 
+Ros2JointStateMirror::Ros2JointStateMirror(Participant& p)
+    : joints_(p, kJointStates, [&p] {
+        namespace f = eprosima::fastdds::dds;
+        f::DataWriterQos q = ros2_writer_qos(p);
+        q.reliability().kind = f::BEST_EFFORT_RELIABILITY_QOS;  // a state stream, as ROS 2's
+        q.durability().kind = f::VOLATILE_DURABILITY_QOS;       // joint_state_broadcaster
+        return q;
+      }()) {}
+
+void Ros2JointStateMirror::publish(const msg::ArmState& s) {
+  sensor_msgs::msg::dds_::JointState_ j;
+  j.header(ros2::to_ros(s.header()));
+  std::vector<std::string> names;
+  std::vector<double> q, dq;
+  for (int i = 0; i < 7; ++i) {
+    names.push_back("panda_joint" + std::to_string(i + 1));
+    q.push_back(s.q()[static_cast<std::size_t>(i)]);
+    dq.push_back(s.dq()[static_cast<std::size_t>(i)]);
+  }
+  j.name(std::move(names));
+  j.position(std::move(q));
+  j.velocity(std::move(dq));
+  joints_.write(j);
+}
+
+eprosima::fastdds::dds::DataReaderQos ros2_sensor_reader_qos(const Participant& p) {
+  namespace f = eprosima::fastdds::dds;
+  f::DataReaderQos q = reader_qos(p, QosClass::Sensor);
+  q.reliability().kind = f::BEST_EFFORT_RELIABILITY_QOS;
+  q.durability().kind = f::VOLATILE_DURABILITY_QOS;
+  q.history().kind = f::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = 2;
+  q.data_sharing().off();
+  return q;
+}
+
 template <class Mirror>
 std::unique_ptr<Mirror> make_ros2_mirror(Participant& p, const Ros2Options& options) {
   if (!options.enabled) return nullptr;
@@ -196,5 +234,6 @@ std::unique_ptr<Mirror> make_ros2_mirror(Participant& p, const Ros2Options& opti
 
 template std::unique_ptr<Ros2SoilSurfaceMirror> make_ros2_mirror(Participant&, const Ros2Options&);
 template std::unique_ptr<Ros2GreenhouseMirror> make_ros2_mirror(Participant&, const Ros2Options&);
+template std::unique_ptr<Ros2JointStateMirror> make_ros2_mirror(Participant&, const Ros2Options&);
 
 }  // namespace iwm::dds

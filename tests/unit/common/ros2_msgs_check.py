@@ -13,6 +13,19 @@ ROS_STANDARD = {
     "std_msgs/Header": ["builtin_interfaces/Time stamp", "string frame_id"],
     "geometry_msgs/Point": ["float64 x", "float64 y", "float64 z"],
     "geometry_msgs/PointStamped": ["std_msgs/Header header", "geometry_msgs/Point point"],
+    "sensor_msgs/PointField": ["string name", "uint32 offset", "uint8 datatype", "uint32 count"],
+    "sensor_msgs/PointCloud2": ["std_msgs/Header header", "uint32 height", "uint32 width",
+                                "sensor_msgs/PointField[] fields", "bool is_bigendian",
+                                "uint32 point_step", "uint32 row_step", "uint8[] data",
+                                "bool is_dense"],
+    "sensor_msgs/RegionOfInterest": ["uint32 x_offset", "uint32 y_offset", "uint32 height",
+                                     "uint32 width", "bool do_rectify"],
+    "sensor_msgs/CameraInfo": ["std_msgs/Header header", "uint32 height", "uint32 width",
+                               "string distortion_model", "float64[] d", "float64[9] k",
+                               "float64[9] r", "float64[12] p", "uint32 binning_x",
+                               "uint32 binning_y", "sensor_msgs/RegionOfInterest roi"],
+    "sensor_msgs/JointState": ["std_msgs/Header header", "string[] name", "float64[] position",
+                               "float64[] velocity", "float64[] effort"],
 }
 PRIMITIVE = {"float64": "double", "float32": "float", "int32": "long", "uint32": "unsigned long",
              "int64": "long long", "uint64": "unsigned long long", "bool": "boolean",
@@ -64,7 +77,7 @@ def expected(fields, pkg):
 def main():
     src = sys.argv[1]
     structs = {}
-    for f in ("builtin_interfaces", "std_msgs", "geometry_msgs", "iwm_msgs"):
+    for f in ("builtin_interfaces", "std_msgs", "geometry_msgs", "sensor_msgs", "iwm_msgs"):
         structs.update(idl_structs(os.path.join(src, "idl/ros2/%s.idl" % f)))
     wanted = dict(ROS_STANDARD)
     msg_dir = os.path.join(src, "deploy/ros2/iwm_msgs/msg")

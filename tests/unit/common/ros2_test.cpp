@@ -199,5 +199,36 @@ TEST(Ros2, AssessmentAndContainerStatusReachARos2Subscriber) {
   EXPECT_EQ(gc->next_visit_due().sec(), std::numeric_limits<std::int32_t>::max());
 }
 
+TEST(Ros2, ArmStateReachesARos2SubscriberAsJointState) {
+  Participant pub(opts("ros2_pub_arm"));
+  Participant sub(opts("ros2_echo_arm"));
+  namespace sm = ::sensor_msgs::msg::dds_;
+  fdds::DataReaderQos q = echo_qos(sub);
+  q.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;  // joint_states is best effort
+  Reader<sm::JointState_> joints(
+      sub, Topic<sm::JointState_>{"rt/joint_states", QosClass::Sensor}, q, {});
+  auto mirror = make_ros2_mirror<Ros2JointStateMirror>(pub, Ros2Options{true});
+  ASSERT_NE(mirror, nullptr);
+  ASSERT_TRUE(joints.wait_for_matched(1, 5s));
+  msg::ArmState s;
+  s.arm_id("panda");
+  s.header(header(9, 1, "base"));
+  std::array<double, 7> qa{0.1, -0.7, 0.0, -2.3, 0.0, 1.6, 0.8}, dqa{};
+  s.q(qa);
+  s.dq(dqa);
+  std::optional<sm::JointState_> got;
+  for (int i = 0; i < 20 && !got; ++i) {  // best effort: a few tries
+    mirror->publish(s);
+    got = take_within(joints, 200ms);
+  }
+  ASSERT_TRUE(got);
+  ASSERT_EQ(got->name().size(), 7u);
+  EXPECT_EQ(got->name()[0], "panda_joint1");
+  EXPECT_EQ(got->name()[6], "panda_joint7");
+  ASSERT_EQ(got->position().size(), 7u);
+  EXPECT_DOUBLE_EQ(got->position()[3], -2.3);
+  EXPECT_EQ(got->velocity().size(), 7u);
+}
+
 }  // namespace
 }  // namespace iwm::dds

@@ -63,7 +63,7 @@ Eigen::Matrix3d blend(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, double
 }  // namespace
 
 ArmNode::ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
-                 const iwm::dds::ParticipantOptions& participant)
+                 const iwm::dds::ParticipantOptions& participant, iwm::dds::Ros2Options ros2)
     : config_(config),
       ws_(ws),
       period_hist_(std::make_unique<std::atomic<std::uint32_t>[]>(kPeriodBins)) {
@@ -94,6 +94,7 @@ ArmNode::ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
         inbox_.push_back(r);
       });
   device_ = make_arm_device(config_, ws_, *participant_);
+  ros2_ = iwm::dds::make_ros2_mirror<iwm::dds::Ros2JointStateMirror>(*participant_, ros2);
   IWM_LOG_INFO("arm_backend", "backend={}", device_->name());
   health_ = std::make_unique<iwm::dds::HealthReporter>(*participant_);
   iwm::dds::expect_matched(*health_, *request_reader_,
@@ -505,6 +506,7 @@ void ArmNode::publish_state(const Snapshot& s) {
              : "idle");
   m.active_request_id(s.busy ? s.request_id : "");
   state_writer_->write(m);
+  if (ros2_) ros2_->publish(m);
 }
 
 void ArmNode::publish_feedback(const Snapshot& s) {

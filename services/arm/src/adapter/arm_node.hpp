@@ -28,6 +28,7 @@
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/health.hpp"
 #include "iwm/dds/participant.hpp"
+#include "iwm/dds/ros2.hpp"
 
 namespace iwm::arm {
 
@@ -40,7 +41,7 @@ struct LoopStats {
 class ArmNode {
  public:
   ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
-          const iwm::dds::ParticipantOptions& participant);
+          const iwm::dds::ParticipantOptions& participant, iwm::dds::Ros2Options ros2 = {});
   ~ArmNode();
   ArmNode(const ArmNode&) = delete;
   ArmNode& operator=(const ArmNode&) = delete;
@@ -92,7 +93,8 @@ class ArmNode {
   std::unique_ptr<iwm::dds::Writer<iwm::msg::SampleFeedback>> feedback_writer_;
   std::unique_ptr<iwm::dds::Writer<iwm::msg::SampleResult>> result_writer_;
   std::unique_ptr<iwm::dds::Reader<iwm::msg::SampleRequest>> request_reader_;
-  std::unique_ptr<ArmDevice> device_;  // the backend (sim reads iwm/sim/truth itself)
+  std::unique_ptr<ArmDevice> device_;
+  std::unique_ptr<iwm::dds::Ros2JointStateMirror> ros2_;  // /joint_states, with ros2.enabled  // the backend (sim reads iwm/sim/truth itself)
   std::unique_ptr<iwm::dds::HealthReporter> health_;  // after the endpoints it watches
   std::atomic<std::uint64_t> rejects_{0};             // requests refused
 

@@ -67,6 +67,11 @@ std::unique_ptr<CameraBackend> make_camera_backend(const CameraConfig& config) {
   if (config.backend == "sim") {
     return std::make_unique<SimBackend>(config.intrinsics, config.noise, config.scene);
   }
+  if (config.backend == "ros2") {
+    throw std::runtime_error(
+        "camera.backend 'ros2' needs the DDS participant: the camera service makes it "
+        "(make_ros2_camera_backend)");
+  }
   throw std::runtime_error("camera.backend '" + config.backend + "' is not built (sim, playback)");
 }
 

@@ -8,9 +8,11 @@ const common::Schema& camera_schema() {
   static const common::Schema schema = [] {
     common::Schema s("camera");
     s.add_string("backend", "sim",
-                 "camera backend: sim (the simulated D435 renders the world's truth) or playback "
-                 "(recorded .pcd/.ply clouds from file.path; `file` is its former name)",
-                 {"sim", "playback", "file"})
+                 "camera backend: sim (the simulated D435 renders the world's truth), playback "
+                 "(recorded .pcd/.ply clouds from file.path; `file` is its former name) or ros2 "
+                 "(sensor_msgs/PointCloud2 and CameraInfo from a ROS 2 driver such as "
+                 "realsense-ros, on ros2.cloud_topic and ros2.info_topic)",
+                 {"sim", "playback", "file", "ros2"})
         .add_string("frame_id", "camera_optical", "frame id of the published clouds")
         .add_string("resolution", "640x480", "depth stream (D435 intrinsics)",
                     {"640x480", "848x480"})
@@ -21,6 +23,15 @@ const common::Schema& camera_schema() {
                     "wait for an arm state before refusing a capture")
         .add_string("file.path", "", "playback backend: a .pcd/.ply file or a directory of them")
         .add_bool("file.loop", true, "playback backend: start again after the last file")
+        .add_string("ros2.cloud_topic", "rt/camera/camera/depth/color/points",
+                    "ros2 backend: DDS topic of the organised sensor_msgs/PointCloud2 in the colour "
+                    "optical frame (realsense-ros with pointcloud.enable and align_depth.enable; "
+                    "ROS 2 topic /camera/camera/depth/color/points)")
+        .add_string("ros2.info_topic", "rt/camera/camera/color/camera_info",
+                    "ros2 backend: DDS topic of its sensor_msgs/CameraInfo")
+        .add_double("ros2.wait_s", 1.0, "s", 0.05, 30.0,
+                    "ros2 backend: a capture takes the first cloud that arrives after it was "
+                    "asked, within this long")
         .add_bool("noise.enabled", true, "simulate D435 depth errors")
         .add_double("noise.subpixel", 0.08, "px", 0.0, 1.0,
                     "disparity RMS: sigma_z = z^2 * subpixel / (f * baseline)")
@@ -84,6 +95,12 @@ CameraConfig camera_config_from(const common::Params& p, const common::Workstati
   c.arm_state_timeout_s = p.get_double("arm_state_timeout_s");
   c.file_path = p.get_string("file.path");
   c.file_loop = p.get_bool("file.loop");
+  c.ros2_cloud_topic = p.get_string("ros2.cloud_topic");
+  c.ros2_info_topic = p.get_string("ros2.info_topic");
+  c.ros2_wait_s = p.get_double("ros2.wait_s");
+  if (c.backend == "ros2" && (c.ros2_cloud_topic.empty() || c.ros2_info_topic.empty())) {
+    throw common::ConfigError("camera.ros2.cloud_topic", "required when backend is 'ros2'");
+  }
   if (c.backend == "playback" && c.file_path.empty()) {
     throw common::ConfigError("camera.file.path", "required when backend is 'playback'");
   }

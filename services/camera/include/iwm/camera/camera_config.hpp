@@ -12,7 +12,7 @@
 namespace iwm::camera {
 
 struct CameraConfig {
-  std::string backend = "sim";  ///< "sim" or "playback" ("file" in a config reads as playback)
+  std::string backend = "sim";  ///< "sim", "playback" ("file" reads as playback) or "ros2"
   std::string frame_id = "camera_optical";
   Intrinsics intrinsics;
   NoiseParams noise;
@@ -21,6 +21,9 @@ struct CameraConfig {
   SceneParams scene;
   std::string file_path;  ///< file backend: a .pcd/.ply or a directory of them
   bool file_loop = true;
+  std::string ros2_cloud_topic;  ///< ros2 backend: PointCloud2 topic (DDS name, rt/...)
+  std::string ros2_info_topic;   ///< ros2 backend: CameraInfo topic
+  double ros2_wait_s = 1.0;      ///< ros2 backend: wait this long for a fresh cloud
   double stream_rate_hz = 0.0;       ///< 0: capture only on CaptureRequest
   double arm_state_timeout_s = 2.0;  ///< wait this long for an ArmState before refusing
   /// The command ledger (state.*; the config's default is "auto", a config built in code

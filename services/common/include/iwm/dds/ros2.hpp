@@ -23,6 +23,8 @@
 #include "iwm/dds/endpoint.hpp"
 #include "iwm_msgs.h"
 #include "iwm_msgsPubSubTypes.h"
+#include "sensor_msgs.h"
+#include "sensor_msgsPubSubTypes.h"
 #include "std_msgs.h"
 #include "std_msgsPubSubTypes.h"
 
@@ -31,6 +33,18 @@ namespace iwm::dds {
 template <>
 struct PubSubOf<::geometry_msgs::msg::dds_::PointStamped_> {
   using type = ::geometry_msgs::msg::dds_::PointStamped_PubSubType;
+};
+template <>
+struct PubSubOf<::sensor_msgs::msg::dds_::PointCloud2_> {
+  using type = ::sensor_msgs::msg::dds_::PointCloud2_PubSubType;
+};
+template <>
+struct PubSubOf<::sensor_msgs::msg::dds_::CameraInfo_> {
+  using type = ::sensor_msgs::msg::dds_::CameraInfo_PubSubType;
+};
+template <>
+struct PubSubOf<::sensor_msgs::msg::dds_::JointState_> {
+  using type = ::sensor_msgs::msg::dds_::JointState_PubSubType;
 };
 template <>
 struct PubSubOf<::iwm_msgs::msg::dds_::SoilSurface_> {
@@ -93,6 +107,21 @@ class Ros2GreenhouseMirror {
   Writer<iwm_msgs::msg::dds_::SoilAssessment_> assessment_;
   Writer<iwm_msgs::msg::dds_::ContainerStatus_> status_;
 };
+
+/// What iwm_arm mirrors: its joint state as sensor_msgs/msg/JointState on /joint_states
+/// (panda_joint1..7, as franka_ros2 names them), at most `rate_hz`.
+class Ros2JointStateMirror {
+ public:
+  explicit Ros2JointStateMirror(Participant& p);
+  void publish(const msg::ArmState& s);
+
+ private:
+  Writer<sensor_msgs::msg::dds_::JointState_> joints_;
+};
+
+/// The ROS 2 reader QoS realsense-ros's publishers match (its default "sensor data"-like
+/// profile is reliable or best effort depending on the version: best effort matches both).
+eprosima::fastdds::dds::DataReaderQos ros2_sensor_reader_qos(const Participant& p);
 
 /// A mirror when `options.enabled`, else nullptr. Creating it never stops the service: a
 /// failure (DDS Security permissions without the rt/ topics) is logged with the reason and the
