@@ -156,7 +156,7 @@ ugv:
 
 # Camera service (iwm_camera). Defaults equal the schema in services/camera/src/core/camera_config.cpp.
 camera:
-  backend: sim                 # sim | playback (recorded clouds from file.path)
+  backend: sim                 # sim | playback (recorded clouds from file.path) | ros2
   frame_id: camera_optical
   resolution: 640x480          # 640x480 | 848x480 (D435 depth intrinsics)
   depth_min_m: 0.17            # m, D435 minimum Z at 640x480
@@ -166,6 +166,10 @@ camera:
   file:
     path: ""                   # playback backend: a .pcd/.ply or a directory of them
     loop: true
+  ros2:                        # ros2 backend: a ROS 2 camera driver on the same DDS domain
+    cloud_topic: rt/camera/camera/depth/color/points   # realsense-ros, aligned to colour
+    info_topic: rt/camera/camera/color/camera_info
+    wait_s: 1.0                # s, for the first cloud after a capture is asked
   noise:                       # D435 depth error model
     enabled: true
     subpixel: 0.08             # px, sigma_z = z^2 * subpixel / (f * baseline)
