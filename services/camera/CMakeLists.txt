@@ -15,7 +15,7 @@ iwm_target_defaults(iwm_camera_core)
 if(TARGET iwm_dds)
   # The DDS adapter (msg <-> domain conversions, readers/writers) as a library for the tests.
   add_library(iwm_camera_adapter STATIC src/adapter/camera_node.cpp src/adapter/convert.cpp
-                                        src/adapter/ros2_backend.cpp)
+                                        src/adapter/ros2_backend.cpp src/adapter/sim_scene_feed.cpp)
   target_include_directories(iwm_camera_adapter PUBLIC src)
   target_link_libraries(iwm_camera_adapter PUBLIC iwm_camera_core iwm_dds iwm_ros2)
   iwm_target_defaults(iwm_camera_adapter)

@@ -25,7 +25,8 @@ iwm_target_defaults(iwm_probe_core)
 
 # The DDS adapter: ProbeRequest/SimTruth in, ProbeReading out, reads on a worker thread.
 add_library(iwm_probe_adapter STATIC
-  src/adapter/probe_node.cpp)
+  src/adapter/probe_node.cpp
+  src/adapter/sim_soil_feed.cpp)
 target_include_directories(iwm_probe_adapter PUBLIC include)
 target_link_libraries(iwm_probe_adapter PUBLIC iwm_probe_core iwm_dds)
 iwm_target_defaults(iwm_probe_adapter)

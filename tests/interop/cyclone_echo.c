@@ -57,14 +57,18 @@ static void put_num(double v) {
   }
 }
 
-static void put_vec(const char* name, const struct iwm_msg_Vector3* v) {
+static void put_xyz(const char* name, double x, double y, double z) {
   printf(",\"%s\":[", name);
-  put_num(v->x);
+  put_num(x);
   putchar(',');
-  put_num(v->y);
+  put_num(y);
   putchar(',');
-  put_num(v->z);
+  put_num(z);
   putchar(']');
+}
+
+static void put_vec(const char* name, const struct iwm_msg_Vector3* v) {
+  put_xyz(name, v->x, v->y, v->z);
 }
 
 static void put_common(const char* topic, const char* container_id, const dds_sample_info_t* info,
@@ -150,13 +154,7 @@ static void put_ros_common(const char* topic, const char* container_id,
 }
 
 static void put_point(const char* name, const struct geometry_msgs_msg_dds__Point_* p) {
-  printf(",\"%s\":[", name);
-  put_num(p->x);
-  putchar(',');
-  put_num(p->y);
-  putchar(',');
-  put_num(p->z);
-  putchar(']');
+  put_xyz(name, p->x, p->y, p->z);
 }
 
 static void print_ros_surface(const iwm_msgs_msg_dds__SoilSurface_* s, const dds_sample_info_t* info,

@@ -64,7 +64,11 @@ int main(int argc, char** argv) {
         cfg.backend == "ros2" ? std::make_unique<camera::Ros2CameraBackend>(participant, cfg)
                               : camera::make_camera_backend(cfg);
     IWM_LOG_INFO("camera_backend", "backend={}", backend->name());
-    camera::CameraNode node(participant, cfg, ws, std::move(backend));
+    // Only the simulated camera reads the world's truth (the scene of each container).
+    auto scenes = cfg.backend == "sim"
+                      ? std::make_unique<camera::SimSceneFeed>(participant, cfg.scene)
+                      : nullptr;
+    camera::CameraNode node(participant, cfg, ws, std::move(backend), std::move(scenes));
     IWM_LOG_INFO("ready", "service={}", "camera");
     common::block_until_shutdown();
     node.stop();

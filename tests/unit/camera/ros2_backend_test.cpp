@@ -126,10 +126,15 @@ TEST(Ros2CameraBackend, CapturesTheNextCloudOfARos2Driver) {
   info.width(3);
   info.height(2);
   info.k({615.0, 0.0, 321.5, 0.0, 614.0, 242.5, 0.0, 0.0, 1.0});
-  ASSERT_TRUE(infos.write(info));
-  std::this_thread::sleep_for(200ms);
+  // A driver publishes its CameraInfo with every frame: until the backend has it.
+  for (int i = 0; i < 250 && backend.intrinsics().fx != 615.0; ++i) {
+    ASSERT_TRUE(infos.write(info));
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_DOUBLE_EQ(backend.intrinsics().fx, 615.0);
   ASSERT_TRUE(clouds.write(cloud(3, 2)));  // before the capture: not taken
-  std::this_thread::sleep_for(200ms);
+  for (int i = 0; i < 500 && backend.clouds_received() < 1; ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_EQ(backend.clouds_received(), 1u);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.translation() = Eigen::Vector3d(0.0, 0.22, 0.62);
   auto frame = std::async(std::launch::async,

@@ -123,9 +123,15 @@ TEST(Ros2, SoilSurfaceReachesARos2Subscriber) {
   s.plane({0.0, 0.01, 0.9999, -0.14});
   s.inliers(6900);
   s.soil_lightness(35.2);
-  mirror->publish(s);
-
-  const auto got = take_within(surfaces);
+  // The echo reader is volatile: until the mirror's writer has discovered it, a sample is not
+  // for it. Published again until both topics have delivered (discovery is not symmetric).
+  std::optional<rt::SoilSurface_> got;
+  std::optional<gm::PointStamped_> point;
+  for (int i = 0; i < 50 && !(got && point); ++i) {
+    mirror->publish(s);
+    if (!got) got = take_within(surfaces, 100ms);
+    if (!point) point = take_within(targets, 100ms);
+  }
   ASSERT_TRUE(got);
   EXPECT_EQ(got->container_id(), "c3");
   EXPECT_EQ(got->header().frame_id(), "base");
@@ -135,12 +141,13 @@ TEST(Ros2, SoilSurfaceReachesARos2Subscriber) {
   EXPECT_DOUBLE_EQ(got->plane()[2], 0.9999);
   EXPECT_EQ(got->inliers(), 6900u);
   EXPECT_DOUBLE_EQ(got->soil_lightness(), 35.2);
-  const auto point = take_within(targets);
   ASSERT_TRUE(point);
   EXPECT_DOUBLE_EQ(point->point().x(), 0.012);
   EXPECT_EQ(point->header().frame_id(), "base");
 
   // A surface that is not ok: the record, no points to draw.
+  while (take_within(surfaces, 300ms) || take_within(targets, 300ms)) {
+  }  // the repeats of the first
   s.status("no_plane");
   s.request_id("visit-10/capture");
   mirror->publish(s);
@@ -174,7 +181,6 @@ TEST(Ros2, AssessmentAndContainerStatusReachARos2Subscriber) {
   m.valid(true);
   m.available_water_pct(39.0);
   a.modalities({m});
-  mirror->publish(a);
   msg::ContainerStatus c;
   c.container_id("c1");
   c.header(header(100, 5, "greenhouse"));
@@ -183,16 +189,20 @@ TEST(Ros2, AssessmentAndContainerStatusReachARos2Subscriber) {
   far.sec(5'000'000'000LL);  // beyond int32: clamped, not wrapped
   c.next_visit_due(far);
   c.visits(4);
-  mirror->publish(c);
-
-  const auto ga = take_within(assessments);
+  std::optional<rt::SoilAssessment_> ga;
+  std::optional<rt::ContainerStatus_> gc;
+  for (int i = 0; i < 50 && !(ga && gc); ++i) {  // until both writers have discovered the echo
+    mirror->publish(a);
+    mirror->publish(c);
+    if (!ga) ga = take_within(assessments, 100ms);
+    if (!gc) gc = take_within(statuses, 100ms);
+  }
   ASSERT_TRUE(ga);
   EXPECT_DOUBLE_EQ(ga->available_water_pct(), 41.5);
   EXPECT_EQ(ga->band(), "25-50");
   ASSERT_EQ(ga->modalities().size(), 1u);
   EXPECT_EQ(ga->modalities()[0].modality(), "probe");
   EXPECT_TRUE(ga->modalities()[0].valid());
-  const auto gc = take_within(statuses);
   ASSERT_TRUE(gc);
   EXPECT_DOUBLE_EQ(gc->depletion_mm(), 12.5);
   EXPECT_EQ(gc->visits(), 4u);

@@ -13,7 +13,8 @@
 namespace iwm::camera {
 
 CameraNode::CameraNode(dds::Participant& participant, CameraConfig config, common::Workstation ws,
-                       std::unique_ptr<CameraBackend> backend)
+                       std::unique_ptr<CameraBackend> backend,
+                       std::unique_ptr<SimSceneFeed> scenes)
     : cfg_(std::move(config)),
       ws_(std::move(ws)),
       backend_(std::move(backend)),
@@ -28,11 +29,7 @@ CameraNode::CameraNode(dds::Participant& participant, CameraConfig config, commo
   if (!info_writer_.write(info)) throw std::runtime_error("cannot publish CameraInfo");
   arm_reader_ = std::make_unique<dds::Reader<msg::ArmState>>(
       participant, dds::topics::kArmState, [this](const msg::ArmState& a) { on_arm(a); });
-  // Only the simulated camera renders the world's truth; a device backend never reads it.
-  if (backend_->name() == "sim") {
-    truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
-        participant, dds::topics::kSimTruth, [this](const msg::SimTruth& t) { on_truth(t); });
-  }
+  scenes_ = std::move(scenes);
   request_reader_ = std::make_unique<dds::Reader<msg::CaptureRequest>>(
       participant, dds::topics::kCaptureRequest,
       [this](const msg::CaptureRequest& r) { on_request(r); });
@@ -58,14 +55,15 @@ void CameraNode::stop() {
   if (health_) restart_.store(health_->restart_requested());
   health_.reset();
   request_reader_.reset();
-  truth_reader_.reset();
   arm_reader_.reset();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
   }
   cv_.notify_all();
+  if (scenes_) scenes_->stop();  // a capture waiting for a container's truth gives up
   if (thread_.joinable()) thread_.join();
+  scenes_.reset();
 }
 
 std::size_t CameraNode::frames_published() const {
@@ -80,12 +78,6 @@ void CameraNode::on_arm(const msg::ArmState& a) {
   const bool first = !arm_.has_value();
   arm_ = std::move(p);
   if (first) cv_.notify_all();
-}
-
-void CameraNode::on_truth(const msg::SimTruth& t) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  truth_[t.container_id()] = t;
-  cv_.notify_all();
 }
 
 void CameraNode::on_request(const msg::CaptureRequest& r) {
@@ -204,30 +196,23 @@ void CameraNode::handle(const msg::CaptureRequest& r) {
   // observes, so it is taken (again).
   if (r.frames() == 0 || r.frames() > 30) return refuse("frames must be 1..30");
   if (r.container_id().empty()) return refuse("empty container_id");
-  // Wait for the arm pose (and, in simulation, the container's truth) a bounded time.
+  // Wait for the arm pose (and, with the simulated backend, the container's scene) a bounded
+  // time.
   std::optional<ArmPose> arm;
-  std::optional<msg::SimTruth> truth;
-  const bool sim = backend_->name() == "sim";
+  const auto until = std::chrono::steady_clock::now() +
+                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                         std::chrono::duration<double>(cfg_.arm_state_timeout_s));
   {
     std::unique_lock<std::mutex> lock(mutex_);
-    const auto until = std::chrono::steady_clock::now() +
-                       std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                           std::chrono::duration<double>(cfg_.arm_state_timeout_s));
-    cv_.wait_until(lock, until, [&] {
-      return stop_ || (arm_.has_value() && (!sim || truth_.count(r.container_id()) > 0));
-    });
+    cv_.wait_until(lock, until, [&] { return stop_ || arm_.has_value(); });
     arm = arm_;
-    if (auto it = truth_.find(r.container_id()); it != truth_.end()) truth = it->second;
   }
   if (!arm) return refuse("no ArmState received: camera pose unknown");
   CaptureContext ctx;
-  if (sim) {
-    if (!truth) return refuse("unknown container (no SimTruth for it)");
-    SceneParams scene = cfg_.scene;
-    if (const auto err = scene_from_truth(*truth, scene); !err.empty()) {
-      return refuse("SimTruth unusable: " + err);
-    }
-    ctx.scene = scene;
+  if (scenes_) {
+    std::string why;
+    ctx.scene = scenes_->scene(r.container_id(), until, why);
+    if (!ctx.scene) return refuse(why);
   }
   IWM_LOG_INFO("capture", "request={} container={} frames={}", id, r.container_id(), r.frames());
   const std::uint64_t base_seed = std::hash<std::string>{}(id);

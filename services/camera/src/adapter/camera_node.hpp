@@ -22,13 +22,17 @@
 #include "iwm/common/ledger.hpp"
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/health.hpp"
+#include "sim_scene_feed.hpp"
 
 namespace iwm::camera {
 
 class CameraNode {
  public:
+  /// `scenes`: the world's truth per container, for the simulated backend only (nullptr for a
+  /// device).
   CameraNode(dds::Participant& participant, CameraConfig config, common::Workstation ws,
-             std::unique_ptr<CameraBackend> backend);
+             std::unique_ptr<CameraBackend> backend,
+             std::unique_ptr<SimSceneFeed> scenes = nullptr);
   ~CameraNode();
   CameraNode(const CameraNode&) = delete;
   CameraNode& operator=(const CameraNode&) = delete;
@@ -52,7 +56,6 @@ class CameraNode {
   };
   void on_request(const msg::CaptureRequest& r);
   void on_arm(const msg::ArmState& a);
-  void on_truth(const msg::SimTruth& t);
   void worker();
   void handle(const msg::CaptureRequest& r);
   bool capture_and_publish(const std::string& request_id, const std::string& container_id,
@@ -66,7 +69,7 @@ class CameraNode {
   dds::Writer<msg::PointCloud> cloud_writer_;
   dds::Writer<msg::Image> image_writer_;
   std::unique_ptr<dds::Reader<msg::ArmState>> arm_reader_;
-  std::unique_ptr<dds::Reader<msg::SimTruth>> truth_reader_;
+  std::unique_ptr<SimSceneFeed> scenes_;  // sim backend only
   std::unique_ptr<dds::Reader<msg::CaptureRequest>> request_reader_;
   std::unique_ptr<dds::HealthReporter> health_;  // after the endpoints it watches
   std::atomic<std::uint64_t> rejects_{0};
@@ -75,7 +78,6 @@ class CameraNode {
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::optional<ArmPose> arm_;
-  std::map<std::string, msg::SimTruth> truth_;
   std::deque<msg::CaptureRequest> queue_;
   /// Every request id captured once, also across restarts (answers: "captured N" or
   /// "refused: why"); the frames themselves are kept only for the last few (answers_).

@@ -38,7 +38,6 @@ ProbeNode::ProbeNode(dds::Participant& participant, ProbeConfig config,
                      std::map<std::string, Texture> registry)
     : config_(std::move(config)),
       backend_(start_backend(config_)),
-      sim_(dynamic_cast<SimProbeBackend*>(backend_.get())),
       reader_(*backend_, fit_calibrations(config_), config_.reader),
       registry_(std::move(registry)),
       ledger_(common::open_ledger(config_.state, "probe.db", "probe/" + config_.state_scope)),
@@ -46,9 +45,8 @@ ProbeNode::ProbeNode(dds::Participant& participant, ProbeConfig config,
   seq_ = ledger_->counter("reading_seq");
   // Only the simulation reads the world's truth; a device backend takes the texture from the
   // greenhouse registry.
-  if (sim_ != nullptr) {
-    truth_reader_ = std::make_unique<dds::Reader<msg::SimTruth>>(
-        participant, dds::topics::kSimTruth, [this](const msg::SimTruth& t) { on_truth(t); });
+  if (auto* sim = dynamic_cast<SimProbeBackend*>(backend_.get())) {
+    sim_feed_ = std::make_unique<SimSoilFeed>(participant, *sim, config_.sim_soil_temperature_c);
   }
   request_reader_ = std::make_unique<dds::Reader<msg::ProbeRequest>>(
       participant, dds::topics::kProbeRequest,
@@ -86,7 +84,7 @@ void ProbeNode::stop() {
   if (health_) restart_.store(health_->restart_requested());
   health_.reset();
   request_reader_.reset();
-  truth_reader_.reset();
+  sim_feed_.reset();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
@@ -164,30 +162,6 @@ msg::ProbeReading ProbeNode::answer(const msg::ProbeRequest& req, bool& executed
   return out;
 }
 
-void ProbeNode::on_truth(const msg::SimTruth& t) {
-  Texture texture;
-  try {
-    texture = common::texture_from_name(t.texture());
-  } catch (const std::invalid_argument&) {
-    IWM_LOG_WARN("bad_truth", "container={} texture={}", t.container_id(), t.texture());
-    return;
-  }
-  if (sim_ != nullptr) {
-    // The world's own resistance of this soil now and its temperature (the simulated
-    // thermistor reads it); a world that publishes no resistance (0) leaves the nominal model
-    // at the configured soil temperature.
-    const bool world_resistance =
-        std::isfinite(t.probe_resistance_ohm()) && t.probe_resistance_ohm() > 0.0;
-    const double r = world_resistance ? t.probe_resistance_ohm() : 0.0;
-    const double temp = world_resistance && std::isfinite(t.soil_temperature_c())
-                            ? t.soil_temperature_c()
-                            : config_.sim_soil_temperature_c;
-    sim_->set_truth(t.container_id(), {texture, t.vwc(), temp, r});
-  }
-  std::lock_guard<std::mutex> lock(mutex_);
-  textures_[t.container_id()] = texture;
-}
-
 void ProbeNode::on_request(const msg::ProbeRequest& r) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -218,13 +192,11 @@ msg::ProbeReading ProbeNode::handle(const msg::ProbeRequest& r) {
                            std::to_string(config_.max_window_s));
   }
   std::optional<Texture> texture;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    auto it = textures_.find(r.container_id());
-    if (it != textures_.end()) texture = it->second;
-  }
-  if (!texture && sim_ != nullptr) {
-    return rejected(r, "unknown container '" + r.container_id() + "' (no SimTruth for it)");
+  if (sim_feed_) {
+    texture = sim_feed_->texture(r.container_id());
+    if (!texture) {
+      return rejected(r, "unknown container '" + r.container_id() + "' (no SimTruth for it)");
+    }
   }
   if (!texture) {
     auto it = registry_.find(r.container_id());

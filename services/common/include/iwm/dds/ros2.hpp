@@ -30,34 +30,19 @@
 
 namespace iwm::dds {
 
-template <>
-struct PubSubOf<::geometry_msgs::msg::dds_::PointStamped_> {
-  using type = ::geometry_msgs::msg::dds_::PointStamped_PubSubType;
-};
-template <>
-struct PubSubOf<::sensor_msgs::msg::dds_::PointCloud2_> {
-  using type = ::sensor_msgs::msg::dds_::PointCloud2_PubSubType;
-};
-template <>
-struct PubSubOf<::sensor_msgs::msg::dds_::CameraInfo_> {
-  using type = ::sensor_msgs::msg::dds_::CameraInfo_PubSubType;
-};
-template <>
-struct PubSubOf<::sensor_msgs::msg::dds_::JointState_> {
-  using type = ::sensor_msgs::msg::dds_::JointState_PubSubType;
-};
-template <>
-struct PubSubOf<::iwm_msgs::msg::dds_::SoilSurface_> {
-  using type = ::iwm_msgs::msg::dds_::SoilSurface_PubSubType;
-};
-template <>
-struct PubSubOf<::iwm_msgs::msg::dds_::SoilAssessment_> {
-  using type = ::iwm_msgs::msg::dds_::SoilAssessment_PubSubType;
-};
-template <>
-struct PubSubOf<::iwm_msgs::msg::dds_::ContainerStatus_> {
-  using type = ::iwm_msgs::msg::dds_::ContainerStatus_PubSubType;
-};
+#define IWM_ROS2_PUBSUB(PKG, T)                    \
+  template <>                                      \
+  struct PubSubOf<::PKG::msg::dds_::T> {           \
+    using type = ::PKG::msg::dds_::T##PubSubType;  \
+  };
+IWM_ROS2_PUBSUB(geometry_msgs, PointStamped_)
+IWM_ROS2_PUBSUB(sensor_msgs, PointCloud2_)
+IWM_ROS2_PUBSUB(sensor_msgs, CameraInfo_)
+IWM_ROS2_PUBSUB(sensor_msgs, JointState_)
+IWM_ROS2_PUBSUB(iwm_msgs, SoilSurface_)
+IWM_ROS2_PUBSUB(iwm_msgs, SoilAssessment_)
+IWM_ROS2_PUBSUB(iwm_msgs, ContainerStatus_)
+#undef IWM_ROS2_PUBSUB
 
 /// The `ros2` config section.
 struct Ros2Options {

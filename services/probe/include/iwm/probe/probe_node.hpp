@@ -19,6 +19,7 @@
 #include "iwm/dds/health.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/probe/probe.hpp"
+#include "iwm/probe/sim_soil_feed.hpp"
 #include "iwm/common/ledger.hpp"
 
 namespace iwm::probe {
@@ -47,7 +48,6 @@ class ProbeNode {
   bool restart_requested() const { return restart_.load(); }
 
  private:
-  void on_truth(const msg::SimTruth& t);
   void on_request(const msg::ProbeRequest& r);
   void worker();
   msg::ProbeReading handle(const msg::ProbeRequest& r);
@@ -59,7 +59,6 @@ class ProbeNode {
 
   ProbeConfig config_;
   std::unique_ptr<ProbeBackend> backend_;
-  SimProbeBackend* sim_ = nullptr;  // backend_ when it is the simulation
   ProbeReader reader_;
   std::map<std::string, Texture> registry_;
   std::uint64_t seq_ = 0;
@@ -67,14 +66,13 @@ class ProbeNode {
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<msg::ProbeRequest> queue_;
-  std::map<std::string, Texture> textures_;        // container -> texture (SimTruth)
   std::unique_ptr<common::CommandLedger> ledger_;
   bool stop_ = false;
   std::size_t published_ = 0;
   std::size_t executed_ = 0;
 
   dds::Writer<msg::ProbeReading> writer_;
-  std::unique_ptr<dds::Reader<msg::SimTruth>> truth_reader_;
+  std::unique_ptr<SimSoilFeed> sim_feed_;  // the sim backend's truth per container, else null
   std::unique_ptr<dds::Reader<msg::ProbeRequest>> request_reader_;
   std::unique_ptr<dds::HealthReporter> health_;  // after the endpoints it watches
   std::atomic<std::uint64_t> rejects_{0};
