@@ -42,7 +42,8 @@ TEST(PerceptionNodes, CaptureToSoilSurfaceAndBadInput) {
   cc.scene.table_z = ws.table_z;
   cc.scene.pot_center = ws.pot_center;
   camera::CameraNode cam(p, cc, ws,
-                         std::make_unique<camera::SimBackend>(cc.intrinsics, cc.noise, cc.scene));
+                         std::make_unique<camera::SimBackend>(cc.intrinsics, cc.noise, cc.scene),
+                         std::make_unique<camera::SimSceneFeed>(p, cc.scene));
   soil_surface::NodeOptions so;
   so.workstation = ws;
   soil_surface::SoilSurfaceNode soil(p, so);
