@@ -84,13 +84,13 @@ void ProbeNode::stop() {
   if (health_) restart_.store(health_->restart_requested());
   health_.reset();
   request_reader_.reset();
-  sim_feed_.reset();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
   }
   cv_.notify_all();
   if (thread_.joinable()) thread_.join();
+  sim_feed_.reset();  // after the worker, which asks it for textures
 }
 
 std::size_t ProbeNode::readings_published() const {

@@ -343,7 +343,10 @@ bool SerialProbeBackend::connect_and_sync(Clock::time_point deadline, std::strin
       const auto now = Clock::now();
       if (now < next_attempt_) {
         std::this_thread::sleep_for(std::min(next_attempt_, deadline) - now);
-        if (Clock::now() >= deadline) return false;
+        if (Clock::now() >= deadline) {
+          if (why.empty()) why = params_.device + " not reopened yet (waiting after a failure)";
+          return false;
+        }
       }
       if (!open_port(why)) {
         next_attempt_ = Clock::now() + seconds(backoff_s_);
