@@ -12,12 +12,12 @@ namespace {
 namespace rt = ::iwm_msgs::msg::dds_;
 namespace gm = ::geometry_msgs::msg::dds_;
 
-constexpr Topic<rt::SoilSurface_> kSurface{"rt/iwm/soil/surface", QosClass::State};
-constexpr Topic<gm::PointStamped_> kTarget{"rt/iwm/soil/surface/target", QosClass::State};
-constexpr Topic<gm::PointStamped_> kCenter{"rt/iwm/soil/surface/center", QosClass::State};
-constexpr Topic<rt::SoilAssessment_> kAssessment{"rt/iwm/soil/assessment", QosClass::State};
-constexpr Topic<rt::ContainerStatus_> kStatus{"rt/iwm/greenhouse/container_status",
-                                              QosClass::State};
+// The ROS 2 topics are the native ones under rt/ (a native rename carries over).
+const std::string kSurfaceName = ros2_topic_name(topics::kSoilSurface.name);
+const std::string kTargetName = kSurfaceName + "/target";
+const std::string kCenterName = kSurfaceName + "/center";
+const std::string kAssessmentName = ros2_topic_name(topics::kSoilAssessment.name);
+const std::string kStatusName = ros2_topic_name(topics::kContainerStatus.name);
 constexpr Topic<sensor_msgs::msg::dds_::JointState_> kJointStates{"rt/joint_states",
                                                                   QosClass::Sensor};
 
@@ -160,9 +160,12 @@ eprosima::fastdds::dds::DataWriterQos ros2_writer_qos(const Participant& p) {
 }
 
 Ros2SoilSurfaceMirror::Ros2SoilSurfaceMirror(Participant& p)
-    : surface_(p, kSurface, ros2_writer_qos(p)),
-      target_(p, kTarget, ros2_writer_qos(p)),
-      center_(p, kCenter, ros2_writer_qos(p)) {}
+    : surface_(p, Topic<rt::SoilSurface_>{kSurfaceName.c_str(), QosClass::State},
+               ros2_writer_qos(p)),
+      target_(p, Topic<gm::PointStamped_>{kTargetName.c_str(), QosClass::State},
+              ros2_writer_qos(p)),
+      center_(p, Topic<gm::PointStamped_>{kCenterName.c_str(), QosClass::State},
+              ros2_writer_qos(p)) {}
 
 void Ros2SoilSurfaceMirror::publish(const msg::SoilSurface& s) {
   surface_.write(ros2::to_ros(s));
@@ -172,7 +175,10 @@ void Ros2SoilSurfaceMirror::publish(const msg::SoilSurface& s) {
 }
 
 Ros2GreenhouseMirror::Ros2GreenhouseMirror(Participant& p)
-    : assessment_(p, kAssessment, ros2_writer_qos(p)), status_(p, kStatus, ros2_writer_qos(p)) {}
+    : assessment_(p, Topic<rt::SoilAssessment_>{kAssessmentName.c_str(), QosClass::State},
+                  ros2_writer_qos(p)),
+      status_(p, Topic<rt::ContainerStatus_>{kStatusName.c_str(), QosClass::State},
+              ros2_writer_qos(p)) {}
 
 void Ros2GreenhouseMirror::publish(const msg::SoilAssessment& a) {
   assessment_.write(ros2::to_ros(a));
@@ -189,21 +195,16 @@ Ros2JointStateMirror::Ros2JointStateMirror(Participant& p)
         q.reliability().kind = f::BEST_EFFORT_RELIABILITY_QOS;  // a state stream, as ROS 2's
         q.durability().kind = f::VOLATILE_DURABILITY_QOS;       // joint_state_broadcaster
         return q;
-      }()) {}
+      }()),
+      names_{"panda_joint1", "panda_joint2", "panda_joint3", "panda_joint4",
+             "panda_joint5", "panda_joint6", "panda_joint7"} {}
 
 void Ros2JointStateMirror::publish(const msg::ArmState& s) {
   sensor_msgs::msg::dds_::JointState_ j;
   j.header(ros2::to_ros(s.header()));
-  std::vector<std::string> names;
-  std::vector<double> q, dq;
-  for (int i = 0; i < 7; ++i) {
-    names.push_back("panda_joint" + std::to_string(i + 1));
-    q.push_back(s.q()[static_cast<std::size_t>(i)]);
-    dq.push_back(s.dq()[static_cast<std::size_t>(i)]);
-  }
-  j.name(std::move(names));
-  j.position(std::move(q));
-  j.velocity(std::move(dq));
+  j.name(names_);
+  j.position(std::vector<double>(s.q().begin(), s.q().end()));
+  j.velocity(std::vector<double>(s.dq().begin(), s.dq().end()));
   joints_.write(j);
 }
 

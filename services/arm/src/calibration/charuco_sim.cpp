@@ -105,7 +105,7 @@ Eigen::Isometry3d board_face_up(const BoardSpec& board, const Eigen::Vector3d& c
 
 CharucoSim::CharucoSim(const BoardSpec& board, const ColorCamera& camera,
                        const ImageNoise& noise, const Eigen::Isometry3d& T_base_board)
-    : board_(board), camera_(camera), noise_(noise), T_base_board_(T_base_board) {
+    : camera_(camera), noise_(noise), T_base_board_(T_base_board) {
   print_board(board, texture_, tex_from_board_);
 }
 

@@ -444,22 +444,6 @@ HandEyeResult calibrate_hand_eye(const std::vector<Eigen::Isometry3d>& F,
   return res;
 }
 
-double reprojection_rms(const std::vector<Eigen::Isometry3d>& F,
-                        const std::vector<BoardObservation>& obs, const BoardSpec& board,
-                        const ColorCamera& camera, const Eigen::Isometry3d& X,
-                        const Eigen::Isometry3d& Y) {
-  std::vector<Corner> corners;
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    for (std::size_t k = 0; k < obs[i].ids.size(); ++k) {
-      corners.push_back({static_cast<int>(i), board_corner(board, obs[i].ids[k]),
-                         Eigen::Vector2d(obs[i].corners[k].x, obs[i].corners[k].y)});
-    }
-  }
-  if (corners.empty()) return 0.0;
-  const Eigen::VectorXd r = reprojection_plain(F, corners, camera, X, Y);
-  return std::sqrt(r.squaredNorm() / static_cast<double>(corners.size()));
-}
-
 void write_hand_eye_to_config(const std::string& path, const Eigen::Isometry3d& X) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read " + path);

@@ -99,10 +99,10 @@ Ros2CameraBackend::Ros2CameraBackend(dds::Participant& p, const CameraConfig& co
   const auto qos = dds::ros2_sensor_reader_qos(p);
   cloud_reader_ = std::make_unique<dds::Reader<sm::PointCloud2_>>(
       p, dds::Topic<sm::PointCloud2_>{config_.ros2_cloud_topic.c_str(), dds::QosClass::Sensor},
-      qos, [this](const sm::PointCloud2_& m) {
+      qos, [this](sm::PointCloud2_& m) {
         {
           std::lock_guard<std::mutex> lock(mutex_);
-          latest_ = m;
+          latest_ = std::move(m);  // megabytes at 30 Hz: moved, never copied
           ++received_;
         }
         cv_.notify_all();
@@ -146,7 +146,8 @@ Frame Ros2CameraBackend::capture(const Eigen::Isometry3d& T_base_camera, const C
                              " within " + buf + " (is the ROS 2 camera driver running on this "
                              "domain?)");
   }
-  const sm::PointCloud2_ m = *latest_;
+  const sm::PointCloud2_ m = std::move(*latest_);
+  latest_.reset();
   Frame f;
   f.intrinsics = intrinsics_;
   if (!have_info_) {

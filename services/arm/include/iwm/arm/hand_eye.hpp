@@ -72,7 +72,6 @@ class CharucoSim {
   const Eigen::Isometry3d& T_base_board() const { return T_base_board_; }
 
  private:
-  BoardSpec board_;
   ColorCamera camera_;
   ImageNoise noise_;
   Eigen::Isometry3d T_base_board_;
@@ -178,13 +177,6 @@ struct RobotAccuracy {
 HandEyeResult calibrate_hand_eye(const std::vector<Eigen::Isometry3d>& T_base_flange,
                                  const std::vector<BoardObservation>& obs, const BoardSpec& board,
                                  const ColorCamera& camera, const RobotAccuracy& robot = {});
-
-/// RMS reprojection error (px per corner) of the board at T_base_board seen through
-/// T_base_flange[i] * T_flange_camera in every view.
-double reprojection_rms(const std::vector<Eigen::Isometry3d>& T_base_flange,
-                        const std::vector<BoardObservation>& obs, const BoardSpec& board,
-                        const ColorCamera& camera, const Eigen::Isometry3d& T_flange_camera,
-                        const Eigen::Isometry3d& T_base_board);
 
 /// Angle of R_a^T R_b, degrees.
 double rotation_angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);

@@ -94,7 +94,7 @@ class Ros2GreenhouseMirror {
 };
 
 /// What iwm_arm mirrors: its joint state as sensor_msgs/msg/JointState on /joint_states
-/// (panda_joint1..7, as franka_ros2 names them), at most `rate_hz`.
+/// (panda_joint1..7, as franka_ros2 names them), one per ArmState.
 class Ros2JointStateMirror {
  public:
   explicit Ros2JointStateMirror(Participant& p);
@@ -102,6 +102,7 @@ class Ros2JointStateMirror {
 
  private:
   Writer<sensor_msgs::msg::dds_::JointState_> joints_;
+  std::vector<std::string> names_;
 };
 
 /// The ROS 2 reader QoS realsense-ros's publishers match (its default "sensor data"-like
