@@ -100,9 +100,10 @@ int main(int argc, char** argv) {
   }
 
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(window_s);
-  std::size_t surface_matched = 0, sample_matched = 0, irrigation_matched = 0;
+  std::size_t surface_matched = 0, status_matched = 0, sample_matched = 0, irrigation_matched = 0;
   while (std::chrono::steady_clock::now() < until) {
     if (surfaces) surface_matched = std::max(surface_matched, surfaces->matched());
+    if (statuses) status_matched = std::max(status_matched, statuses->matched());
     if (sample_w) sample_matched = std::max(sample_matched, sample_w->matched());
     if (irrigation_w) irrigation_matched = std::max(irrigation_matched, irrigation_w->matched());
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -110,6 +111,7 @@ int main(int argc, char** argv) {
   report["surfaces"] = surfaces ? surfaces->take().size() : 0;
   report["surface_matched"] = surface_matched;
   report["statuses"] = statuses ? statuses->take().size() : 0;
+  report["status_matched"] = status_matched;
   report["sample_matched"] = sample_matched;
   report["irrigation_matched"] = irrigation_matched;
   std::cout << report.dump() << std::endl;

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sqlite3.h>
 
+#include <future>
 #include <iostream>
 #include <iterator>
 #include <limits>
@@ -422,15 +423,28 @@ TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
   }
   // The identity that is valid but permitted only container status: its own participant
   // refuses the other endpoints, and what it is permitted works. That positive control needs
-  // its pair with the control publisher matched; one that Fast DDS left unmatched (seen once in
-  // ~10 runs) gets one more try with a new participant, and says so.
-  if (outsiders.back().report.value("status_reader", false) &&
-      outsiders.back().report.value("statuses", 0) == 0) {
-    std::cerr << "security: the status-only intruder received no status; trying it once more"
-              << std::endl;
+  // its pair with the control publisher matched; one that Fast DDS left unmatched (seen about
+  // once in ten runs, and in the CI run of 23 Dec 21:11 twice in a row with the same control
+  // participant) gets up to two more tries, each with a new intruder participant and a new
+  // status publisher that writes the status throughout the intruder's window, and says so.
+  for (int retry = 1; retry <= 2; ++retry) {
     Outsider& o = outsiders.back();
-    std::string out;
-    ASSERT_EQ(testing::run_command(outsider_command(o), &out), 0) << out;
+    if (!o.report.value("status_reader", false) || o.report.value("statuses", 0) > 0) break;
+    std::cerr << "security: the status-only intruder received no status (status_matched "
+              << o.report.value("status_matched", -1) << "); trying it again with new "
+              << "participants (" << retry << " of 2)" << std::endl;
+    dds::Participant publisher(dds::ParticipantOptions{g_domain, "iwm_scheduler", profile_});
+    dds::Writer<msg::ContainerStatus> writer(publisher, t::kContainerStatus);
+    auto run = std::async(std::launch::async, [&o] {
+      std::string out;
+      const int rc = testing::run_command(outsider_command(o), &out);
+      return std::make_pair(rc, out);
+    });
+    while (run.wait_for(std::chrono::milliseconds(500)) != std::future_status::ready) {
+      EXPECT_TRUE(writer.write(st));
+    }
+    const auto [rc, out] = run.get();
+    ASSERT_EQ(rc, 0) << out;
     o.report = last_json_line(out);
     ASSERT_FALSE(o.report.is_discarded()) << out;
   }
