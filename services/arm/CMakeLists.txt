@@ -7,7 +7,8 @@ add_library(iwm_arm_core STATIC
   src/core/sim_backend.cpp
   src/core/simulate.cpp
   src/core/params.cpp
-  src/core/pose.cpp)
+  src/core/pose.cpp
+  src/core/views.cpp)
 add_library(iwm::arm_core ALIAS iwm_arm_core)
 target_include_directories(iwm_arm_core PUBLIC include)
 target_link_libraries(iwm_arm_core PUBLIC iwm_common Eigen3::Eigen)

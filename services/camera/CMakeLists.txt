@@ -1,6 +1,7 @@
 # iwm_camera_core: simulated D435 renderer, backends, PCD/PLY io and the config view. No DDS.
 add_library(iwm_camera_core STATIC
   src/core/sim_renderer.cpp
+  src/core/plant_truth.cpp
   src/core/backend.cpp
   src/core/cloud_io.cpp
   src/core/camera_config.cpp)

@@ -1,6 +1,6 @@
 # iwm_soil_surface_core: the soil-surface pipeline (crop, octree, bins, RANSAC, estimators,
-# target, appearance) and its config view. No DDS. PCL in octree_filter.cpp and
-# plane_fitter.cpp only.
+# target, appearance), the multi-view occupancy map (OctoMap, occupancy.cpp only) and its config
+# view. No DDS. PCL in octree_filter.cpp and plane_fitter.cpp only.
 add_library(iwm_soil_surface_core STATIC
   src/core/types.cpp
   src/core/crop_filter.cpp
@@ -10,13 +10,16 @@ add_library(iwm_soil_surface_core STATIC
   src/core/estimators.cpp
   src/core/appearance.cpp
   src/core/pipeline.cpp
+  src/core/occupancy.cpp
+  src/core/multiview.cpp
   src/core/soil_surface_config.cpp
   src/core/detection_json.cpp)
 add_library(iwm::soil_surface_core ALIAS iwm_soil_surface_core)
 target_include_directories(iwm_soil_surface_core PUBLIC include)
 target_link_libraries(iwm_soil_surface_core
   PUBLIC iwm_common Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE pcl_common pcl_octree pcl_sample_consensus pcl_segmentation opencv_core opencv_imgproc)
+  PRIVATE pcl_common pcl_octree pcl_sample_consensus pcl_segmentation opencv_core opencv_imgproc
+          octomap octomath)
 target_include_directories(iwm_soil_surface_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS}
                                                                ${OpenCV_INCLUDE_DIRS})
 iwm_target_defaults(iwm_soil_surface_core)

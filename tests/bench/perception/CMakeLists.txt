@@ -33,3 +33,9 @@ if(TARGET iwm_camera AND TARGET iwm_dds)
   target_link_libraries(camera_stream_bench PRIVATE iwm_dds CLI11::CLI11)
   iwm_target_defaults(camera_stream_bench)
 endif()
+
+# Multi-view perception (issue 13): one view against K views on scenes with a canopy from sparse
+# to closed. Results and command: docs/BENCHMARKS.md.
+add_executable(multiview_eval multiview_eval.cpp)
+target_link_libraries(multiview_eval PRIVATE iwm_soil_surface_core iwm_camera_core iwm_arm_core)
+iwm_target_defaults(multiview_eval)

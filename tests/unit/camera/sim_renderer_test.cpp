@@ -257,5 +257,48 @@ TEST(SimRenderer, WhiteReferencePatchOnThePotWall) {
   EXPECT_EQ(on_wall, changed) << "the label is over the near side of the rim";
 }
 
+TEST(PlantTruth, TheRenderersPlantWithItsVolumeCoverAndClearance) {
+  SceneParams s;
+  s.seed = 5;
+  s.plant.leaves = 6;
+  const SceneTruth t = SimRenderer::truth(s);
+  ASSERT_TRUE(t.plant.present);
+  ASSERT_EQ(t.plant.leaves.size(), 6u);
+  EXPECT_EQ(t.plant.stem_xy, t.stem_xy);
+  // Leaves: semi-axes half the configured length range, width and thickness.
+  for (const auto& l : t.plant.leaves) {
+    EXPECT_NEAR(l.semi_axes.z(), 0.5 * s.plant.leaf_thickness_m, 1e-12);
+    EXPECT_TRUE(l.contains(l.center));
+    EXPECT_FALSE(l.contains(l.center + 1.01 * l.semi_axes.x() * l.axes.col(0)));
+    EXPECT_TRUE(l.contains(l.center + 0.99 * l.semi_axes.x() * l.axes.col(0)));
+  }
+  // Every sample lies in the stem or a leaf.
+  const auto pts = t.plant.sample(0.002);
+  ASSERT_GT(pts.size(), 1000u);
+  for (std::size_t i = 0; i < pts.size(); i += 37) {
+    const auto& q = pts[i];
+    bool in = (q.head<2>() - t.plant.stem_xy).norm() <= t.plant.stem_radius_m + 1e-9;
+    for (const auto& l : t.plant.leaves) in = in || l.contains(q);
+    EXPECT_TRUE(in) << q.transpose();
+  }
+  // Analytic volume: stem cylinder above the soil plus 4/3 pi abc per leaf.
+  double v = M_PI * std::pow(t.plant.stem_radius_m, 2) * (t.plant.stem_z_hi - t.soil_center.z());
+  for (const auto& l : t.plant.leaves) v += 4.0 / 3.0 * M_PI * l.semi_axes.prod();
+  EXPECT_NEAR(t.plant.volume_m3(t.soil_center.z()), v, 1e-12);
+  EXPECT_GE(t.plant.top_z(), t.plant.stem_z_hi);
+  // Cover: some, not all, of the pot's top disk; none far away.
+  const double cover = PlantTruth::cover_fraction(pts, s.pot_center, 0.1);
+  EXPECT_GT(cover, 0.05);
+  EXPECT_LT(cover, 0.9);
+  EXPECT_EQ(PlantTruth::cover_fraction(pts, s.pot_center + Eigen::Vector2d(1.0, 0.0), 0.05), 0.0);
+  // The stem's axis is at distance 0; 5 cm beside a lone stem (no leaf there) it is ~5 cm.
+  EXPECT_LT(PlantTruth::horizontal_clearance(pts, t.plant.stem_xy, 0.0, 1.0), 1e-9);
+  EXPECT_TRUE(std::isinf(PlantTruth::horizontal_clearance(pts, t.plant.stem_xy, 5.0, 6.0)));
+  SceneParams bare = s;
+  bare.plant.enabled = false;
+  EXPECT_FALSE(SimRenderer::truth(bare).plant.present);
+  EXPECT_TRUE(SimRenderer::truth(bare).plant.sample().empty());
+}
+
 }  // namespace
 }  // namespace iwm::camera

@@ -556,6 +556,21 @@ SceneTruth SimRenderer::truth(const SceneParams& s) {
   t.rim_outer_radius_m = p.rim_r;
   t.stem_xy = p.plant ? p.stem_xy : V2::Constant(std::numeric_limits<double>::quiet_NaN());
   t.stem_radius_m = p.plant ? p.stem_r : 0.0;
+  if (p.plant) {
+    // The stem as intersect_pot casts it, the leaves as the same ellipsoids.
+    t.plant.present = true;
+    t.plant.stem_xy = p.stem_xy;
+    t.plant.stem_radius_m = p.stem_r;
+    t.plant.stem_z_lo = p.soil_z - 0.02;
+    t.plant.stem_z_hi = p.stem_top;
+    for (const auto& e : p.leaves) {
+      LeafTruth l;
+      l.center = e.c;
+      l.axes = e.R;
+      l.semi_axes = e.inv_axes.cwiseInverse();
+      t.plant.leaves.push_back(l);
+    }
+  }
   t.wetness = s.wetness;
   return t;
 }

@@ -13,6 +13,16 @@ using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
+/// A cropped point of a view other than the first: no pixel in the first view's image.
+constexpr std::uint32_t kNoPixel = 0xffffffffu;
+std::vector<std::uint32_t> first_view(const std::vector<std::uint32_t>& pixels) {
+  std::vector<std::uint32_t> out;
+  out.reserve(pixels.size());
+  for (const auto p : pixels) {
+    if (p != kNoPixel) out.push_back(p);
+  }
+  return out;
+}
 }  // namespace
 
 bool is_rigid(const Eigen::Matrix4d& T, double tol) {
@@ -30,29 +40,56 @@ SoilSurfacePipeline::SoilSurfacePipeline(PipelineSettings s) : s_(std::move(s)) 
 
 Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isometry3d& T,
                                       const PotContext& pot, const RgbView* rgb) const {
+  return detect(std::vector<ViewInput>{ViewInput{cloud, T, rgb}}, pot);
+}
+
+Detection SoilSurfacePipeline::detect(const std::vector<ViewInput>& views, const PotContext& pot,
+                                      const PointFilter& keep) const {
   Detection d;
   const auto t_start = Clock::now();
-  d.input_points = cloud.points();
   auto finish = [&](Status st, std::string reason) {
     d.status = st;
     d.reason = std::move(reason);
     d.timings.push_back({"total", ms_since(t_start)});
     return d;
   };
-  if (const auto err = cloud.check(); !err.empty()) return finish(Status::BadInput, err);
-  if (!is_rigid(T.matrix())) {
-    return finish(Status::BadInput, "camera pose is not a finite rigid transform");
+  if (views.empty()) return finish(Status::BadInput, "no view");
+  if (views.size() > 255) return finish(Status::BadInput, "more than 255 views");
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    d.input_points += views[v].cloud.points();
+    const std::string which = views.size() == 1 ? "" : " (view " + std::to_string(v) + ")";
+    if (const auto err = views[v].cloud.check(); !err.empty()) {
+      return finish(Status::BadInput, err + which);
+    }
+    if (!is_rigid(views[v].T_base_camera.matrix())) {
+      return finish(Status::BadInput, "camera pose is not a finite rigid transform" + which);
+    }
   }
   if (!std::isfinite(pot.table_z) || !(pot.pot_height_m > 0.0) || pot.pot_height_m > 2.0 ||
       !std::isfinite(pot.pot_top_diameter_m) || pot.pot_top_diameter_m < 0.0) {
     return finish(Status::BadInput, "pot context (table z, pot height, diameter) out of range");
   }
+  const CloudView& cloud = views.front().cloud;
+  const Eigen::Isometry3d& T = views.front().T_base_camera;
+  const RgbView* rgb = views.front().rgb;
 
   auto t = Clock::now();
   CropSettings cs = s_.crop;
   cs.table_z = pot.table_z;
   cs.pot_height_m = pot.pot_height_m;
-  const CroppedCloud cropped = CropFilter(cs).apply(cloud, T);
+  // The union of the views' crops; pixels index the first view's image (others: kNoPixel).
+  CroppedCloud cropped;
+  std::vector<std::uint8_t> point_view;
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    CroppedCloud c = CropFilter(cs).apply(views[v].cloud, views[v].T_base_camera);
+    cropped.finite_points += c.finite_points;
+    for (std::size_t i = 0; i < c.points.size(); ++i) {
+      if (keep && !keep(c.points[i])) continue;
+      cropped.points.push_back(c.points[i]);
+      cropped.pixels.push_back(v == 0 ? c.pixels[i] : kNoPixel);
+      point_view.push_back(static_cast<std::uint8_t>(v));
+    }
+  }
   d.timings.push_back({"transform_crop", ms_since(t)});
   d.finite_points = cropped.finite_points;
   d.cropped_points = cropped.points.size();
@@ -196,7 +233,8 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
   struct Candidate {
     Layer layer;
     Points inliers, soil, soil_filtered;
-    std::vector<std::uint32_t> soil_pixels;
+    std::vector<std::uint32_t> soil_pixels;  ///< kNoPixel: not of the first view
+    std::vector<std::uint8_t> soil_views;
     SurfaceEstimate paper, improved;
     std::string verdict;
   };
@@ -227,6 +265,7 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
       if (std::abs(plane_distance(plane.coeffs, cropped.points[i].cast<double>())) <= thr) {
         c.soil.push_back(cropped.points[i]);
         c.soil_pixels.push_back(cropped.pixels[i]);
+        c.soil_views.push_back(point_view[i]);
       }
     }
     // Soil for the disk boundary: octree output (flying and isolated points removed).
@@ -270,7 +309,7 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
          << "disk: a ring (the pot wall), not the soil";
       c.verdict = os.str();
     } else if (const double g =
-                   rgb_ok ? AppearanceExtractor(s_.appearance).green_fraction(*rgb, c.soil_pixels)
+                   rgb_ok ? AppearanceExtractor(s_.appearance).green_fraction(*rgb, first_view(c.soil_pixels))
                           : 0.0;
                g > s_.appearance.max_green_fraction) {
       std::ostringstream os;
@@ -351,6 +390,8 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
   d.target = chosen.target;
   const Points& soil = cand.soil;
   const std::vector<std::uint32_t>& soil_pixels = cand.soil_pixels;
+  d.soil_points = cand.soil;
+  d.soil_views = cand.soil_views;
 
   if (rgb != nullptr) {
     t = Clock::now();
@@ -360,10 +401,10 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
         const double r2 = chosen.soil_radius_m * chosen.soil_radius_m;
         for (std::size_t i = 0; i < soil.size(); ++i) {
           const double dx = soil[i].x() - chosen.center.x(), dy = soil[i].y() - chosen.center.y();
-          if (dx * dx + dy * dy <= r2) px.push_back(soil_pixels[i]);
+          if (dx * dx + dy * dy <= r2 && soil_pixels[i] != kNoPixel) px.push_back(soil_pixels[i]);
         }
       } else {
-        px = soil_pixels;
+        px = first_view(soil_pixels);
       }
       const AppearanceExtractor appearance(s_.appearance);
       d.appearance = appearance.compute(*rgb, px);
@@ -377,7 +418,7 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
         const double dx = p.x() - chosen.center.x(), dy = p.y() - chosen.center.y();
         const double r = std::hypot(dx, dy);
         if (r < 0.8 * r_pot || r > r_pot + 0.02 || dy > -0.5 * r) continue;
-        ref_px.push_back(cropped.pixels[i]);
+        if (cropped.pixels[i] != kNoPixel) ref_px.push_back(cropped.pixels[i]);
       }
       d.appearance.reference_lightness = appearance.reference_lightness(*rgb, ref_px);
       d.appearance_pixels = std::move(px);

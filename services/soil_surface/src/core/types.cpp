@@ -22,6 +22,8 @@ const char* to_string(Status s) {
       return "bad_input";
     case Status::Ambiguous:
       return "ambiguous";
+    case Status::NoClearPath:
+      return "no_clear_path";
   }
   return "bad_input";
 }

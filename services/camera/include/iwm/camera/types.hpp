@@ -46,6 +46,41 @@ struct OrganizedCloud {
   }
 };
 
+/// \brief A leaf of the simulated plant: a flattened ellipsoid (base frame).
+struct LeafTruth {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  ///< columns: local axes in the base frame
+  Eigen::Vector3d semi_axes = Eigen::Vector3d::Zero();  ///< half length, half width, half thickness
+  /// True when q (base frame) lies inside the ellipsoid.
+  bool contains(const Eigen::Vector3d& q) const;
+};
+
+/// \brief The true geometry of the simulated plant (the renderer's own model), so that a probe
+/// path or a canopy measurement can be scored.
+struct PlantTruth {
+  bool present = false;
+  Eigen::Vector2d stem_xy = Eigen::Vector2d::Zero();  ///< vertical stem cylinder
+  double stem_radius_m = 0.0;
+  double stem_z_lo = 0.0, stem_z_hi = 0.0;
+  std::vector<LeafTruth> leaves;
+
+  /// Points filling the stem and every leaf on a grid of about `spacing_m` (each leaf's own
+  /// axes, at least 2 points through its thickness): what the scoring below works on.
+  std::vector<Eigen::Vector3d> sample(double spacing_m = 0.0015) const;
+  /// Smallest horizontal distance from the vertical line through `xy` to a plant point with
+  /// z in [z_lo, z_hi] (of `samples`); +inf when there is none.
+  static double horizontal_clearance(const std::vector<Eigen::Vector3d>& samples,
+                                     const Eigen::Vector2d& xy, double z_lo, double z_hi);
+  /// Highest plant point (z); -inf without a plant.
+  double top_z() const;
+  /// Share of the disk (centre, radius) over which some plant point lies, seen from above
+  /// (grid of `cell_m`).
+  static double cover_fraction(const std::vector<Eigen::Vector3d>& samples,
+                               const Eigen::Vector2d& center, double radius, double cell_m = 0.002);
+  /// Volume of the stem above z_from and of the leaves, m^3 (analytic).
+  double volume_m3(double z_from) const;
+};
+
 /// \brief What the simulated scene really is (base frame, metres), for evaluation.
 struct SceneTruth {
   Eigen::Vector3d soil_center = Eigen::Vector3d::Zero();  ///< g_c: pot axis at the mean soil z
@@ -57,6 +92,7 @@ struct SceneTruth {
   double rim_outer_radius_m = 0.0;
   Eigen::Vector2d stem_xy = Eigen::Vector2d::Zero();  ///< stem axis (x, y); NaN when no plant
   double stem_radius_m = 0.0;
+  PlantTruth plant;  ///< the whole plant (stem and leaves)
   double wetness = 0.0;  ///< 0 dry (wilting point) .. 1 wet (field capacity)
 };
 

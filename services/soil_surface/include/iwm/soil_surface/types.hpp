@@ -21,11 +21,14 @@ enum class Status {
   TooFewInliers,
   NoSafeTarget,
   BadInput,
-  Ambiguous
+  Ambiguous,
+  /// Several views: the soil surface was found but no target has a probe path clear of the
+  /// plant in the visit's occupancy map (occupied and unseen voxels are obstacles).
+  NoClearPath
 };
 
 /// "ok", "no_points", "no_plane", "tilted", "too_few_inliers", "no_safe_target", "bad_input",
-/// "ambiguous".
+/// "ambiguous", "no_clear_path".
 const char* to_string(Status s);
 
 /// \brief A read-only view of float32 x/y/z inside a cloud's bytes (a PointCloud2-like
@@ -138,6 +141,10 @@ struct Detection {
   std::size_t input_points = 0, finite_points = 0, cropped_points = 0, filtered_points = 0,
               segmented_points = 0;
   std::vector<BinIteration> bins;
+  /// The soil (cropped points within the plane's inlier distance, base frame) and the view
+  /// each came from (index into the views of a multi-view detection, 0 for one view).
+  std::vector<Eigen::Vector3f> soil_points;
+  std::vector<std::uint8_t> soil_views;
 };
 
 }  // namespace iwm::soil_surface

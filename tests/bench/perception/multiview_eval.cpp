@@ -1,0 +1,295 @@
+// Multi-view perception against the renderer's truth (issue 13, item 8):
+//   multiview_eval [--scenes 200] [--views 3] [--seed S] [--config config/iwm.yaml]
+//                  [--octomap FILE.bt] [--csv FILE]
+// Scenes with a canopy from sparse to closed; each rendered (D435 noise) from the views the
+// arm's view planner gives; one view (today's pipeline, and the same view with the map
+// deciding) against K views. Prints markdown; errors against the renderer's truth.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "bench_util.hpp"
+#include "iwm/arm/views.hpp"
+#include "iwm/camera/sim_renderer.hpp"
+#include "iwm/common/workstation.hpp"
+#include "iwm/soil_surface/multiview.hpp"
+
+using namespace iwm;
+using iwm::bench::pct;
+
+namespace {
+
+struct Args {
+  int scenes = 200;
+  int views = 3;
+  std::uint64_t seed = 1;
+  std::string config;
+  std::string octomap;
+  std::string csv;
+  double body_radius = -1.0, tool_length = -1.0;
+};
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto val = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", k.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (k == "--scenes") a.scenes = std::atoi(val().c_str());
+    else if (k == "--views") a.views = std::atoi(val().c_str());
+    else if (k == "--seed") a.seed = std::strtoull(val().c_str(), nullptr, 10);
+    else if (k == "--config") a.config = val();
+    else if (k == "--octomap") a.octomap = val();
+    else if (k == "--csv") a.csv = val();
+    else if (k == "--body-radius") a.body_radius = std::atof(val().c_str());
+    else if (k == "--tool-length") a.tool_length = std::atof(val().c_str());
+    else if (k == "--help" || k == "-h") {
+      std::printf(
+          "multiview_eval [--scenes N] [--views K] [--seed S] [--config FILE] [--octomap FILE.bt] "
+          "[--csv FILE] [--body-radius M] [--tool-length M]\n  single view against K views on scenes with a canopy from sparse to "
+          "closed; markdown on stdout\n");
+      std::exit(0);
+    } else {
+      std::fprintf(stderr, "unknown option %s (--help)\n", k.c_str());
+      std::exit(2);
+    }
+  }
+  if (a.scenes < 1 || a.views < 1 || a.views > 8) {
+    std::fprintf(stderr, "--scenes >= 1 and --views in 1..8\n");
+    std::exit(2);
+  }
+  return a;
+}
+
+/// How the truth judges a target: does the probe (from the soil up) or the flange and camera
+/// body (from tool length above the insertion depth up) meet the plant?
+struct PathTruth {
+  double probe_clear = INFINITY, body_clear = INFINITY;  // m beyond the radius
+  bool meets_probe() const { return probe_clear < 0.0; }
+  bool meets() const { return probe_clear < 0.0 || body_clear < 0.0; }
+};
+
+PathTruth judge(const std::vector<Eigen::Vector3d>& plant, const soil_surface::OccupancySettings& o,
+                const Eigen::Vector3d& target, double soil_z) {
+  PathTruth t;
+  if (!target.allFinite()) return t;
+  t.probe_clear = camera::PlantTruth::horizontal_clearance(plant, target.head<2>(), soil_z + 0.002,
+                                                           1e9) -
+                  o.probe_radius_m;
+  t.body_clear = camera::PlantTruth::horizontal_clearance(
+                     plant, target.head<2>(), soil_z - o.insertion_depth_m + o.tool_length_m, 1e9) -
+                 o.body_radius_m;
+  return t;
+}
+
+struct Row {
+  double cover_true = 0;
+  // single view (today), single view with the map deciding, K views
+  std::string st1, st1m, stk;
+  double seen1 = 0, seenk = 0;
+  double c1 = NAN, ck = NAN, y1 = NAN, yk = NAN;  // centre / y_min error, mm
+  bool ok1 = false, ok1m = false, okk = false;
+  PathTruth p1, p1m, pk;
+  double clear_k = NAN;
+  double height_true = 0, height_k = NAN, cover_k = NAN, vol_true = 0, vol_k = NAN;
+  double insert_ms = 0, total_ms = 0, single_ms = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args a = parse(argc, argv);
+  const common::Workstation ws = common::load_workstation(a.config);
+  arm::ViewPlanSettings vs;
+  vs.views = a.views;
+  std::string why;
+  const auto planned = arm::plan_views(ws, arm::PandaKinematics{}, vs, &why);
+  if (planned.empty()) {
+    std::fprintf(stderr, "no views: %s\n", why.c_str());
+    return 1;
+  }
+  std::fprintf(stderr, "views planned: %zu\n", planned.size());
+  for (const auto& v : planned) {
+    std::fprintf(stderr, "  azimuth %6.1f deg, elevation %4.1f deg, camera at %.3f %.3f %.3f\n",
+                 v.azimuth_deg, v.elevation_deg, v.T_base_camera.translation().x(),
+                 v.T_base_camera.translation().y(), v.T_base_camera.translation().z());
+  }
+  const camera::SimRenderer renderer(camera::Intrinsics::d435(640, 480), camera::NoiseParams{});
+  soil_surface::PipelineSettings ps;
+  ps.crop.pot_center = ws.pot_center;
+  soil_surface::MultiViewSettings mv;
+  if (a.body_radius >= 0.0) mv.occupancy.body_radius_m = a.body_radius;
+  if (a.tool_length > 0.0) mv.occupancy.tool_length_m = a.tool_length;
+  const soil_surface::MultiViewPerception multi(ps, mv);
+  soil_surface::MultiViewSettings mv1 = mv;
+  mv1.single_view_uses_map = true;
+  const soil_surface::MultiViewPerception single_map(ps, mv1);
+  const soil_surface::SoilSurfacePipeline& single = multi.pipeline();
+  const auto& oc = mv.occupancy;
+
+  std::mt19937_64 rng(a.seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Row> rows;
+  for (int n = 0; n < a.scenes; ++n) {
+    camera::SceneParams s;
+    s.pot_center = ws.pot_center + Eigen::Vector2d(0.01 * (u(rng) - 0.5), 0.01 * (u(rng) - 0.5));
+    s.table_z = ws.table_z;
+    s.seed = static_cast<std::uint32_t>(1000 + n);
+    s.wetness = u(rng);
+    // Sparse to closed: the canopy's density spread evenly over the scenes.
+    const double g = (n + u(rng)) / a.scenes;
+    s.plant.enabled = true;
+    s.plant.leaves = static_cast<int>(std::lround(3 + 17 * g));
+    s.plant.leaf_length_m = 0.045 + 0.065 * g;
+    s.plant.leaf_width_m = 0.03 + 0.025 * g;
+    s.plant.stem_height_m = 0.12 + 0.12 * g + 0.03 * u(rng);
+    s.plant.leaf_height_min = 0.45 - 0.25 * g;
+    const camera::SceneTruth truth = camera::SimRenderer::truth(s);
+    const auto plant = truth.plant.sample();
+    Row r;
+    r.cover_true = camera::PlantTruth::cover_fraction(plant, s.pot_center, 0.5 * s.pot.top_diameter_m);
+    r.height_true = truth.plant.top_z() - truth.soil_center.z();
+    r.vol_true = truth.plant.volume_m3(truth.soil_center.z());
+
+    std::vector<camera::Frame> frames;
+    for (std::size_t v = 0; v < planned.size(); ++v) {
+      frames.push_back(renderer.render(s, planned[v].T_base_camera, 17 + v));
+    }
+    std::vector<soil_surface::RgbView> rgbs;
+    std::vector<soil_surface::ViewInput> views;
+    rgbs.reserve(frames.size());
+    for (const auto& f : frames) {
+      const auto& c = f.cloud;
+      rgbs.push_back({reinterpret_cast<const std::uint8_t*>(c.rgb.data()), c.rgb.size() * 3,
+                      c.width, c.height, 0});
+    }
+    for (std::size_t v = 0; v < frames.size(); ++v) {
+      const auto& c = frames[v].cloud;
+      views.push_back({soil_surface::CloudView::from_points(c.xyz, c.width, c.height),
+                       frames[v].T_base_camera, &rgbs[v]});
+    }
+    soil_surface::PotContext pot{s.table_z, s.pot.height_m, s.pot.top_diameter_m};
+    pot.expected_center = ws.pot_center;
+    const double soil_z = truth.soil_center.z();
+    auto score = [&](const soil_surface::Detection& d, double& c_err, double& y_err) {
+      if (!d.center.allFinite()) return;
+      c_err = 1e3 * (d.center.head<2>() - truth.soil_center.head<2>()).norm();
+      y_err = 1e3 * std::abs(d.g_min.y() - truth.g_min.y());
+    };
+    // Today's single view.
+    const auto t1 = std::chrono::steady_clock::now();
+    const auto d1 = single.detect(views[0].cloud, views[0].T_base_camera, pot, views[0].rgb);
+    r.single_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+    r.st1 = soil_surface::to_string(d1.status);
+    r.ok1 = d1.status == soil_surface::Status::Ok;
+    score(d1, r.c1, r.y1);
+    if (r.ok1) r.p1 = judge(plant, oc, d1.target, soil_z);
+    // One view, the map deciding.
+    const auto m1 = single_map.detect({views[0]}, pot);
+    r.st1m = soil_surface::to_string(m1.detection.status);
+    r.ok1m = m1.detection.status == soil_surface::Status::Ok;
+    r.seen1 = m1.soil_seen_frac;
+    if (r.ok1m) r.p1m = judge(plant, oc, m1.detection.target, soil_z);
+    // K views.
+    const auto mk = multi.detect(views, pot);
+    r.stk = soil_surface::to_string(mk.detection.status);
+    r.okk = mk.detection.status == soil_surface::Status::Ok;
+    r.seenk = mk.soil_seen_frac;
+    score(mk.detection, r.ck, r.yk);
+    if (r.okk) r.pk = judge(plant, oc, mk.detection.target, soil_z);
+    r.clear_k = mk.clearance_m;
+    r.height_k = mk.canopy.height_m;
+    r.cover_k = mk.canopy.cover_frac;
+    r.vol_k = mk.canopy.volume_m3;
+    for (const auto& v : mk.views) r.insert_ms += v.insert.ms / mk.views.size();
+    for (const auto& t : mk.timings) {
+      if (t.stage == "total") r.total_ms = t.ms;
+    }
+    if (!a.octomap.empty() && n == a.scenes / 2 && mk.map) {
+      std::string err;
+      if (!mk.map->write_bt(a.octomap, &err)) std::fprintf(stderr, "%s\n", err.c_str());
+    }
+    rows.push_back(r);
+    if ((n + 1) % 20 == 0) std::fprintf(stderr, "  %d / %d scenes\n", n + 1, a.scenes);
+  }
+
+  if (!a.csv.empty()) {
+    std::ofstream f(a.csv);
+    f << "cover_true,st1,st1m,stk,seen1,seenk,c1,ck,y1,yk,meets1,meets1m,meetsk,probe1,clear_k,"
+         "height_true,height_k,cover_k,vol_true,vol_k,insert_ms,total_ms\n";
+    for (const auto& r : rows) {
+      f << r.cover_true << "," << r.st1 << "," << r.st1m << "," << r.stk << "," << r.seen1 << ","
+        << r.seenk << "," << r.c1 << "," << r.ck << "," << r.y1 << "," << r.yk << ","
+        << (r.ok1 && r.p1.meets()) << "," << (r.ok1m && r.p1m.meets()) << ","
+        << (r.okk && r.pk.meets()) << "," << (r.ok1 && r.p1.meets_probe()) << "," << r.clear_k
+        << "," << r.height_true << "," << r.height_k << "," << r.cover_k << "," << r.vol_true
+        << "," << r.vol_k << "," << r.insert_ms << "," << r.total_ms << "\n";
+    }
+  }
+
+  // Bands of true cover.
+  struct Band {
+    const char* name;
+    double lo, hi;
+  };
+  const Band bands[] = {{"sparse (cover < 0.3)", 0.0, 0.3},
+                        {"medium (0.3-0.6)", 0.3, 0.6},
+                        {"closed (>= 0.6)", 0.6, 1.01},
+                        {"all", 0.0, 1.01}};
+  std::printf("| scenes | n | soil seen 1 / K | centre err p50 1 / K (mm) | y_min err p50 1 / K "
+              "(mm) | ok 1 / 1+map / K | target meets plant: 1 (probe only) / 1+map / K | "
+              "1+map none, K clear |\n|---|---|---|---|---|---|---|---|\n");
+  for (const auto& b : bands) {
+    std::vector<double> s1, sk, c1, ck, y1, yk;
+    int n = 0, ok1 = 0, ok1m = 0, okk = 0, m1 = 0, m1p = 0, m1m = 0, mk = 0, rescued = 0;
+    for (const auto& r : rows) {
+      if (r.cover_true < b.lo || r.cover_true >= b.hi) continue;
+      ++n;
+      s1.push_back(r.seen1);
+      sk.push_back(r.seenk);
+      if (std::isfinite(r.c1)) c1.push_back(r.c1), y1.push_back(r.y1);
+      if (std::isfinite(r.ck)) ck.push_back(r.ck), yk.push_back(r.yk);
+      ok1 += r.ok1;
+      ok1m += r.ok1m;
+      okk += r.okk;
+      m1 += r.ok1 && r.p1.meets();
+      m1p += r.ok1 && r.p1.meets_probe();
+      m1m += r.ok1m && r.p1m.meets();
+      mk += r.okk && r.pk.meets();
+      rescued += !r.ok1m && r.okk;
+    }
+    if (n == 0) continue;
+    std::printf("| %s | %d | %.2f / %.2f | %.1f / %.1f | %.1f / %.1f | %d / %d / %d | %d (%d) / %d / %d | %d |\n",
+                b.name, n, pct(s1, 0.5), pct(sk, 0.5), pct(c1, 0.5), pct(ck, 0.5), pct(y1, 0.5),
+                pct(yk, 0.5), ok1, ok1m, okk, m1, m1p, m1m, mk, rescued);
+  }
+  std::vector<double> ins, tot, one, dh, dc, dv;
+  for (const auto& r : rows) {
+    ins.push_back(r.insert_ms);
+    tot.push_back(r.total_ms);
+    one.push_back(r.single_ms);
+    if (std::isfinite(r.height_k)) {
+      dh.push_back(1e3 * std::abs(r.height_k - r.height_true));
+      dc.push_back(std::abs(r.cover_k - r.cover_true));
+      dv.push_back(r.vol_true > 0 ? r.vol_k / r.vol_true : NAN);
+    }
+  }
+  std::printf("\nTime (one core): OctoMap insertion per view p50 %.1f ms, p95 %.1f ms; the whole "
+              "K-view perception p50 %.1f ms, p95 %.1f ms; today's single view p50 %.1f ms.\n",
+              pct(ins, 0.5), pct(ins, 0.95), pct(tot, 0.5), pct(tot, 0.95), pct(one, 0.5));
+  std::printf("Canopy from the map against the truth: height |error| p50 %.1f mm, p95 %.1f mm; "
+              "cover |error| p50 %.3f, p95 %.3f; volume map/true p50 %.2f.\n",
+              pct(dh, 0.5), pct(dh, 0.95), pct(dc, 0.5), pct(dc, 0.95), pct(dv, 0.5));
+  return 0;
+}
