@@ -273,6 +273,23 @@ soil_surface:
     reference_max_chroma: 12.0     # C*ab
     max_green_fraction: 0.5      # plane with more green (a* < -green_min_a) pixels: leaves, ambiguous
     green_min_a: 8.0
+  occupancy:                     # the visit's OctoMap map from all its views (issue 13)
+    enabled: true
+    resolution_m: 0.005          # m voxel
+    max_range_m: 1.0             # m, farther returns are not inserted
+    edge_filter_m: 0.01          # m, depth jump to both neighbours: a flying pixel; 0: off
+    box_half_width_m: 0.15       # m, map box about the pot axis (free space within this radius)
+    box_height_m: 0.40           # m above the table
+    carve: true                  # several views: drop soil points other views saw through
+    plant_min_height_m: 0.015    # m above the soil plane: plant
+    probe_radius_m: 0.004        # m, probe shaft
+    margin_m: 0.005              # m free around the probe and the body for a clear path
+    tool_length_m: 0.12          # m, flange to probe tip (as arm.tool_length_m)
+    insertion_depth_m: 0.06      # m, deepest the tip goes (the body's lowest point above it)
+    body_radius_m: 0.04          # m, flange and camera body about the probe axis; 0: probe only
+    wall_clearance_m: 0.015      # m, target from the soil disk edge
+    soil_support_radius_m: 0.01  # m, observed soil this close to a target
+    single_view_uses_map: false  # one view: false = today's target stands, the map reports it
   service:
     max_pending_requests: 256
   state:

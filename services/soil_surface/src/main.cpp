@@ -19,11 +19,16 @@ int main(int argc, char** argv) {
   common::add_service_options(app, opts, schema);
 
   soil_surface::DetectArgs da;
-  auto* detect = app.add_subcommand("detect", "run the pipeline on one PCD/PLY cloud");
+  auto* detect = app.add_subcommand(
+      "detect", "run the pipeline on one PCD/PLY cloud, or on the views of one visit");
   detect->fallthrough();  // --config etc. may follow the subcommand
-  detect->add_option("--cloud", da.cloud_file, "PCD or PLY file")->required();
-  detect->add_option("--camera-pose", da.camera_pose,
-                     "\"16 numbers\": row-major 4x4 T_0^c; none: the cloud is in the base frame");
+  detect->add_option("--cloud", da.cloud_files,
+                     "PCD or PLY file; repeat with --camera-pose for each view of one visit")
+      ->required();
+  detect->add_option("--camera-pose", da.camera_poses,
+                     "\"16 numbers\": row-major 4x4 T_0^c of the cloud at the same position; "
+                     "none with one cloud: it is in the base frame");
+  detect->add_option("--octomap", da.octomap, "write the visit's occupancy map (.bt, octovis)");
   detect->add_option("--table-z", da.table_z, "table top z_TT, m, base frame")->required();
   detect->add_option("--pot-height", da.pot_height, "pot height z_pot, m")->required();
   detect->add_option("--pot-diameter", da.pot_diameter,
@@ -56,7 +61,16 @@ int main(int argc, char** argv) {
     std::cerr << "configuration rejected: " << e.what() << "\n";
     return 2;
   }
-  if (*detect) return soil_surface::detect_command(da, no.settings, std::cout, std::cerr);
+  if (*detect) {
+    soil_surface::MultiViewSettings mv;
+    try {
+      mv = soil_surface::multiview_settings_from(*params);
+    } catch (const common::ConfigError& e) {
+      std::cerr << "configuration rejected: " << e.what() << "\n";
+      return 2;
+    }
+    return soil_surface::detect_command(da, no.settings, mv, std::cout, std::cerr);
+  }
 
   try {
     common::install_shutdown_handlers();

@@ -74,6 +74,36 @@ const common::Schema& soil_surface_schema() {
                     "a plane with more green pixels than this is leaves: ambiguous (1: off)")
         .add_double("appearance.green_min_a", 8.0, "", 0.0, 100.0,
                     "a pixel is green when a* < -this")
+        .add_bool("occupancy.enabled", true,
+                  "the visit's OctoMap occupancy map (probe path, canopy, carving)")
+        .add_double("occupancy.resolution_m", 0.005, "m", 0.002, 0.05, "voxel size")
+        .add_double("occupancy.max_range_m", 1.0, "m", 0.1, 10.0,
+                    "returns farther from the camera are not inserted")
+        .add_double("occupancy.edge_filter_m", 0.01, "m", 0.0, 0.5,
+                    "a return jumping more than this to both neighbours is a flying pixel; 0: off")
+        .add_double("occupancy.box_half_width_m", 0.15, "m", 0.05, 1.0,
+                    "map box: pot axis +- this in x and y (free space kept within this radius)")
+        .add_double("occupancy.box_height_m", 0.40, "m", 0.05, 2.0, "map box above the table")
+        .add_bool("occupancy.carve", true,
+                  "several views: leave out soil points whose voxel other views saw through")
+        .add_double("occupancy.plant_min_height_m", 0.015, "m", 0.0, 0.2,
+                    "occupied voxels this high above the soil plane are plant")
+        .add_double("occupancy.probe_radius_m", 0.004, "m", 0.0, 0.05, "probe shaft radius")
+        .add_double("occupancy.margin_m", 0.005, "m", 0.0, 0.1,
+                    "a path is clear with at least this free around the probe and the body")
+        .add_double("occupancy.tool_length_m", 0.12, "m", 0.01, 1.0,
+                    "flange to probe tip (as arm.tool_length_m)")
+        .add_double("occupancy.insertion_depth_m", 0.06, "m", 0.0, 0.3,
+                    "deepest the tip goes under the soil (the body's lowest point above it)")
+        .add_double("occupancy.body_radius_m", 0.04, "m", 0.0, 0.3,
+                    "flange and camera body about the probe axis; 0: the probe only")
+        .add_double("occupancy.wall_clearance_m", 0.015, "m", 0.0, 0.1,
+                    "target from the soil disk's edge")
+        .add_double("occupancy.soil_support_radius_m", 0.01, "m", 0.0, 0.05,
+                    "a target needs observed soil this close")
+        .add_bool("occupancy.single_view_uses_map", false,
+                  "one view: the map's clear path decides (false: the single-view target stands "
+                  "and the map reports its clearance)")
         .add_int("service.max_pending_requests", 256, "", 1, 100000,
                  "capture requests remembered for matching clouds");
     common::add_ledger_keys(s, "soil_surface.db");
@@ -148,6 +178,32 @@ PipelineSettings settings_from(const common::Params& p, const common::Workstatio
   s.appearance.max_green_fraction = p.get_double("appearance.max_green_fraction");
   s.appearance.green_min_a = p.get_double("appearance.green_min_a");
   return s;
+}
+
+MultiViewSettings multiview_settings_from(const common::Params& p) {
+  MultiViewSettings m;
+  auto& o = m.occupancy;
+  o.enabled = p.get_bool("occupancy.enabled");
+  o.resolution_m = p.get_double("occupancy.resolution_m");
+  o.max_range_m = p.get_double("occupancy.max_range_m");
+  o.edge_filter_m = p.get_double("occupancy.edge_filter_m");
+  o.box_half_width_m = p.get_double("occupancy.box_half_width_m");
+  o.box_height_m = p.get_double("occupancy.box_height_m");
+  m.carve = p.get_bool("occupancy.carve");
+  o.plant_min_height_m = p.get_double("occupancy.plant_min_height_m");
+  o.probe_radius_m = p.get_double("occupancy.probe_radius_m");
+  o.margin_m = p.get_double("occupancy.margin_m");
+  o.tool_length_m = p.get_double("occupancy.tool_length_m");
+  o.insertion_depth_m = p.get_double("occupancy.insertion_depth_m");
+  o.body_radius_m = p.get_double("occupancy.body_radius_m");
+  o.wall_clearance_m = p.get_double("occupancy.wall_clearance_m");
+  o.soil_support_radius_m = p.get_double("occupancy.soil_support_radius_m");
+  m.single_view_uses_map = p.get_bool("occupancy.single_view_uses_map");
+  if (o.box_half_width_m < 2.0 * o.resolution_m || o.box_height_m < 2.0 * o.resolution_m) {
+    throw common::ConfigError("soil_surface.occupancy.box_half_width_m",
+                              "the map box must span at least two voxels");
+  }
+  return m;
 }
 
 }  // namespace iwm::soil_surface
