@@ -163,6 +163,7 @@ camera:
   depth_max_m: 3.0             # m
   stream_rate_hz: 0.0          # Hz, 0: capture only on CaptureRequest
   arm_state_timeout_s: 2.0     # s, wait for an ArmState before refusing a capture
+  view_timeout_s: 15.0         # s, multi-view capture: wait for the arm at each view
   file:
     path: ""                   # playback backend: a .pcd/.ply or a directory of them
     loop: true
@@ -284,12 +285,15 @@ soil_surface:
     plant_min_height_m: 0.015    # m above the soil plane: plant
     probe_radius_m: 0.004        # m, probe shaft
     margin_m: 0.005              # m free around the probe and the body for a clear path
-    tool_length_m: 0.12          # m, flange to probe tip (as arm.tool_length_m)
+    tool_length_m: 0.25          # m, flange to probe tip (as arm.tool_length_m)
     insertion_depth_m: 0.06      # m, deepest the tip goes (the body's lowest point above it)
     body_radius_m: 0.04          # m, flange and camera body about the probe axis; 0: probe only
     wall_clearance_m: 0.015      # m, target from the soil disk edge
     soil_support_radius_m: 0.01  # m, observed soil this close to a target
     single_view_uses_map: false  # one view: false = today's target stands, the map reports it
+    # each container's latest map as <container>.bt (octovis): auto = $XDG_STATE_HOME/iwm/octomaps,
+    # else /tmp/iwm-state-<uid>/octomaps; "" = not written
+    maps_dir: auto
   service:
     max_pending_requests: 256
   state:
@@ -303,7 +307,7 @@ soil_surface:
 arm:
   control_rate_hz: 1000.0
   backend: sim
-  tool_length_m: 0.12
+  tool_length_m: 0.25             # flange to probe tip: the probe on an extension, so that the flange stays above a grown canopy (docs/BENCHMARKS.md, multi-view)
   impedance:
     mass_kg: [5.0, 5.0, 5.0]
     damping_n_s_per_m: [2500.0, 2500.0, 2500.0]
@@ -373,6 +377,7 @@ arm:
   service:
     state_rate_hz: 200.0
     feedback_rate_hz: 50.0
+    view_speed_m_s: 0.25         # camera speed between the views of a multi-view capture
     trace_rate_hz: 100.0
     realtime_priority: 40
     lock_memory: false
@@ -541,6 +546,7 @@ scheduler:
     hold_s: 2.0
     probe_window_s: 1.0
     frames: 1
+    views: 3                     # per capture: the observation pose + 2 views from other sides
     mission_timeout_s: 120.0
     capture_timeout_s: 20.0
     sample_timeout_s: 60.0

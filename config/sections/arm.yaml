@@ -1,7 +1,7 @@
 arm:
   control_rate_hz: 1000.0
   backend: sim
-  tool_length_m: 0.12
+  tool_length_m: 0.25             # flange to probe tip: the probe on an extension, so that the flange stays above a grown canopy (docs/BENCHMARKS.md, multi-view)
   impedance:
     mass_kg: [5.0, 5.0, 5.0]
     damping_n_s_per_m: [2500.0, 2500.0, 2500.0]
@@ -71,6 +71,7 @@ arm:
   service:
     state_rate_hz: 200.0
     feedback_rate_hz: 50.0
+    view_speed_m_s: 0.25         # camera speed between the views of a multi-view capture
     trace_rate_hz: 100.0
     realtime_priority: 40
     lock_memory: false

@@ -7,6 +7,7 @@ camera:
   depth_max_m: 3.0             # m
   stream_rate_hz: 0.0          # Hz, 0: capture only on CaptureRequest
   arm_state_timeout_s: 2.0     # s, wait for an ArmState before refusing a capture
+  view_timeout_s: 15.0         # s, multi-view capture: wait for the arm at each view
   file:
     path: ""                   # playback backend: a .pcd/.ply or a directory of them
     loop: true

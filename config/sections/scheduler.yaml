@@ -67,6 +67,7 @@ scheduler:
     hold_s: 2.0
     probe_window_s: 1.0
     frames: 1
+    views: 3                     # per capture: the observation pose + 2 views from other sides
     mission_timeout_s: 120.0
     capture_timeout_s: 20.0
     sample_timeout_s: 60.0

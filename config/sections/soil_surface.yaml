@@ -66,12 +66,15 @@ soil_surface:
     plant_min_height_m: 0.015    # m above the soil plane: plant
     probe_radius_m: 0.004        # m, probe shaft
     margin_m: 0.005              # m free around the probe and the body for a clear path
-    tool_length_m: 0.12          # m, flange to probe tip (as arm.tool_length_m)
+    tool_length_m: 0.25          # m, flange to probe tip (as arm.tool_length_m)
     insertion_depth_m: 0.06      # m, deepest the tip goes (the body's lowest point above it)
     body_radius_m: 0.04          # m, flange and camera body about the probe axis; 0: probe only
     wall_clearance_m: 0.015      # m, target from the soil disk edge
     soil_support_radius_m: 0.01  # m, observed soil this close to a target
     single_view_uses_map: false  # one view: false = today's target stands, the map reports it
+    # each container's latest map as <container>.bt (octovis): auto = $XDG_STATE_HOME/iwm/octomaps,
+    # else /tmp/iwm-state-<uid>/octomaps; "" = not written
+    maps_dir: auto
   service:
     max_pending_requests: 256
   state:

@@ -52,6 +52,9 @@ int main(int argc, char** argv) {
   try {
     no.workstation = common::load_workstation(opts.config_file);
     no.settings = soil_surface::settings_from(*params, no.workstation);
+    no.multiview = soil_surface::multiview_settings_from(*params);
+    const std::string maps = params->get_string("occupancy.maps_dir");
+    no.maps_dir = maps.empty() ? "" : common::resolve_state_path(maps, "octomaps");
     no.max_pending_requests =
         static_cast<std::size_t>(params->get_int("service.max_pending_requests"));
     no.state = common::ledger_options(*params);
@@ -61,16 +64,7 @@ int main(int argc, char** argv) {
     std::cerr << "configuration rejected: " << e.what() << "\n";
     return 2;
   }
-  if (*detect) {
-    soil_surface::MultiViewSettings mv;
-    try {
-      mv = soil_surface::multiview_settings_from(*params);
-    } catch (const common::ConfigError& e) {
-      std::cerr << "configuration rejected: " << e.what() << "\n";
-      return 2;
-    }
-    return soil_surface::detect_command(da, no.settings, mv, std::cout, std::cerr);
-  }
+  if (*detect) return soil_surface::detect_command(da, no.settings, no.multiview, std::cout, std::cerr);
 
   try {
     common::install_shutdown_handlers();

@@ -167,10 +167,11 @@ TEST(OccupancyMap, ThePathAvoidsALeafAndSaysWhyWhenTheSoilIsCovered) {
     EXPECT_LT((p.target - preferred).norm(), 0.03 + s.probe_radius_m + s.margin_m + 0.01);
     EXPECT_NEAR(p.target.z(), kSoil, 1e-9);
     EXPECT_NEAR(map.clearance_at(kPlane, p.target.head<2>()), p.clearance_m, 1e-6);
-    // The flange body (4 cm about the probe, from 6 cm over the soil) meets the same leaf 9 cm
-    // over the soil at that target.
+    // With a 12 cm probe the flange body (4 cm about the probe, from 6 cm over the soil) meets
+    // the same leaf 9 cm over the soil at that target.
     OccupancySettings sb = s;
     sb.body_radius_m = 0.04;
+    sb.tool_length_m = 0.12;  // a 12 cm probe: the flange 6 cm over the soil at full depth
     auto body = make_map(sb);
     for (const double dx : {-0.15, 0.0, 0.15}) {
       const auto T = down_from(Eigen::Vector3d(dx, 0.55, 0.6));

@@ -93,6 +93,13 @@ ArmNode::ArmNode(const ArmConfig& config, const iwm::common::Workstation& ws,
         std::lock_guard<std::mutex> lock(inbox_mutex_);
         inbox_.push_back(r);
       });
+  view_result_writer_ =
+      std::make_unique<iwm::dds::Writer<msg::ViewResult>>(*participant_, t::kViewResult);
+  view_reader_ = std::make_unique<iwm::dds::Reader<msg::ViewRequest>>(
+      *participant_, t::kViewRequest, [this](const msg::ViewRequest& r) {
+        std::lock_guard<std::mutex> lock(inbox_mutex_);
+        view_inbox_.push_back(r);
+      });
   device_ = make_arm_device(config_, ws_, *participant_);
   ros2_ = iwm::dds::make_ros2_mirror<iwm::dds::Ros2JointStateMirror>(*participant_, ros2);
   IWM_LOG_INFO("arm_backend", "backend={}", device_->name());
@@ -480,11 +487,21 @@ void ArmNode::publish_state(const Snapshot& s) {
   const Eigen::Isometry3d T_0_f = (w == 0.0 && (tip - home_tip_).norm() < 1e-4)
                                       ? observe_flange_
                                       : flange_for_tip(tip, R, config_.service.tool_length_m);
-  IkOptions opt;
-  opt.max_iterations = 50;
-  const IkResult ik = kin_.inverse(T_0_f, q_, opt);
-  const JointVector dq = (ik.q - q_) * config_.service.state_rate_hz;
-  q_ = ik.q;
+  // At a view of a multi-view capture the camera is where the view planner put it (its own
+  // joint angles); while moving there the last pose stands.
+  const bool at_view = !s.busy && view_ && view_->arrived;
+  JointVector q_next;
+  if (at_view) {
+    q_next = view_->view.q;
+  } else {
+    IkOptions opt;
+    opt.max_iterations = 50;
+    q_next = kin_.inverse(T_0_f, q_, opt).q;
+  }
+  const bool moving_to_view = !s.busy && view_ && !view_->arrived;
+  if (moving_to_view) q_next = q_;
+  const JointVector dq = (q_next - q_) * config_.service.state_rate_hz;
+  q_ = q_next;
   const Eigen::Isometry3d T_fk = kin_.forward(q_);
 
   msg::ArmState m;
@@ -503,8 +520,10 @@ void ArmNode::publish_state(const Snapshot& s) {
   m.mode(!s.m.valid ? "fault"
          : s.busy
              ? (s.phase == Phase::Approach || s.phase == Phase::Retract ? "moving" : "sampling")
-             : "idle");
-  m.active_request_id(s.busy ? s.request_id : "");
+         : at_view        ? "viewing"
+         : moving_to_view ? "moving"
+                          : "idle");
+  m.active_request_id(s.busy ? s.request_id : view_ ? view_->request.request_id() : "");
   state_writer_->write(m);
   if (ros2_) ros2_->publish(m);
 }
@@ -524,6 +543,72 @@ void ArmNode::publish_feedback(const Snapshot& s) {
   feedback_writer_->write(m);
 }
 
+void ArmNode::publish_view_result(const msg::ViewRequest& req, const std::string& status,
+                                  const std::string& reason, const Eigen::Isometry3d& T_0_f) {
+  msg::ViewResult m;
+  m.request_id(req.request_id());
+  m.header(iwm::dds::make_header(iwm::common::WallClock().now(), "base", seq_view_));
+  m.container_id(req.container_id());
+  m.status(status);
+  m.reason(reason);
+  m.view_index(req.view_index());
+  m.views(req.views());
+  m.T_base_flange(iwm::dds::to_msg(T_0_f));
+  view_answers_.push_back(m);
+  while (view_answers_.size() > 64) view_answers_.pop_front();
+  if (status != "ok") ++rejects_;
+  IWM_LOG_INFO("view_result", "request={} container={} view={}/{} status={} reason=\"{}\"",
+               req.request_id(), req.container_id(), req.view_index(), req.views(), status,
+               reason);
+  if (!view_result_writer_->write(m)) {
+    IWM_LOG_ERROR("write_failed", "topic=view_result request={}", req.request_id());
+  }
+}
+
+void ArmNode::handle_view(const msg::ViewRequest& req, bool busy) {
+  const std::string& id = req.request_id();
+  for (const auto& a : view_answers_) {
+    if (a.request_id() == id) {  // a repeat: the same answer, no second motion
+      view_result_writer_->write(a);
+      return;
+    }
+  }
+  if (view_ && view_->request.request_id() == id) return;  // on its way there
+  if (id.empty()) return publish_view_result(req, "rejected", "empty request_id", observe_flange_);
+  if (busy) return publish_view_result(req, "busy", "the arm is sampling", observe_flange_);
+  if (req.views() == 0 || req.views() > 8 || req.view_index() >= req.views()) {
+    return publish_view_result(req, "rejected", "view_index must be below views (1..8)",
+                               observe_flange_);
+  }
+  auto it = view_plans_.find(req.views());
+  if (it == view_plans_.end()) {
+    ViewPlanSettings vs;
+    vs.views = static_cast<int>(req.views());
+    std::string why;
+    it = view_plans_.emplace(req.views(), plan_views(ws_, kin_, vs, &why)).first;
+    IWM_LOG_INFO("views_planned", "views={} reachable={} {}", req.views(), it->second.size(), why);
+  }
+  if (req.view_index() >= it->second.size()) {
+    return publish_view_result(req, "unreachable",
+                               "only " + std::to_string(it->second.size()) + " of " +
+                                   std::to_string(req.views()) +
+                                   " views are reachable clear of the workstation",
+                               observe_flange_);
+  }
+  const PlannedView& v = it->second[req.view_index()];
+  // Travel time of the camera from where it is (simulated motion; a real arm reports arrival).
+  const Eigen::Vector3d from =
+      (view_ ? view_->view.T_base_camera : observe_flange_ * ws_.T_flange_camera).translation();
+  const double dist = (v.T_base_camera.translation() - from).norm();
+  const double scale = std::max(1.0, config_.service.time_scale);
+  const double move_s = dist / config_.service.view_speed_m_s / scale;
+  view_ = ActiveView{req, v, Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                std::chrono::duration<double>(move_s)),
+                     false};
+  IWM_LOG_INFO("view_move", "request={} container={} view={}/{} distance_m={:.3f} move_s={:.2f}",
+               id, req.container_id(), req.view_index(), req.views(), dist, move_s);
+}
+
 void ArmNode::publisher_loop() {
   const auto state_period =
       std::chrono::nanoseconds(static_cast<long>(1e9 / config_.service.state_rate_hz));
@@ -539,11 +624,31 @@ void ArmNode::publisher_loop() {
       last_iteration = now;
     }
     std::deque<msg::SampleRequest> requests;
+    std::deque<msg::ViewRequest> view_requests;
     {
       std::lock_guard<std::mutex> lock(inbox_mutex_);
       requests.swap(inbox_);
+      view_requests.swap(view_inbox_);
     }
+    // A sample starts from the observation pose: the arm leaves any view for it.
+    if (!requests.empty()) view_.reset();
     for (const auto& r : requests) handle_request(r);
+    if (!view_requests.empty()) {
+      bool busy;
+      {
+        std::lock_guard<std::mutex> lock(snapshot_mutex_);
+        busy = snapshot_.busy;
+      }
+      {
+        std::lock_guard<std::mutex> lock(jobs_mutex_);
+        busy = busy || !jobs_.empty();
+      }
+      for (const auto& r : view_requests) handle_view(r, busy);
+    }
+    if (view_ && !view_->arrived && Clock::now() >= view_->arrive) {
+      view_->arrived = true;
+      publish_view_result(view_->request, "ok", "", view_->view.T_base_flange);
+    }
     while (!results_pending_.empty()) {
       publish_result(results_pending_.front());
       results_pending_.pop_front();

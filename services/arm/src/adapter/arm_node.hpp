@@ -6,6 +6,7 @@
 // for a copy at most; the control loop only ever try_locks.
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -22,6 +23,7 @@
 #include "iwm/arm/kinematics.hpp"
 #include "iwm/arm/params.hpp"
 #include "iwm/arm/sampler.hpp"
+#include "iwm/arm/views.hpp"
 #include "arm_device.hpp"
 #include "iwm/common/ledger.hpp"
 #include "iwm/common/workstation.hpp"
@@ -78,6 +80,10 @@ class ArmNode {
   void publish_rejected(const iwm::msg::SampleRequest& req, const std::string& status,
                         const std::string& reason);
   void publish_state(const Snapshot& s);
+  /// A view request (publisher thread): refused while sampling, else the arm goes there.
+  void handle_view(const iwm::msg::ViewRequest& req, bool busy);
+  void publish_view_result(const iwm::msg::ViewRequest& req, const std::string& status,
+                           const std::string& reason, const Eigen::Isometry3d& T_0_f);
   void publish_feedback(const Snapshot& s);
   std::optional<std::string> reachable(const SampleRequest& r) const;
 
@@ -93,6 +99,8 @@ class ArmNode {
   std::unique_ptr<iwm::dds::Writer<iwm::msg::SampleFeedback>> feedback_writer_;
   std::unique_ptr<iwm::dds::Writer<iwm::msg::SampleResult>> result_writer_;
   std::unique_ptr<iwm::dds::Reader<iwm::msg::SampleRequest>> request_reader_;
+  std::unique_ptr<iwm::dds::Writer<iwm::msg::ViewResult>> view_result_writer_;
+  std::unique_ptr<iwm::dds::Reader<iwm::msg::ViewRequest>> view_reader_;
   std::unique_ptr<ArmDevice> device_;
   std::unique_ptr<iwm::dds::Ros2JointStateMirror> ros2_;  // /joint_states, with ros2.enabled  // the backend (sim reads iwm/sim/truth itself)
   std::unique_ptr<iwm::dds::HealthReporter> health_;  // after the endpoints it watches
@@ -101,6 +109,7 @@ class ArmNode {
   // listener -> publisher
   std::mutex inbox_mutex_;
   std::deque<iwm::msg::SampleRequest> inbox_;
+  std::deque<iwm::msg::ViewRequest> view_inbox_;
   // publisher -> control
   std::mutex jobs_mutex_;
   std::deque<Job> jobs_;
@@ -116,7 +125,18 @@ class ArmNode {
   // publisher-only bookkeeping
   std::unique_ptr<iwm::common::CommandLedger> ledger_;  // every request id once, persistent
   std::deque<SampleResult> results_pending_;  // publisher thread only
-  std::uint64_t seq_state_ = 0, seq_feedback_ = 0, seq_result_ = 0;
+  std::uint64_t seq_state_ = 0, seq_feedback_ = 0, seq_result_ = 0, seq_view_ = 0;
+  // Multi-view capture (publisher thread only): the view the camera is at or moving to, the
+  // planned views per K, and the answers of the last view requests (a repeat gets its answer).
+  struct ActiveView {
+    iwm::msg::ViewRequest request;
+    PlannedView view;
+    std::chrono::steady_clock::time_point arrive;
+    bool arrived = false;
+  };
+  std::optional<ActiveView> view_;
+  std::map<std::uint32_t, std::vector<PlannedView>> view_plans_;
+  std::deque<iwm::msg::ViewResult> view_answers_;
 
   // Period histogram of the control loop, 1 us bins (written lock-free by the loop).
   static constexpr int kPeriodBins = 20000;

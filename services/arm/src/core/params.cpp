@@ -136,6 +136,8 @@ const Schema& arm_schema() {
                  "ArmState publication rate");
     s.add_double("service.feedback_rate_hz", v.feedback_rate_hz, "Hz", 50.0, 1000.0,
                  "SampleFeedback publication rate");
+    s.add_double("service.view_speed_m_s", v.view_speed_m_s, "m/s", 0.01, 2.0,
+                 "Camera speed between the views of a multi-view capture (ViewRequest)");
     s.add_double("service.trace_rate_hz", v.trace_rate_hz, "Hz", 1.0, 1000.0,
                  "Sample rate of the trace in SampleResult");
     s.add_int("service.realtime_priority", v.realtime_priority, "", 0, 99,
@@ -228,6 +230,7 @@ ArmConfig arm_config_from(const Params& p) {
   c.service.time_scale = p.get_double("sim.time_scale");
   c.service.state_rate_hz = p.get_double("service.state_rate_hz");
   c.service.feedback_rate_hz = p.get_double("service.feedback_rate_hz");
+  c.service.view_speed_m_s = p.get_double("service.view_speed_m_s");
   c.service.trace_rate_hz = p.get_double("service.trace_rate_hz");
   c.service.realtime_priority = static_cast<int>(p.get_int("service.realtime_priority"));
   c.service.lock_memory = p.get_bool("service.lock_memory");

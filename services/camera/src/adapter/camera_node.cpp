@@ -20,7 +20,8 @@ CameraNode::CameraNode(dds::Participant& participant, CameraConfig config, commo
       backend_(std::move(backend)),
       info_writer_(participant, dds::topics::kCameraInfo),
       cloud_writer_(participant, dds::topics::kPointCloud),
-      image_writer_(participant, dds::topics::kImage) {
+      image_writer_(participant, dds::topics::kImage),
+      view_writer_(participant, dds::topics::kViewRequest) {
   ledger_ = common::open_ledger(cfg_.state, "camera.db",
                                 "camera/domain-" + std::to_string(participant.options().domain));
   static const common::WallClock clock;
@@ -29,6 +30,13 @@ CameraNode::CameraNode(dds::Participant& participant, CameraConfig config, commo
   if (!info_writer_.write(info)) throw std::runtime_error("cannot publish CameraInfo");
   arm_reader_ = std::make_unique<dds::Reader<msg::ArmState>>(
       participant, dds::topics::kArmState, [this](const msg::ArmState& a) { on_arm(a); });
+  view_reader_ = std::make_unique<dds::Reader<msg::ViewResult>>(
+      participant, dds::topics::kViewResult, [this](const msg::ViewResult& v) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (view_results_.size() > 256) view_results_.clear();
+        view_results_[v.request_id()] = v;
+        cv_.notify_all();
+      });
   scenes_ = std::move(scenes);
   request_reader_ = std::make_unique<dds::Reader<msg::CaptureRequest>>(
       participant, dds::topics::kCaptureRequest,
@@ -56,6 +64,7 @@ void CameraNode::stop() {
   health_.reset();
   request_reader_.reset();
   arm_reader_.reset();
+  view_reader_.reset();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
@@ -73,11 +82,13 @@ std::size_t CameraNode::frames_published() const {
 
 void CameraNode::on_arm(const msg::ArmState& a) {
   if (!dds::is_rigid(a.T_base_flange(), 1e-4)) return;
-  ArmPose p{dds::from_msg(a.T_base_flange()), std::vector<double>(a.q().begin(), a.q().end())};
+  ArmPose p{dds::from_msg(a.T_base_flange()), std::vector<double>(a.q().begin(), a.q().end()),
+            a.mode(), a.active_request_id()};
   std::lock_guard<std::mutex> lock(mutex_);
-  const bool first = !arm_.has_value();
+  const bool notify = !arm_.has_value() || arm_->active_request_id != p.active_request_id ||
+                      arm_->mode != p.mode;
   arm_ = std::move(p);
-  if (first) cv_.notify_all();
+  if (notify) cv_.notify_all();
 }
 
 void CameraNode::on_request(const msg::CaptureRequest& r) {
@@ -214,6 +225,20 @@ void CameraNode::handle(const msg::CaptureRequest& r) {
     ctx.scene = scenes_->scene(r.container_id(), until, why);
     if (!ctx.scene) return refuse(why);
   }
+  if (r.views() > 1) {
+    if (r.views() > 8) return refuse("views must be 1..8");
+    IWM_LOG_INFO("capture", "request={} container={} views={}", id, r.container_id(), r.views());
+    std::string why;
+    const std::uint32_t got = capture_views(r, ctx, why);
+    if (got == 0) return refuse(why);
+    try {
+      ledger_->finish(id, "captured " + std::to_string(got) + " of " + std::to_string(r.views()) +
+                              " views" + (why.empty() ? "" : " (" + why + ")"));
+    } catch (const common::LedgerError& e) {
+      IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\"", id, e.what());
+    }
+    return;
+  }
   IWM_LOG_INFO("capture", "request={} container={} frames={}", id, r.container_id(), r.frames());
   const std::uint64_t base_seed = std::hash<std::string>{}(id);
   std::uint32_t captured = 0;
@@ -230,8 +255,81 @@ void CameraNode::handle(const msg::CaptureRequest& r) {
   }
 }
 
+std::uint32_t CameraNode::capture_views(const msg::CaptureRequest& r, CaptureContext ctx,
+                                        std::string& why) {
+  static const common::WallClock clock;
+  const std::string& id = r.request_id();
+  const std::uint32_t K = r.views();
+  // The other views first, the observation pose (view 0) last: the arm ends where sampling
+  // starts, and the soil-surface service knows the visit's views are all in when view 0 is.
+  std::vector<std::uint32_t> order;
+  for (std::uint32_t k = 1; k < K; ++k) order.push_back(k);
+  order.push_back(0);
+  const std::uint64_t base_seed = std::hash<std::string>{}(id);
+  std::uint32_t captured = 0;
+  for (const std::uint32_t k : order) {
+    const std::string vid = id + "/view-" + std::to_string(k);
+    msg::ViewRequest vr;
+    vr.request_id(vid);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      vr.header(dds::make_header(clock.now(), "base", seq_));
+    }
+    vr.container_id(r.container_id());
+    vr.view_index(k);
+    vr.views(K);
+    const auto until = std::chrono::steady_clock::now() +
+                       std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                           std::chrono::duration<double>(cfg_.view_timeout_s));
+    // The arm answers once it is there and its state then names the view; the request is sent
+    // again every second meanwhile (the arm answers a repeat from its record).
+    std::optional<msg::ViewResult> result;
+    std::optional<ArmPose> arm;
+    while (!result && std::chrono::steady_clock::now() < until) {
+      view_writer_.write(vr);
+      std::unique_lock<std::mutex> lock(mutex_);
+      cv_.wait_until(lock, std::min(until, std::chrono::steady_clock::now() + std::chrono::seconds(1)),
+                     [&] { return stop_ || view_results_.count(vid) > 0; });
+      if (stop_) return captured;
+      if (auto it = view_results_.find(vid); it != view_results_.end()) result = it->second;
+    }
+    std::string fail;
+    if (!result) {
+      fail = "no answer from the arm within " + std::to_string(cfg_.view_timeout_s) + " s";
+    } else if (result->status() != "ok") {
+      fail = result->status() + ": " + result->reason();
+    } else {
+      std::unique_lock<std::mutex> lock(mutex_);
+      cv_.wait_until(lock, until, [&] {
+        return stop_ || (arm_ && arm_->active_request_id == vid && arm_->mode == "viewing");
+      });
+      if (arm_ && arm_->active_request_id == vid && arm_->mode == "viewing") arm = arm_;
+      if (!arm) fail = "the arm's state never showed it at the view";
+    }
+    if (!fail.empty()) {
+      IWM_LOG_WARN("view_skipped", "request={} container={} view={}/{} reason=\"{}\"", id,
+                   r.container_id(), k, K, fail);
+      why += (why.empty() ? "" : "; ") + std::string("view ") + std::to_string(k) + ": " + fail;
+      if (k == 0) {
+        why = "the observation view failed (" + why + ")";
+        return 0;  // the visit's views are answered only with the observation view
+      }
+      continue;
+    }
+    ctx.frame_seed = base_seed + k;
+    if (!capture_and_publish(id, r.container_id(), ctx, *arm, k, K)) {
+      why += (why.empty() ? "" : "; ") + std::string("view ") + std::to_string(k) + ": capture failed";
+      if (k == 0) return 0;
+      continue;
+    }
+    ++captured;
+  }
+  return captured;
+}
+
 bool CameraNode::capture_and_publish(const std::string& request_id, const std::string& container_id,
-                                     const CaptureContext& ctx, const ArmPose& arm) {
+                                     const CaptureContext& ctx, const ArmPose& arm,
+                                     std::uint32_t view_index, std::uint32_t views) {
   static const common::WallClock clock;
   const Eigen::Isometry3d T = arm.T_base_flange * ws_.T_flange_camera;
   Frame f;
@@ -253,8 +351,12 @@ bool CameraNode::capture_and_publish(const std::string& request_id, const std::s
   cloud.request_id(request_id);
   cloud.container_id(container_id);
   cloud.joint_positions(arm.q);
+  cloud.view_index(view_index);
+  cloud.views(views);
   image.request_id(request_id);
   image.container_id(container_id);
+  image.view_index(view_index);
+  image.views(views);
   if (const std::string err = bounds_error(cloud, image); !err.empty()) {
     IWM_LOG_ERROR("frame_not_published", "request={} reason={}", request_id, err);
     return false;

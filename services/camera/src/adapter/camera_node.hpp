@@ -47,6 +47,7 @@ class CameraNode {
   struct ArmPose {
     Eigen::Isometry3d T_base_flange;
     std::vector<double> q;
+    std::string mode, active_request_id;
   };
   /// What each recent request got: its last frame (republished for a repeated id) or why it
   /// was refused. Bounded: the last kRemembered answered requests keep their frame.
@@ -59,7 +60,11 @@ class CameraNode {
   void worker();
   void handle(const msg::CaptureRequest& r);
   bool capture_and_publish(const std::string& request_id, const std::string& container_id,
-                           const CaptureContext& ctx, const ArmPose& arm);
+                           const CaptureContext& ctx, const ArmPose& arm,
+                           std::uint32_t view_index = 0, std::uint32_t views = 0);
+  /// Multi-view capture: the arm takes each view (the observation pose last) and one frame is
+  /// captured there. Returns the views captured; `why` says what went wrong with the others.
+  std::uint32_t capture_views(const msg::CaptureRequest& r, CaptureContext ctx, std::string& why);
   void remember(const std::string& id, Answer a);
 
   CameraConfig cfg_;
@@ -69,6 +74,9 @@ class CameraNode {
   dds::Writer<msg::PointCloud> cloud_writer_;
   dds::Writer<msg::Image> image_writer_;
   std::unique_ptr<dds::Reader<msg::ArmState>> arm_reader_;
+  dds::Writer<msg::ViewRequest> view_writer_;
+  std::unique_ptr<dds::Reader<msg::ViewResult>> view_reader_;
+  std::map<std::string, msg::ViewResult> view_results_;  // by view request id (bounded)
   std::unique_ptr<SimSceneFeed> scenes_;  // sim backend only
   std::unique_ptr<dds::Reader<msg::CaptureRequest>> request_reader_;
   std::unique_ptr<dds::HealthReporter> health_;  // after the endpoints it watches

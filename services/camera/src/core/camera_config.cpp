@@ -21,6 +21,8 @@ const common::Schema& camera_schema() {
         .add_double("stream_rate_hz", 0.0, "Hz", 0.0, 90.0, "free-running rate; 0: on request")
         .add_double("arm_state_timeout_s", 2.0, "s", 0.0, 60.0,
                     "wait for an arm state before refusing a capture")
+        .add_double("view_timeout_s", 15.0, "s", 0.5, 300.0,
+                    "multi-view capture: wait this long for the arm at each view")
         .add_string("file.path", "", "playback backend: a .pcd/.ply file or a directory of them")
         .add_bool("file.loop", true, "playback backend: start again after the last file")
         .add_string("ros2.cloud_topic", "rt/camera/camera/depth/color/points",
@@ -93,6 +95,7 @@ CameraConfig camera_config_from(const common::Params& p, const common::Workstati
   }
   c.stream_rate_hz = p.get_double("stream_rate_hz");
   c.arm_state_timeout_s = p.get_double("arm_state_timeout_s");
+  c.view_timeout_s = p.get_double("view_timeout_s");
   c.file_path = p.get_string("file.path");
   c.file_loop = p.get_bool("file.loop");
   c.ros2_cloud_topic = p.get_string("ros2.cloud_topic");

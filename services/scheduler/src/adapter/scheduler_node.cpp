@@ -533,6 +533,7 @@ struct SchedulerNode::Impl {
       out.frames(static_cast<uint32_t>(cap->frames));
       out.pot_height_m(cap->pot_height_m);
       out.pot_top_diameter_m(cap->pot_top_diameter_m);
+      out.views(static_cast<uint32_t>(std::max(1, cap->views)));
       capture_w->write(out);
       to_retire.push_back([this, out] { capture_w->retire(out); });
     } else if (const auto* s = std::get_if<SampleCommand>(&c)) {

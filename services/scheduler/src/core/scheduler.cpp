@@ -129,7 +129,10 @@ common::Schema scheduler_schema() {
   s.add_double("visit.hold_s", d.visit.hold_s, "s", 0.2, 60.0, "Hold at the set force");
   s.add_double("visit.probe_window_s", d.visit.probe_window_s, "s", 0.05, 30.0,
                "Probe averaging window (inside the hold)");
-  s.add_int("visit.frames", d.visit.frames, "", 1, 30, "Frames per capture");
+  s.add_int("visit.frames", d.visit.frames, "", 1, 30, "Frames per capture (one view)");
+  s.add_int("visit.views", d.visit.views, "", 1, 8,
+            "Views per capture: the observation pose and views from other sides (the arm's "
+            "plan), integrated in one occupancy map; 1: the observation pose only");
   s.add_double("visit.mission_timeout_s", d.visit.mission_timeout_s, "s", 1.0, 3600.0,
                "Wall time a UGV mission may take");
   s.add_double("visit.capture_timeout_s", d.visit.capture_timeout_s, "s", 0.5, 600.0,
@@ -240,6 +243,7 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
                               "must fit in visit.hold_s", p.origin());
   }
   o.visit.frames = static_cast<int>(p.get_int("visit.frames"));
+  o.visit.views = static_cast<int>(p.get_int("visit.views"));
   o.visit.mission_timeout_s = p.get_double("visit.mission_timeout_s");
   o.visit.capture_timeout_s = p.get_double("visit.capture_timeout_s");
   o.visit.sample_timeout_s = p.get_double("visit.sample_timeout_s");

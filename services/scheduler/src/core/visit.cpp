@@ -155,10 +155,13 @@ std::vector<Command> Visit::enter(VisitStep s, double now_s) {
     case VisitStep::Capture: {
       deadline_s_ = now_s + params_.capture_timeout_s;
       pending_id_ = next_id("capture");
-      note("camera captures " + std::to_string(params_.frames) + " frame(s), attempt " +
-           std::to_string(attempt_));
+      note(params_.views > 1
+               ? "camera captures " + std::to_string(params_.views) + " views, attempt " +
+                     std::to_string(attempt_)
+               : "camera captures " + std::to_string(params_.frames) + " frame(s), attempt " +
+                     std::to_string(attempt_));
       return {CaptureCommand{pending_id_, container_.id, params_.frames, container_.pot_height_m,
-                             container_.pot_top_diameter_m}};
+                             container_.pot_top_diameter_m, params_.views}};
     }
     case VisitStep::Sample: {
       deadline_s_ = now_s + params_.sample_timeout_s;
@@ -270,6 +273,16 @@ std::vector<Command> Visit::on_event(const Event& e, double now_s) {
   }
   if (const auto* s = std::get_if<SurfaceEvent>(&e)) {
     if (step_ != VisitStep::Capture || s->request_id != pending_id_) return {};
+    if (s->status == "no_clear_path") {
+      // The plant covers every probe path: capturing again would not move it. The appearance
+      // stands; the visit decides on it and the water balance, without a sample.
+      findings_.surface = *s;
+      note("no probe path clear of the plant (" + s->reason + "); deciding without a sample",
+           true);
+      if (outcome_reason_.empty()) outcome_reason_ = "no_clear_path: " + s->reason;
+      abandoning_ = true;
+      return enter(VisitStep::Decide, now_s);
+    }
     if (s->status != "ok") return retry_or_abandon("soil surface " + s->status + ": " + s->reason, now_s);
     if (!s->target.allFinite() || !s->normal.allFinite()) {
       return retry_or_abandon("soil surface target is not finite", now_s);

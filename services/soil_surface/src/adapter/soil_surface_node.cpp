@@ -1,7 +1,10 @@
 #include "soil_surface_node.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <optional>
 
 #include "convert.hpp"
@@ -33,12 +36,21 @@ void add_delivery_timings(Detection& d, const msg::PointCloud& c, common::TimeNs
   d.timings.push_back({"queue", static_cast<double>(started - received) * 1e-6});
 }
 constexpr std::size_t kMaxImages = 8;
+constexpr std::size_t kMaxGroups = 8;
+
+/// The image a cloud is paired with: one per request, or one per view of a multi-view capture.
+std::string image_key(const std::string& rid, std::uint32_t view_index, std::uint32_t views) {
+  return views > 1 ? rid + "#v" + std::to_string(view_index) : rid;
+}
 }  // namespace
 
 SoilSurfaceNode::SoilSurfaceNode(dds::Participant& participant, NodeOptions options)
     : opt_(std::move(options)),
       pipeline_(opt_.settings),
+      perception_(opt_.settings, opt_.multiview),
       writer_(participant, dds::topics::kSoilSurface),
+      canopy_writer_(participant, dds::topics::kCanopy),
+      map_writer_(participant, dds::topics::kOccupancyMap),
       ledger_(common::open_ledger(opt_.state, "soil_surface.db", opt_.ledger_scope)) {
   ros2_ = dds::make_ros2_mirror<dds::Ros2SoilSurfaceMirror>(participant, opt_.ros2);
   request_reader_ = std::make_unique<dds::Reader<msg::CaptureRequest>>(
@@ -105,7 +117,7 @@ void SoilSurfaceNode::on_image(msg::Image& i) {
   // Moved, not copied (a 640x480 image is 0.9 MB), and shared with the worker.
   auto image = std::make_shared<const msg::Image>(std::move(i));
   std::lock_guard<std::mutex> lock(mutex_);
-  const std::string& rid = image->request_id();
+  const std::string rid = image_key(image->request_id(), image->view_index(), image->views());
   if (!images_.count(rid)) image_order_.push_back(rid);
   images_[rid] = std::move(image);
   while (image_order_.size() > kMaxImages) {
@@ -222,9 +234,10 @@ void SoilSurfaceNode::process(const QueuedCloud& q) {
       return stop_ || requests_.count(rid) > 0;
     }) && requests_.count(rid) > 0;
     if (known) req = requests_[rid];
+    const std::string ik = image_key(rid, c.view_index(), c.views());
     cv_.wait_for(lock, std::chrono::milliseconds(opt_.image_wait_ms),
-                 [&] { return stop_ || images_.count(rid) > 0; });
-    if (auto it = images_.find(rid); it != images_.end()) image = it->second;
+                 [&] { return stop_ || images_.count(ik) > 0; });
+    if (auto it = images_.find(ik); it != images_.end()) image = it->second;
   }
   const std::string container = !c.container_id().empty() ? c.container_id() : req.container_id;
   Detection bad;
@@ -268,8 +281,64 @@ void SoilSurfaceNode::process(const QueuedCloud& q) {
       iv.reset();
     }
   }
-  Detection d =
-      pipeline_.detect(cv.view, dds::from_msg(c.T_base_camera()), pot, iv ? &iv->view : nullptr);
+  std::optional<MultiViewDetection> multi;
+  Detection d;
+  if (c.views() > 1) {
+    // A view of a multi-view capture: kept until the observation view (the camera's last).
+    pot.expected_center = opt_.workstation.pot_center;
+    auto& group = groups_[rid];
+    if (group.empty()) group_order_.push_back(rid);
+    group.push_back(std::make_unique<StoredView>(StoredView{c, image}));
+    while (group_order_.size() > kMaxGroups) {
+      groups_.erase(group_order_.front());
+      group_order_.pop_front();
+    }
+    if (c.view_index() != 0) {
+      IWM_LOG_INFO("view_received", "request={} container={} view={}/{}", rid, container,
+                   c.view_index(), c.views());
+      try {
+        ledger_->finish(key, "view " + std::to_string(c.view_index()) + " kept");
+      } catch (const common::LedgerError& e) {
+        IWM_LOG_ERROR("ledger_write_failed", "request={} error=\"{}\"", rid, e.what());
+      }
+      return;
+    }
+    // View 0 first (its image is the appearance), the others in their order.
+    std::vector<const StoredView*> order;
+    for (const auto& v : group) {
+      if (v->cloud.view_index() == 0) order.insert(order.begin(), v.get());
+    }
+    for (const auto& v : group) {
+      if (v->cloud.view_index() != 0) order.push_back(v.get());
+    }
+    std::vector<CloudMsgView> clouds;
+    std::vector<std::optional<ImageMsgView>> images;
+    clouds.reserve(order.size());
+    images.reserve(order.size());
+    std::vector<ViewInput> views;
+    for (const StoredView* v : order) {
+      clouds.push_back(view_of(v->cloud));
+      images.emplace_back();
+      if (v->image) {
+        images.back() = view_of(*v->image);
+        if (!images.back()->error.empty()) images.back().reset();
+      }
+      if (!clouds.back().error.empty() || !dds::is_rigid(v->cloud.T_base_camera(), 1e-4)) {
+        IWM_LOG_WARN("view_ignored", "request={} view={} reason=malformed cloud or pose", rid,
+                     v->cloud.view_index());
+        continue;
+      }
+      views.push_back({clouds.back().view, dds::from_msg(v->cloud.T_base_camera()),
+                       images.back() ? &images.back()->view : nullptr});
+    }
+    multi = perception_.detect(views, pot);
+    d = multi->detection;
+    groups_.erase(rid);
+    std::erase(group_order_, rid);
+  } else {
+    d = pipeline_.detect(cv.view, dds::from_msg(c.T_base_camera()), pot,
+                         iv ? &iv->view : nullptr);
+  }
   add_delivery_timings(d, c, q.received, started);
   double total = 0.0;
   for (const auto& t : d.timings) {
@@ -281,7 +350,73 @@ void SoilSurfaceNode::process(const QueuedCloud& q) {
                rid, container, to_string(d.status), d.method, d.inliers, d.center.x(), d.center.y(),
                d.center.z(), d.target.x(), d.target.y(), d.target.z(), d.appearance.lightness,
                total, d.reason);
+  if (multi) publish_occupancy(*multi, container, rid);
   publish(d, container, rid, key);
+}
+
+void SoilSurfaceNode::publish_occupancy(const MultiViewDetection& m, const std::string& container,
+                                        const std::string& request) {
+  msg::Canopy c;
+  c.container_id(container);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    c.header(dds::make_header(wall_clock().now(), "base", seq_));
+  }
+  c.request_id(request);
+  c.views(static_cast<std::uint32_t>(m.views.size()));
+  c.height_m(m.canopy.height_m);
+  c.cover_frac(m.canopy.cover_frac);
+  c.volume_m3(m.canopy.volume_m3);
+  c.voxels(static_cast<std::uint32_t>(m.canopy.voxels));
+  c.soil_seen_frac(m.soil_seen_frac);
+  for (const auto& v : m.views) c.view_soil_seen_frac().push_back(v.soil_seen_frac);
+  c.clearance_m(m.clearance_m);
+  const bool map_decides = m.views.size() > 1 || opt_.multiview.single_view_uses_map;
+  c.path_status(!m.map ? "not_checked"
+                : m.path.found ? (map_decides ? "clear" : "not_checked")
+                               : "no_clear_path");
+  c.path_reason(m.path.reason);
+  if (!canopy_writer_.write(c)) {
+    IWM_LOG_ERROR("write_failed", "topic={} request={}", dds::topics::kCanopy.name, request);
+  }
+  double insert_ms = 0.0, total_ms = 0.0;
+  for (const auto& t : m.timings) {
+    if (t.stage == "occupancy_insert") insert_ms = t.ms;
+    if (t.stage == "total") total_ms = t.ms;
+  }
+  IWM_LOG_INFO("canopy",
+               "request={} container={} views={} soil_seen={:.3f} height_m={:.3f} cover={:.3f} "
+               "volume_m3={:.6f} clearance_m={:.4f} path={} insert_ms={:.1f} total_ms={:.1f} {}",
+               request, container, m.views.size(), m.soil_seen_frac, m.canopy.height_m,
+               m.canopy.cover_frac, m.canopy.volume_m3, m.clearance_m, c.path_status(), insert_ms,
+               total_ms, m.path.reason);
+  if (!m.map) return;
+  msg::OccupancyMap om;
+  om.container_id(container);
+  om.header(c.header());
+  om.request_id(request);
+  om.binary(true);
+  om.id("OcTree");
+  om.resolution(opt_.multiview.occupancy.resolution_m);
+  const std::string bytes = m.map->binary();
+  om.data().assign(bytes.begin(), bytes.end());
+  if (!map_writer_.write(om)) {
+    IWM_LOG_ERROR("write_failed", "topic={} request={}", dds::topics::kOccupancyMap.name, request);
+  }
+  if (!opt_.maps_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(opt_.maps_dir, ec);
+    std::string err;
+    std::string name = container;
+    for (char& ch : name) {
+      if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.') ch = '_';
+    }
+    const std::string path = opt_.maps_dir + "/" + name + ".bt";
+    if (ec || !m.map->write_bt(path, &err)) {
+      IWM_LOG_WARN("octomap_not_written", "path={} reason=\"{}\"", path,
+                   ec ? ec.message() : err);
+    }
+  }
 }
 
 }  // namespace iwm::soil_surface

@@ -20,12 +20,18 @@
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/health.hpp"
 #include "iwm/dds/ros2.hpp"
+#include "iwm/soil_surface/multiview.hpp"
 #include "iwm/soil_surface/pipeline.hpp"
 
 namespace iwm::soil_surface {
 
 struct NodeOptions {
   PipelineSettings settings;
+  /// The occupancy map of a multi-view capture (CaptureRequest.views > 1): its clouds are kept
+  /// until the observation view (view 0, the camera's last) arrives, then answered together.
+  MultiViewSettings multiview;
+  /// Where each container's latest map is written as <container>.bt ("": not written).
+  std::string maps_dir;
   common::Workstation workstation;
   std::size_t max_pending_requests = 256;
   int image_wait_ms = 300;     ///< wait this long for the Image of a cloud
@@ -68,10 +74,23 @@ class SoilSurfaceNode {
   /// Publishes a detection and puts it on record under `cloud_key` and the request's key.
   void publish(const Detection& d, const std::string& container, const std::string& request,
                const std::string& cloud_key);
+  /// The canopy, the probe path and the map of a multi-view detection.
+  void publish_occupancy(const MultiViewDetection& m, const std::string& container,
+                         const std::string& request);
 
   NodeOptions opt_;
   SoilSurfacePipeline pipeline_;
+  MultiViewPerception perception_;
   dds::Writer<msg::SoilSurface> writer_;
+  dds::Writer<msg::Canopy> canopy_writer_;
+  dds::Writer<msg::OccupancyMap> map_writer_;
+  /// The views of multi-view captures waiting for their observation view (worker thread only).
+  struct StoredView {
+    msg::PointCloud cloud;
+    std::shared_ptr<const msg::Image> image;
+  };
+  std::map<std::string, std::vector<std::unique_ptr<StoredView>>> groups_;
+  std::deque<std::string> group_order_;
   std::unique_ptr<dds::Ros2SoilSurfaceMirror> ros2_;  // null unless ros2.enabled
   std::unique_ptr<dds::Reader<msg::CaptureRequest>> request_reader_;
   std::unique_ptr<dds::Reader<msg::PointCloud>> cloud_reader_;
@@ -84,7 +103,8 @@ class SoilSurfaceNode {
   std::condition_variable cv_;
   std::map<std::string, Request> requests_;
   std::deque<std::string> request_order_;
-  std::map<std::string, std::shared_ptr<const msg::Image>> images_;  // request_id -> latest image
+  /// request_id (or request_id#v<k> for the views of a multi-view capture) -> latest image
+  std::map<std::string, std::shared_ptr<const msg::Image>> images_;
   std::deque<std::string> image_order_;
   std::deque<QueuedCloud> clouds_;
   /// "cloud:<request>#<seq>" (processed once) and "request:<request>" (its last SoilSurface,

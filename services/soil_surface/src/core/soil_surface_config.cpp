@@ -91,7 +91,7 @@ const common::Schema& soil_surface_schema() {
         .add_double("occupancy.probe_radius_m", 0.004, "m", 0.0, 0.05, "probe shaft radius")
         .add_double("occupancy.margin_m", 0.005, "m", 0.0, 0.1,
                     "a path is clear with at least this free around the probe and the body")
-        .add_double("occupancy.tool_length_m", 0.12, "m", 0.01, 1.0,
+        .add_double("occupancy.tool_length_m", 0.25, "m", 0.01, 1.0,
                     "flange to probe tip (as arm.tool_length_m)")
         .add_double("occupancy.insertion_depth_m", 0.06, "m", 0.0, 0.3,
                     "deepest the tip goes under the soil (the body's lowest point above it)")
@@ -101,6 +101,9 @@ const common::Schema& soil_surface_schema() {
                     "target from the soil disk's edge")
         .add_double("occupancy.soil_support_radius_m", 0.01, "m", 0.0, 0.05,
                     "a target needs observed soil this close")
+        .add_string("occupancy.maps_dir", "auto",
+                    "each container's latest map as <container>.bt (octovis); auto = "
+                    "$XDG_STATE_HOME/iwm/octomaps, else /tmp/iwm-state-<uid>/octomaps; \"\": off")
         .add_bool("occupancy.single_view_uses_map", false,
                   "one view: the map's clear path decides (false: the single-view target stands "
                   "and the map reports its clearance)")

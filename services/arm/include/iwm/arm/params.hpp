@@ -13,9 +13,10 @@ namespace iwm::arm {
 
 struct ServiceConfig {
   std::string backend = "sim";                     ///< only "sim" is built
-  double tool_length_m = 0.12;                     ///< probe tip along the flange z axis, m
+  double tool_length_m = 0.25;                     ///< probe tip along the flange z axis, m
   double state_rate_hz = 200.0;                    ///< ArmState
   double feedback_rate_hz = 50.0;                  ///< SampleFeedback
+  double view_speed_m_s = 0.25;  ///< camera speed between the views of a multi-view capture
   double trace_rate_hz = 100.0;                    ///< SampleResult.trace decimation
   double default_soil_stiffness_n_per_m = 2000.0;  ///< when no SimTruth is known
   SoilModel soil_model = SoilModel::Linear;

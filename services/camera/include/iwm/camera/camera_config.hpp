@@ -26,6 +26,8 @@ struct CameraConfig {
   double ros2_wait_s = 1.0;      ///< ros2 backend: wait this long for a fresh cloud
   double stream_rate_hz = 0.0;       ///< 0: capture only on CaptureRequest
   double arm_state_timeout_s = 2.0;  ///< wait this long for an ArmState before refusing
+  /// A multi-view capture waits this long for the arm at each view (ViewResult and its state).
+  double view_timeout_s = 15.0;
   /// The command ledger (state.*; the config's default is "auto", a config built in code
   /// keeps it in memory).
   common::LedgerOptions state{":memory:"};

@@ -57,6 +57,10 @@ IWM_DDS_PUBSUB(SampleRequest)
 IWM_DDS_PUBSUB(SampleFeedback)
 IWM_DDS_PUBSUB(SampleResult)
 IWM_DDS_PUBSUB(SoilSurface)
+IWM_DDS_PUBSUB(Canopy)
+IWM_DDS_PUBSUB(OccupancyMap)
+IWM_DDS_PUBSUB(ViewRequest)
+IWM_DDS_PUBSUB(ViewResult)
 IWM_DDS_PUBSUB(ProbeRequest)
 IWM_DDS_PUBSUB(ProbeReading)
 IWM_DDS_PUBSUB(SoilAssessment)
@@ -109,8 +113,12 @@ inline constexpr Topic<SampleRequest> kSampleRequest{"iwm/arm/sample_request",
 inline constexpr Topic<SampleFeedback> kSampleFeedback{"iwm/arm/sample_feedback",
                                                        QosClass::Sensor};
 inline constexpr Topic<SampleResult> kSampleResult{"iwm/arm/sample_result", QosClass::Event};
+inline constexpr Topic<ViewRequest> kViewRequest{"iwm/arm/view_request", QosClass::Command};
+inline constexpr Topic<ViewResult> kViewResult{"iwm/arm/view_result", QosClass::Event};
 // soil data (what other DDS tools subscribe to)
 inline constexpr Topic<SoilSurface> kSoilSurface{"iwm/soil/surface", QosClass::State};
+inline constexpr Topic<Canopy> kCanopy{"iwm/soil/canopy", QosClass::State};
+inline constexpr Topic<OccupancyMap> kOccupancyMap{"iwm/soil/occupancy_map", QosClass::State};
 inline constexpr Topic<ProbeRequest> kProbeRequest{"iwm/probe/request", QosClass::Command};
 inline constexpr Topic<ProbeReading> kProbeReading{"iwm/soil/probe_reading", QosClass::State};
 inline constexpr Topic<SoilAssessment> kSoilAssessment{"iwm/soil/assessment", QosClass::State};

@@ -38,6 +38,7 @@ struct CaptureCommand {
   int frames = 1;
   double pot_height_m = 0;
   double pot_top_diameter_m = 0;
+  int views = 1;  ///< K > 1: the camera takes K views through the arm (one SoilSurface for all)
 };
 struct SampleCommand {
   std::string request_id;
@@ -143,6 +144,7 @@ struct VisitParams {
   double hold_s = 2.0;
   double probe_window_s = 1.0;
   int frames = 1;
+  int views = 3;  ///< views per capture (issue 13): the observation pose and K-1 others
 };
 
 enum class VisitStep { Fetch, Capture, Sample, Decide, Irrigate, Return, Done };

@@ -33,7 +33,7 @@ struct OccupancySettings {
   // axis) from tool_length above the insertion depth up.
   double probe_radius_m = 0.004;
   double margin_m = 0.005;
-  double tool_length_m = 0.12;     ///< flange to probe tip
+  double tool_length_m = 0.25;     ///< flange to probe tip (arm.tool_length_m)
   double insertion_depth_m = 0.06;  ///< deepest the tip goes under the soil
   double body_radius_m = 0.04;     ///< flange and camera body around the probe axis
   double wall_clearance_m = 0.015;  ///< target from the soil disk edge
