@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "iwm/arm/params.hpp"
+#include "iwm/arm/pose.hpp"
 #include "iwm/dds/convert.hpp"
 #include "iwm/dds/endpoint.hpp"
 #include "iwm/dds/topics.hpp"
@@ -244,6 +245,96 @@ TEST(ArmNode, SimulatedArmRunsOnTheSimulationsTime) {
 
 namespace iwm::arm {
 namespace {
+
+// Multi-view capture (issue 13): the camera asks for a view, the arm goes there (its own view
+// plan), answers ok and reports the view's pose with mode "viewing"; a repeat is answered
+// again, a bad index refused, and a view asked while sampling is "busy". Domain 220.
+TEST(ArmNode, ViewRequestsMoveTheCameraAndAreRefusedWhileSampling) {
+  constexpr int kViewDomain = 220;
+  iwm::common::Workstation ws;
+  ws.T_flange_camera.translation() = Eigen::Vector3d(0.05, 0.0, 0.04);
+  ArmConfig config = default_arm_config();
+  config.state.database = ":memory:";
+  config.service.view_speed_m_s = 1.0;
+  ArmNode node(config, ws, {kViewDomain, "iwm_arm_test_views", ""});
+  node.start();
+  Peer peer(kViewDomain);
+  iwm::dds::Writer<msg::ViewRequest> views(peer.participant, t::kViewRequest);
+  std::mutex m;
+  std::vector<msg::ViewResult> answers;
+  iwm::dds::Reader<msg::ViewResult> results(peer.participant, t::kViewResult,
+                                            [&](const msg::ViewResult& r) {
+                                              std::lock_guard<std::mutex> l(m);
+                                              answers.push_back(r);
+                                            });
+  ASSERT_TRUE(views.wait_for_matched(1, 5s));
+  ASSERT_TRUE(results.wait_for_matched(1, 5s));
+  auto wait_answer = [&](const std::string& id, std::size_t nth) -> std::optional<msg::ViewResult> {
+    const auto end = std::chrono::steady_clock::now() + 10s;
+    while (std::chrono::steady_clock::now() < end) {
+      {
+        std::lock_guard<std::mutex> l(m);
+        std::size_t n = 0;
+        for (const auto& a : answers) {
+          if (a.request_id() == id && ++n == nth) return a;
+        }
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+    return std::nullopt;
+  };
+  auto ask = [&](const std::string& id, std::uint32_t index, std::uint32_t k) {
+    msg::ViewRequest r;
+    r.request_id(id);
+    r.container_id("c1");
+    r.view_index(index);
+    r.views(k);
+    views.write(r);
+  };
+  const Eigen::Vector3d home =
+      (observation_flange_pose(ws) * ws.T_flange_camera).translation();
+  ask("cap/view-1", 1, 3);
+  const auto a1 = wait_answer("cap/view-1", 1);
+  ASSERT_TRUE(a1) << "no ViewResult";
+  EXPECT_EQ(a1->status(), "ok") << a1->reason();
+  EXPECT_EQ(a1->view_index(), 1u);
+  // The state names the view and puts the camera where the plan has it: another side of the pot.
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  msg::ArmState st;
+  while (std::chrono::steady_clock::now() < until) {
+    {
+      std::lock_guard<std::mutex> l(peer.mutex);
+      st = peer.last_state;
+    }
+    if (st.mode() == "viewing" && st.active_request_id() == "cap/view-1") break;
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_EQ(st.mode(), "viewing");
+  ASSERT_EQ(st.active_request_id(), "cap/view-1");
+  const Eigen::Vector3d cam = (iwm::dds::from_msg(st.T_base_flange()) * ws.T_flange_camera).translation();
+  EXPECT_GT((cam - home).norm(), 0.3);
+  EXPECT_LT((iwm::dds::from_msg(st.T_base_flange()).translation() -
+             iwm::dds::from_msg(a1->T_base_flange()).translation()).norm(), 1e-6);
+  // A repeat gets the same answer; a bad index is refused.
+  ask("cap/view-1", 1, 3);
+  const auto again = wait_answer("cap/view-1", 2);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status(), "ok");
+  ask("cap/view-9", 9, 3);
+  const auto bad = wait_answer("cap/view-9", 1);
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status(), "rejected");
+  // While sampling: busy.
+  write_truth(peer);
+  peer.requests.write(request("s-busy", ws.table_z + 0.125));
+  std::this_thread::sleep_for(300ms);
+  ask("cap2/view-0", 0, 3);
+  const auto busy = wait_answer("cap2/view-0", 1);
+  ASSERT_TRUE(busy);
+  EXPECT_EQ(busy->status(), "busy") << busy->reason();
+  ASSERT_TRUE(peer.wait_result("s-busy", 1, 30s));
+  node.stop();
+}
 
 // The backend comes from the config through make_arm_device; a name this build lacks stops
 // the node with the reason before any control thread runs.

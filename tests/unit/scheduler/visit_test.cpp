@@ -103,6 +103,38 @@ TEST_F(Fixture, CaptureIsRetriedWithNewIdsThenTheContainerIsReturned) {
   EXPECT_EQ(decisions, 0);
 }
 
+TEST_F(Fixture, CaptureAsksForTheConfiguredViews) {
+  auto fetch = only<MissionCommand>(visit.start(0));
+  auto cap = only<CaptureCommand>(visit.on_event(MissionEvent{fetch.mission_id, MissionOutcome::Succeeded, ""}, 1));
+  EXPECT_EQ(cap.views, VisitParams{}.views);
+  EXPECT_EQ(cap.views, 3);
+  VisitParams one;
+  one.views = 1;
+  Visit single{"v2", spec(), one, [](const VisitFindings&) { return Decision{0, "test"}; }};
+  auto f = only<MissionCommand>(single.start(0));
+  EXPECT_EQ(only<CaptureCommand>(single.on_event(MissionEvent{f.mission_id, MissionOutcome::Succeeded, ""}, 1)).views, 1);
+}
+
+TEST_F(Fixture, NoClearPathDecidesOnTheAppearanceWithoutASampleOrAnotherCapture) {
+  auto fetch = only<MissionCommand>(visit.start(0));
+  auto cap = only<CaptureCommand>(visit.on_event(MissionEvent{fetch.mission_id, MissionOutcome::Succeeded, ""}, 1));
+  SurfaceEvent covered = ok_surface(cap.request_id);
+  covered.status = "no_clear_path";
+  covered.reason = "none of 700 targets ... clear";
+  covered.lightness = 41.0;
+  // Straight to the decision: no SampleCommand, no second CaptureCommand.
+  auto irr = only<IrrigateCommand>(visit.on_event(covered, 2));
+  EXPECT_DOUBLE_EQ(irr.volume_l, 0.2);
+  EXPECT_EQ(decisions, 1);
+  ASSERT_TRUE(visit.findings().surface);
+  EXPECT_DOUBLE_EQ(visit.findings().surface->lightness, 41.0);
+  EXPECT_FALSE(visit.findings().sample);
+  auto ret = only<MissionCommand>(visit.on_event(IrrigationEvent{irr.command_id, "applied", "", 0.2}, 3));
+  visit.on_event(MissionEvent{ret.mission_id, MissionOutcome::Succeeded, ""}, 4);
+  EXPECT_EQ(visit.outcome(), "abandoned");
+  EXPECT_NE(visit.outcome_reason().find("no_clear_path"), std::string::npos);
+}
+
 TEST_F(Fixture, FailedFetchEndsTheVisitWithoutAReturn) {
   auto f1 = only<MissionCommand>(visit.start(0));
   auto f2 = only<MissionCommand>(visit.on_event(MissionEvent{f1.mission_id, MissionOutcome::Failed, "blocked"}, 1));

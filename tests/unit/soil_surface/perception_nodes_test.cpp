@@ -3,9 +3,17 @@
 // bad_input.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <mutex>
 #include <thread>
+#include <vector>
 
 #include "adapter/camera_node.hpp"
 #include "adapter/soil_surface_node.hpp"
@@ -28,6 +36,21 @@ std::optional<msg::SoilSurface> wait_for(dds::Reader<msg::SoilSurface>& r, const
     if (s && s->request_id() == id) return s;
   }
   return std::nullopt;
+}
+
+/// Container c1 as the simulated world publishes it: soil 13 cm above the table in a 20 cm pot.
+msg::SimTruth c1_truth() {
+  msg::SimTruth t;
+  t.container_id("c1");
+  t.vwc(0.25);
+  t.field_capacity(0.30);
+  t.wilting_point(0.10);
+  t.soil_surface_height_m(0.13);
+  t.pot_height_m(0.18);
+  t.pot_top_diameter_m(0.20);
+  t.pot_bottom_diameter_m(0.15);
+  t.seed(9);
+  return t;
 }
 
 TEST(PerceptionNodes, CaptureToSoilSurfaceAndBadInput) {
@@ -69,17 +92,7 @@ TEST(PerceptionNodes, CaptureToSoilSurfaceAndBadInput) {
   EXPECT_EQ(ci->width(), 640u);
   EXPECT_DOUBLE_EQ(ci->fx(), 384.0);
 
-  msg::SimTruth t;
-  t.container_id("c1");
-  t.vwc(0.25);
-  t.field_capacity(0.30);
-  t.wilting_point(0.10);
-  t.soil_surface_height_m(0.13);
-  t.pot_height_m(0.18);
-  t.pot_top_diameter_m(0.20);
-  t.pot_bottom_diameter_m(0.15);
-  t.seed(9);
-  ASSERT_TRUE(truth.write(t));
+  ASSERT_TRUE(truth.write(c1_truth()));
   msg::ArmState a;
   a.arm_id("panda");
   a.T_base_flange(dds::to_msg(common::look_at(ws.observe_camera_position, ws.observe_look_at)));
@@ -160,6 +173,152 @@ TEST(PerceptionNodes, CaptureToSoilSurfaceAndBadInput) {
   ASSERT_TRUE(b);
   EXPECT_EQ(b->status(), "bad_input");
   EXPECT_NE(b->reason().find("data size"), std::string::npos) << b->reason();
+}
+
+// A multi-view capture (issue 13, domain 221): the camera has "the arm" (this test's peer)
+// take the three views, the observation pose last, and captures one frame at each; the
+// soil-surface service answers them with one SoilSurface, a Canopy and an OccupancyMap (the
+// OctoMap a tool reads back) and writes the container's .bt.
+TEST(PerceptionNodes, MultiViewCaptureAnswersTheViewsWithOneSurfaceCanopyAndMap) {
+  dds::ParticipantOptions po;
+  po.domain = 221;
+  po.name = "perception_multiview_test";
+  dds::Participant p(po);
+  common::Workstation ws;  // T_f^c identity: the flange pose is the camera pose
+  camera::CameraConfig cc;
+  cc.arm_state_timeout_s = 5.0;
+  cc.view_timeout_s = 10.0;
+  cc.scene.table_z = ws.table_z;
+  cc.scene.pot_center = ws.pot_center;
+  camera::CameraNode cam(p, cc, ws,
+                         std::make_unique<camera::SimBackend>(cc.intrinsics, cc.noise, cc.scene),
+                         std::make_unique<camera::SimSceneFeed>(p, cc.scene));
+  const auto maps = std::filesystem::temp_directory_path() /
+                    ("iwm-multiview-maps-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(maps);
+  soil_surface::NodeOptions so;
+  so.workstation = ws;
+  so.maps_dir = maps.string();
+  soil_surface::SoilSurfaceNode soil(p, so);
+
+  po.name = "perception_multiview_peer";
+  dds::Participant peer(po);
+  dds::Writer<msg::ArmState> arm(peer, dds::topics::kArmState);
+  dds::Writer<msg::ViewResult> view_results(peer, dds::topics::kViewResult);
+  dds::Writer<msg::SimTruth> truth(peer, dds::topics::kSimTruth);
+  dds::Writer<msg::CaptureRequest> requests(peer, dds::topics::kCaptureRequest);
+  dds::Reader<msg::SoilSurface> surfaces(peer, dds::topics::kSoilSurface);
+  dds::Reader<msg::Canopy> canopies(peer, dds::topics::kCanopy);
+  dds::Reader<msg::OccupancyMap> omaps(peer, dds::topics::kOccupancyMap);
+  std::mutex m;
+  std::condition_variable cv;
+  std::deque<msg::ViewRequest> asked;
+  std::vector<std::uint32_t> cloud_views;
+  dds::Reader<msg::PointCloud> clouds(peer, dds::topics::kPointCloud, [&](const msg::PointCloud& c) {
+    std::lock_guard<std::mutex> l(m);
+    cloud_views.push_back(c.view_index());
+  });
+  dds::Reader<msg::ViewRequest> view_requests(peer, dds::topics::kViewRequest,
+                                              [&](const msg::ViewRequest& r) {
+                                                std::lock_guard<std::mutex> l(m);
+                                                asked.push_back(r);
+                                                cv.notify_all();
+                                              });
+  ASSERT_TRUE(requests.wait_for_matched(2, 10s));
+  ASSERT_TRUE(arm.wait_for_matched(1, 10s));
+  ASSERT_TRUE(view_results.wait_for_matched(1, 10s));
+  ASSERT_TRUE(view_requests.wait_for_matched(1, 10s));
+  ASSERT_TRUE(truth.wait_for_matched(1, 10s));
+  ASSERT_TRUE(surfaces.wait_for_matched(1, 10s));
+  ASSERT_TRUE(canopies.wait_for_matched(1, 10s));
+  ASSERT_TRUE(omaps.wait_for_matched(1, 10s));
+
+  ASSERT_TRUE(truth.write(c1_truth()));
+  // The arm's views as its planner gives them with the shipped workstation.
+  const std::vector<Eigen::Isometry3d> poses = {
+      common::look_at(ws.observe_camera_position, ws.observe_look_at),
+      common::look_at(Eigen::Vector3d(-0.344, 0.55, 0.611), ws.observe_look_at),
+      common::look_at(Eigen::Vector3d(0.344, 0.55, 0.611), ws.observe_look_at)};
+  auto state_at = [&](const Eigen::Isometry3d& T, const std::string& mode, const std::string& id) {
+    msg::ArmState a;
+    a.arm_id("panda");
+    a.T_base_flange(dds::to_msg(T));
+    a.mode(mode);
+    a.active_request_id(id);
+    return a;
+  };
+  ASSERT_TRUE(arm.write(state_at(poses[0], "idle", "")));
+  std::atomic<bool> done{false};
+  std::vector<std::uint32_t> order;
+  std::thread the_arm([&] {
+    while (!done) {
+      std::unique_lock<std::mutex> l(m);
+      if (!cv.wait_for(l, 100ms, [&] { return !asked.empty(); })) continue;
+      const msg::ViewRequest r = asked.front();
+      asked.pop_front();
+      l.unlock();
+      if (!order.empty() && order.back() == r.view_index()) continue;  // a re-sent request
+      order.push_back(r.view_index());
+      const auto& T = poses.at(r.view_index());
+      for (int i = 0; i < 5; ++i) {  // best effort: a few times
+        arm.write(state_at(T, "viewing", r.request_id()));
+        std::this_thread::sleep_for(20ms);
+      }
+      msg::ViewResult v;
+      v.request_id(r.request_id());
+      v.container_id(r.container_id());
+      v.status("ok");
+      v.view_index(r.view_index());
+      v.views(r.views());
+      v.T_base_flange(dds::to_msg(T));
+      view_results.write(v);
+    }
+  });
+  std::this_thread::sleep_for(300ms);
+  msg::CaptureRequest q;
+  q.request_id("mv-1");
+  q.container_id("c1");
+  q.frames(1);
+  q.pot_height_m(0.18);
+  q.pot_top_diameter_m(0.20);
+  q.views(3);
+  ASSERT_TRUE(requests.write(q));
+  auto s = wait_for(surfaces, "mv-1", 40s);
+  done = true;
+  the_arm.join();
+  ASSERT_TRUE(s);
+  EXPECT_TRUE(s->status() == "ok" || s->status() == "no_clear_path") << s->status() << " " << s->reason();
+  EXPECT_NEAR(s->center().x(), ws.pot_center.x(), 0.004);
+  EXPECT_NEAR(s->center().y(), ws.pot_center.y(), 0.004);
+  EXPECT_NEAR(s->center().z(), ws.table_z + 0.13, 0.003);
+  EXPECT_GT(s->soil_pixels(), 1000u) << "the appearance of the observation view";
+  // The views in the camera's order: the others first, the observation pose last.
+  EXPECT_EQ(order, (std::vector<std::uint32_t>{1, 2, 0}));
+  {
+    std::lock_guard<std::mutex> l(m);
+    EXPECT_EQ(cloud_views, (std::vector<std::uint32_t>{1, 2, 0}));
+  }
+  auto c = canopies.take_one(10s);
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->container_id(), "c1");
+  EXPECT_EQ(c->request_id(), "mv-1");
+  EXPECT_EQ(c->views(), 3u);
+  EXPECT_GT(c->soil_seen_frac(), 0.9);
+  ASSERT_EQ(c->view_soil_seen_frac().size(), 3u);
+  for (const double f : c->view_soil_seen_frac()) EXPECT_LT(f, c->soil_seen_frac() + 1e-9);
+  EXPECT_GT(c->height_m(), 0.1);
+  EXPECT_GT(c->cover_frac(), 0.05);
+  EXPECT_TRUE(c->path_status() == "clear" || c->path_status() == "no_clear_path");
+  EXPECT_EQ(c->path_status() == "clear", s->status() == "ok");
+  auto om = omaps.take_one(10s);
+  ASSERT_TRUE(om);
+  EXPECT_TRUE(om->binary());
+  EXPECT_EQ(om->id(), "OcTree");
+  EXPECT_DOUBLE_EQ(om->resolution(), 0.005);
+  EXPECT_EQ(om->header().frame_id(), "base");
+  EXPECT_GT(om->data().size(), 1000u);
+  EXPECT_TRUE(std::filesystem::exists(maps / "c1.bt"));
+  std::filesystem::remove_all(maps);
 }
 
 }  // namespace
