@@ -37,5 +37,7 @@ endif()
 # Multi-view perception (issue 13): one view against K views on scenes with a canopy from sparse
 # to closed. Results and command: docs/BENCHMARKS.md.
 add_executable(multiview_eval multiview_eval.cpp)
-target_link_libraries(multiview_eval PRIVATE iwm_soil_surface_core iwm_camera_core iwm_arm_core)
+target_link_libraries(multiview_eval PRIVATE iwm_soil_surface_core iwm_camera_core iwm_arm_core
+                                             opencv_core opencv_imgproc opencv_imgcodecs)
+target_include_directories(multiview_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 iwm_target_defaults(multiview_eval)

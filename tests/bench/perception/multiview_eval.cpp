@@ -5,6 +5,7 @@
 // arm's view planner gives; one view (today's pipeline, and the same view with the map
 // deciding) against K views. Prints markdown; errors against the renderer's truth.
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -20,10 +21,79 @@
 #include "iwm/common/workstation.hpp"
 #include "iwm/soil_surface/multiview.hpp"
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 using namespace iwm;
 using iwm::bench::pct;
 
 namespace {
+
+/// One map drawn as voxels seen from the side and above the robot (isometric, far voxels first):
+/// plant green, soil brown, pot and table grey; the chosen target's probe path in red.
+void draw_map(const soil_surface::MultiViewDetection& m, const std::string& path, double soil_z,
+              double pot_top_z) {
+  const auto& map = *m.map;
+  const double r = map.settings().resolution_m;
+  const Eigen::Vector3d lo = map.box_lo(), hi = map.box_hi();
+  const int W = 900, H = 700;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  // View from azimuth -60 deg (the robot's side, to the left), 35 deg above.
+  const double az = -60.0 * M_PI / 180.0, el = 35.0 * M_PI / 180.0;
+  const Eigen::Vector3d c = 0.5 * (lo + hi);
+  const Eigen::Vector3d fwd(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), -std::sin(el));
+  const Eigen::Vector3d right = fwd.cross(Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d up = right.cross(fwd);
+  const double scale = 1900.0;  // px per m
+  auto project = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d d = p - c;
+    return cv::Point2d(W / 2 + scale * d.dot(right), H / 2 - scale * d.dot(up) + 40);
+  };
+  struct V {
+    double depth;
+    Eigen::Vector3d p;
+    cv::Scalar colour;
+  };
+  std::vector<V> vs;
+  for (double z = lo.z() + 0.5 * r; z < hi.z(); z += r) {
+    for (double y = lo.y() + 0.5 * r; y < hi.y(); y += r) {
+      for (double x = lo.x() + 0.5 * r; x < hi.x(); x += r) {
+        const Eigen::Vector3f q(x, y, z);
+        if (map.cell(q) != soil_surface::OccupancyMap::Cell::Occupied) continue;
+        const Eigen::Vector3d p(x, y, z);
+        const double rad = (p.head<2>() - c.head<2>()).norm();
+        cv::Scalar col(150, 150, 150);                                       // pot, table
+        if (z > soil_z + 0.015 && (rad < 0.09 || z > pot_top_z + 0.01)) col = cv::Scalar(60, 170, 40);  // plant (BGR)
+        else if (std::abs(z - soil_z) < 0.012 && rad < 0.085) col = cv::Scalar(40, 80, 130);  // soil
+        const double shade = 0.75 + 0.25 * (z - lo.z()) / (hi.z() - lo.z());
+        vs.push_back({(p - c).dot(fwd), p, col * shade});
+      }
+    }
+  }
+  std::sort(vs.begin(), vs.end(), [](const V& a, const V& b) { return a.depth > b.depth; });
+  const int s = std::max(2, static_cast<int>(std::lround(scale * r * 0.9)));
+  for (const auto& v : vs) {
+    const cv::Point2d q = project(v.p);
+    cv::rectangle(img, cv::Point(q.x - s / 2, q.y - s / 2), cv::Point(q.x + s / 2, q.y + s / 2),
+                  v.colour, cv::FILLED);
+  }
+  if (m.detection.target.allFinite()) {
+    const Eigen::Vector3d t = m.detection.target;
+    cv::line(img, project(t), project(t + Eigen::Vector3d(0, 0, 0.3)), cv::Scalar(0, 0, 220), 3);
+  }
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "OctoMap 5 mm, %zu views: soil seen %.2f, canopy height %.0f mm, cover %.2f, "
+                "clearance %.1f mm (%s)",
+                m.views.size(), m.soil_seen_frac, 1e3 * m.canopy.height_m, m.canopy.cover_frac,
+                1e3 * m.clearance_m, soil_surface::to_string(m.detection.status));
+  cv::putText(img, text, cv::Point(15, 25), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
+              cv::LINE_AA);
+  cv::putText(img, "green: plant, brown: soil, grey: pot and table, red: the probe's path",
+              cv::Point(15, 48), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(60, 60, 60), 1,
+              cv::LINE_AA);
+  cv::imwrite(path, img);
+}
 
 struct Args {
   int scenes = 200;
@@ -32,6 +102,7 @@ struct Args {
   std::string config;
   std::string octomap;
   std::string csv;
+  std::string png;  ///< a picture of one scene's map (the middle scene's)
   double body_radius = -1.0, tool_length = -1.0;
 };
 
@@ -52,12 +123,13 @@ Args parse(int argc, char** argv) {
     else if (k == "--config") a.config = val();
     else if (k == "--octomap") a.octomap = val();
     else if (k == "--csv") a.csv = val();
+    else if (k == "--png") a.png = val();
     else if (k == "--body-radius") a.body_radius = std::atof(val().c_str());
     else if (k == "--tool-length") a.tool_length = std::atof(val().c_str());
     else if (k == "--help" || k == "-h") {
       std::printf(
           "multiview_eval [--scenes N] [--views K] [--seed S] [--config FILE] [--octomap FILE.bt] "
-          "[--csv FILE] [--body-radius M] [--tool-length M]\n  single view against K views on scenes with a canopy from sparse to "
+          "[--csv FILE] [--png FILE] [--body-radius M] [--tool-length M]\n  single view against K views on scenes with a canopy from sparse to "
           "closed; markdown on stdout\n");
       std::exit(0);
     } else {
@@ -215,6 +287,9 @@ int main(int argc, char** argv) {
     for (const auto& v : mk.views) r.insert_ms += v.insert.ms / mk.views.size();
     for (const auto& t : mk.timings) {
       if (t.stage == "total") r.total_ms = t.ms;
+    }
+    if (!a.png.empty() && n == a.scenes / 2 && mk.map) {
+      draw_map(mk, a.png, soil_z, s.table_z + s.pot.height_m);
     }
     if (!a.octomap.empty() && n == a.scenes / 2 && mk.map) {
       std::string err;
