@@ -75,7 +75,7 @@ sub[iwm_arm]="iwm/arm/sample_request iwm/arm/view_request iwm/sim/truth iwm/sim/
 pub[iwm_probe]="iwm/soil/probe_reading"
 sub[iwm_probe]="iwm/probe/request iwm/sim/truth iwm/sim/clock"
 pub[iwm_scheduler]="iwm/ugv/mission iwm/camera/capture_request iwm/arm/sample_request iwm/probe/request iwm/irrigation/command iwm/soil/assessment iwm/greenhouse/container_status iwm/greenhouse/plan iwm/operator/event"
-sub[iwm_scheduler]="iwm/ugv/status iwm/soil/surface iwm/arm/sample_feedback iwm/arm/sample_result iwm/soil/probe_reading iwm/irrigation/event iwm/irrigation/drainage iwm/sim/clock iwm/greenhouse/climate iwm/greenhouse/climate_forecast iwm/operator/command"
+sub[iwm_scheduler]="iwm/ugv/status iwm/soil/surface iwm/soil/canopy iwm/arm/sample_feedback iwm/arm/sample_result iwm/soil/probe_reading iwm/irrigation/event iwm/irrigation/drainage iwm/sim/clock iwm/greenhouse/climate iwm/greenhouse/climate_forecast iwm/operator/command"
 # The dashboard: everything a grower sees, and operators' commands to the scheduler.
 pub[iwm_dashboard]="iwm/operator/command"
 sub[iwm_dashboard]="iwm/soil/* iwm/greenhouse/* iwm/ugv/status iwm/irrigation/event iwm/operator/event iwm/health iwm/sim/truth"

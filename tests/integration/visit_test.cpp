@@ -148,6 +148,12 @@ TEST(Integration, OneFullVisitOverDds) {
   EXPECT_EQ(sql_count(sdb, "SELECT COUNT(*) FROM measurements WHERE kind='soil_surface' AND status='ok'"), 1);
   EXPECT_EQ(sql_count(sdb, "SELECT COUNT(*) FROM measurements WHERE kind='sample'"), 1);
   EXPECT_EQ(sql_count(sdb, "SELECT COUNT(*) FROM measurements WHERE kind='probe'"), 1);
+  // The visit's three views, their canopy and probe path in its history (issue 13).
+  EXPECT_EQ(sql_count(sdb, "SELECT COUNT(*) FROM measurements WHERE kind='canopy' AND status='clear' "
+                           "AND json_extract(payload, '$.views')=3 "
+                           "AND json_extract(payload, '$.soil_seen_frac')>0.9 "
+                           "AND json_extract(payload, '$.height_m')>0.1"),
+            1);
   EXPECT_EQ(sql_count(sdb, "SELECT COUNT(*) FROM assessments"), 1);
   EXPECT_EQ(sql_count(sdb, "SELECT COUNT(*) FROM decisions"), 1);
   EXPECT_EQ(sql_count(sdb, "SELECT COUNT(*) FROM missions WHERE state='succeeded'"), 2);

@@ -104,6 +104,7 @@ struct Args {
   std::string csv;
   std::string png;  ///< a picture of one scene's map (the middle scene's)
   double body_radius = -1.0, tool_length = -1.0;
+  bool default_plant = false;  ///< the camera's default plant (the graph's) in every scene
 };
 
 Args parse(int argc, char** argv) {
@@ -124,12 +125,13 @@ Args parse(int argc, char** argv) {
     else if (k == "--octomap") a.octomap = val();
     else if (k == "--csv") a.csv = val();
     else if (k == "--png") a.png = val();
+    else if (k == "--default-plant") a.default_plant = true;
     else if (k == "--body-radius") a.body_radius = std::atof(val().c_str());
     else if (k == "--tool-length") a.tool_length = std::atof(val().c_str());
     else if (k == "--help" || k == "-h") {
       std::printf(
           "multiview_eval [--scenes N] [--views K] [--seed S] [--config FILE] [--octomap FILE.bt] "
-          "[--csv FILE] [--png FILE] [--body-radius M] [--tool-length M]\n  single view against K views on scenes with a canopy from sparse to "
+          "[--csv FILE] [--png FILE] [--body-radius M] [--tool-length M] [--default-plant]\n  single view against K views on scenes with a canopy from sparse to "
           "closed; markdown on stdout\n");
       std::exit(0);
     } else {
@@ -227,6 +229,7 @@ int main(int argc, char** argv) {
     s.plant.leaf_width_m = 0.03 + 0.025 * g;
     s.plant.stem_height_m = 0.12 + 0.12 * g + 0.03 * u(rng);
     s.plant.leaf_height_min = 0.45 - 0.25 * g;
+    if (a.default_plant) s.plant = camera::PlantParams{};
     const camera::SceneTruth truth = camera::SimRenderer::truth(s);
     const auto plant = truth.plant.sample();
     Row r;

@@ -276,6 +276,43 @@ TEST(Sampler, CancelRetractsWithStatusCancelled) {
   EXPECT_LT((sim.motor_position() - home).norm(), 1e-3);
 }
 
+// From an observation pose above the canopy the probe goes sideways at that height, then
+// straight down the column above the target (the one the soil-surface service checked), and
+// back up the same way (issue 13).
+TEST(Sampler, ApproachGoesOverTheCanopyThenStraightDownAndBack) {
+  SoilSpec soil;
+  soil.surface_z = 0.14;
+  SimArm sim(SimArmParams{}, soil);
+  const Eigen::Vector3d home(0.0, 0.36, 0.41);  // the 25 cm probe's tip at the observation pose
+  sim.reset_to(home);
+  SamplerConfig cfg;
+  Sampler sampler(cfg);
+  sampler.set_home(home);
+  sampler.hold_at(home);
+  SampleRequest req;
+  req.request_id = "over";
+  req.target = {0.04, 0.50, 0.14};
+  req.force_n = 10.0;
+  req.max_depth_m = 0.06;
+  req.hold_s = 0.2;
+  ASSERT_TRUE(sampler.start(req, sim.measure(), nullptr));
+  ArmMeasurement m = sim.measure();
+  double worst_low_sideways = 0.0;  // how far below the start height the tip went off the column
+  bool descended = false;
+  for (int i = 0; i < 120000 && sampler.phase() != Phase::Done; ++i) {
+    m = sim.exchange(sampler.step(m), 1e-3);
+    const Eigen::Vector3d x = sim.motor_position();
+    const double off_column = std::hypot(x.x() - req.target.x(), x.y() - req.target.y());
+    if (off_column > 0.002) worst_low_sideways = std::max(worst_low_sideways, home.z() - x.z());
+    if (sampler.phase() == Phase::Hold) descended = true;
+  }
+  EXPECT_EQ(sampler.phase(), Phase::Done);
+  EXPECT_EQ(sampler.result().status, "ok") << sampler.result().reason;
+  EXPECT_TRUE(descended);
+  EXPECT_LT(worst_low_sideways, 0.005) << "the tip moved sideways below the canopy's height";
+  EXPECT_LT((sim.motor_position() - home).norm(), 1e-3);
+}
+
 TEST(Sampler, RefusesBadRequestsWithAReason) {
   Sampler s(SamplerConfig{});
   SampleRequest ok;

@@ -107,8 +107,10 @@ bool Sampler::start(const SampleRequest& request, const ArmMeasurement& m, std::
   if (trace_phase_.capacity() < steps) trace_phase_.reserve(steps);
   above_ = request.target + Eigen::Vector3d(0, 0, cfg_.safe_height_m);
   start_ = x_c_;
+  over_ = Eigen::Vector3d(above_.x(), above_.y(), std::max(start_.z(), above_.z()));
   phase_ = Phase::Approach;
-  sub_ = Sub::None;
+  // Sideways above the canopy first, then straight down, when the start is higher.
+  sub_ = over_.z() > above_.z() + 1e-3 ? Sub::Over : Sub::None;
   approach_progress_ = 0.0;
   contact_ = rigid_ = false;
   layer_compliance_ = 0.0;
@@ -225,8 +227,10 @@ void Sampler::abort(const std::string& status, const std::string& reason) {
   if (phase_ == Phase::Descend || phase_ == Phase::Hold) compute_metrics();
   result_.status = status;
   result_.reason = reason;
+  // Still on the way over, above the canopy: straight home, not down the column first.
+  const bool over = phase_ == Phase::Approach && sub_ == Sub::Over;
   phase_ = Phase::Retract;
-  sub_ = Sub::ToSafe;
+  sub_ = over ? Sub::ToHome : Sub::ToSafe;
   t_phase_ = t_;
   v_c_.setZero();
   v_p_ = 0.0;
@@ -359,8 +363,14 @@ const Eigen::Vector3d& Sampler::step(const ArmMeasurement& m) {
 
   switch (phase_) {
     case Phase::Approach: {
-      if (sub_ == Sub::None) {
-        const double total = std::max(1e-9, (above_ - start_).norm());
+      const double total = std::max(1e-9, (over_ - start_).norm() + (above_ - over_).norm());
+      if (sub_ == Sub::Over) {
+        if (move_towards(over_, cfg_.approach_velocity_m_s, cfg_.max_acceleration_m_s2)) {
+          sub_ = Sub::None;
+        }
+        approach_progress_ =
+            std::clamp(1.0 - ((over_ - x_c_).norm() + (above_ - over_).norm()) / total, 0.0, 1.0);
+      } else if (sub_ == Sub::None) {
         const bool there =
             move_towards(above_, cfg_.approach_velocity_m_s, cfg_.max_acceleration_m_s2);
         approach_progress_ = std::clamp(1.0 - (above_ - x_c_).norm() / total, 0.0, 1.0);
@@ -397,9 +407,12 @@ const Eigen::Vector3d& Sampler::step(const ArmMeasurement& m) {
     case Phase::Retract: {
       const double up_v =
           sub_ == Sub::ToSafe ? cfg_.retract_velocity_m_s : cfg_.approach_velocity_m_s;
-      const Eigen::Vector3d goal = sub_ == Sub::ToSafe ? above_ : home_;
+      const Eigen::Vector3d goal = sub_ == Sub::ToSafe ? above_ : sub_ == Sub::ToOver ? over_ : home_;
       if (move_towards(goal, up_v, cfg_.max_acceleration_m_s2)) {
         if (sub_ == Sub::ToSafe) {
+          // Straight up the column it came down, then sideways home above the canopy.
+          sub_ = over_.z() > above_.z() + 1e-3 ? Sub::ToOver : Sub::ToHome;
+        } else if (sub_ == Sub::ToOver) {
           sub_ = Sub::ToHome;
         } else {
           phase_ = Phase::Done;

@@ -267,8 +267,14 @@ std::uint32_t CameraNode::capture_views(const msg::CaptureRequest& r, CaptureCon
   order.push_back(0);
   const std::uint64_t base_seed = std::hash<std::string>{}(id);
   std::uint32_t captured = 0;
+  bool arm_silent = false;  // a view the arm never answered: the others are not waited for
   for (const std::uint32_t k : order) {
     const std::string vid = id + "/view-" + std::to_string(k);
+    if (arm_silent && k != 0) {
+      why += (why.empty() ? "" : "; ") + std::string("view ") + std::to_string(k) +
+             ": skipped (the arm did not answer an earlier view)";
+      continue;
+    }
     msg::ViewRequest vr;
     vr.request_id(vid);
     {
@@ -296,6 +302,7 @@ std::uint32_t CameraNode::capture_views(const msg::CaptureRequest& r, CaptureCon
     std::string fail;
     if (!result) {
       fail = "no answer from the arm within " + std::to_string(cfg_.view_timeout_s) + " s";
+      arm_silent = true;
     } else if (result->status() != "ok") {
       fail = result->status() + ": " + result->reason();
     } else {

@@ -148,6 +148,7 @@ struct SchedulerNode::Impl {
   std::unique_ptr<dds::Ros2GreenhouseMirror> ros2;  // null unless ros2.enabled
   std::unique_ptr<dds::Reader<msg::UgvStatus>> ugv_r;
   std::unique_ptr<dds::Reader<msg::SoilSurface>> surface_r;
+  std::unique_ptr<dds::Reader<msg::Canopy>> canopy_r;
   std::unique_ptr<dds::Reader<msg::SampleFeedback>> feedback_r;
   std::unique_ptr<dds::Reader<msg::SampleResult>> result_r;
   std::unique_ptr<dds::Reader<msg::ProbeReading>> probe_r;
@@ -310,6 +311,16 @@ struct SchedulerNode::Impl {
                        {"soil_pixels", s.soil_pixels()}};
       keep_raw("soil_surface", s.request_id(), s.status(), j.dump());
       events.push(event_from(s));
+    });
+    // The canopy and the probe path of a multi-view capture: in the visit's history.
+    canopy_r = std::make_unique<dds::Reader<msg::Canopy>>(p, t::kCanopy, [this](const msg::Canopy& c) {
+      nlohmann::json j{{"container_id", c.container_id()}, {"views", c.views()},
+                       {"height_m", c.height_m()}, {"cover_frac", c.cover_frac()},
+                       {"volume_m3", c.volume_m3()}, {"soil_seen_frac", c.soil_seen_frac()},
+                       {"view_soil_seen_frac", c.view_soil_seen_frac()},
+                       {"clearance_m", c.clearance_m()}, {"path_status", c.path_status()},
+                       {"path_reason", c.path_reason()}};
+      keep_raw("canopy", c.request_id(), c.path_status(), j.dump());
     });
     feedback_r = std::make_unique<dds::Reader<msg::SampleFeedback>>(p, t::kSampleFeedback, [this](const msg::SampleFeedback& f) {
       if (f.phase() == msg::SamplePhase::SAMPLE_PHASE_HOLD) events.push(HoldEvent{f.request_id(), f.depth_m()});

@@ -185,7 +185,11 @@ class Sampler {
   const SamplerConfig& config() const { return cfg_; }
 
  private:
-  enum class Sub { None, Tare, Search, Contact, ToSafe, ToHome };
+  /// Approach: Over (above the target at the start's height, when that is higher than the safe
+  /// height: the probe goes sideways above the canopy, then straight down the column the
+  /// soil-surface service found clear), None (down to the safe height), Tare. Retract: ToSafe,
+  /// ToOver, ToHome.
+  enum class Sub { None, Over, Tare, Search, Contact, ToSafe, ToOver, ToHome };
   void abort(const std::string& status, const std::string& reason);
   void finish_hold();
   void compute_metrics();
@@ -204,6 +208,7 @@ class Sampler {
   Eigen::Vector3d home_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d x_c_ = Eigen::Vector3d::Zero(), v_c_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d above_ = Eigen::Vector3d::Zero(), start_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d over_ = Eigen::Vector3d::Zero();  ///< above the target at the start's height
   Eigen::Vector3d tare_ = Eigen::Vector3d::Zero(), tare_sum_ = Eigen::Vector3d::Zero();
   int tare_n_ = 0;
   double approach_progress_ = 0.0;
