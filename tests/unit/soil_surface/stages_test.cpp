@@ -365,5 +365,32 @@ TEST(SoilSurfaceConfig, DefaultsMatchTheShippedSection) {
   EXPECT_THROW(schema.load_string("soil_surface:\n  unknown_key: 1\n"), common::ConfigError);
 }
 
+// The occupancy keys: the shipped section equals the code's defaults; a box too large to hold
+// densely is refused naming the key.
+TEST(SoilSurfaceConfig, OccupancyKeysAndABoxTooLargeIsRefused) {
+  const auto& schema = soil_surface_schema();
+  const auto p =
+      schema.load_file(std::string(IWM_SOURCE_DIR) + "/config/sections/soil_surface.yaml");
+  const MultiViewSettings shipped = multiview_settings_from(p), code;
+  EXPECT_EQ(shipped.occupancy.resolution_m, code.occupancy.resolution_m);
+  EXPECT_EQ(shipped.occupancy.box_half_width_m, code.occupancy.box_half_width_m);
+  EXPECT_EQ(shipped.occupancy.box_height_m, code.occupancy.box_height_m);
+  EXPECT_EQ(shipped.occupancy.edge_filter_m, code.occupancy.edge_filter_m);
+  EXPECT_EQ(shipped.occupancy.body_radius_m, code.occupancy.body_radius_m);
+  EXPECT_EQ(shipped.occupancy.tool_length_m, code.occupancy.tool_length_m);
+  EXPECT_EQ(shipped.occupancy.insertion_depth_m, code.occupancy.insertion_depth_m);
+  EXPECT_EQ(shipped.carve, code.carve);
+  EXPECT_EQ(shipped.single_view_uses_map, code.single_view_uses_map);
+  const auto big = schema.load_string(
+      "soil_surface:\n  occupancy:\n    resolution_m: 0.002\n    box_half_width_m: 0.5\n");
+  try {
+    multiview_settings_from(big);
+    FAIL() << "a 500 x 500 x 200 voxel box was accepted";
+  } catch (const common::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("soil_surface.occupancy.resolution_m"), std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace iwm::soil_surface

@@ -1,3 +1,5 @@
+#include <cmath>
+
 #include "iwm/common/ledger.hpp"
 #include "iwm/soil_surface/soil_surface_config.hpp"
 
@@ -205,6 +207,15 @@ MultiViewSettings multiview_settings_from(const common::Params& p) {
   if (o.box_half_width_m < 2.0 * o.resolution_m || o.box_height_m < 2.0 * o.resolution_m) {
     throw common::ConfigError("soil_surface.occupancy.box_half_width_m",
                               "the map box must span at least two voxels");
+  }
+  // The box is also held densely (5 bytes a voxel): bound it.
+  const double voxels = std::pow(2.0 * o.box_half_width_m / o.resolution_m, 2.0) *
+                        (o.box_height_m / o.resolution_m);
+  if (voxels > 16e6) {
+    throw common::ConfigError(
+        "soil_surface.occupancy.resolution_m",
+        "the map box would hold " + std::to_string(static_cast<long long>(voxels)) +
+            " voxels (more than 16 million): a coarser resolution or a smaller box");
   }
   return m;
 }
