@@ -103,7 +103,7 @@ struct Args {
   std::string octomap;
   std::string csv;
   std::string png;  ///< a picture of one scene's map (the middle scene's)
-  double body_radius = -1.0, tool_length = -1.0;
+  double body_radius = -1.0, tool_length = -1.0, edge_filter = -1.0;
   bool default_plant = false;  ///< the camera's default plant (the graph's) in every scene
 };
 
@@ -128,10 +128,11 @@ Args parse(int argc, char** argv) {
     else if (k == "--default-plant") a.default_plant = true;
     else if (k == "--body-radius") a.body_radius = std::atof(val().c_str());
     else if (k == "--tool-length") a.tool_length = std::atof(val().c_str());
+    else if (k == "--edge-filter") a.edge_filter = std::atof(val().c_str());
     else if (k == "--help" || k == "-h") {
       std::printf(
           "multiview_eval [--scenes N] [--views K] [--seed S] [--config FILE] [--octomap FILE.bt] "
-          "[--csv FILE] [--png FILE] [--body-radius M] [--tool-length M] [--default-plant]\n  single view against K views on scenes with a canopy from sparse to "
+          "[--csv FILE] [--png FILE] [--body-radius M] [--tool-length M] [--edge-filter M] [--default-plant]\n  single view against K views on scenes with a canopy from sparse to "
           "closed; markdown on stdout\n");
       std::exit(0);
     } else {
@@ -205,6 +206,7 @@ int main(int argc, char** argv) {
   soil_surface::MultiViewSettings mv;
   if (a.body_radius >= 0.0) mv.occupancy.body_radius_m = a.body_radius;
   if (a.tool_length > 0.0) mv.occupancy.tool_length_m = a.tool_length;
+  if (a.edge_filter >= 0.0) mv.occupancy.edge_filter_m = a.edge_filter;
   const soil_surface::MultiViewPerception multi(ps, mv);
   soil_surface::MultiViewSettings mv1 = mv;
   mv1.single_view_uses_map = true;

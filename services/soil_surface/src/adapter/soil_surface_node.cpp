@@ -46,7 +46,6 @@ std::string image_key(const std::string& rid, std::uint32_t view_index, std::uin
 
 SoilSurfaceNode::SoilSurfaceNode(dds::Participant& participant, NodeOptions options)
     : opt_(std::move(options)),
-      pipeline_(opt_.settings),
       perception_(opt_.settings, opt_.multiview),
       writer_(participant, dds::topics::kSoilSurface),
       canopy_writer_(participant, dds::topics::kCanopy),
@@ -336,8 +335,8 @@ void SoilSurfaceNode::process(const QueuedCloud& q) {
     groups_.erase(rid);
     std::erase(group_order_, rid);
   } else {
-    d = pipeline_.detect(cv.view, dds::from_msg(c.T_base_camera()), pot,
-                         iv ? &iv->view : nullptr);
+    d = perception_.pipeline().detect(cv.view, dds::from_msg(c.T_base_camera()), pot,
+                                      iv ? &iv->view : nullptr);
   }
   add_delivery_timings(d, c, q.received, started);
   double total = 0.0;

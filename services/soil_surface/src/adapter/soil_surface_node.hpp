@@ -79,8 +79,7 @@ class SoilSurfaceNode {
                          const std::string& request);
 
   NodeOptions opt_;
-  SoilSurfacePipeline pipeline_;
-  MultiViewPerception perception_;
+  MultiViewPerception perception_;  ///< its pipeline() answers single-view captures
   dds::Writer<msg::SoilSurface> writer_;
   dds::Writer<msg::Canopy> canopy_writer_;
   dds::Writer<msg::OccupancyMap> map_writer_;

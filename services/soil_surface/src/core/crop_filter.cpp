@@ -1,6 +1,5 @@
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <future>
 #include <system_error>
 #include <vector>
@@ -64,19 +63,14 @@ CroppedCloud CropFilter::apply_rows(const CloudView& cloud, const Eigen::Isometr
   const float r2 = static_cast<float>(s_.pot_radius_m * s_.pot_radius_m);
   const float pcx = static_cast<float>(s_.pot_center.x()),
               pcy = static_cast<float>(s_.pot_center.y());
-  const std::uint64_t rs = cloud.effective_row_step();
   const std::size_t rows = v_end - v_begin;
   out.points.reserve(rows * cloud.width / 8);
   out.pixels.reserve(rows * cloud.width / 8);
   std::size_t finite = 0;
   for (std::uint32_t v = v_begin; v < v_end; ++v) {
-    const std::uint8_t* row = cloud.data + static_cast<std::size_t>(v) * rs;
     for (std::uint32_t u = 0; u < cloud.width; ++u) {
-      const std::uint8_t* p = row + static_cast<std::size_t>(u) * cloud.point_step;
       float x, y, z;
-      std::memcpy(&x, p + cloud.x_offset, 4);
-      std::memcpy(&y, p + cloud.y_offset, 4);
-      std::memcpy(&z, p + cloud.z_offset, 4);
+      cloud.xyz(u, v, x, y, z);
       if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) continue;
       ++finite;
       const float qz = R(2, 0) * x + R(2, 1) * y + R(2, 2) * z + t.z();

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <fstream>
 #include <limits>
 #include <opencv2/imgproc.hpp>
@@ -128,12 +127,9 @@ InsertStats OccupancyMap::insert(const CloudView& cloud, const Eigen::Isometry3d
   // A flying pixel (a depth between a surface and what lies behind it) is on neither surface:
   // its depth jumps by more than edge_filter_m to both neighbours along a row or a column.
   const bool edge = s_.edge_filter_m > 0.0 && cloud.height > 2 && cloud.width > 2;
-  const std::uint64_t row_step = cloud.effective_row_step();
   auto depth_at = [&](std::uint32_t u, std::uint32_t v) {
-    float z;
-    std::memcpy(&z, cloud.data + v * row_step + static_cast<std::uint64_t>(u) * cloud.point_step +
-                        cloud.z_offset,
-                4);
+    float x, y, z;
+    cloud.xyz(u, v, x, y, z);
     return std::isfinite(z) ? z : std::numeric_limits<float>::infinity();
   };
   const float jump = static_cast<float>(s_.edge_filter_m);
@@ -147,13 +143,9 @@ InsertStats OccupancyMap::insert(const CloudView& cloud, const Eigen::Isometry3d
   };
   const double max_r2 = s_.max_range_m * s_.max_range_m;
   for (std::uint32_t v = 0; v < cloud.height; ++v) {
-    const std::uint8_t* row = cloud.data + v * row_step;
     for (std::uint32_t u = 0; u < cloud.width; ++u) {
-      const std::uint8_t* pt = row + static_cast<std::uint64_t>(u) * cloud.point_step;
       float xyz[3];
-      std::memcpy(&xyz[0], pt + cloud.x_offset, 4);
-      std::memcpy(&xyz[1], pt + cloud.y_offset, 4);
-      std::memcpy(&xyz[2], pt + cloud.z_offset, 4);
+      cloud.xyz(u, v, xyz[0], xyz[1], xyz[2]);
       if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2])) continue;
       const Eigen::Vector3d pc(xyz[0], xyz[1], xyz[2]);
       if (pc.squaredNorm() > max_r2) continue;

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,14 @@ struct CloudView {
   std::uint32_t z_offset = 8;
 
   std::size_t points() const { return static_cast<std::size_t>(width) * height; }
+  /// The float32 coordinates of point (u, v); no bounds check (the layout passed check()).
+  void xyz(std::uint32_t u, std::uint32_t v, float& x, float& y, float& z) const {
+    const std::uint8_t* p = data + static_cast<std::uint64_t>(v) * effective_row_step() +
+                            static_cast<std::uint64_t>(u) * point_step;
+    std::memcpy(&x, p + x_offset, 4);
+    std::memcpy(&y, p + y_offset, 4);
+    std::memcpy(&z, p + z_offset, 4);
+  }
   /// 64-bit: width * point_step of a hostile header must not wrap.
   std::uint64_t effective_row_step() const {
     return row_step ? row_step : static_cast<std::uint64_t>(width) * point_step;
