@@ -17,8 +17,15 @@
 #   --services LIST   space-separated services to start (default: sim ugv camera soil_surface arm probe)
 #   --bin-dir DIR     where the iwm_* executables are (default build/services/*)
 #   --ready-timeout S seconds to wait for every service's "ready" (default 60)
+#   --restarts N      times a service that asks for a restart is started again (default 5;
+#                     0: never). A service exits with status 75 when its health watchdog finds
+#                     a DDS pair that never matches (the Fast DDS 2.9.1 fault under DDS
+#                     Security): it is started again after 2 s on a fresh participant, as the
+#                     systemd units do (Restart=on-failure, RestartSec=2). Its log continues.
 # The command runs with IWM_DOMAIN, IWM_CONFIG, IWM_DDS_PROFILE and IWM_LOG_DIR set; its exit
-# status is this script's. Without a command the graph runs until SIGINT/SIGTERM.
+# status is this script's. Without a command the graph runs until SIGINT/SIGTERM, and stops
+# when a service exits other than for a restart; with one, such an exit is reported and the
+# command goes on (it sees the service missing).
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(dirname "$here")"
@@ -31,8 +38,9 @@ state_dir=""
 services="sim ugv camera soil_surface arm probe"
 bin_dir=""
 ready_timeout=60
+restart_limit=5
 
-usage() { sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,28p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --domain) domain="$2"; shift 2 ;;
@@ -43,12 +51,14 @@ while [ $# -gt 0 ]; do
     --services) services="$2"; shift 2 ;;
     --bin-dir) bin_dir="$2"; shift 2 ;;
     --ready-timeout) ready_timeout="$2"; shift 2 ;;
+    --restarts) restart_limit="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     --) shift; break ;;
     *) echo "launch: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
 
+case "$restart_limit" in ''|*[!0-9]*) echo "launch: --restarts '$restart_limit' is not a count" >&2; exit 2 ;; esac
 [ -f "$config" ] || { echo "launch: config '$config' not found" >&2; exit 2; }
 [ -f "$profile" ] || { echo "launch: DDS profile '$profile' not found" >&2; exit 2; }
 [ -n "$log_dir" ] || log_dir="$(mktemp -d /tmp/iwm-logs.XXXXXX)"
@@ -67,11 +77,17 @@ find_bin() {
 }
 
 declare -A pids=()
+declare -A restarts=()
+declare -A reported=()
+command_pid=""
 stopping=0
 stop_all() {
   [ "$stopping" = 1 ] && return
   stopping=1
   local name pid
+  for name in "${!pids[@]}"; do
+    [ -n "${reported[$name]:-}" ] && unset "pids[$name]"  # exited, reported already
+  done
   for name in "${!pids[@]}"; do
     pid="${pids[$name]}"
     kill -TERM "$pid" 2>/dev/null || true
@@ -94,9 +110,17 @@ stop_all() {
   # Segments of processes that are gone (a killed service leaves its own behind).
   "$root/deploy/shm-clean.sh" >/dev/null 2>&1 || true
 }
-trap 'stop_all' EXIT
-trap 'stop_all; exit 130' INT
-trap 'stop_all; exit 143' TERM
+# The foreground command runs in the background of this script (so that the services are
+# supervised meanwhile): a signal to this script is passed on to it.
+stop_command() {
+  [ -n "$command_pid" ] || return 0
+  kill -TERM "$command_pid" 2>/dev/null || true
+  wait "$command_pid" 2>/dev/null
+  command_pid=""
+}
+trap 'stop_command; stop_all' EXIT
+trap 'stop_command; stop_all; exit 130' INT
+trap 'stop_command; stop_all; exit 143' TERM
 
 export IWM_DOMAIN="$domain" IWM_CONFIG="$config" IWM_DDS_PROFILE="$profile" IWM_LOG_DIR="$log_dir"
 export IWM_CONFIG_DIR="${IWM_CONFIG_DIR:-$root/config}"
@@ -105,12 +129,45 @@ echo "launch: domain $domain, config $config, logs in $log_dir"
 # Shared-memory files left by processes killed outright earlier (deploy/shm-clean.sh removes
 # only those no live process holds, so graphs running beside this one keep theirs).
 "$root/deploy/shm-clean.sh" >/dev/null 2>&1 || true
+start_service() {  # name, then ">" (a new log) or ">>" (a restart: the log continues)
+  local bin
+  bin="$(find_bin "$1")"
+  if [ "$2" = ">>" ]; then
+    "$bin" --domain "$domain" --config "$config" --profile "$profile" >>"$log_dir/$1.log" 2>&1 &
+  else
+    "$bin" --domain "$domain" --config "$config" --profile "$profile" >"$log_dir/$1.log" 2>&1 &
+  fi
+  pids[$1]=$!
+}
 for svc in $services; do
   bin="$(find_bin "$svc")"
   [ -x "$bin" ] || { echo "launch: $bin is missing: build first (deploy/build.sh)" >&2; exit 2; }
-  "$bin" --domain "$domain" --config "$config" --profile "$profile" >"$log_dir/$svc.log" 2>&1 &
-  pids[$svc]=$!
+  start_service "$svc" ">"
 done
+
+# One pass over the services: one that asked for a restart (exit 75) is started again, up to
+# --restarts times; false when another has exited (reported once).
+supervise() {
+  local svc rc gone=0
+  for svc in $services; do
+    [ -n "${reported[$svc]:-}" ] && { gone=1; continue; }
+    kill -0 "${pids[$svc]}" 2>/dev/null && continue
+    wait "${pids[$svc]}" 2>/dev/null
+    rc=$?
+    local n="${restarts[$svc]:-0}"
+    if [ "$rc" -eq 75 ] && [ "$n" -lt "$restart_limit" ]; then
+      restarts[$svc]=$((n + 1))
+      echo "launch: $svc asked for a restart (status 75: a DDS pair that never matched); starting it again in 2 s ($((n + 1)) of $restart_limit)" >&2
+      sleep 2
+      start_service "$svc" ">>"
+      continue
+    fi
+    echo "launch: $svc exited with status $rc$([ "$rc" -eq 75 ] && echo ", restarted $n times already"); log: $log_dir/$svc.log" >&2
+    reported[$svc]=1
+    gone=1
+  done
+  return $gone
+}
 
 # Ready when each log has its "ready" line; a service that died is reported with its log.
 deadline=$((SECONDS + ready_timeout))
@@ -132,17 +189,22 @@ for svc in $services; do
 done
 
 if [ $# -gt 0 ]; then
-  "$@"
+  "$@" &
+  command_pid=$!
+  while kill -0 "$command_pid" 2>/dev/null; do
+    supervise || true
+    sleep 0.5
+  done
+  wait "$command_pid"
   rc=$?
+  command_pid=""
   exit $rc
 fi
 echo "launch: graph running; Ctrl-C stops it"
 while true; do
-  for svc in $services; do
-    if ! kill -0 "${pids[$svc]}" 2>/dev/null; then
-      echo "launch: $svc exited; stopping the graph (log: $log_dir/$svc.log)" >&2
-      exit 1
-    fi
-  done
+  if ! supervise; then
+    echo "launch: stopping the graph" >&2
+    exit 1
+  fi
   sleep 1
 done

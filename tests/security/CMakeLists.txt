@@ -22,5 +22,5 @@ set_tests_properties(security.pki PROPERTIES LABELS security TIMEOUT 120
                      FIXTURES_SETUP iwm_security_pki)
 add_test(NAME security.graph COMMAND iwm_security_test)
 set_tests_properties(security.graph PROPERTIES
-  LABELS security TIMEOUT 400 RUN_SERIAL TRUE FIXTURES_REQUIRED iwm_security_pki
+  LABELS security TIMEOUT 520 RUN_SERIAL TRUE FIXTURES_REQUIRED iwm_security_pki
   ENVIRONMENT "IWM_CONFIG_DIR=${IWM_CONFIG_DIR}")

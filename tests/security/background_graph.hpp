@@ -92,6 +92,38 @@ class BackgroundGraph {
   std::string log(const std::string& service) const {
     return read_text(log_dir_ / (service + ".log"));
   }
+  /// What a failed run needs to be diagnosed where its logs are gone (a CI checkout): whether
+  /// the graph is still up, launch.sh's output, and each service's last warnings and errors.
+  std::string diagnostics(std::size_t lines_per_service = 12) {
+    std::ostringstream o;
+    o << "graph " << (running() ? "still running" : "no longer running") << "; launch.sh said:\n"
+      << output();
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(log_dir_, ec)) {
+      if (e.path().extension() != ".log") continue;
+      std::istringstream in(read_text(e.path()));
+      std::vector<std::string> kept;
+      std::size_t total = 0;
+      std::string last;
+      for (std::string line; std::getline(in, line);) {
+        ++total;
+        last = line.substr(0, 300);
+        if (line.find(" warning ") != std::string::npos || line.find(" error ") != std::string::npos ||
+            line.find("launch: ") != std::string::npos) {
+          kept.push_back(line.substr(0, 300));
+        }
+      }
+      o << "--- " << e.path().filename().string() << " (" << total << " lines, " << kept.size()
+        << " warnings/errors; the last " << std::min(kept.size(), lines_per_service) << "):\n";
+      for (std::size_t i = kept.size() > lines_per_service ? kept.size() - lines_per_service : 0;
+           i < kept.size(); ++i) {
+        o << kept[i] << "\n";
+      }
+      o << "  its last line: " << last << "\n";
+    }
+    return o.str();
+  }
+
   /// True while launch.sh runs; it stops the graph (and exits) when any service dies.
   bool running() {
     if (pid_ <= 0) return false;

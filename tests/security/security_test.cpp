@@ -24,6 +24,7 @@
 #include "background_graph.hpp"
 #include "graph_test_util.hpp"
 #include "iwm/dds/endpoint.hpp"
+#include "iwm/dds/health.hpp"
 #include "iwm/dds/participant.hpp"
 #include "iwm/dds/topics.hpp"
 
@@ -88,11 +89,18 @@ class SecureGraph : public ::testing::Test {
       ASSERT_TRUE(graph_->wait_ready(std::chrono::seconds(120))) << graph_->output();
       make_monitor();
       db_ = (run_dir / "iwm.db").string();
-      const std::string cmd = "timeout 240 " + kBin + "/services/scheduler/iwm_scheduler --domain " +
+      const std::string cmd = "timeout 100 " + kBin + "/services/scheduler/iwm_scheduler --domain " +
                               std::to_string(g_domain) + " --config " + kSrc +
                               "/config/iwm.yaml --profile " + profile_ + " --database " + db_ +
                               " --visits 1";
       visit_rc_ = testing::run_command(cmd, &visit_out_);
+      if (visit_rc_ == dds::kWatchdogExitCode) {
+        // Its watchdog found a pair that never matched: started again on a fresh participant,
+        // as systemd would, it resumes the visit from its database.
+        std::string again;
+        visit_rc_ = testing::run_command(cmd, &again);
+        visit_out_ += "\n(the scheduler asked for a restart, status 75: run again)\n" + again;
+      }
       if (visit_rc_ == 0) {
         // The scheduler waited for the monitor's acknowledgement before it exited; a monitor
         // without the assessment was never matched with the scheduler.
@@ -109,7 +117,7 @@ class SecureGraph : public ::testing::Test {
         if (attempt == kAttempts) break;  // VisitCompletesAndIsPersisted reports it
       }
       std::cerr << "security: visit attempt " << attempt << " failed (logs in " << run_dir
-                << "):\n" << visit_out_ << std::endl;
+                << "):\n" << visit_out_ << "\n" << graph_->diagnostics() << std::endl;
       if (attempt < kAttempts) graph_->stop();
     }
   }

@@ -35,8 +35,11 @@ inline constexpr int kWatchdogExitCode = 75;
 struct HealthOptions {
   double period_s = 1.0;
   /// An expected endpoint unmatched this long while its peer participant is discovered: the
-  /// watchdog restarts the service (0: never).
-  double unmatched_timeout_s = 60.0;
+  /// watchdog restarts the service (0: never). A sound pair matches within about a second of
+  /// its peer's discovery (secure or not, on this machine under two busy cores too); 60 s, the
+  /// value until 24 Dec 2026, outlasted a visit's three capture attempts (3 x 20 s), so the
+  /// visit failed before the restart that would have repaired it.
+  double unmatched_timeout_s = 20.0;
   /// The main loop silent this long (when it reports ticks): no more systemd watchdog pings.
   double stall_timeout_s = 10.0;
 };
