@@ -40,6 +40,10 @@ trap sys_cleanup EXIT
 trap 'exit 130' INT
 trap 'exit 143' TERM
 export IWM_CONFIG_DIR="$root/config"
+# The services run without a supervisor here (no systemd, no launch.sh): a watchdog that exits
+# for a restart would lose the service, so it waits as long as before 24 Dec 2026 (a restarted
+# peer's pairs have taken over 20 s to match after a SIGKILL here).
+export IWM_UNMATCHED_TIMEOUT_S=60
 # Services that persist what they executed (the probe) keep it under XDG_STATE_HOME: one per
 # run, so request ids of an earlier run are not answered from its records.
 export XDG_STATE_HOME="$SYS_DIR/state"

@@ -57,6 +57,10 @@ sed -E "s/^  speedup: [0-9.]+ /  speedup: $speedup /" "$root/config/iwm.yaml" >"
 cp "$root/config/calibration.yaml" "$SYS_DIR/"
 grep -q "^  speedup: $speedup " "$config" || sys_fail "could not set sim.speedup in $config"
 export IWM_CONFIG_DIR="$root/config" IWM_BUILD_DIR="$build_dir"
+# The services run without a supervisor here (no systemd, no launch.sh): a watchdog that exits
+# for a restart would lose the service, so it waits as long as before 24 Dec 2026 (a restarted
+# peer's pairs have taken over 20 s to match after a SIGKILL here).
+export IWM_UNMATCHED_TIMEOUT_S=60
 export XDG_STATE_HOME="$SYS_DIR/state"  # every service's command ledger: one per run
 mkdir -p "$XDG_STATE_HOME"
 

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 
 #include "iwm/common/clock.hpp"
@@ -49,8 +51,29 @@ bool systemd_notify(const std::string& state) {
 #endif
 }
 
+namespace {
+/// IWM_UNMATCHED_TIMEOUT_S overrides the watchdog's unmatched timeout: where no supervisor
+/// starts an exited service again (a test harness that runs the binaries itself), waiting
+/// longer lets a slow pair match instead of losing the service.
+double unmatched_timeout_from_env(double fallback) {
+  const char* v = std::getenv("IWM_UNMATCHED_TIMEOUT_S");
+  if (v == nullptr || *v == '\0') return fallback;
+  char* end = nullptr;
+  const double x = std::strtod(v, &end);
+  if (end == v || *end != '\0' || !std::isfinite(x) || x < 0.0 || x > 86400.0) {
+    IWM_LOG_WARN("bad_environment",
+                 "IWM_UNMATCHED_TIMEOUT_S=\"{}\" is not a number of seconds in [0, 86400]; using {} s",
+                 v, fallback);
+    return fallback;
+  }
+  return x;
+}
+}  // namespace
+
 HealthReporter::HealthReporter(Participant& p, HealthOptions options)
-    : participant_(p), options_(options), writer_(p, topics::kHealth), started_ns_(steady_ns()) {}
+    : participant_(p), options_(options), writer_(p, topics::kHealth), started_ns_(steady_ns()) {
+  options_.unmatched_timeout_s = unmatched_timeout_from_env(options_.unmatched_timeout_s);
+}
 
 HealthReporter::~HealthReporter() {
   {

@@ -39,6 +39,8 @@ struct HealthOptions {
   /// its peer's discovery (secure or not, on this machine under two busy cores too); 60 s, the
   /// value until 24 Dec 2026, outlasted a visit's three capture attempts (3 x 20 s), so the
   /// visit failed before the restart that would have repaired it.
+  /// The environment's IWM_UNMATCHED_TIMEOUT_S (seconds) overrides it: for harnesses that run
+  /// the binaries without a supervisor (tests/system/faults.sh, soak.sh: 60).
   double unmatched_timeout_s = 20.0;
   /// The main loop silent this long (when it reports ticks): no more systemd watchdog pings.
   double stall_timeout_s = 10.0;
