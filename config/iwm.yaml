@@ -22,7 +22,10 @@ workstation:
 # The demo greenhouse: four sweet-pepper containers in four slots, one of each NRCS texture
 # group. Positions in the greenhouse frame, metres; the UGV drives between them (iwm_ugv) and
 # the world starts from these specs (iwm_sim). Field capacity and wilting point default to the
-# texture's typical values (FAO-56 Table 19) when not given.
+# texture's typical values (FAO-56 Table 19) when not given. planted_day: the crop's age, so
+# its plant's size (sim.plant.*): planted three and four weeks before day 0, the plants still
+# leave the probe a path (cover 0.2-0.4); by 40 days some canopies close over the pot and a
+# visit says no_clear_path (docs/multiview.md).
 greenhouse:
   layout:
     workstation: [0.0, 0.0]
@@ -33,10 +36,10 @@ greenhouse:
       B1: [6.0, 2.0]
       B2: [6.0, 4.0]
   containers:
-    - {id: pepper-01, slot: A1, texture: medium, planted_day: -40}
-    - {id: pepper-02, slot: A2, texture: moderately_coarse, planted_day: -40}
-    - {id: pepper-03, slot: B1, texture: fine, planted_day: -30}
-    - {id: pepper-04, slot: B2, texture: coarse, planted_day: -30, root_depth_m: 0.14}
+    - {id: pepper-01, slot: A1, texture: medium, planted_day: -28}
+    - {id: pepper-02, slot: A2, texture: moderately_coarse, planted_day: -28}
+    - {id: pepper-03, slot: B1, texture: fine, planted_day: -21}
+    - {id: pepper-04, slot: B2, texture: coarse, planted_day: -21, root_depth_m: 0.14}
 
 # iwm_sim: the simulated greenhouse world (simulation only). Defaults equal the schema
 # (iwm_sim --help prints it).
@@ -90,12 +93,22 @@ sim:
     eto_variation: 0.15     # relative 1-sigma, day to day (seeded)
     sunrise_h: 6.0          # ET0 is a half-sine between sunrise and sunset
     sunset_h: 20.0
-  crop:                     # FAO-56 Tables 11/12, sweet pepper
+  crop:                     # FAO-56 Tables 11/12, sweet pepper (only with plant.enabled false)
     et_factor_sigma: 0.08   # each plant's own share of Kc ETo (lognormal sigma)
     kc_ini: 0.6
     kc_mid: 1.05
     kc_end: 0.9
     stage_days: [25.0, 35.0, 40.0, 20.0]
+  plant:                    # plants grow; their leaf area drives the ET (world.hpp)
+    enabled: true
+    leaf_area_max_m2: 0.05  # one-sided, a grown plant of vigour 1
+    half_growth_age_days: 35.0
+    growth_days: 8.0        # logistic time constant
+    vigour_sigma: 0.25      # each plant's leaf area against the curve (lognormal sigma)
+    height_max_m: 0.26
+    kc_full: 1.10           # Kc = kc_full (1 - exp(-k LAI)) + kc_soil exp(-k LAI)
+    kc_soil: 0.35
+    extinction: 0.7
   soil:
     initial_depletion_raw: [0.2, 0.8]   # initial D_r uniform in [a, b] x RAW
     initial_freeboard_m: 0.02
@@ -505,6 +518,12 @@ scheduler:
     floor_mm2_per_day: 0.05
     ceiling_mm2_per_day: 30.0
     container_min_visits: 8        # then a pot's own, when larger than the greenhouse's
+  crop_cover:                      # Kc from the canopy cover each multi-view visit measures
+    enabled: true                  # (FAO-56 ch. 9, Allen & Pereira 2009; docs/multiview.md)
+    kc_min: 0.3                    # no canopy: the wet substrate
+    kc_full: 1.05                  # a full canopy (FAO-56 Table 12 Kc_mid, sweet pepper)
+    ml: 1.5                        # K_d = min(1, ml fc, fc^(1/(1+h)))
+    max_age_days: 10.0             # older than this: the calendar's Kc again
   et_scale:                        # each container's ET scale, learned (docs/assessment.md §3c)
     learn: true
     sigma: 0.1                     # prior 1-sigma about 1 (0.3 without a climate station)

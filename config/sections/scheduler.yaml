@@ -26,6 +26,12 @@ scheduler:
     floor_mm2_per_day: 0.05
     ceiling_mm2_per_day: 30.0
     container_min_visits: 8        # then a pot's own, when larger than the greenhouse's
+  crop_cover:                      # Kc from the canopy cover each multi-view visit measures
+    enabled: true                  # (FAO-56 ch. 9, Allen & Pereira 2009; docs/multiview.md)
+    kc_min: 0.3                    # no canopy: the wet substrate
+    kc_full: 1.05                  # a full canopy (FAO-56 Table 12 Kc_mid, sweet pepper)
+    ml: 1.5                        # K_d = min(1, ml fc, fc^(1/(1+h)))
+    max_age_days: 10.0             # older than this: the calendar's Kc again
   et_scale:                        # each container's ET scale, learned (docs/assessment.md §3c)
     learn: true
     sigma: 0.1                     # prior 1-sigma about 1 (0.3 without a climate station)

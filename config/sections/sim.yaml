@@ -50,12 +50,22 @@ sim:
     eto_variation: 0.15     # relative 1-sigma, day to day (seeded)
     sunrise_h: 6.0          # ET0 is a half-sine between sunrise and sunset
     sunset_h: 20.0
-  crop:                     # FAO-56 Tables 11/12, sweet pepper
+  crop:                     # FAO-56 Tables 11/12, sweet pepper (only with plant.enabled false)
     et_factor_sigma: 0.08   # each plant's own share of Kc ETo (lognormal sigma)
     kc_ini: 0.6
     kc_mid: 1.05
     kc_end: 0.9
     stage_days: [25.0, 35.0, 40.0, 20.0]
+  plant:                    # plants grow; their leaf area drives the ET (world.hpp)
+    enabled: true
+    leaf_area_max_m2: 0.05  # one-sided, a grown plant of vigour 1
+    half_growth_age_days: 35.0
+    growth_days: 8.0        # logistic time constant
+    vigour_sigma: 0.25      # each plant's leaf area against the curve (lognormal sigma)
+    height_max_m: 0.26
+    kc_full: 1.10           # Kc = kc_full (1 - exp(-k LAI)) + kc_soil exp(-k LAI)
+    kc_soil: 0.35
+    extinction: 0.7
   soil:
     initial_depletion_raw: [0.2, 0.8]   # initial D_r uniform in [a, b] x RAW
     initial_freeboard_m: 0.02

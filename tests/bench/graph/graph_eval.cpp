@@ -5,8 +5,9 @@
 //   pairs.csv        one row per assessment: truth, fused and per-modality estimates, errors
 //   references.csv   container_id,time_s,vwc: the world's water content at each assessment, the
 //                    reference samples `iwm_scheduler calibrate --references` takes
-//   truth.csv        container_id,time_s,available_water_pct,vwc: every SimTruth received (the
-//                    truth `iwm_scheduler report --truth` draws beside the belief)
+//   truth.csv        container_id,time_s,available_water_pct,vwc,kc,leaf_area_m2: every
+//                    SimTruth received (the truth `iwm_scheduler report --truth` draws beside
+//                    the belief; the world's Kc and leaf area score the scheduler's Kc)
 //   summary.json     the scores (keys in docs/graph-eval.md), summary.md the same as a table
 //   error-by-visit.png  fused error against each container's visit number
 // It only listens: the graph does not know it is there.
@@ -80,9 +81,12 @@ void write_outputs(const std::string& dir, const std::vector<ge::Pair>& pairs, c
   std::filesystem::create_directories(dir);
   {
     std::ofstream tr(dir + "/truth.csv");
-    tr << "container_id,time_s,available_water_pct,vwc\n" << std::setprecision(8);
+    tr << "container_id,time_s,available_water_pct,vwc,kc,leaf_area_m2\n" << std::setprecision(8);
     for (const auto& [id, series] : truths) {
-      for (const auto& x : series.samples()) tr << id << "," << x.t_s << "," << x.aw_pct << "," << x.vwc << "\n";
+      for (const auto& x : series.samples()) {
+        tr << id << "," << x.t_s << "," << x.aw_pct << "," << x.vwc << "," << x.kc << ","
+           << x.leaf_area_m2 << "\n";
+      }
     }
   }
   std::ofstream csv(dir + "/pairs.csv");
@@ -177,7 +181,8 @@ int main(int argc, char** argv) {
     iwm::dds::Reader<iwm::msg::SimTruth> truths(p, t::kSimTruth, [&](const iwm::msg::SimTruth& m) {
       std::lock_guard<std::mutex> lock(rec.mutex);
       rec.truths[m.container_id()].add(
-          {sim_seconds(m.header().stamp()), m.available_water_pct(), m.vwc()});
+          {sim_seconds(m.header().stamp()), m.available_water_pct(), m.vwc(),
+           m.crop_coefficient(), m.leaf_area_m2()});
       rec.textures[m.container_id()] = m.texture();
     });
     iwm::dds::Reader<iwm::msg::SoilAssessment> assessments(

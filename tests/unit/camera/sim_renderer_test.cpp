@@ -257,6 +257,52 @@ TEST(SimRenderer, WhiteReferencePatchOnThePotWall) {
   EXPECT_EQ(on_wall, changed) << "the label is over the near side of the rim";
 }
 
+TEST(PlantFromGrowth, TheWorldsLeafAreaAndHeightBecomeTheRenderedPlant) {
+  // One-sided leaf area of the rendered leaves (ellipses of the semi-axes), over many seeds.
+  auto rendered_area = [](double area, double height) {
+    double sum = 0.0;
+    int n = 0;
+    for (std::uint32_t seed = 1; seed <= 40; ++seed) {
+      SceneParams s;
+      s.seed = seed;
+      plant_from_growth(area, height, s.plant);
+      const SceneTruth t = SimRenderer::truth(s);
+      for (const auto& l : t.plant.leaves) sum += M_PI * l.semi_axes.x() * l.semi_axes.y();
+      ++n;
+      EXPECT_NEAR(t.plant.stem_z_hi - t.soil_center.z(), height, 0.01);
+    }
+    return sum / n;
+  };
+  for (double area : {0.008, 0.02, 0.045}) {
+    EXPECT_NEAR(rendered_area(area, 0.18), area, 0.12 * area) << area;
+  }
+  PlantParams small, large;
+  plant_from_growth(0.008, 0.1, small);
+  plant_from_growth(0.045, 0.22, large);
+  EXPECT_LT(small.leaves, large.leaves);
+  EXPECT_LT(small.leaf_length_m, large.leaf_length_m);
+  // Not a usable plant: the configured one stays.
+  PlantParams kept;
+  plant_from_growth(0.0, 0.2, kept);
+  plant_from_growth(std::nan(""), 0.2, kept);
+  EXPECT_EQ(kept, PlantParams{});
+  // Through the container's scene, with its range checks.
+  ContainerScene c;
+  c.pot_height_m = 0.18;
+  c.pot_top_diameter_m = 0.2;
+  c.soil_surface_height_m = 0.15;
+  c.leaf_area_m2 = 0.02;
+  c.plant_height_m = 0.15;
+  SceneParams scene;
+  EXPECT_EQ(apply_container(c, scene), "");
+  EXPECT_DOUBLE_EQ(scene.plant.stem_height_m, 0.15);
+  c.leaf_area_m2 = -1.0;
+  EXPECT_EQ(apply_container(c, scene), "leaf_area_m2 out of range");
+  c.leaf_area_m2 = 0.02;
+  c.plant_height_m = std::nan("");
+  EXPECT_EQ(apply_container(c, scene), "plant_height_m out of range");
+}
+
 TEST(PlantTruth, TheRenderersPlantWithItsVolumeCoverAndClearance) {
   SceneParams s;
   s.seed = 5;

@@ -178,3 +178,48 @@ TEST(OperatorCommands, SurviveARestart) {
 
 }  // namespace
 }  // namespace iwm::scheduler
+
+namespace iwm::scheduler {
+namespace {
+
+// The canopy of a multi-view visit sets the container's Kc, persistently; what cannot be used
+// is said, and changes nothing.
+TEST(CanopyKc, AMeasuredCoverSetsTheKcAndSurvivesARestart) {
+  const std::string path = testing::temp_db("iwm_scheduler_canopy_test.db");
+  const auto gh = common::make_greenhouse(2, 1);
+  const std::string id = gh.containers.at(0).id;
+  const double t = 3.0 * 86400.0;
+  double kc = 0.0;
+  {
+    Store store(path);
+    Scheduler s(gh, SchedulerParams{}, store);
+    EXPECT_STREQ(s.belief(id).kc_source(t), "calendar");
+    EXPECT_EQ(s.record_canopy("nope", "r0", 0.4, 0.2, 3, t), "unknown container");
+    EXPECT_EQ(s.record_canopy(id, "r0", 0.4, 0.2, 1, t), "fewer than 2 views");
+    EXPECT_EQ(s.record_canopy(id, "r0", std::nan(""), 0.2, 3, t),
+              "cover_frac or height_m out of range");
+    EXPECT_EQ(s.record_canopy(id, "r0", 0.4, 3.0, 3, t), "cover_frac or height_m out of range");
+    EXPECT_FALSE(s.belief(id).canopy().has_value());
+    ASSERT_EQ(s.record_canopy(id, "r1", 0.4, 0.2, 3, t), "");
+    kc = cover_crop_coefficient(SchedulerParams{}.water.cover, 0.4, 0.2);
+    EXPECT_STREQ(s.belief(id).kc_source(t), "canopy");
+    EXPECT_DOUBLE_EQ(s.belief(id).kc_at(t), kc);
+    EXPECT_EQ(s.record_canopy(id, "r1", 0.9, 0.3, 3, t + 10), "already taken");
+    EXPECT_DOUBLE_EQ(s.belief(id).kc_at(t), kc);
+    // The other container keeps the calendar.
+    EXPECT_STREQ(s.belief(gh.containers.at(1).id).kc_source(t), "calendar");
+  }
+  Store store(path);
+  Scheduler s(gh, SchedulerParams{}, store);
+  ASSERT_TRUE(s.belief(id).canopy().has_value());
+  EXPECT_EQ(s.belief(id).canopy()->request_id, "r1");
+  EXPECT_DOUBLE_EQ(s.belief(id).kc_at(t + 3600.0), kc);
+  SchedulerParams off;
+  off.water.cover.enabled = false;
+  Store store2(":memory:");
+  Scheduler s2(gh, off, store2);
+  EXPECT_EQ(s2.record_canopy(id, "r1", 0.4, 0.2, 3, t), "crop_cover disabled");
+}
+
+}  // namespace
+}  // namespace iwm::scheduler

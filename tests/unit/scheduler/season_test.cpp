@@ -41,11 +41,12 @@ TEST(Season, PlannerKeepsPlantsOutOfStressWithLessWaterThanTheTimer) {
   EXPECT_LT(planner.drainage_l, 1.1 * timer.drainage_l);
   // Against the world's truth, every visit, through the real sensing chain.
   EXPECT_LT(planner.assessment_rmse_pct, 8.0);
-  // 56 visits, 9 of whose misses are one coarse pot (c0001) whose feel and appearance read
-  // 10-15 pp wet once it is drier than 60 %, a bias no constant offset follows (docs/
-  // BENCHMARKS.md): 0.86 here with the learned process noise (0.89 with the configured 3
-  // mm^2/day, at 85 visits instead of 56); the long seasons cover 98-100 %.
-  EXPECT_GT(planner.truth.fused.within_2sigma, 0.83);
+  // Most misses are one coarse pot (c0001) whose feel and appearance read 10-15 pp wet once
+  // it is drier than 60 %, a bias no constant offset follows (docs/BENCHMARKS.md). With the
+  // calendar's plants (sim.plant.enabled false) 56 visits and 0.86; since the plants grow
+  // (24 Dec 2026) 51 visits and 0.80 with the Kc from the measured cover, 56 and 0.82 with the
+  // calendar's Kc; the long seasons cover 98-100 %.
+  EXPECT_GT(planner.truth.fused.within_2sigma, 0.78);
   EXPECT_GT(planner.truth.band_right, 0.85);
   EXPECT_GT(planner.ugv_km, 0.0);
   EXPECT_EQ(timer.ugv_km, 0.0);
@@ -137,6 +138,9 @@ SeasonResult oracle_season(int containers, double days, double eto, int ugvs, in
   o.seed = 3;
   o.eto_mm_per_day = eto;
   o.policy = "oracle";
+  // The fleet's capacity against the load of the FAO-56 calendar's crop (full-grown plants
+  // from the first days), not against young plants that still transpire little.
+  o.plants_grow = false;
   o.ugvs = ugvs;
   o.workstations = workstations;
   o.config_file = kConfig;

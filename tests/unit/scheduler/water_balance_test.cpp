@@ -39,6 +39,50 @@ TEST(WaterBalance, DepletionGrowsByKcEt0PerDay) {
   EXPECT_NEAR(b.state().depletion_mm, 1.05 * 4.0, 1e-9);
 }
 
+TEST(CoverKc, DensityCoefficientOfAllenAndPereira2009) {
+  CoverKcParams p;
+  EXPECT_DOUBLE_EQ(cover_crop_coefficient(p, 0.0, 0.2), p.kc_min);
+  EXPECT_DOUBLE_EQ(cover_crop_coefficient(p, 1.0, 0.2), p.kc_full);
+  // Sparse: M_L fc limits K_d; denser: fc^(1/(1+h)).
+  EXPECT_NEAR(cover_crop_coefficient(p, 0.05, 0.2), p.kc_min + 0.075 * (p.kc_full - p.kc_min), 1e-12);
+  const double kd = std::pow(0.6, 1.0 / 1.2);
+  EXPECT_NEAR(cover_crop_coefficient(p, 0.6, 0.2), p.kc_min + kd * (p.kc_full - p.kc_min), 1e-12);
+  // A taller canopy of the same cover transpires more.
+  EXPECT_GT(cover_crop_coefficient(p, 0.6, 0.5), cover_crop_coefficient(p, 0.6, 0.1));
+  double last = 0.0;
+  for (double fc = 0.0; fc <= 1.0; fc += 0.05) {
+    const double kc = cover_crop_coefficient(p, fc, 0.2);
+    EXPECT_GE(kc, last);
+    last = kc;
+  }
+  EXPECT_DOUBLE_EQ(cover_crop_coefficient(p, 1.7, 0.2), p.kc_full);  // clamped
+}
+
+TEST(WaterBalance, AMeasuredCanopySetsTheKcNearItsTimeAndTheCalendarOtherwise) {
+  WaterBalanceParams p;
+  p.eto_mm_per_day = 4.0;
+  p.learn_et_scale = false;
+  WaterBalance b(spec(), p, WaterState{0.0, 1.0, 0.0});
+  EXPECT_STREQ(b.kc_source(0.0), "calendar");
+  EXPECT_DOUBLE_EQ(b.kc_at(0.0), 1.05);
+  EXPECT_FALSE(b.set_canopy(1.2, 0.2, 0.0));
+  EXPECT_FALSE(b.set_canopy(0.5, std::nan(""), 0.0));
+  EXPECT_FALSE(b.set_canopy(0.5, -0.1, 0.0));
+  EXPECT_FALSE(b.canopy().has_value());
+  ASSERT_TRUE(b.set_canopy(0.3, 0.15, 0.0, "r1"));
+  const double kc = cover_crop_coefficient(p.cover, 0.3, 0.15);
+  EXPECT_STREQ(b.kc_source(86400.0), "canopy");
+  EXPECT_DOUBLE_EQ(b.kc_at(86400.0), kc);
+  EXPECT_STREQ(b.kc_source(11 * 86400.0), "calendar");  // older than max_age_days
+  b.predict(86400.0);
+  EXPECT_NEAR(b.state().depletion_mm, kc * 4.0, 1e-9);
+  // Disabled: the calendar whatever was measured.
+  p.cover.enabled = false;
+  WaterBalance off(spec(), p, WaterState{0.0, 1.0, 0.0});
+  EXPECT_FALSE(off.set_canopy(0.3, 0.15, 0.0));
+  EXPECT_STREQ(off.kc_source(0.0), "calendar");
+}
+
 TEST(WaterBalance, StressSlowsUseAndNeverExceedsTaw) {
   WaterBalance b(spec(), WaterBalanceParams{}, WaterState{0.0, 1.0, 0.0});
   b.predict(30 * 86400.0);

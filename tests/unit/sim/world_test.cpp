@@ -28,9 +28,11 @@ Greenhouse one_container(double planted_day = 0.0, Texture tex = Texture::Medium
   return gh;
 }
 
-// The configured-ETo weather (no climate), constant, every plant alike: exact numbers.
+// The configured-ETo weather (no climate), constant, every plant alike, the FAO-56 calendar's
+// Kc: exact numbers.
 WorldParams steady() {
   WorldParams p;
+  p.plant.enabled = false;
   p.climate.enabled = false;
   p.et_factor_sigma = 0.0;
   p.eto_variation = 0.0;
@@ -47,6 +49,66 @@ TEST(CropCoefficient, FollowsTheFao56SweetPepperCurve) {
   EXPECT_DOUBLE_EQ(iwm::sim::crop_coefficient(c, 70.0), 1.05);
   EXPECT_NEAR(iwm::sim::crop_coefficient(c, 110.0), 0.975, 1e-12);
   EXPECT_DOUBLE_EQ(iwm::sim::crop_coefficient(c, 200.0), 0.90);
+}
+
+TEST(PlantGrowth, LeafAreaIsALogisticOfAgeScaledByVigourAndHeightFollowsIt) {
+  iwm::sim::PlantGrowthParams p;
+  EXPECT_DOUBLE_EQ(iwm::sim::leaf_area_m2(p, -3.0, 1.0), 0.0);
+  EXPECT_DOUBLE_EQ(iwm::sim::leaf_area_m2(p, 0.0, 1.0), 0.0);
+  double last = 0.0;
+  for (double age = 5.0; age <= 120.0; age += 5.0) {
+    const double a = iwm::sim::leaf_area_m2(p, age, 1.0);
+    EXPECT_GT(a, last) << age;
+    EXPECT_LT(a, p.leaf_area_max_m2);
+    last = a;
+  }
+  EXPECT_NEAR(iwm::sim::leaf_area_m2(p, p.half_growth_age_days, 1.0), 0.5 * p.leaf_area_max_m2,
+              0.01 * p.leaf_area_max_m2);
+  EXPECT_NEAR(iwm::sim::leaf_area_m2(p, 40.0, 1.4), 1.4 * iwm::sim::leaf_area_m2(p, 40.0, 1.0),
+              1e-12);
+  const double a = iwm::sim::leaf_area_m2(p, 200.0, 1.0);
+  EXPECT_NEAR(iwm::sim::plant_height_m(p, a, 1.0), p.height_max_m, 0.01);
+  EXPECT_LT(iwm::sim::plant_height_m(p, 0.25 * a, 1.0), 0.55 * p.height_max_m);
+  EXPECT_DOUBLE_EQ(iwm::sim::plant_height_m(p, 0.0, 1.0), 0.0);
+}
+
+TEST(PlantGrowth, KcRisesFromTheSubstratesToTheFullCanopysWithLeafArea) {
+  iwm::sim::PlantGrowthParams p;
+  EXPECT_DOUBLE_EQ(iwm::sim::canopy_crop_coefficient(p, 0.0), p.kc_soil);
+  EXPECT_NEAR(iwm::sim::canopy_crop_coefficient(p, 50.0), p.kc_full, 1e-9);
+  EXPECT_NEAR(iwm::sim::canopy_crop_coefficient(p, 1.0),
+              p.kc_full * (1.0 - std::exp(-0.7)) + p.kc_soil * std::exp(-0.7), 1e-12);
+  EXPECT_LT(iwm::sim::canopy_crop_coefficient(p, 1.0), iwm::sim::canopy_crop_coefficient(p, 2.0));
+}
+
+TEST(World, PlantsGrowEachAtItsOwnVigourAndTheirLeafAreaDrivesTheEt) {
+  Greenhouse gh = one_container(-30.0);
+  for (int i = 2; i <= 8; ++i) {
+    ContainerSpec c = gh.containers[0];
+    c.id = "c" + std::to_string(i);
+    gh.containers.push_back(c);
+  }
+  WorldParams p = steady();
+  p.plant.enabled = true;
+  World w(gh, p, 7);
+  std::set<double> areas;
+  for (const auto& c : gh.containers) {
+    const auto t = w.truth(c.id);
+    EXPECT_GT(t.leaf_area_m2, 0.0);
+    EXPECT_NEAR(t.leaf_area_index, t.leaf_area_m2 / c.soil_area_m2(), 1e-12);
+    EXPECT_GT(t.plant_height_m, 0.0);
+    EXPECT_NEAR(t.kc, iwm::sim::canopy_crop_coefficient(p.plant, t.leaf_area_index), 1e-12);
+    areas.insert(t.leaf_area_m2);
+  }
+  EXPECT_EQ(areas.size(), gh.containers.size());  // plants of the same age differ
+  const auto before = w.truth("c1");
+  w.step(86400.0);
+  const auto after = w.truth("c1");
+  EXPECT_GT(after.leaf_area_m2, before.leaf_area_m2);
+  EXPECT_GT(after.kc, before.kc);
+  // The day's ET lies between the Kc it started and ended with (constant ET0, no stress).
+  EXPECT_GT(after.et_actual_mm, before.kc * 4.0 - 1e-9);
+  EXPECT_LT(after.et_actual_mm, after.kc * 4.0 + 1e-9);
 }
 
 TEST(WaterStress, IsFao56Eq84) {

@@ -112,6 +112,8 @@ std::string scene_from_truth(const msg::SimTruth& t, SceneParams& s) {
   c.soil_reflectance = t.soil_reflectance();
   c.light_gain = t.light_gain();
   c.seed = t.seed();
+  c.leaf_area_m2 = t.leaf_area_m2();
+  c.plant_height_m = t.plant_height_m();
   return apply_container(c, s);
 }
 

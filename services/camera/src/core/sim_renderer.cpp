@@ -491,6 +491,21 @@ double wetness_from_vwc(double vwc, double field_capacity, double wilting_point)
   return std::clamp((vwc - wilting_point) / (field_capacity - wilting_point), 0.0, 1.0);
 }
 
+void plant_from_growth(double area, double height, PlantParams& plant) {
+  if (!std::isfinite(area) || !(area > 0.0) || !std::isfinite(height) || !(height > 0.0)) return;
+  const int n = std::clamp(static_cast<int>(std::lround(4.0 + 100.0 * area)), 3, 14);
+  // make_pot draws each leaf's length as L (0.7 + 0.5 u)(1.2 - 0.4 frac) and its width as
+  // 0.57 L (0.8 + 0.4 u): the expected area of one is pi/4 x 0.57 x 0.95 x 0.93 L^2.
+  constexpr double kWidthRatio = 0.57;
+  const double per_leaf = M_PI / 4.0 * kWidthRatio * 0.95 * 0.93;
+  const double len = std::sqrt(area / (n * per_leaf));
+  plant.enabled = true;
+  plant.leaves = n;
+  plant.leaf_length_m = len;
+  plant.leaf_width_m = kWidthRatio * len;
+  plant.stem_height_m = height;
+}
+
 std::string apply_container(const ContainerScene& t, SceneParams& s) {
   const double h = t.pot_height_m, top = t.pot_top_diameter_m, bottom = t.pot_bottom_diameter_m,
                soil = t.soil_surface_height_m;
@@ -516,7 +531,14 @@ std::string apply_container(const ContainerScene& t, SceneParams& s) {
     s.soil_reflectance = rho;
     s.light_gain = t.light_gain;
   }
+  if (!std::isfinite(t.leaf_area_m2) || t.leaf_area_m2 < 0.0 || t.leaf_area_m2 > 2.0) {
+    return "leaf_area_m2 out of range";
+  }
+  if (!std::isfinite(t.plant_height_m) || t.plant_height_m < 0.0 || t.plant_height_m > 1.0) {
+    return "plant_height_m out of range";
+  }
   s.seed = t.seed;
+  plant_from_growth(t.leaf_area_m2, t.plant_height_m, s.plant);
   return {};
 }
 

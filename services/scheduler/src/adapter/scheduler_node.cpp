@@ -164,6 +164,14 @@ struct SchedulerNode::Impl {
   std::mutex operator_mutex;
   std::deque<OperatorRow> operator_inbox;
   std::atomic<std::uint64_t> operator_rejects{0};
+  // Canopies measured at visits as they came in; the main loop hands them to the scheduler.
+  struct CanopyIn {
+    std::string container_id, request_id;
+    double cover_frac, height_m;
+    unsigned views;
+  };
+  std::mutex canopy_mutex;
+  std::vector<CanopyIn> canopy_inbox;
   // The drain gauge's readings as they came in; the main loop hands them to the scheduler.
   std::mutex drainage_mutex;
   std::vector<DrainageRow> drainage_inbox;
@@ -321,6 +329,9 @@ struct SchedulerNode::Impl {
                        {"clearance_m", c.clearance_m()}, {"path_status", c.path_status()},
                        {"path_reason", c.path_reason()}};
       keep_raw("canopy", c.request_id(), c.path_status(), j.dump());
+      std::lock_guard<std::mutex> lock(canopy_mutex);
+      canopy_inbox.push_back({c.container_id(), c.request_id(), c.cover_frac(), c.height_m(),
+                              c.views()});
     });
     feedback_r = std::make_unique<dds::Reader<msg::SampleFeedback>>(p, t::kSampleFeedback, [this](const msg::SampleFeedback& f) {
       if (f.phase() == msg::SamplePhase::SAMPLE_PHASE_HOLD) events.push(HoldEvent{f.request_id(), f.depth_m()});
@@ -433,6 +444,28 @@ struct SchedulerNode::Impl {
     for (const auto& u : scheduler->take_operator_updates()) {
       publish_operator_event(u, u.status, u.reason);
       if (scheduler->greenhouse().find(u.container_id) != nullptr) publish_status(u.container_id);
+    }
+  }
+
+  // The canopies since the last loop: each one's cover sets its container's crop coefficient.
+  void drain_canopy() {
+    std::vector<CanopyIn> in;
+    {
+      std::lock_guard<std::mutex> lock(canopy_mutex);
+      in.swap(canopy_inbox);
+    }
+    for (const auto& c : in) {
+      const std::string why =
+          scheduler->record_canopy(c.container_id, c.request_id, c.cover_frac, c.height_m,
+                                   c.views, now_s());
+      if (why.empty()) {
+        const auto& b = scheduler->belief(c.container_id);
+        IWM_LOG_INFO("crop_coefficient", "container={} request={} cover={:.3f} height_m={:.3f} kc={:.3f}",
+                     c.container_id, c.request_id, c.cover_frac, c.height_m, b.canopy()->kc);
+      } else {
+        IWM_LOG_INFO("canopy_not_used", "container={} request={} why=\"{}\"", c.container_id,
+                     c.request_id, why);
+      }
     }
   }
 
@@ -817,6 +850,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
       const double now = m.now_s();
       if (m.params.climate.enabled) m.drain_climate();
       m.drain_drainage();
+      m.drain_canopy();
       m.drain_operator(run, now);
       m.scheduler->advance(now);
       // The end of a run waits for loose ends: an interrupted visit to resume and any container

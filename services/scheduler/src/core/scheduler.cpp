@@ -57,6 +57,17 @@ common::Schema scheduler_schema() {
                "Random-walk growth of the ET scale's variance per day");
   s.add_double("et_scale.min_et_mm", d.water.min_et_for_learning_mm, "mm", 0.0, 100.0,
                "ET the model expected since the last visit below which nothing is learned");
+  s.add_bool("crop_cover.enabled", d.water.cover.enabled,
+             "Crop coefficient from the canopy cover each multi-view visit measures (FAO-56 "
+             "ch. 9 with Allen & Pereira 2009's density coefficient) instead of the calendar");
+  s.add_double("crop_cover.kc_min", d.water.cover.kc_min, "", 0.0, 2.0,
+               "Kc with no canopy (the wet substrate's evaporation)");
+  s.add_double("crop_cover.kc_full", d.water.cover.kc_full, "", 0.0, 2.0,
+               "Kc of a full canopy (FAO-56 Table 12 Kc_mid)");
+  s.add_double("crop_cover.ml", d.water.cover.ml, "", 1.0, 3.0,
+               "M_L of the density coefficient K_d = min(1, M_L fc, fc^(1/(1+h)))");
+  s.add_double("crop_cover.max_age_days", d.water.cover.max_age_days, "day", 0.1, 365.0,
+               "A canopy measured longer ago than this: the calendar's Kc again");
   s.add_double("initial_depletion_raw_frac", d.initial_depletion_raw_frac, "", 0.0, 2.0,
                "Belief of a new container: depletion as a fraction of RAW");
   s.add_double("initial_sigma_raw_frac", d.initial_sigma_raw_frac, "", 0.0, 2.0,
@@ -195,6 +206,14 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
   o.water.et_scale_sigma = p.get_double("et_scale.sigma");
   o.water.et_scale_drift_per_day = p.get_double("et_scale.drift_per_day");
   o.water.min_et_for_learning_mm = p.get_double("et_scale.min_et_mm");
+  o.water.cover.enabled = p.get_bool("crop_cover.enabled");
+  o.water.cover.kc_min = p.get_double("crop_cover.kc_min");
+  o.water.cover.kc_full = p.get_double("crop_cover.kc_full");
+  o.water.cover.ml = p.get_double("crop_cover.ml");
+  o.water.cover.max_age_days = p.get_double("crop_cover.max_age_days");
+  if (o.water.cover.kc_min > o.water.cover.kc_full) {
+    throw common::ConfigError("scheduler.crop_cover.kc_min", "above scheduler.crop_cover.kc_full");
+  }
   o.initial_depletion_raw_frac = p.get_double("initial_depletion_raw_frac");
   o.initial_sigma_raw_frac = p.get_double("initial_sigma_raw_frac");
   o.irrigate_above_raw_frac = p.get_double("irrigate_above_raw_frac");
@@ -315,6 +334,9 @@ Scheduler::Scheduler(common::Greenhouse gh, SchedulerParams params, Store& store
     if (params_.climate.enabled) belief.set_eto_source(&climate_);
     if (const auto e = store_.et_scale(c.id)) {
       belief.set_et_scale({e->scale, e->variance, e->updates, e->time_s});
+    }
+    if (const auto cr = store_.canopy(c.id)) {
+      belief.set_canopy(cr->cover_frac, cr->height_m, cr->time_s, cr->request_id);
     }
     beliefs_.emplace(c.id, std::move(belief));
     rows_.emplace(c.id, *row);
@@ -809,6 +831,11 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
                                    {"appearance_updated", refit.appearance},
                                    {"note", refit.note}}},
                         {"filter", filter_json(filters_.at(container_id), fu, params_.filter.enabled)},
+                        {"kc", {{"value", b.kc_at(now_s)},
+                                {"source", b.kc_source(now_s)},
+                                {"calendar", params_.water.crop.kc(now_s / 86400.0 - spec->planted_day)},
+                                {"cover_frac", b.canopy() ? b.canopy()->cover_frac : -1.0},
+                                {"height_m", b.canopy() ? b.canopy()->height_m : -1.0}}},
                         {"et_scale", {{"scale", b.et_scale().scale},
                                       {"sigma", std::sqrt(b.et_scale().variance)},
                                       {"updates", b.et_scale().updates},
@@ -833,6 +860,30 @@ VisitRecord Scheduler::assess_and_decide(const std::string& visit_id,
   const auto& e = b.et_scale();
   store_.save_et_scale({container_id, e.scale, e.variance, e.updates, e.time_s});
   return rec;
+}
+
+std::string Scheduler::record_canopy(const std::string& container_id,
+                                     const std::string& request_id, double cover_frac,
+                                     double height_m, unsigned views, double now_s) {
+  auto it = beliefs_.find(container_id);
+  if (it == beliefs_.end()) return "unknown container";
+  if (!params_.water.cover.enabled) return "crop_cover disabled";
+  // One view sees the canopy from above: its cover is the leaves' shadow on the soil it saw,
+  // and its height is unknown below the top leaves.
+  if (views < 2) return "fewer than 2 views";
+  if (!std::isfinite(now_s)) return "no time";
+  WaterBalance& b = it->second;
+  // A keyed, transient-local topic hands a restarted scheduler the last canopy again.
+  if (b.canopy() && !request_id.empty() && b.canopy()->request_id == request_id) {
+    return "already taken";
+  }
+  b.predict(now_s);  // the ET until now at the Kc it had
+  if (!b.set_canopy(cover_frac, height_m, now_s, request_id)) {
+    return "cover_frac or height_m out of range";
+  }
+  const auto& c = *b.canopy();
+  store_.save_canopy({container_id, request_id, c.cover_frac, c.height_m, c.kc, c.time_s});
+  return {};
 }
 
 Scheduler::IrrigationIntake Scheduler::record_irrigation(const IrrigationRow& r) {

@@ -178,6 +178,7 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
   sim::WorldParams wp = sim::world_params_from(sim_section);
   // The workstation's drain gauge, as the sim node reads it in the graph.
   const sim::DrainGaugeParams gauge = sim::service_params_from(sim_section).drain_gauge;
+  if (o.plants_grow) wp.plant.enabled = *o.plants_grow;
   SchedulerParams params = base;
   if (o.eto_mm_per_day) {
     wp.eto_mm_per_day = *o.eto_mm_per_day;
@@ -303,6 +304,12 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
     const VisitFindings f = chain->sense(truth, spec, params.visit, serial);
     if (refs_out) refs_out << id << ',' << now << ',' << truth.vwc << '\n';
     store_measurements(store, vid, now, f);
+    if (params.visit.views > 1) {
+      if (const auto c = chain->canopy(truth, serial)) {
+        sched.record_canopy(id, vid, c->cover_frac, c->height_m,
+                            static_cast<unsigned>(params.visit.views), now);
+      }
+    }
     const VisitRecord rec = sched.assess_and_decide(vid, id, f, now);
     se += std::pow(rec.assessment.available_water_pct - truth.available_water_pct, 2);
     ++n_assessed;

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <random>
 #include <sstream>
 
 #include "iwm/arm/params.hpp"
@@ -43,6 +44,8 @@ camera::ContainerScene scene_of(const sim::ContainerTruth& t) {
   c.soil_reflectance = t.soil_reflectance;
   c.light_gain = t.light_gain;
   c.seed = t.seed;
+  c.leaf_area_m2 = t.leaf_area_m2;
+  c.plant_height_m = t.plant_height_m;
   return c;
 }
 
@@ -78,8 +81,11 @@ struct SensingChain::Impl {
   const View& view_for(const std::string& id, const camera::SceneParams& scene,
                        const sim::ContainerTruth& t, std::uint64_t frame_seed) {
     std::ostringstream key;
+    // The plant grows: a new view once its leaf area changed by about 10 %.
+    const long plant_step =
+        t.leaf_area_m2 > 0.0 ? std::lround(std::log(t.leaf_area_m2) / std::log(1.1)) : 0;
     key << t.pot_height_m << '/' << t.pot_top_diameter_m << '/' << t.pot_bottom_diameter_m << '/'
-        << t.seed;
+        << t.seed << '/' << plant_step;
     auto it = views.find(id);
     if (it != views.end() && it->second.scene_key == key.str() &&
         std::abs(it->second.soil_height_m - t.soil_surface_height_m) <= rerender_m) {
@@ -220,6 +226,27 @@ SensingChain::SensingChain(const std::string& config_file, std::uint64_t seed, d
 SensingChain::~SensingChain() = default;
 
 const SensingStats& SensingChain::stats() const { return impl_->stats; }
+
+std::optional<SensingChain::CanopyReading> SensingChain::canopy(const sim::ContainerTruth& t,
+                                                                std::uint64_t visit) {
+  camera::SceneParams scene = impl_->cam.scene;
+  if (!camera::apply_container(scene_of(t), scene).empty() || !scene.plant.enabled) {
+    return std::nullopt;
+  }
+  const camera::SceneTruth truth = camera::SimRenderer::truth(scene);
+  if (!truth.plant.present) return std::nullopt;
+  const auto samples = truth.plant.sample(0.004);
+  std::mt19937_64 rng(mix(impl_->seed ^ 0xca90b1ULL, visit));
+  std::normal_distribution<double> n01(0.0, 1.0);
+  CanopyReading r;
+  const double cover = camera::PlantTruth::cover_fraction(samples, scene.pot_center,
+                                                          0.5 * t.pot_top_diameter_m, 0.004);
+  // The map's 5 mm voxels widen every leaf: its cover errs by +0.045 nearly always (|error|
+  // p50 0.043, p95 0.054 over 200 scenes), its height by about 3 mm.
+  r.cover_frac = std::clamp(cover + 0.045 + 0.01 * n01(rng), 0.0, 1.0);
+  r.height_m = std::clamp(truth.plant.top_z() - truth.soil_center.z() + 0.003 * n01(rng), 0.0, 1.0);
+  return r;
+}
 
 VisitFindings SensingChain::sense(const sim::ContainerTruth& truth,
                                   const common::ContainerSpec& spec, const VisitParams& vp,

@@ -146,6 +146,13 @@ CREATE TABLE IF NOT EXISTS operator_commands(
   reason TEXT NOT NULL, time_s REAL NOT NULL, visit_id TEXT NOT NULL);
 )SQL";
 
+// Version 7: each container's newest measured canopy (the crop coefficient from its cover).
+const char* kSchemaV7 = R"SQL(
+CREATE TABLE IF NOT EXISTS canopies(
+  container_id TEXT PRIMARY KEY REFERENCES containers(id), request_id TEXT NOT NULL,
+  cover_frac REAL NOT NULL, height_m REAL NOT NULL, kc REAL NOT NULL, time_s REAL NOT NULL);
+)SQL";
+
 ContainerRow row_from(const Stmt& s) {
   ContainerRow r;
   r.id = s.text(0);
@@ -231,6 +238,10 @@ void Store::migrate() {
     if (version < 6) {
       exec(kSchemaV6);
       exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '6');");
+    }
+    if (version < 7) {
+      exec(kSchemaV7);
+      exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '7');");
     }
     {
       // This database's instance tag, in every command id it sends: executors keep their
@@ -669,6 +680,22 @@ std::vector<RefitRow> Store::refits() const {
                    s.integer(7), s.real(8), s.real(9), s.real(10)});
   }
   return out;
+}
+
+void Store::save_canopy(const CanopyRow& r) {
+  Stmt s(db_, "INSERT OR REPLACE INTO canopies(container_id, request_id, cover_frac, height_m, "
+              "kc, time_s) VALUES(?,?,?,?,?,?)");
+  s.bind(1, r.container_id).bind(2, r.request_id).bind(3, r.cover_frac).bind(4, r.height_m);
+  s.bind(5, r.kc).bind(6, r.time_s);
+  s.run();
+}
+
+std::optional<CanopyRow> Store::canopy(const std::string& container_id) const {
+  Stmt s(db_, "SELECT container_id, request_id, cover_frac, height_m, kc, time_s FROM canopies "
+              "WHERE container_id=?");
+  s.bind(1, container_id);
+  if (!s.step()) return std::nullopt;
+  return CanopyRow{s.text(0), s.text(1), s.real(2), s.real(3), s.real(4), s.real(5)};
 }
 
 void Store::save_et_scale(const EtScaleRow& r) {

@@ -28,7 +28,8 @@ std::optional<TruthSample> TruthSeries::at(double t, double max_hold_s) const {
   if (after.aw_pct > before.aw_pct + 0.05 || after.t_s <= before.t_s) return before;
   const double w = (t - before.t_s) / (after.t_s - before.t_s);
   return TruthSample{t, before.aw_pct + w * (after.aw_pct - before.aw_pct),
-                     before.vwc + w * (after.vwc - before.vwc)};
+                     before.vwc + w * (after.vwc - before.vwc), before.kc + w * (after.kc - before.kc),
+                     before.leaf_area_m2 + w * (after.leaf_area_m2 - before.leaf_area_m2)};
 }
 
 std::string band_of(double aw) {

@@ -5,6 +5,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <string_view>
 
 namespace iwm::scheduler {
 
@@ -23,14 +24,50 @@ double CropCurve::kc(double d) const {
   return kc_end;
 }
 
+double cover_crop_coefficient(const CoverKcParams& p, double fc, double h) {
+  fc = std::clamp(fc, 0.0, 1.0);
+  h = std::max(0.0, h);
+  const double kd = std::min({1.0, p.ml * fc, std::pow(fc, 1.0 / (1.0 + h))});
+  return p.kc_min + kd * (p.kc_full - p.kc_min);
+}
+
 WaterBalance::WaterBalance(const common::ContainerSpec& spec, WaterBalanceParams params,
                            WaterState initial)
     : spec_(spec), params_(params), state_(initial) {
   et_.variance = params_.et_scale_sigma * params_.et_scale_sigma;
 }
 
+bool WaterBalance::set_canopy(double cover_frac, double height_m, double time_s,
+                              const std::string& request_id) {
+  if (!params_.cover.enabled) return false;
+  if (!std::isfinite(cover_frac) || cover_frac < 0.0 || cover_frac > 1.0 ||
+      !std::isfinite(height_m) || height_m < 0.0 || height_m > 2.0 || !std::isfinite(time_s)) {
+    return false;
+  }
+  canopy_ = MeasuredCanopy{cover_frac, height_m,
+                           cover_crop_coefficient(params_.cover, cover_frac, height_m), time_s,
+                           request_id};
+  return true;
+}
+
+const char* WaterBalance::kc_source(double time_s) const {
+  // The newest canopy stands for the plant within max_age_days of its visit, either way: the
+  // balance predicts from its last time to now in steps, and the plant measured now is a
+  // better guess for the hours before than the calendar.
+  if (canopy_ && params_.cover.enabled &&
+      std::abs(time_s - canopy_->time_s) <= params_.cover.max_age_days * kDay) {
+    return "canopy";
+  }
+  return "calendar";
+}
+
+double WaterBalance::kc_at(double time_s) const {
+  if (std::string_view(kc_source(time_s)) == "canopy") return canopy_->kc;
+  return params_.crop.kc(time_s / kDay - spec_.planted_day);
+}
+
 double WaterBalance::crop_factor(double time_s) const {
-  const double kc = params_.crop.kc(time_s / kDay - spec_.planted_day);
+  const double kc = kc_at(time_s);
   // FAO-56 Eq. 84: Ks = (TAW - Dr) / ((1 - p) TAW) once Dr exceeds RAW.
   const double taw = spec_.taw_mm();
   const double raw = spec_.raw_mm();
@@ -144,7 +181,7 @@ double WaterBalance::time_reaching_raw_s(double k_sigma) const {
   if (eto_ != nullptr) {
     // The climate's forecast hour by hour for three days (its 48 h and the configured mean
     // after), then a day at a time.
-    const double kc_eto = params_.crop.kc(t / kDay - spec_.planted_day) * et_.scale;
+    const double kc_eto = kc_at(t) * et_.scale;
     for (int h = 0; h < 72; ++h) {
       const double mm = kc_eto * eto_->eto_mm(t, t + 3600.0);
       if (mm >= left) return t + (mm > 0.0 ? left / mm : 0.0) * 3600.0;
@@ -154,7 +191,7 @@ double WaterBalance::time_reaching_raw_s(double k_sigma) const {
   }
   // Walk the forecast a day at a time: Kc changes with the growth stage.
   for (int i = 0; i < 3650; ++i) {
-    const double kc = params_.crop.kc(t / kDay - spec_.planted_day);
+    const double kc = kc_at(t);
     const double rate = kc * params_.eto_mm_per_day * et_.scale;  // mm/day, Ks = 1 below RAW
     if (rate <= 0) return std::numeric_limits<double>::infinity();
     if (rate >= left) return t + left / rate * kDay;

@@ -43,6 +43,9 @@ msg::SimTruth to_msg(const ContainerTruth& t, common::TimeNs stamp, std::uint64_
   m.stone_depth_m(t.stone_depth_m);
   m.at_workstation(t.at_workstation);
   m.seed(t.seed);
+  m.leaf_area_m2(t.leaf_area_m2);
+  m.plant_height_m(t.plant_height_m);
+  m.crop_coefficient(t.kc);
   return m;
 }
 

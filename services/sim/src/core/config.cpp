@@ -86,6 +86,22 @@ const common::Schema& sim_schema() {
         .add_double("crop.kc_end", 0.90, "", 0.0, 2.0, "FAO-56 Kc end of season")
         .add_double_list("crop.stage_days", {25.0, 35.0, 40.0, 20.0}, "day", 4, 0.0, 365.0,
                          "FAO-56 stage lengths L_ini, L_dev, L_mid, L_late")
+        .add_bool("plant.enabled", true,
+                  "plants grow and their leaf area drives the ET (false: the crop.* calendar)")
+        .add_double("plant.leaf_area_max_m2", 0.05, "m2", 1e-4, 2.0,
+                    "one-sided leaf area of a grown plant of vigour 1")
+        .add_double("plant.half_growth_age_days", 35.0, "day", 0.1, 365.0,
+                    "crop age at half the maximum leaf area (logistic)")
+        .add_double("plant.growth_days", 8.0, "day", 0.1, 100.0, "the logistic's time constant")
+        .add_double("plant.vigour_sigma", 0.25, "", 0.0, 1.0,
+                    "lognormal sigma of each plant's leaf area against the curve")
+        .add_double("plant.height_max_m", 0.26, "m", 0.01, 1.0,
+                    "stem above the soil of a grown plant of vigour 1")
+        .add_double("plant.kc_full", 1.10, "", 0.0, 2.0,
+                    "Kc of a canopy that intercepts all the light")
+        .add_double("plant.kc_soil", 0.35, "", 0.0, 2.0, "Kc of the exposed wet substrate alone")
+        .add_double("plant.extinction", 0.7, "", 0.01, 5.0,
+                    "Beer's law coefficient: lit share exp(-k LAI)")
         .add_double_list("soil.initial_depletion_raw", {0.2, 0.8}, "", 2, 0.0, 3.0,
                          "initial D_r drawn uniformly in [a, b] x RAW")
         .add_double("soil.initial_freeboard_m", 0.02, "m", 0.0, 1.0,
@@ -182,6 +198,15 @@ WorldParams world_params_from(const common::Params& p) {
   w.crop.kc_ini = p.get_double("crop.kc_ini");
   w.crop.kc_mid = p.get_double("crop.kc_mid");
   w.crop.kc_end = p.get_double("crop.kc_end");
+  w.plant.enabled = p.get_bool("plant.enabled");
+  w.plant.leaf_area_max_m2 = p.get_double("plant.leaf_area_max_m2");
+  w.plant.half_growth_age_days = p.get_double("plant.half_growth_age_days");
+  w.plant.growth_days = p.get_double("plant.growth_days");
+  w.plant.vigour_sigma = p.get_double("plant.vigour_sigma");
+  w.plant.height_max_m = p.get_double("plant.height_max_m");
+  w.plant.kc_full = p.get_double("plant.kc_full");
+  w.plant.kc_soil = p.get_double("plant.kc_soil");
+  w.plant.extinction = p.get_double("plant.extinction");
   const auto& stages = p.get_double_list("crop.stage_days");
   for (int i = 0; i < 4; ++i) w.crop.stage_days[i] = stages.at(static_cast<std::size_t>(i));
   const auto& d0 = p.get_double_list("soil.initial_depletion_raw");

@@ -35,6 +35,20 @@ void validate(const WorldParams& p) {
           "et_factor_sigma must be in [0, 1]");
   require(p.crop.kc_ini >= 0.0 && p.crop.kc_mid >= 0.0 && p.crop.kc_end >= 0.0,
           "crop coefficients must be >= 0");
+  const auto& pl = p.plant;
+  require(std::isfinite(pl.leaf_area_max_m2) && pl.leaf_area_max_m2 > 0.0 &&
+              pl.leaf_area_max_m2 <= 2.0,
+          "plant leaf_area_max_m2 must be in (0, 2]");
+  require(std::isfinite(pl.half_growth_age_days) && pl.half_growth_age_days > 0.0,
+          "plant half_growth_age_days must be > 0");
+  require(std::isfinite(pl.growth_days) && pl.growth_days > 0.0, "plant growth_days must be > 0");
+  require(std::isfinite(pl.vigour_sigma) && pl.vigour_sigma >= 0.0 && pl.vigour_sigma <= 1.0,
+          "plant vigour_sigma must be in [0, 1]");
+  require(std::isfinite(pl.height_max_m) && pl.height_max_m > 0.0 && pl.height_max_m <= 1.0,
+          "plant height_max_m must be in (0, 1]");
+  require(std::isfinite(pl.kc_full) && pl.kc_full >= 0.0 && std::isfinite(pl.kc_soil) &&
+              pl.kc_soil >= 0.0 && std::isfinite(pl.extinction) && pl.extinction > 0.0,
+          "plant kc_full, kc_soil must be >= 0 and extinction > 0");
   require(p.initial_depletion_raw_min >= 0.0 &&
               p.initial_depletion_raw_min <= p.initial_depletion_raw_max,
           "need 0 <= initial_depletion_raw_min <= initial_depletion_raw_max");
@@ -55,6 +69,34 @@ void validate(const WorldParams& p) {
 }
 
 }  // namespace
+
+double leaf_area_m2(const PlantGrowthParams& p, double age_days, double vigour) {
+  if (!(age_days > 0.0)) return 0.0;
+  const double x = (age_days - p.half_growth_age_days) / p.growth_days;
+  // Planted as a seedling of a few leaves: the logistic less its value at age 0.
+  const double at0 = 1.0 / (1.0 + std::exp(p.half_growth_age_days / p.growth_days));
+  const double f = (1.0 / (1.0 + std::exp(-x)) - at0) / (1.0 - at0);
+  return p.leaf_area_max_m2 * vigour * std::max(0.0, f);
+}
+
+double plant_height_m(const PlantGrowthParams& p, double leaf_area, double vigour) {
+  if (!(leaf_area > 0.0)) return 0.0;
+  const double share = leaf_area / (p.leaf_area_max_m2 * std::max(vigour, 1e-6));
+  // A vigorous plant is taller too, but not in proportion to its leaf area.
+  return p.height_max_m * std::sqrt(std::clamp(share, 0.0, 1.0)) * std::pow(vigour, 0.3);
+}
+
+double canopy_crop_coefficient(const PlantGrowthParams& p, double lai) {
+  const double lit = std::exp(-p.extinction * std::max(0.0, lai));
+  return p.kc_full * (1.0 - lit) + p.kc_soil * lit;
+}
+
+double World::kc_of(const State& s, double day) const {
+  const auto& spec = spec_of(s);
+  if (!params_.plant.enabled) return crop_coefficient(params_.crop, day - spec.planted_day);
+  const double area = leaf_area_m2(params_.plant, day - spec.planted_day, s.vigour);
+  return canopy_crop_coefficient(params_.plant, area / spec.soil_area_m2());
+}
 
 double crop_coefficient(const CropParams& c, double age) {
   const double l0 = c.stage_days[0];
@@ -108,6 +150,8 @@ World::World(const common::Greenhouse& gh, WorldParams params, std::uint64_t see
     s.key = key;
     s.et_factor = std::exp(params_.et_factor_sigma * normal(key, 17) -
                            0.5 * params_.et_factor_sigma * params_.et_factor_sigma);
+    s.vigour = std::exp(params_.plant.vigour_sigma * normal(key, 23) -
+                        0.5 * params_.plant.vigour_sigma * params_.plant.vigour_sigma);
     s.soil = draw_soil_properties(spec.texture, params_.physics, mix(key ^ 0x5011ULL));
     index_[spec.id] = states_.size();
     ids_.push_back(spec.id);
@@ -175,7 +219,7 @@ void World::substep(double t0, double t1) {
     const auto& spec = spec_of(s);
     const double taw = spec.taw_mm();
     const double raw = spec.raw_mm();
-    const double kc = crop_coefficient(params_.crop, mid_day - spec.planted_day);
+    const double kc = kc_of(s, mid_day);
     const double ks = water_stress_coefficient(s.depletion_mm, taw, raw);
     const double etc = kc * s.et_factor * et0;
     const double eta = std::min(ks * etc, taw - s.depletion_mm);
@@ -254,7 +298,12 @@ ContainerTruth World::make_truth(const State& s) const {
   t.raw_mm = spec.raw_mm();
   t.vwc = spec.field_capacity - s.depletion_mm / (1000.0 * spec.root_depth_m);
   t.available_water_pct = t.taw_mm > 0.0 ? 100.0 * (1.0 - s.depletion_mm / t.taw_mm) : 0.0;
-  t.kc = crop_coefficient(params_.crop, day() - spec.planted_day);
+  t.kc = kc_of(s, day());
+  if (params_.plant.enabled) {
+    t.leaf_area_m2 = leaf_area_m2(params_.plant, day() - spec.planted_day, s.vigour);
+    t.leaf_area_index = t.leaf_area_m2 / spec.soil_area_m2();
+    t.plant_height_m = plant_height_m(params_.plant, t.leaf_area_m2, s.vigour);
+  }
   t.et_factor = s.et_factor;
   t.ks = water_stress_coefficient(s.depletion_mm, t.taw_mm, t.raw_mm);
   // What the sensors see of the soil: the world's own physics of this container's soil. The

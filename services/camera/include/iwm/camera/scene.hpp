@@ -94,7 +94,16 @@ struct ContainerScene {
   std::array<double, 3> soil_reflectance{0.0, 0.0, 0.0};
   double light_gain = 1.0;
   std::uint32_t seed = 1;
+  /// The plant the world grew (SimTruth); 0: the scene's configured plant is kept.
+  double leaf_area_m2 = 0.0;
+  double plant_height_m = 0.0;
 };
+
+/// A plant of `leaf_area_m2` (one-sided) and stem `height_m` above the soil in the renderer's
+/// terms: more leaves as it grows (4 + 100 per m2, 3..14), each as long as makes their expected
+/// area the total (width 0.57 of the length, the renderer's leaf-size draws included).
+/// Unchanged when either is not a finite positive value.
+void plant_from_growth(double leaf_area_m2, double height_m, PlantParams& plant);
 
 /// Puts one container's pot, soil and light into `scene`. Returns the problem with the
 /// container's values (and leaves the scene unchanged), empty when they were usable.

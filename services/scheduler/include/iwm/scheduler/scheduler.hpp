@@ -130,6 +130,12 @@ class Scheduler {
   /// command id, persistently (the store says which commands were applied, across restarts),
   /// and only by a finite volume within what was commanded; anything else is refused.
   IrrigationIntake record_irrigation(const IrrigationRow& r);
+  /// A canopy the soil-surface service measured at a visit (iwm/soil/canopy): the cover and
+  /// height give the container's crop coefficient from now on (CoverKcParams), persistently.
+  /// "" when taken; else why not: an unknown container, values out of range, fewer than
+  /// `min_views` views (one view sees the plant from above only), or the cover disabled.
+  std::string record_canopy(const std::string& container_id, const std::string& request_id,
+                            double cover_frac, double height_m, unsigned views, double now_s);
   /// What record_drainage did with a drain gauge's reading.
   enum class DrainageIntake {
     Applied,          ///< the filter took it in (overflowed or not)

@@ -36,6 +36,8 @@ struct SeasonOptions {
   /// the scheduler plans with it; unset: the config's climate (the default) or weather.
   std::optional<double> eto_mm_per_day;
   std::string policy = "planner";
+  /// Set: whether the world's plants grow (sim.plant.enabled); unset: the config's.
+  std::optional<bool> plants_grow;
   double step_s = 600;             ///< simulation step
   int ugvs = 1;
   int workstations = 1;

@@ -18,6 +18,8 @@
 #include <memory>
 #include <string>
 
+#include <optional>
+
 #include "iwm/common/greenhouse.hpp"
 #include "iwm/scheduler/visit.hpp"
 #include "iwm/sim/world.hpp"
@@ -50,6 +52,18 @@ class SensingChain {
   /// probe window the scheduler asks for.
   VisitFindings sense(const sim::ContainerTruth& truth, const common::ContainerSpec& spec,
                       const VisitParams& vp, std::uint64_t visit);
+
+  /// The canopy a multi-view visit would measure: the share of the pot's top disk under the
+  /// rendered plant and its height above the soil, from the renderer's plant geometry (not from
+  /// an occupancy map: the season has no time for three views and a map per visit), with the
+  /// error the map showed against the same geometry on the multi-view bench (BENCHMARKS.md,
+  /// issue 13): cover +0.045 (its voxels widen the leaves) with 1-sigma 0.01, height 1-sigma
+  /// 3 mm, fresh per visit. None without a plant.
+  struct CanopyReading {
+    double cover_frac = 0;
+    double height_m = 0;
+  };
+  std::optional<CanopyReading> canopy(const sim::ContainerTruth& truth, std::uint64_t visit);
 
   const SensingStats& stats() const;
 

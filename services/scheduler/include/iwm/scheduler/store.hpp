@@ -151,11 +151,21 @@ struct EtScaleRow {
   double time_s = 0;
 };
 
+/// The newest canopy measured for a container (its crop coefficient's source).
+struct CanopyRow {
+  std::string container_id;
+  std::string request_id;
+  double cover_frac = 0;
+  double height_m = 0;
+  double kc = 0;
+  double time_s = 0;
+};
+
 class Store {
  public:
   /// 1: the registry, visits, measurements, assessments, decisions, missions, irrigations,
   /// water log. 2: + modality_offsets (the assessment's per-container history offsets).
-  static constexpr int kSchemaVersion = 6;
+  static constexpr int kSchemaVersion = 7;
 
   /// Opens (creating when needed) the database at `path` (":memory:" for tests).
   explicit Store(const std::string& path);
@@ -250,6 +260,9 @@ class Store {
 
   void save_refit(const RefitRow& r);
   std::vector<RefitRow> refits() const;
+  /// Inserts or replaces the container's canopy row.
+  void save_canopy(const CanopyRow& r);
+  std::optional<CanopyRow> canopy(const std::string& container_id) const;
   void save_et_scale(const EtScaleRow& r);
   std::optional<EtScaleRow> et_scale(const std::string& container_id) const;
   /// A container's filter state (ContainerFilter::to_json), none before its first visit.

@@ -17,6 +17,8 @@ struct TruthSample {
   double t_s = 0.0;     ///< sim time, s
   double aw_pct = 0.0;  ///< available water, % of TAW
   double vwc = 0.0;     ///< m3/m3
+  double kc = 0.0;      ///< the world's crop coefficient (0: not published)
+  double leaf_area_m2 = 0.0;  ///< the plant's leaf area (0: plants do not grow)
 };
 
 /// The truth of one container over time, in arrival order (sim time non-decreasing).

@@ -4,6 +4,7 @@
 // and the crop coefficient of the growth stage, corrected at each visit by the assessment with
 // a scalar Kalman filter on the depletion D_r (mm). Pure: no DDS.
 
+#include <optional>
 #include <string>
 
 #include "iwm/common/greenhouse.hpp"
@@ -25,11 +26,38 @@ struct CropCurve {
   double kc(double day_after_planting) const;
 };
 
+/// The crop coefficient from the canopy the cameras measured at a visit, instead of the
+/// calendar: FAO-56 chapter 9 (Eq. 98) with Allen & Pereira (2009)'s density coefficient,
+///   K_d = min(1, M_L f_c, f_c^(1/(1+h))),   Kc = kc_min + K_d (kc_full - kc_min),
+/// f_c the share of the pot's top disk under the plant, h its height (m). Applied here to the
+/// single Kc (kc_min: the wet substrate's evaporation with no canopy; the ET scale learns what
+/// the greenhouse does otherwise). Allen R.G., Pereira L.S. (2009), Estimating crop
+/// coefficients from fraction of ground cover and height, Irrig. Sci. 28:17-34.
+struct CoverKcParams {
+  bool enabled = true;        ///< false: the calendar alone
+  double kc_min = 0.30;       ///< bare wet substrate
+  double kc_full = 1.05;      ///< FAO-56 Table 12 Kc_mid, sweet pepper: a full canopy
+  double ml = 1.5;            ///< M_L, the canopy's effect per unit cover (1.5-2.0)
+  double max_age_days = 10.0; ///< a measurement older than this: the calendar again
+};
+/// Kc of a canopy covering `cover_frac` of the pot, `height_m` tall.
+double cover_crop_coefficient(const CoverKcParams& p, double cover_frac, double height_m);
+
+/// A canopy measured at a visit and the Kc it gave.
+struct MeasuredCanopy {
+  double cover_frac = 0.0;
+  double height_m = 0.0;
+  double kc = 0.0;
+  double time_s = 0.0;
+  std::string request_id;
+};
+
 struct WaterBalanceParams {
   double eto_mm_per_day = 4.0;        ///< the weather forecast the scheduler plans with
   double process_noise_mm2_per_day = 3.0;  ///< growth of the depletion variance per day
   double initial_sigma_mm = 5.0;
   CropCurve crop;
+  CoverKcParams cover;
   /// The forecast's own bias: each container's ET is scaled by a factor learned from the
   /// measured depletion visit after visit (a configured ET0 or Kc that the greenhouse does not
   /// follow). Prior 1-sigma of the factor about 1, and its random-walk growth per day.
@@ -129,6 +157,16 @@ class WaterBalance {
   /// bound of the available water (clipped: no information on the scale).
   bool learn_et_scale(double measured_available_water_pct, double measured_sigma_pct);
   const EtScale& et_scale() const { return et_; }
+  /// The canopy measured now: its Kc replaces the calendar's from its time on (for
+  /// CoverKcParams::max_age_days). Ignored when disabled or when the values are not finite,
+  /// the cover outside [0, 1] or the height outside [0, 2] m; returns whether it was taken.
+  bool set_canopy(double cover_frac, double height_m, double time_s,
+                  const std::string& request_id = "");
+  const std::optional<MeasuredCanopy>& canopy() const { return canopy_; }
+  /// The Kc the balance uses at `time_s`: the measured canopy's, else the calendar's.
+  double kc_at(double time_s) const;
+  /// Which one kc_at uses at `time_s`: "canopy" or "calendar".
+  const char* kc_source(double time_s) const;
   void set_et_scale(const EtScale& e) { et_ = e; }
   /// Water applied: the depletion becomes max(0, D - mm) (the rest drains), as the mean and
   /// variance of that clipped Gaussian. Returns the mm that went into storage.
@@ -153,6 +191,7 @@ class WaterBalance {
   WaterBalanceParams params_;
   WaterState state_;
   EtScale et_;
+  std::optional<MeasuredCanopy> canopy_;
   const EtoSource* eto_ = nullptr;
   /// Kc Ks x scale at time_s and the current depletion.
   double crop_factor(double time_s) const;

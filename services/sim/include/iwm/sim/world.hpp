@@ -31,6 +31,34 @@ struct CropParams {
   double stage_days[4] = {25.0, 35.0, 40.0, 20.0};
 };
 
+/// The plant of each container grows: its one-sided leaf area follows a logistic curve of the
+/// crop's age, scaled by the plant's own vigour (a lognormal draw per container), and its
+/// height the square root of the leaf area's share of the maximum. The crop's ET follows from
+/// the leaf area, not from the calendar: transpiration in proportion to the light the canopy
+/// intercepts (Beer's law over the leaf area index of the pot, Ritchie 1972's partition) plus
+/// the evaporation of the substrate the canopy leaves lit:
+///   Kc = kc_full (1 - exp(-k LAI)) + kc_soil exp(-k LAI),  LAI = leaf area / soil area.
+/// The world's own physics: the scheduler knows neither this curve nor these numbers; it
+/// measures the canopy (docs/multiview.md, "The canopy and the crop coefficient").
+struct PlantGrowthParams {
+  bool enabled = true;  ///< false: the FAO-56 calendar (CropParams) drives the ET, no growth
+  double leaf_area_max_m2 = 0.05;     ///< of a plant of vigour 1, one-sided
+  double half_growth_age_days = 35.0;  ///< age at half the maximum leaf area
+  double growth_days = 8.0;            ///< the logistic's time constant
+  double vigour_sigma = 0.25;          ///< lognormal sigma of the per-container vigour
+  double height_max_m = 0.26;          ///< stem above the soil at the maximum leaf area
+  double kc_full = 1.10;               ///< a canopy that intercepts all the light
+  double kc_soil = 0.35;               ///< the exposed wet substrate alone
+  double extinction = 0.7;             ///< Beer's law coefficient of the leaf area
+};
+
+/// One-sided leaf area of a plant of `vigour` at `age_days`, m2 (0 before planting).
+double leaf_area_m2(const PlantGrowthParams& p, double age_days, double vigour);
+/// Stem height above the soil of a plant with `leaf_area`, m.
+double plant_height_m(const PlantGrowthParams& p, double leaf_area, double vigour);
+/// The world's crop coefficient of a canopy of leaf area index `lai`.
+double canopy_crop_coefficient(const PlantGrowthParams& p, double lai);
+
 struct WorldParams {
   // weather
   double eto_mm_per_day = 4.0;  ///< mean daily reference evapotranspiration ET0, mm/day
@@ -42,6 +70,7 @@ struct WorldParams {
   /// Penman-Monteith ETo of it and the weather fields above are unused.
   ClimateParams climate;
   CropParams crop;
+  PlantGrowthParams plant;
   /// Each container's crop transpires its own share of Kc ETo (plant size, leaf area): a
   /// lognormal factor per container with this sigma (the scheduler's ET scale learns it).
   double et_factor_sigma = 0.08;
@@ -83,6 +112,9 @@ struct ContainerTruth {
   double raw_mm = 0.0;
   double available_water_pct = 0.0;  ///< 100 (1 - D_r / TAW)
   double kc = 0.0;                   ///< crop coefficient now
+  double leaf_area_m2 = 0.0;         ///< the plant's one-sided leaf area now (0: no growth model)
+  double leaf_area_index = 0.0;      ///< over the pot's soil area
+  double plant_height_m = 0.0;       ///< stem above the soil (0: no growth model)
   /// This container's own ET against Kc ET0 (its plant, its exposure): ETc = Kc factor ET0 Ks.
   double et_factor = 1.0;
   double ks = 1.0;                   ///< water stress coefficient now
@@ -185,6 +217,7 @@ class World {
     std::uint32_t seed = 0;
     std::uint64_t key = 0;  ///< per-container random key (visit draws)
     double et_factor = 1.0;  ///< this crop's share of Kc ETo
+    double vigour = 1.0;     ///< its plant's leaf area against PlantGrowthParams'
     SoilProperties soil;
     int arrivals = 0;
     double applied_l = 0.0;
@@ -204,6 +237,8 @@ class World {
   State& state(const std::string& id);
   const State& state(const std::string& id) const;
   ContainerTruth make_truth(const State& s) const;
+  /// Kc of the container's crop at `day` (of the season): its canopy's, or the calendar's.
+  double kc_of(const State& s, double day) const;
 
   common::Greenhouse gh_;
   WorldParams params_;
