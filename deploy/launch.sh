@@ -189,7 +189,7 @@ for svc in $services; do
 done
 
 if [ $# -gt 0 ]; then
-  "$@" &
+  "$@" <&0 &  # the script's stdin, not /dev/null, as a foreground command had
   command_pid=$!
   while kill -0 "$command_pid" 2>/dev/null; do
     supervise || true
