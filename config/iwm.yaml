@@ -93,7 +93,7 @@ sim:
     eto_variation: 0.15     # relative 1-sigma, day to day (seeded)
     sunrise_h: 6.0          # ET0 is a half-sine between sunrise and sunset
     sunset_h: 20.0
-  crop:                     # FAO-56 Tables 11/12, sweet pepper (only with plant.enabled false)
+  crop:                     # FAO-56 Tables 11/12, sweet pepper (kc_*, stage_days: plant.enabled false)
     et_factor_sigma: 0.08   # each plant's own share of Kc ETo (lognormal sigma)
     kc_ini: 0.6
     kc_mid: 1.05
