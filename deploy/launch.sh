@@ -129,20 +129,16 @@ echo "launch: domain $domain, config $config, logs in $log_dir"
 # Shared-memory files left by processes killed outright earlier (deploy/shm-clean.sh removes
 # only those no live process holds, so graphs running beside this one keep theirs).
 "$root/deploy/shm-clean.sh" >/dev/null 2>&1 || true
-start_service() {  # name, then ">" (a new log) or ">>" (a restart: the log continues)
-  local bin
-  bin="$(find_bin "$1")"
-  if [ "$2" = ">>" ]; then
-    "$bin" --domain "$domain" --config "$config" --profile "$profile" >>"$log_dir/$1.log" 2>&1 &
-  else
-    "$bin" --domain "$domain" --config "$config" --profile "$profile" >"$log_dir/$1.log" 2>&1 &
-  fi
+start_service() {  # (re)starts a service; its log continues across restarts
+  "$(find_bin "$1")" --domain "$domain" --config "$config" --profile "$profile" \
+    >>"$log_dir/$1.log" 2>&1 &
   pids[$1]=$!
 }
 for svc in $services; do
   bin="$(find_bin "$svc")"
   [ -x "$bin" ] || { echo "launch: $bin is missing: build first (deploy/build.sh)" >&2; exit 2; }
-  start_service "$svc" ">"
+  : >"$log_dir/$svc.log"  # a new log per run
+  start_service "$svc"
 done
 
 # One pass over the services: one that asked for a restart (exit 75) is started again, up to
@@ -159,7 +155,7 @@ supervise() {
       restarts[$svc]=$((n + 1))
       echo "launch: $svc asked for a restart (status 75: a DDS pair that never matched); starting it again in 2 s ($((n + 1)) of $restart_limit)" >&2
       sleep 2
-      start_service "$svc" ">>"
+      start_service "$svc"
       continue
     fi
     echo "launch: $svc exited with status $rc$([ "$rc" -eq 75 ] && echo ", restarted $n times already"); log: $log_dir/$svc.log" >&2

@@ -5,7 +5,6 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
-#include <string_view>
 
 namespace iwm::scheduler {
 
@@ -50,20 +49,18 @@ bool WaterBalance::set_canopy(double cover_frac, double height_m, double time_s,
   return true;
 }
 
+bool WaterBalance::canopy_holds(double time_s) const {
+  // The newest canopy stands for the plant within max_age_days of its visit, either way.
+  return canopy_ && params_.cover.enabled &&
+         std::abs(time_s - canopy_->time_s) <= params_.cover.max_age_days * kDay;
+}
+
 const char* WaterBalance::kc_source(double time_s) const {
-  // The newest canopy stands for the plant within max_age_days of its visit, either way: the
-  // balance predicts from its last time to now in steps, and the plant measured now is a
-  // better guess for the hours before than the calendar.
-  if (canopy_ && params_.cover.enabled &&
-      std::abs(time_s - canopy_->time_s) <= params_.cover.max_age_days * kDay) {
-    return "canopy";
-  }
-  return "calendar";
+  return canopy_holds(time_s) ? "canopy" : "calendar";
 }
 
 double WaterBalance::kc_at(double time_s) const {
-  if (std::string_view(kc_source(time_s)) == "canopy") return canopy_->kc;
-  return params_.crop.kc(time_s / kDay - spec_.planted_day);
+  return canopy_holds(time_s) ? canopy_->kc : params_.crop.kc(time_s / kDay - spec_.planted_day);
 }
 
 double WaterBalance::crop_factor(double time_s) const {

@@ -193,6 +193,8 @@ class WaterBalance {
   EtScale et_;
   std::optional<MeasuredCanopy> canopy_;
   const EtoSource* eto_ = nullptr;
+  /// Whether the measured canopy gives the Kc at time_s.
+  bool canopy_holds(double time_s) const;
   /// Kc Ks x scale at time_s and the current depletion.
   double crop_factor(double time_s) const;
   /// Kc Ks ET0 x scale between t0 and t1 at the current depletion, mm.
