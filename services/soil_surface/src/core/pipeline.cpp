@@ -43,164 +43,226 @@ Detection SoilSurfacePipeline::detect(const CloudView& cloud, const Eigen::Isome
   return detect(std::vector<ViewInput>{ViewInput{cloud, T, rgb}}, pot);
 }
 
-Detection SoilSurfacePipeline::detect(const std::vector<ViewInput>& views, const PotContext& pot,
-                                      const PointFilter& keep) const {
-  Detection d;
-  const auto t_start = Clock::now();
-  auto finish = [&](Status st, std::string reason) {
-    d.status = st;
-    d.reason = std::move(reason);
-    d.timings.push_back({"total", ms_since(t_start)});
-    return d;
-  };
-  if (views.empty()) return finish(Status::BadInput, "no view");
-  if (views.size() > 255) return finish(Status::BadInput, "more than 255 views");
-  for (std::size_t v = 0; v < views.size(); ++v) {
-    d.input_points += views[v].cloud.points();
-    const std::string which = views.size() == 1 ? "" : " (view " + std::to_string(v) + ")";
-    if (const auto err = views[v].cloud.check(); !err.empty()) {
-      return finish(Status::BadInput, err + which);
-    }
-    if (!is_rigid(views[v].T_base_camera.matrix())) {
-      return finish(Status::BadInput, "camera pose is not a finite rigid transform" + which);
-    }
-  }
-  if (!std::isfinite(pot.table_z) || !(pot.pot_height_m > 0.0) || pot.pot_height_m > 2.0 ||
-      !std::isfinite(pot.pot_top_diameter_m) || pot.pot_top_diameter_m < 0.0) {
-    return finish(Status::BadInput, "pot context (table z, pot height, diameter) out of range");
-  }
-  const CloudView& cloud = views.front().cloud;
-  const Eigen::Isometry3d& T = views.front().T_base_camera;
-  const RgbView* rgb = views.front().rgb;
+namespace {
 
-  auto t = Clock::now();
-  CropSettings cs = s_.crop;
-  cs.table_z = pot.table_z;
-  cs.pot_height_m = pot.pot_height_m;
-  // The union of the views' crops; pixels index the first view's image (others: kNoPixel).
-  CroppedCloud cropped;
-  std::vector<std::uint8_t> point_view;
-  for (std::size_t v = 0; v < views.size(); ++v) {
-    CroppedCloud c = CropFilter(cs).apply(views[v].cloud, views[v].T_base_camera);
-    cropped.finite_points += c.finite_points;
-    for (std::size_t i = 0; i < c.points.size(); ++i) {
-      if (keep && !keep(c.points[i])) continue;
-      cropped.points.push_back(c.points[i]);
-      cropped.pixels.push_back(v == 0 ? c.pixels[i] : kNoPixel);
-      point_view.push_back(static_cast<std::uint8_t>(v));
+/// A stage that ends the detection: its status and why.
+struct Stop {
+  Status status;
+  std::string reason;
+};
+using Step = std::optional<Stop>;
+
+/// Eq. 2-3's band and the RANSAC plane in it, with the band's points.
+struct Layer {
+  BinResult bins;
+  PlaneFit plane;
+  Points band;
+};
+
+/// One layer through the estimators, with the verdict whether it is this pot's soil (empty:
+/// it is; else why not).
+struct Candidate {
+  Layer layer;
+  Points inliers, soil, soil_filtered;
+  std::vector<std::uint32_t> soil_pixels;  ///< kNoPixel: not of the first view
+  std::vector<std::uint8_t> soil_views;
+  SurfaceEstimate paper, improved;
+  std::string verdict;
+};
+
+/// One call of SoilSurfacePipeline::detect: the stages in the order detect() runs them, and
+/// what they hand on to each other.
+class Detector {
+ public:
+  Detector(const PipelineSettings& s, const std::vector<ViewInput>& views, const PotContext& pot)
+      : s_(s), views_(views), pot_(pot), start_(Clock::now()) {}
+
+  Detection detect(const PointFilter& keep) {
+    if (auto stop = check_inputs()) return finish(std::move(*stop));
+    if (auto stop = crop(keep)) return finish(std::move(*stop));
+    if (auto stop = filter()) return finish(std::move(*stop));
+    prepare_segmentation();
+    const Candidate cand = find_soil();
+    if (auto stop = accept_plane(cand)) return finish(std::move(*stop));
+    const SurfaceEstimate& chosen = plan_targets(cand);
+    appearance(cand, chosen);
+    if (!cand.verdict.empty()) {
+      for (auto* e : {&d_.paper, &d_.improved}) {
+        e->target_safe = false;
+        e->target_reason = "ambiguous: " + cand.verdict;
+      }
+      return finish({Status::Ambiguous, cand.verdict});
     }
-  }
-  d.timings.push_back({"transform_crop", ms_since(t)});
-  d.finite_points = cropped.finite_points;
-  d.cropped_points = cropped.points.size();
-  if (cropped.finite_points == 0) return finish(Status::NoPoints, "every point is NaN");
-  if (cropped.points.size() < 3) {
-    return finish(Status::NoPoints, "no points in the reach box and the table-to-pot-top band");
+    if (!chosen.target_safe) return finish({Status::NoSafeTarget, chosen.target_reason});
+    return finish({Status::Ok, ""});
   }
 
-  {
-    // The octree's keys hold 2^20 voxels per axis at most before they alias; the crop bounds
-    // the box, this says so when a configuration does not.
-    Eigen::Vector3f lo = cropped.points.front(), hi = lo;
-    for (const auto& p : cropped.points) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
-    const double span = (hi - lo).maxCoeff();
-    if (s_.octree.enabled && span / s_.octree.resolution_m > double(1u << 20)) {
-      return finish(Status::BadInput, "cropped cloud spans " + std::to_string(span) +
-                                          " m: more than the octree's 2^20 voxels per axis");
-    }
+ private:
+  Detection finish(Stop stop) {
+    d_.status = stop.status;
+    d_.reason = std::move(stop.reason);
+    d_.timings.push_back({"total", ms_since(start_)});
+    return std::move(d_);
   }
-  t = Clock::now();
-  const FilteredCloud filtered = OctreeFilter(s_.octree).apply(cropped.points);
-  d.timings.push_back({"octree", ms_since(t)});
-  d.filtered_points = filtered.points.size();
-  if (filtered.points.size() < 3) return finish(Status::NoPoints, "octree filter left no points");
 
-  // Eq. 2-3 on the filtered points at full density (as the paper counts camera points: surfaces
-  // facing the camera weigh more than walls seen edge-on); RANSAC on the voxel centroids in
-  // the chosen band (fast); inliers are then the full-density points near the plane.
-  t = Clock::now();
-  const Points* bin_input = &filtered.kept;
-  Points below_top;
-  if (s_.bins.below_top_m >= 0.0) {
-    const float z_max = static_cast<float>(pot.table_z + pot.pot_height_m - s_.bins.below_top_m);
-    below_top.reserve(filtered.kept.size());
-    for (const auto& p : filtered.kept) {
-      if (p.z() < z_max) below_top.push_back(p);
+  const CloudView& first_cloud() const { return views_.front().cloud; }
+  const RgbView* first_rgb() const { return views_.front().rgb; }
+
+  /// Every view's cloud and pose, and the pot context.
+  Step check_inputs() {
+    if (views_.empty()) return Stop{Status::BadInput, "no view"};
+    if (views_.size() > 255) return Stop{Status::BadInput, "more than 255 views"};
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+      d_.input_points += views_[v].cloud.points();
+      const std::string which = views_.size() == 1 ? "" : " (view " + std::to_string(v) + ")";
+      if (const auto err = views_[v].cloud.check(); !err.empty()) {
+        return Stop{Status::BadInput, err + which};
+      }
+      if (!is_rigid(views_[v].T_base_camera.matrix())) {
+        return Stop{Status::BadInput, "camera pose is not a finite rigid transform" + which};
+      }
     }
-    bin_input = &below_top;
+    if (!std::isfinite(pot_.table_z) || !(pot_.pot_height_m > 0.0) || pot_.pot_height_m > 2.0 ||
+        !std::isfinite(pot_.pot_top_diameter_m) || pot_.pot_top_diameter_m < 0.0) {
+      return Stop{Status::BadInput, "pot context (table z, pot height, diameter) out of range"};
+    }
+    return std::nullopt;
   }
-  // Beyond the paper: a plane with a layer of points under it inside the pot is a leaf (or a
-  // layer of leaves), not the soil; then segment again below it (bins.prefer_lowest).
-  const double r_exp =
-      0.5 * (pot.pot_top_diameter_m > 0.0 ? pot.pot_top_diameter_m : s_.rim.expected_diameter_m);
-  const double thr = s_.plane.distance_threshold_m;
-  const double z_floor = pot.table_z + s_.crop.table_margin_m;
-  double bins_ms = 0.0, ransac_ms = 0.0, estimate_ms = 0.0, target_ms = 0.0;
 
-  struct Layer {
-    BinResult bins;
-    PlaneFit plane;
-    Points band;
-  };
-  // Points (filtered) more than 1.5 cm under `plane` near the centre of its inliers, and the
-  // number of inliers in `band`: many points under the plane inside the pot mean that the plane
-  // is not the lowest surface there.
-  auto under = [&](const PlaneFit& pl, const Points& band) -> std::pair<std::size_t, std::size_t> {
+  /// The union of the views' crops; pixels index the first view's image (others: kNoPixel).
+  Step crop(const PointFilter& keep) {
+    const auto t = Clock::now();
+    CropSettings cs = s_.crop;
+    cs.table_z = pot_.table_z;
+    cs.pot_height_m = pot_.pot_height_m;
+    for (std::size_t v = 0; v < views_.size(); ++v) {
+      CroppedCloud c = CropFilter(cs).apply(views_[v].cloud, views_[v].T_base_camera);
+      cropped_.finite_points += c.finite_points;
+      for (std::size_t i = 0; i < c.points.size(); ++i) {
+        if (keep && !keep(c.points[i])) continue;
+        cropped_.points.push_back(c.points[i]);
+        cropped_.pixels.push_back(v == 0 ? c.pixels[i] : kNoPixel);
+        point_view_.push_back(static_cast<std::uint8_t>(v));
+      }
+    }
+    d_.timings.push_back({"transform_crop", ms_since(t)});
+    d_.finite_points = cropped_.finite_points;
+    d_.cropped_points = cropped_.points.size();
+    if (cropped_.finite_points == 0) return Stop{Status::NoPoints, "every point is NaN"};
+    if (cropped_.points.size() < 3) {
+      return Stop{Status::NoPoints, "no points in the reach box and the table-to-pot-top band"};
+    }
+    return std::nullopt;
+  }
+
+  /// The octree filter (flying and isolated points out).
+  Step filter() {
+    {
+      // The octree's keys hold 2^20 voxels per axis at most before they alias; the crop bounds
+      // the box, this says so when a configuration does not.
+      Eigen::Vector3f lo = cropped_.points.front(), hi = lo;
+      for (const auto& p : cropped_.points) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+      const double span = (hi - lo).maxCoeff();
+      if (s_.octree.enabled && span / s_.octree.resolution_m > double(1u << 20)) {
+        return Stop{Status::BadInput, "cropped cloud spans " + std::to_string(span) +
+                                          " m: more than the octree's 2^20 voxels per axis"};
+      }
+    }
+    const auto t = Clock::now();
+    filtered_ = OctreeFilter(s_.octree).apply(cropped_.points);
+    d_.timings.push_back({"octree", ms_since(t)});
+    d_.filtered_points = filtered_.points.size();
+    if (filtered_.points.size() < 3) return Stop{Status::NoPoints, "octree filter left no points"};
+    return std::nullopt;
+  }
+
+  /// Eq. 2-3 on the filtered points at full density (as the paper counts camera points:
+  /// surfaces facing the camera weigh more than walls seen edge-on); RANSAC on the voxel
+  /// centroids in the chosen band (fast); inliers are then the full-density points near the
+  /// plane.
+  void prepare_segmentation() {
+    bin_input_ = &filtered_.kept;
+    if (s_.bins.below_top_m >= 0.0) {
+      const float z_max =
+          static_cast<float>(pot_.table_z + pot_.pot_height_m - s_.bins.below_top_m);
+      below_top_.reserve(filtered_.kept.size());
+      for (const auto& p : filtered_.kept) {
+        if (p.z() < z_max) below_top_.push_back(p);
+      }
+      bin_input_ = &below_top_;
+    }
+    r_exp_ = 0.5 * (pot_.pot_top_diameter_m > 0.0 ? pot_.pot_top_diameter_m
+                                                   : s_.rim.expected_diameter_m);
+    thr_ = s_.plane.distance_threshold_m;
+    z_floor_ = pot_.table_z + s_.crop.table_margin_m;
+    const RgbView* rgb = first_rgb();
+    rgb_ok_ = rgb != nullptr && rgb->width == first_cloud().width &&
+              rgb->height == first_cloud().height && rgb->check().empty();
+  }
+
+  /// Points (filtered) more than 1.5 cm under `plane` near the centre of its inliers, and the
+  /// number of inliers in `band`: many points under the plane inside the pot mean that the
+  /// plane is not the lowest surface there.
+  std::pair<std::size_t, std::size_t> under(const PlaneFit& pl, const Points& band) const {
     Eigen::Vector2d c = Eigen::Vector2d::Zero();
     std::size_t n_in = 0;
     for (const auto& p : band) {
-      if (std::abs(plane_distance(pl.coeffs, p.cast<double>())) > thr) continue;
+      if (std::abs(plane_distance(pl.coeffs, p.cast<double>())) > thr_) continue;
       c += Eigen::Vector2d(p.x(), p.y());
       ++n_in;
     }
     if (n_in == 0) return {0, 0};
     c /= static_cast<double>(n_in);
-    const double r2 = 0.4 * r_exp * 0.4 * r_exp;  // clear of the pot's outer wall
+    const double r2 = 0.4 * r_exp_ * 0.4 * r_exp_;  // clear of the pot's outer wall
     std::size_t below = 0;
-    for (const auto& p : filtered.points) {
+    for (const auto& p : filtered_.points) {
       const double dx = p.x() - c.x(), dy = p.y() - c.y();
-      if (dx * dx + dy * dy < r2 && p.z() > z_floor &&
+      if (dx * dx + dy * dy < r2 && p.z() > z_floor_ &&
           plane_distance(pl.coeffs, p.cast<double>()) < -0.015) {
         ++below;
       }
     }
     return {below, n_in};
-  };
-  auto layer_under = [&](const Layer& l) {
+  }
+
+  /// Beyond the paper: a plane with a layer of points under it inside the pot is a leaf (or a
+  /// layer of leaves), not the soil.
+  bool layer_under(const Layer& l) const {
     const auto [below, n_in] = under(l.plane, l.band);
     return n_in > 0 && below >= std::max<std::size_t>(30, n_in / 5);
-  };
-  // Eq. 2-3 and RANSAC on the points below z_cut; with prefer_lowest, again below a plane that
-  // has a layer under it (up to 3 times; a retry must find a level plane with enough support,
-  // else the earlier one stands).
-  auto choose_layer = [&](float z_cut) {
+  }
+
+  /// Eq. 2-3 and RANSAC on the points below z_cut; with bins.prefer_lowest, again below a
+  /// plane that has a layer under it (up to 3 times; a retry must find a level plane with
+  /// enough support, else the earlier one stands).
+  Layer choose_layer(float z_cut) {
     Layer cur;
     std::optional<Layer> previous;
     Points below_cut;
     for (int attempt = 0;; ++attempt) {
-      const Points* input = bin_input;
+      const Points* input = bin_input_;
       if (std::isfinite(z_cut)) {
         below_cut.clear();
-        for (const auto& p : *bin_input) {
+        for (const auto& p : *bin_input_) {
           if (p.z() < z_cut) below_cut.push_back(p);
         }
         input = &below_cut;
       }
       auto t0 = Clock::now();
       cur.bins = BinSegmentation(s_.bins).apply(*input);
-      bins_ms += ms_since(t0);
+      bins_ms_ += ms_since(t0);
       cur.band.clear();
-      for (const auto& p : filtered.points) {
+      for (const auto& p : filtered_.points) {
         if (p.z() > cur.bins.z_lo && p.z() < cur.bins.z_hi && p.z() < z_cut) cur.band.push_back(p);
       }
       bool ok = cur.bins.points.size() >= 3 && cur.band.size() >= 3;
       if (ok) {
         t0 = Clock::now();
         cur.plane = PlaneFitter(s_.plane).fit(cur.band);
-        ransac_ms += ms_since(t0);
+        ransac_ms_ += ms_since(t0);
         ok = cur.plane.found;
         if (ok && previous) {
           ok = cur.plane.tilt_deg <= s_.plane.max_tilt_deg &&
@@ -216,7 +278,7 @@ Detection SoilSurfacePipeline::detect(const std::vector<ViewInput>& views, const
       if (!s_.bins.prefer_lowest || attempt >= 3 || !layer_under(cur)) break;
       float zmin = INFINITY;
       for (const auto& p : cur.band) {
-        if (std::abs(plane_distance(cur.plane.coeffs, p.cast<double>())) <= thr) {
+        if (std::abs(plane_distance(cur.plane.coeffs, p.cast<double>())) <= thr_) {
           zmin = std::min(zmin, p.z());
         }
       }
@@ -224,23 +286,11 @@ Detection SoilSurfacePipeline::detect(const std::vector<ViewInput>& views, const
       z_cut = zmin - 0.01f;
     }
     return cur;
-  };
+  }
 
-  const bool rgb_ok = rgb != nullptr && rgb->width == cloud.width && rgb->height == cloud.height &&
-                      rgb->check().empty();
-  // One layer through the estimators; empty verdict when the plane passes the checks that it
-  // is this pot's soil, else why not.
-  struct Candidate {
-    Layer layer;
-    Points inliers, soil, soil_filtered;
-    std::vector<std::uint32_t> soil_pixels;  ///< kNoPixel: not of the first view
-    std::vector<std::uint8_t> soil_views;
-    SurfaceEstimate paper, improved;
-    std::string verdict;
-  };
-  // Of the filtered plane points within the rim estimate's soil radius, the fraction within
-  // 0.6 of it (about 0.36 for a fully seen disk, 0 for a ring); 1 when there is no estimate.
-  auto inner_fraction = [](const Candidate& c) {
+  /// Of the filtered plane points within the rim estimate's soil radius, the fraction within
+  /// 0.6 of it (about 0.36 for a fully seen disk, 0 for a ring); 1 when there is no estimate.
+  static double inner_fraction(const Candidate& c) {
     if (!c.improved.valid || !(c.improved.soil_radius_m > 0.0)) return 1.0;
     const double r = c.improved.soil_radius_m, r_in = 0.6 * r;
     std::size_t all = 0, inner = 0;
@@ -251,85 +301,103 @@ Detection SoilSurfacePipeline::detect(const std::vector<ViewInput>& views, const
       inner += dist <= r_in;
     }
     return all == 0 ? 0.0 : static_cast<double>(inner) / static_cast<double>(all);
-  };
-  auto evaluate = [&](Layer layer) {
-    Candidate c;
-    c.layer = std::move(layer);
-    const PlaneFit& plane = c.layer.plane;
-    const auto t0 = Clock::now();
-    for (const auto& p : c.layer.bins.points) {
-      if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) <= thr) c.inliers.push_back(p);
+  }
+
+  /// Where the pot is expected (config), else where the first camera's optical axis meets the
+  /// plane: the camera is aimed at the container.
+  Eigen::Vector2d pot_hint(const PlaneFit& plane) const {
+    Eigen::Vector2d hint = pot_.expected_center;
+    if (hint.allFinite()) return hint;
+    const Eigen::Isometry3d& T = views_.front().T_base_camera;
+    const Eigen::Vector3d o = T.translation(), a = T.linear().col(2);
+    const double den = plane.coeffs.head<3>().dot(a);
+    if (std::abs(den) > 1e-6) {
+      const double sc = -(plane.coeffs.head<3>().dot(o) + plane.coeffs[3]) / den;
+      if (sc > 0.0) hint = (o + sc * a).head<2>();
     }
-    // Full-resolution soil: cropped points on the plane (appearance pixels).
-    for (std::size_t i = 0; i < cropped.points.size(); ++i) {
-      if (std::abs(plane_distance(plane.coeffs, cropped.points[i].cast<double>())) <= thr) {
-        c.soil.push_back(cropped.points[i]);
-        c.soil_pixels.push_back(cropped.pixels[i]);
-        c.soil_views.push_back(point_view[i]);
-      }
-    }
-    // Soil for the disk boundary: octree output (flying and isolated points removed).
-    for (const auto& p : filtered.points) {
-      if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) <= thr)
-        c.soil_filtered.push_back(p);
-    }
-    c.paper = paper_estimate(c.inliers);
-    Eigen::Vector2d hint = pot.expected_center;
-    if (!hint.allFinite()) {
-      // Where the optical axis meets the soil plane: the camera is aimed at the container.
-      const Eigen::Vector3d o = T.translation(), a = T.linear().col(2);
-      const double den = plane.coeffs.head<3>().dot(a);
-      if (std::abs(den) > 1e-6) {
-        const double sc = -(plane.coeffs.head<3>().dot(o) + plane.coeffs[3]) / den;
-        if (sc > 0.0) hint = (o + sc * a).head<2>();
-      }
-    }
-    c.improved =
-        RimEstimator(s_.rim).estimate(cropped.points, c.soil_filtered, plane.coeffs, pot, hint);
-    estimate_ms += ms_since(t0);
-    // Is it this pot's soil? (beyond the paper; reported as status `ambiguous` when not)
+    return hint;
+  }
+
+  /// Is the candidate this pot's soil? (beyond the paper; reported as status `ambiguous`
+  /// when not): empty when it is, else why not.
+  std::string verdict(const Candidate& c, const Eigen::Vector2d& hint) const {
     if (layer_under(c.layer)) {
-      c.verdict =
-          "a layer of points lies more than 1.5 cm under the fitted plane (leaves over "
-          "the soil?)";
-    } else if (c.improved.valid && c.improved.rim_radius_m > 0.0 &&
-               c.improved.soil_radius_m <
-                   s_.rim.min_soil_radius_fraction * c.improved.rim_radius_m) {
+      return "a layer of points lies more than 1.5 cm under the fitted plane (leaves over "
+             "the soil?)";
+    }
+    if (c.improved.valid && c.improved.rim_radius_m > 0.0 &&
+        c.improved.soil_radius_m < s_.rim.min_soil_radius_fraction * c.improved.rim_radius_m) {
       std::ostringstream os;
       os.precision(3);
       os << "the plane's soil disk (r " << 1e3 * c.improved.soil_radius_m << " mm) is under "
          << s_.rim.min_soil_radius_fraction << " of the rim radius ("
          << 1e3 * c.improved.rim_radius_m << " mm): not the soil surface";
-      c.verdict = os.str();
-    } else if (const double f = inner_fraction(c);
-               c.improved.valid && f < s_.rim.min_inner_fraction) {
+      return os.str();
+    }
+    if (const double f = inner_fraction(c); c.improved.valid && f < s_.rim.min_inner_fraction) {
       std::ostringstream os;
       os.precision(2);
       os << "only " << f * 100.0 << " % of the plane's points lie in the inner 0.6 of its soil "
          << "disk: a ring (the pot wall), not the soil";
-      c.verdict = os.str();
-    } else if (const double g =
-                   rgb_ok ? AppearanceExtractor(s_.appearance).green_fraction(*rgb, first_view(c.soil_pixels))
-                          : 0.0;
-               g > s_.appearance.max_green_fraction) {
+      return os.str();
+    }
+    if (const double g = rgb_ok_ ? AppearanceExtractor(s_.appearance)
+                                       .green_fraction(*first_rgb(), first_view(c.soil_pixels))
+                                 : 0.0;
+        g > s_.appearance.max_green_fraction) {
       std::ostringstream os;
       os.precision(2);
       os << g * 100.0 << " % of the plane's pixels are green: a layer of leaves, not the soil";
-      c.verdict = os.str();
-    } else if (!c.improved.valid && s_.method == "rim") {
+      return os.str();
+    }
+    if (!c.improved.valid && s_.method == "rim") {
       // The paper's median stands in; it must at least lie where the camera looks.
       if (!hint.allFinite() || !c.paper.valid ||
-          (c.paper.center.head<2>() - hint).norm() > 0.5 * r_exp) {
-        c.verdict = "rim not found (" + c.improved.target_reason +
-                    ") and the median of the plane is not where the pot is expected";
+          (c.paper.center.head<2>() - hint).norm() > 0.5 * r_exp_) {
+        return "rim not found (" + c.improved.target_reason +
+               ") and the median of the plane is not where the pot is expected";
       }
     }
-    return c;
-  };
+    return "";
+  }
 
-  Candidate cand = evaluate(choose_layer(INFINITY));
-  if (cand.layer.plane.found && !cand.verdict.empty() && s_.bins.prefer_lowest) {
-    // Look for the soil further down once or twice before giving up.
+  /// One layer through the estimators (the paper's and the rim's) and the verdict.
+  Candidate evaluate(Layer layer) {
+    Candidate c;
+    c.layer = std::move(layer);
+    const PlaneFit& plane = c.layer.plane;
+    const auto t0 = Clock::now();
+    for (const auto& p : c.layer.bins.points) {
+      if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) <= thr_) c.inliers.push_back(p);
+    }
+    // Full-resolution soil: cropped points on the plane (appearance pixels).
+    for (std::size_t i = 0; i < cropped_.points.size(); ++i) {
+      if (std::abs(plane_distance(plane.coeffs, cropped_.points[i].cast<double>())) <= thr_) {
+        c.soil.push_back(cropped_.points[i]);
+        c.soil_pixels.push_back(cropped_.pixels[i]);
+        c.soil_views.push_back(point_view_[i]);
+      }
+    }
+    // Soil for the disk boundary: octree output (flying and isolated points removed).
+    for (const auto& p : filtered_.points) {
+      if (std::abs(plane_distance(plane.coeffs, p.cast<double>())) <= thr_) {
+        c.soil_filtered.push_back(p);
+      }
+    }
+    c.paper = paper_estimate(c.inliers);
+    const Eigen::Vector2d hint = pot_hint(plane);
+    c.improved =
+        RimEstimator(s_.rim).estimate(cropped_.points, c.soil_filtered, plane.coeffs, pot_, hint);
+    estimate_ms_ += ms_since(t0);
+    c.verdict = verdict(c, hint);
+    return c;
+  }
+
+  /// The first layer; when it is not this pot's soil, look for the soil further down once or
+  /// twice before giving up.
+  Candidate find_soil() {
+    Candidate cand = evaluate(choose_layer(INFINITY));
+    if (!cand.layer.plane.found || cand.verdict.empty() || !s_.bins.prefer_lowest) return cand;
     std::optional<Candidate> lower;
     Candidate probe = cand;
     for (int k = 0; k < 2 && !probe.verdict.empty(); ++k) {
@@ -344,58 +412,70 @@ Detection SoilSurfacePipeline::detect(const std::vector<ViewInput>& views, const
       probe = evaluate(std::move(l));
       if (probe.verdict.empty()) lower = probe;
     }
-    if (lower) cand = std::move(*lower);
+    return lower ? std::move(*lower) : cand;
   }
 
-  const BinResult& bins = cand.layer.bins;
-  const PlaneFit& plane = cand.layer.plane;
-  d.timings.push_back({"bins", bins_ms});
-  d.timings.push_back({"ransac", ransac_ms});
-  d.bins = bins.history;
-  d.segmented_points = cand.layer.band.size();
-  if (bins.points.size() < 3 || cand.layer.band.size() < 3) {
-    return finish(Status::NoPoints, "bin segmentation left no points");
+  /// The plane into the detection, and its checks: enough support, level enough.
+  Step accept_plane(const Candidate& cand) {
+    const BinResult& bins = cand.layer.bins;
+    const PlaneFit& plane = cand.layer.plane;
+    d_.timings.push_back({"bins", bins_ms_});
+    d_.timings.push_back({"ransac", ransac_ms_});
+    d_.bins = bins.history;
+    d_.segmented_points = cand.layer.band.size();
+    if (bins.points.size() < 3 || cand.layer.band.size() < 3) {
+      return Stop{Status::NoPoints, "bin segmentation left no points"};
+    }
+    if (!plane.found) return Stop{Status::NoPlane, "RANSAC found no plane"};
+    d_.plane = plane.coeffs;
+    d_.residual_m = plane.residual_rms_m;
+    d_.tilt_deg = plane.tilt_deg;
+    d_.inliers = cand.inliers.size();
+    if (plane.inliers.size() < s_.plane.min_inliers) {
+      std::ostringstream os;
+      os << plane.inliers.size() << " voxel inliers < " << s_.plane.min_inliers;
+      return Stop{Status::TooFewInliers, os.str()};
+    }
+    if (plane.tilt_deg > s_.plane.max_tilt_deg) {
+      std::ostringstream os;
+      os << "plane tilt " << plane.tilt_deg << " deg > " << s_.plane.max_tilt_deg;
+      return Stop{Status::Tilted, os.str()};
+    }
+    d_.paper = cand.paper;
+    d_.improved = cand.improved;
+    d_.timings.push_back({"estimate", estimate_ms_});
+    return std::nullopt;
   }
-  if (!plane.found) return finish(Status::NoPlane, "RANSAC found no plane");
-  d.plane = plane.coeffs;
-  d.residual_m = plane.residual_rms_m;
-  d.tilt_deg = plane.tilt_deg;
-  d.inliers = cand.inliers.size();
-  if (plane.inliers.size() < s_.plane.min_inliers) {
-    std::ostringstream os;
-    os << plane.inliers.size() << " voxel inliers < " << s_.plane.min_inliers;
-    return finish(Status::TooFewInliers, os.str());
+
+  /// Both estimates' probe targets (obstacles from the octree output: flying pixels between
+  /// a leaf and the soil are gone); the configured method's is reported.
+  const SurfaceEstimate& plan_targets(const Candidate& cand) {
+    const auto t = Clock::now();
+    const TargetPlanner planner(s_.target);
+    const PlaneFit& plane = cand.layer.plane;
+    planner.plan(d_.paper, plane.coeffs, filtered_.points, cand.soil);
+    if (d_.improved.valid) planner.plan(d_.improved, plane.coeffs, filtered_.points, cand.soil);
+    d_.timings.push_back({"target", ms_since(t)});
+    const SurfaceEstimate& chosen =
+        (s_.method == "rim" && d_.improved.valid) ? d_.improved : d_.paper;
+    d_.method = chosen.method;
+    d_.center = chosen.center;
+    d_.g_min = chosen.g_min;
+    d_.target = chosen.target;
+    d_.soil_points = cand.soil;
+    d_.soil_views = cand.soil_views;
+    return chosen;
   }
-  if (plane.tilt_deg > s_.plane.max_tilt_deg) {
-    std::ostringstream os;
-    os << "plane tilt " << plane.tilt_deg << " deg > " << s_.plane.max_tilt_deg;
-    return finish(Status::Tilted, os.str());
-  }
-  d.paper = std::move(cand.paper);
-  d.improved = std::move(cand.improved);
-  d.timings.push_back({"estimate", estimate_ms});
 
-  t = Clock::now();
-  const TargetPlanner planner(s_.target);
-  // Obstacles from the octree output: flying pixels between a leaf and the soil are gone.
-  planner.plan(d.paper, plane.coeffs, filtered.points, cand.soil);
-  if (d.improved.valid) planner.plan(d.improved, plane.coeffs, filtered.points, cand.soil);
-  target_ms += ms_since(t);
-  d.timings.push_back({"target", target_ms});
-
-  const SurfaceEstimate& chosen = (s_.method == "rim" && d.improved.valid) ? d.improved : d.paper;
-  d.method = chosen.method;
-  d.center = chosen.center;
-  d.g_min = chosen.g_min;
-  d.target = chosen.target;
-  const Points& soil = cand.soil;
-  const std::vector<std::uint32_t>& soil_pixels = cand.soil_pixels;
-  d.soil_points = cand.soil;
-  d.soil_views = cand.soil_views;
-
-  if (rgb != nullptr) {
-    t = Clock::now();
-    if (rgb->width == cloud.width && rgb->height == cloud.height && rgb->check().empty()) {
+  /// The soil's colour in the first view's image (within the chosen soil disk) and the white
+  /// reference label over the rim on the camera's side.
+  void appearance(const Candidate& cand, const SurfaceEstimate& chosen) {
+    const RgbView* rgb = first_rgb();
+    if (rgb == nullptr) return;
+    const auto t = Clock::now();
+    if (rgb_ok_) {
+      const Points& soil = cand.soil;
+      const std::vector<std::uint32_t>& soil_pixels = cand.soil_pixels;
       std::vector<std::uint32_t> px;
       if (chosen.soil_radius_m > 0.0) {
         const double r2 = chosen.soil_radius_m * chosen.soil_radius_m;
@@ -407,34 +487,47 @@ Detection SoilSurfacePipeline::detect(const std::vector<ViewInput>& views, const
         px = first_view(soil_pixels);
       }
       const AppearanceExtractor appearance(s_.appearance);
-      d.appearance = appearance.compute(*rgb, px);
-      // The white reference label: over the rim on the camera's side (its top and band).
-      const double r_pot = chosen.rim_radius_m > 0.0 ? chosen.rim_radius_m : r_exp;
-      const double z_top = pot.table_z + pot.pot_height_m;
+      d_.appearance = appearance.compute(*rgb, px);
+      const double r_pot = chosen.rim_radius_m > 0.0 ? chosen.rim_radius_m : r_exp_;
+      const double z_top = pot_.table_z + pot_.pot_height_m;
       std::vector<std::uint32_t> ref_px;
-      for (std::size_t i = 0; i < cropped.points.size(); ++i) {
-        const auto& p = cropped.points[i];
+      for (std::size_t i = 0; i < cropped_.points.size(); ++i) {
+        const auto& p = cropped_.points[i];
         if (p.z() > z_top + 0.005 || p.z() < z_top - 0.03) continue;
         const double dx = p.x() - chosen.center.x(), dy = p.y() - chosen.center.y();
         const double r = std::hypot(dx, dy);
         if (r < 0.8 * r_pot || r > r_pot + 0.02 || dy > -0.5 * r) continue;
-        if (cropped.pixels[i] != kNoPixel) ref_px.push_back(cropped.pixels[i]);
+        if (cropped_.pixels[i] != kNoPixel) ref_px.push_back(cropped_.pixels[i]);
       }
-      d.appearance.reference_lightness = appearance.reference_lightness(*rgb, ref_px);
-      d.appearance_pixels = std::move(px);
-      d.reference_pixels = std::move(ref_px);
+      d_.appearance.reference_lightness = appearance.reference_lightness(*rgb, ref_px);
+      d_.appearance_pixels = std::move(px);
+      d_.reference_pixels = std::move(ref_px);
     }
-    d.timings.push_back({"appearance", ms_since(t)});
+    d_.timings.push_back({"appearance", ms_since(t)});
   }
-  if (!cand.verdict.empty()) {
-    for (auto* e : {&d.paper, &d.improved}) {
-      e->target_safe = false;
-      e->target_reason = "ambiguous: " + cand.verdict;
-    }
-    return finish(Status::Ambiguous, cand.verdict);
-  }
-  if (!chosen.target_safe) return finish(Status::NoSafeTarget, chosen.target_reason);
-  return finish(Status::Ok, "");
+
+  const PipelineSettings& s_;
+  const std::vector<ViewInput>& views_;
+  const PotContext& pot_;
+  Detection d_;
+  Clock::time_point start_;
+  CroppedCloud cropped_;
+  std::vector<std::uint8_t> point_view_;  ///< per cropped point: its view
+  FilteredCloud filtered_;
+  Points below_top_;
+  const Points* bin_input_ = nullptr;  ///< what Eq. 2-3 segments (below the pot top's margin)
+  double r_exp_ = 0.0;                 ///< expected pot top radius
+  double thr_ = 0.0;                   ///< plane inlier distance
+  double z_floor_ = 0.0;               ///< table top + margin
+  bool rgb_ok_ = false;                ///< the first view's image matches its cloud
+  double bins_ms_ = 0.0, ransac_ms_ = 0.0, estimate_ms_ = 0.0;
+};
+
+}  // namespace
+
+Detection SoilSurfacePipeline::detect(const std::vector<ViewInput>& views, const PotContext& pot,
+                                      const PointFilter& keep) const {
+  return Detector(s_, views, pot).detect(keep);
 }
 
 }  // namespace iwm::soil_surface
