@@ -6,6 +6,8 @@
 
 #include <cmath>
 
+#include "iwm/arm/pose.hpp"
+
 namespace iwm::arm {
 namespace {
 
@@ -48,6 +50,45 @@ TEST(PlanViews, ObservationFirstThenReachableViewsFromOtherSides) {
   }
   s.views = 1;
   EXPECT_EQ(plan_views(ws, kin, s).size(), 1u);
+}
+
+// The arm moves 0 -> 1 -> 2 and back to 0 by joint-linear moves: every configuration on them
+// (checked here 10 x finer than the planner does) keeps the links above the table and out of
+// the pot's column. A move that swings the flange through the pot's column is refused even
+// though both its ends are clear.
+TEST(PlanViews, TheMovesBetweenViewsStayClearOfTheWorkstation) {
+  const common::Workstation ws = common::load_workstation(IWM_WORKSTATION_SECTION);
+  const PandaKinematics kin;
+  ViewPlanSettings s;
+  s.views = 3;
+  const auto views = plan_views(ws, kin, s);
+  ASSERT_EQ(views.size(), 3u);
+  ViewPlanSettings fine = s;
+  fine.move_check_step_rad = s.move_check_step_rad / 10.0;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const auto& next = views[(i + 1) % views.size()];
+    EXPECT_TRUE(move_clear(ws, kin, fine, views[i].q, next.q)) << i;
+  }
+  // Both ends clear, the middle through the column: the probing posture with the flange 30 cm
+  // over the table above the pot's axis, and joint 1 swung by +-1.2 rad from it.
+  const Eigen::Vector3d tip(ws.pot_center.x(), ws.pot_center.y(), 0.05);
+  const IkResult ik = kin.inverse(flange_for_tip(tip, probe_down_rotation(), 0.25), seed_towards(tip));
+  ASSERT_TRUE(ik.converged);
+  const JointVector mid = ik.q;
+  bool low_in_column = false;
+  for (const auto& f : kin.frames(mid)) {
+    const double r = (f.translation().head<2>() - ws.pot_center).norm();
+    low_in_column = low_in_column || (r < s.pot_radius_m + s.pot_clearance_m &&
+                                      f.translation().z() < ws.table_z + s.pot_height_m + 0.25);
+  }
+  ASSERT_TRUE(low_in_column) << "the test's middle configuration is not in the pot's column";
+  EXPECT_FALSE(configuration_clear(ws, kin, s, mid));
+  JointVector a = mid, b = mid;
+  a(0) -= 1.2;
+  b(0) += 1.2;
+  ASSERT_TRUE(configuration_clear(ws, kin, s, a));
+  ASSERT_TRUE(configuration_clear(ws, kin, s, b));
+  EXPECT_FALSE(move_clear(ws, kin, s, a, b));
 }
 
 TEST(PlanViews, AnUnreachableObservationPoseSaysSo) {

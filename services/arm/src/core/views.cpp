@@ -24,23 +24,7 @@ std::optional<PlannedView> reach(const common::Workstation& ws, const PandaKinem
     const Eigen::Isometry3d T_f = T_c * X_inv;
     const IkResult ik = kin.inverse(T_f, seed_towards(T_f.translation()));
     if (!ik.converged || ik.position_error > 1e-4 || ik.orientation_error > 1e-3) continue;
-    // The links above the table and out of the pot's column (frames 3..7, the flange and the
-    // camera: joints 1-2 sit on the base).
-    const auto frames = kin.frames(ik.q);
-    std::vector<Eigen::Vector3d> points;
-    for (std::size_t i = 2; i < frames.size(); ++i) points.push_back(frames[i].translation());
-    points.push_back(T_c.translation());
-    bool clear = true;
-    for (const auto& p : points) {
-      const double r = (p.head<2>() - ws.pot_center).norm();
-      if (p.z() < ws.table_z + s.link_clearance_m ||
-          (r < s.pot_radius_m + s.pot_clearance_m &&
-           p.z() < ws.table_z + s.pot_height_m + 0.25)) {
-        clear = false;
-        break;
-      }
-    }
-    if (!clear) continue;
+    if (!configuration_clear(ws, kin, s, ik.q)) continue;
     PlannedView v;
     v.T_base_camera = T_c;
     v.T_base_flange = kin.forward(ik.q);
@@ -51,6 +35,36 @@ std::optional<PlannedView> reach(const common::Workstation& ws, const PandaKinem
 }
 
 }  // namespace
+
+bool configuration_clear(const common::Workstation& ws, const PandaKinematics& kin,
+                         const ViewPlanSettings& s, const JointVector& q) {
+  // The links above the table and out of the pot's column (frames 3..7, the flange and the
+  // camera: joints 1-2 sit on the base).
+  const auto frames = kin.frames(q);
+  std::vector<Eigen::Vector3d> points;
+  for (std::size_t i = 2; i < frames.size(); ++i) points.push_back(frames[i].translation());
+  points.push_back((kin.forward(q) * ws.T_flange_camera).translation());
+  for (const auto& p : points) {
+    const double r = (p.head<2>() - ws.pot_center).norm();
+    if (p.z() < ws.table_z + s.link_clearance_m ||
+        (r < s.pot_radius_m + s.pot_clearance_m && p.z() < ws.table_z + s.pot_height_m + 0.25)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool move_clear(const common::Workstation& ws, const PandaKinematics& kin,
+                const ViewPlanSettings& s, const JointVector& q_a, const JointVector& q_b) {
+  const double span = (q_b - q_a).cwiseAbs().maxCoeff();
+  const int n = std::max(1, static_cast<int>(std::ceil(span / s.move_check_step_rad)));
+  for (int k = 0; k <= n; ++k) {
+    if (!configuration_clear(ws, kin, s, q_a + (q_b - q_a) * (static_cast<double>(k) / n))) {
+      return false;
+    }
+  }
+  return true;
+}
 
 std::vector<PlannedView> plan_views(const common::Workstation& ws, const PandaKinematics& kin,
                                     const ViewPlanSettings& s, std::string* why) {
@@ -88,10 +102,17 @@ std::vector<PlannedView> plan_views(const common::Workstation& ws, const PandaKi
   auto dir = [&](const PlannedView& v) {
     return (v.T_base_camera.translation() - look).normalized();
   };
+  // The arm goes 0 -> 1 -> ... -> K-1 by joint moves and back to the observation pose: a
+  // candidate is taken only when the move to it from the last chosen view and the move from
+  // it back to the observation pose stay clear of the workstation.
   while (static_cast<int>(out.size()) < s.views && !cands.empty()) {
-    std::size_t best = 0;
+    std::size_t best = cands.size();
     double best_sep = -1.0;
     for (std::size_t i = 0; i < cands.size(); ++i) {
+      if (!move_clear(ws, kin, s, out.back().q, cands[i].q) ||
+          !move_clear(ws, kin, s, cands[i].q, out.front().q)) {
+        continue;
+      }
       double sep = std::numeric_limits<double>::infinity();
       for (const auto& o : out) sep = std::min(sep, std::acos(std::clamp(dir(cands[i]).dot(dir(o)), -1.0, 1.0)));
       if (sep > best_sep + 1e-9) {
@@ -99,6 +120,7 @@ std::vector<PlannedView> plan_views(const common::Workstation& ws, const PandaKi
         best = i;
       }
     }
+    if (best == cands.size()) break;  // no candidate left that the arm can move to clear
     out.push_back(cands[best]);
     cands.erase(cands.begin() + static_cast<std::ptrdiff_t>(best));
   }

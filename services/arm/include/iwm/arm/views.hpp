@@ -23,6 +23,9 @@ struct ViewPlanSettings {
   double pot_clearance_m = 0.06;   ///< and outside the pot's column (radius + this) below its top + 0.25 m
   double pot_radius_m = 0.11;
   double pot_height_m = 0.18;
+  /// Moves between views are joint-linear; they are checked every this much of the largest
+  /// joint's travel.
+  double move_check_step_rad = 0.02;
 };
 
 struct PlannedView {
@@ -32,9 +35,19 @@ struct PlannedView {
   double azimuth_deg = 0.0, elevation_deg = 0.0;
 };
 
+/// Every joint frame from the elbow out and the camera above the table by link_clearance and
+/// out of the pot's column (radius + pot_clearance, up to its top + 0.25 m).
+bool configuration_clear(const common::Workstation& ws, const PandaKinematics& kin,
+                         const ViewPlanSettings& s, const JointVector& q);
+/// The joint-linear move q_a -> q_b keeps configuration_clear (checked every
+/// s.move_check_step_rad of the largest joint's travel, both ends included).
+bool move_clear(const common::Workstation& ws, const PandaKinematics& kin,
+                const ViewPlanSettings& s, const JointVector& q_a, const JointVector& q_b);
+
 /// Up to K views: [0] the observation pose, then greedily the reachable, collision-free
-/// candidate farthest (in viewing direction) from those already chosen. Fewer than K when
-/// fewer are reachable; empty with `why` when even the observation pose is not.
+/// candidate farthest (in viewing direction) from those already chosen whose joint move from
+/// the last chosen view and back to the observation pose is clear. Fewer than K when fewer are
+/// reachable; empty with `why` when even the observation pose is not.
 std::vector<PlannedView> plan_views(const common::Workstation& ws, const PandaKinematics& kin,
                                     const ViewPlanSettings& s, std::string* why = nullptr);
 
