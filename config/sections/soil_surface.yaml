@@ -68,7 +68,9 @@ soil_surface:
     margin_m: 0.005              # m free around the probe and the body for a clear path
     tool_length_m: 0.25          # m, flange to probe tip (as arm.tool_length_m)
     insertion_depth_m: 0.06      # m, deepest the tip goes (the body's lowest point above it)
-    body_radius_m: 0.04          # m, flange and camera body about the probe axis; 0: probe only
+    body_radius_m: 0.04          # m, flange body about the probe axis; 0: probe only
+    camera_body_m: [0.09, 0.025, 0.025]  # m, the D435 beside the flange (w, h, depth), placed by workstation.hand_eye_T_flange_camera; [0, 0, 0]: none
+    approach_yaws_deg: [0, 45, -45, 90, 135, 180]  # flange yaws tried per target, preferred first: the camera's side (-90 and -135 are beyond the Panda's joint 7)
     wall_clearance_m: 0.015      # m, target from the soil disk edge
     soil_support_radius_m: 0.01  # m, observed soil this close to a target
     single_view_uses_map: false  # one view: false = today's target stands, the map reports it

@@ -90,4 +90,12 @@ Eigen::Isometry3d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& tar
   return T;
 }
 
+Eigen::Matrix3d probe_down_rotation(double yaw_rad) {
+  Eigen::Matrix3d R;
+  R << 1, 0, 0,  //
+      0, -1, 0,  //
+      0, 0, -1;
+  return Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).matrix() * R;
+}
+
 }  // namespace iwm::common

@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   try {
     no.workstation = common::load_workstation(opts.config_file);
     no.settings = soil_surface::settings_from(*params, no.workstation);
-    no.multiview = soil_surface::multiview_settings_from(*params);
+    no.multiview = soil_surface::multiview_settings_from(*params, no.workstation);
     const std::string maps = params->get_string("occupancy.maps_dir");
     no.maps_dir = maps.empty() ? "" : common::resolve_state_path(maps, "octomaps");
     no.max_pending_requests =

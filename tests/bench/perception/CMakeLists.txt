@@ -40,4 +40,5 @@ add_executable(multiview_eval multiview_eval.cpp)
 target_link_libraries(multiview_eval PRIVATE iwm_soil_surface_core iwm_camera_core iwm_arm_core
                                              opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(multiview_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(multiview_eval PRIVATE IWM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 iwm_target_defaults(multiview_eval)

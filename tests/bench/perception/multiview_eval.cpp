@@ -20,6 +20,7 @@
 #include "iwm/camera/sim_renderer.hpp"
 #include "iwm/common/workstation.hpp"
 #include "iwm/soil_surface/multiview.hpp"
+#include "iwm/soil_surface/soil_surface_config.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -104,6 +105,8 @@ struct Args {
   std::string csv;
   std::string png;  ///< a picture of one scene's map (the middle scene's)
   double body_radius = -1.0, tool_length = -1.0, edge_filter = -1.0;
+  bool no_camera = false;  ///< leave the camera body out of the swept volume
+  bool fixed_yaw = false;  ///< only the first approach yaw (0)
   bool default_plant = false;  ///< the camera's default plant (the graph's) in every scene
 };
 
@@ -129,11 +132,16 @@ Args parse(int argc, char** argv) {
     else if (k == "--body-radius") a.body_radius = std::atof(val().c_str());
     else if (k == "--tool-length") a.tool_length = std::atof(val().c_str());
     else if (k == "--edge-filter") a.edge_filter = std::atof(val().c_str());
+    else if (k == "--no-camera") a.no_camera = true;
+    else if (k == "--fixed-yaw") a.fixed_yaw = true;
     else if (k == "--help" || k == "-h") {
       std::printf(
           "multiview_eval [--scenes N] [--views K] [--seed S] [--config FILE] [--octomap FILE.bt] "
-          "[--csv FILE] [--png FILE] [--body-radius M] [--tool-length M] [--edge-filter M] [--default-plant]\n  single view against K views on scenes with a canopy from sparse to "
-          "closed; markdown on stdout\n");
+          "[--csv FILE] [--png FILE] [--body-radius M] [--tool-length M] [--edge-filter M] [--default-plant] "
+          "[--no-camera] [--fixed-yaw]\n  single view against K views on scenes with a canopy from sparse to "
+          "closed; markdown on stdout. The occupancy settings are the config's "
+          "soil_surface.occupancy (the shipped ones without --config); --no-camera leaves the "
+          "camera body out, --fixed-yaw tries only the first approach yaw.\n");
       std::exit(0);
     } else {
       std::fprintf(stderr, "unknown option %s (--help)\n", k.c_str());
@@ -147,24 +155,42 @@ Args parse(int argc, char** argv) {
   return a;
 }
 
-/// How the truth judges a target: does the probe (from the soil up) or the flange and camera
-/// body (from tool length above the insertion depth up) meet the plant?
+/// How the truth judges a target: does the probe (from the soil up), the flange body (from
+/// tool length above the insertion depth up) or the camera beside it (its stadium at the
+/// path's yaw, from its lowest point up) meet the plant?
 struct PathTruth {
-  double probe_clear = INFINITY, body_clear = INFINITY;  // m beyond the radius
+  double probe_clear = INFINITY, body_clear = INFINITY, camera_clear = INFINITY;  // m beyond
   bool meets_probe() const { return probe_clear < 0.0; }
-  bool meets() const { return probe_clear < 0.0 || body_clear < 0.0; }
+  bool meets_camera() const { return camera_clear < 0.0; }
+  bool meets() const { return probe_clear < 0.0 || body_clear < 0.0 || camera_clear < 0.0; }
 };
 
+/// `judge_camera`: the camera body the truth holds the path to (the shipped one, also when the
+/// planner was run without it).
 PathTruth judge(const std::vector<Eigen::Vector3d>& plant, const soil_surface::OccupancySettings& o,
-                const Eigen::Vector3d& target, double soil_z) {
+                const soil_surface::OccupancySettings& judge_camera, const Eigen::Vector3d& target,
+                double yaw_rad, double soil_z) {
   PathTruth t;
   if (!target.allFinite()) return t;
   t.probe_clear = camera::PlantTruth::horizontal_clearance(plant, target.head<2>(), soil_z + 0.002,
                                                            1e9) -
                   o.probe_radius_m;
-  t.body_clear = camera::PlantTruth::horizontal_clearance(
-                     plant, target.head<2>(), soil_z - o.insertion_depth_m + o.tool_length_m, 1e9) -
+  const double z_tip = soil_z - o.insertion_depth_m;
+  t.body_clear = camera::PlantTruth::horizontal_clearance(plant, target.head<2>(),
+                                                          z_tip + o.tool_length_m, 1e9) -
                  o.body_radius_m;
+  const auto& c = judge_camera;
+  if (c.camera_radius_m > 0.0) {
+    const Eigen::Rotation2Dd rot(yaw_rad);
+    const Eigen::Vector2d a = target.head<2>() + rot * c.camera_a;
+    const Eigen::Vector2d b = target.head<2>() + rot * c.camera_b;
+    for (int k = 0; k <= 45; ++k) {  // every 2 mm along the 9 cm camera
+      const Eigen::Vector2d p = a + (b - a) * (k / 45.0);
+      t.camera_clear = std::min(
+          t.camera_clear, camera::PlantTruth::horizontal_clearance(
+                              plant, p, z_tip + c.camera_bottom_m, 1e9) - c.camera_radius_m);
+    }
+  }
   return t;
 }
 
@@ -177,6 +203,7 @@ struct Row {
   bool ok1 = false, ok1m = false, okk = false;
   PathTruth p1, p1m, pk;
   double clear_k = NAN;
+  double yaw_k = NAN;  ///< deg, K views' path
   double height_true = 0, height_k = NAN, cover_k = NAN, vol_true = 0, vol_k = NAN;
   double insert_ms = 0, total_ms = 0, single_ms = 0;
 };
@@ -185,7 +212,9 @@ struct Row {
 
 int main(int argc, char** argv) {
   const Args a = parse(argc, argv);
-  const common::Workstation ws = common::load_workstation(a.config);
+  const std::string config =
+      a.config.empty() ? std::string(IWM_SOURCE_DIR) + "/config/iwm.yaml" : a.config;
+  const common::Workstation ws = common::load_workstation(config);
   arm::ViewPlanSettings vs;
   vs.views = a.views;
   std::string why;
@@ -203,7 +232,11 @@ int main(int argc, char** argv) {
   const camera::SimRenderer renderer(camera::Intrinsics::d435(640, 480), camera::NoiseParams{});
   soil_surface::PipelineSettings ps;
   ps.crop.pot_center = ws.pot_center;
-  soil_surface::MultiViewSettings mv;
+  soil_surface::MultiViewSettings mv = soil_surface::multiview_settings_from(
+      soil_surface::soil_surface_schema().load_file(config), ws);
+  const soil_surface::OccupancySettings shipped_camera = mv.occupancy;
+  if (a.no_camera) mv.occupancy.camera_radius_m = 0.0;
+  if (a.fixed_yaw) mv.occupancy.approach_yaws_rad = {mv.occupancy.approach_yaws_rad.front()};
   if (a.body_radius >= 0.0) mv.occupancy.body_radius_m = a.body_radius;
   if (a.tool_length > 0.0) mv.occupancy.tool_length_m = a.tool_length;
   if (a.edge_filter >= 0.0) mv.occupancy.edge_filter_m = a.edge_filter;
@@ -271,20 +304,27 @@ int main(int argc, char** argv) {
     r.st1 = soil_surface::to_string(d1.status);
     r.ok1 = d1.status == soil_surface::Status::Ok;
     score(d1, r.c1, r.y1);
-    if (r.ok1) r.p1 = judge(plant, oc, d1.target, soil_z);
+    if (r.ok1) r.p1 = judge(plant, oc, shipped_camera, d1.target, 0.0, soil_z);
     // One view, the map deciding.
     const auto m1 = single_map.detect({views[0]}, pot);
     r.st1m = soil_surface::to_string(m1.detection.status);
     r.ok1m = m1.detection.status == soil_surface::Status::Ok;
     r.seen1 = m1.soil_seen_frac;
-    if (r.ok1m) r.p1m = judge(plant, oc, m1.detection.target, soil_z);
+    if (r.ok1m) {
+      r.p1m = judge(plant, oc, shipped_camera, m1.detection.target, m1.detection.approach_yaw_rad,
+                    soil_z);
+    }
     // K views.
     const auto mk = multi.detect(views, pot);
     r.stk = soil_surface::to_string(mk.detection.status);
     r.okk = mk.detection.status == soil_surface::Status::Ok;
     r.seenk = mk.soil_seen_frac;
     score(mk.detection, r.ck, r.yk);
-    if (r.okk) r.pk = judge(plant, oc, mk.detection.target, soil_z);
+    if (r.okk) {
+      r.pk = judge(plant, oc, shipped_camera, mk.detection.target, mk.detection.approach_yaw_rad,
+                   soil_z);
+      r.yaw_k = mk.detection.approach_yaw_rad * 180.0 / M_PI;
+    }
     r.clear_k = mk.clearance_m;
     r.height_k = mk.canopy.height_m;
     r.cover_k = mk.canopy.cover_frac;
@@ -307,14 +347,16 @@ int main(int argc, char** argv) {
   if (!a.csv.empty()) {
     std::ofstream f(a.csv);
     f << "cover_true,st1,st1m,stk,seen1,seenk,c1,ck,y1,yk,meets1,meets1m,meetsk,probe1,clear_k,"
-         "height_true,height_k,cover_k,vol_true,vol_k,insert_ms,total_ms\n";
+         "height_true,height_k,cover_k,vol_true,vol_k,insert_ms,total_ms,yaw_k,camera_meets_k,"
+         "camera_meets1\n";
     for (const auto& r : rows) {
       f << r.cover_true << "," << r.st1 << "," << r.st1m << "," << r.stk << "," << r.seen1 << ","
         << r.seenk << "," << r.c1 << "," << r.ck << "," << r.y1 << "," << r.yk << ","
         << (r.ok1 && r.p1.meets()) << "," << (r.ok1m && r.p1m.meets()) << ","
         << (r.okk && r.pk.meets()) << "," << (r.ok1 && r.p1.meets_probe()) << "," << r.clear_k
         << "," << r.height_true << "," << r.height_k << "," << r.cover_k << "," << r.vol_true
-        << "," << r.vol_k << "," << r.insert_ms << "," << r.total_ms << "\n";
+        << "," << r.vol_k << "," << r.insert_ms << "," << r.total_ms << "," << r.yaw_k << ","
+        << (r.okk && r.pk.meets_camera()) << "," << (r.ok1 && r.p1.meets_camera()) << "\n";
     }
   }
 
@@ -354,6 +396,20 @@ int main(int argc, char** argv) {
                 b.name, n, pct(s1, 0.5), pct(sk, 0.5), pct(c1, 0.5), pct(ck, 0.5), pct(y1, 0.5),
                 pct(yk, 0.5), ok1, ok1m, okk, m1, m1p, m1m, mk, rescued);
   }
+  int turned = 0, okk = 0, cam_k = 0, cam_1 = 0, ok1 = 0;
+  for (const auto& r : rows) {
+    okk += r.okk;
+    ok1 += r.ok1;
+    turned += r.okk && std::abs(r.yaw_k) > 1e-6;
+    cam_k += r.okk && r.pk.meets_camera();
+    cam_1 += r.ok1 && r.p1.meets_camera();
+  }
+  std::printf("\nThe camera beside the flange (%s, %zu yaw%s): K views' targets with the flange "
+              "turned %d of %d; targets whose camera meets the true plant: K %d of %d, today's "
+              "single view %d of %d.\n",
+              oc.camera_radius_m > 0.0 ? "in the swept volume" : "left out of the planner",
+              oc.approach_yaws_rad.size(), oc.approach_yaws_rad.size() == 1 ? "" : "s", turned,
+              okk, cam_k, okk, cam_1, ok1);
   std::vector<double> ins, tot, one, dh, dc, dv;
   for (const auto& r : rows) {
     ins.push_back(r.insert_ms);

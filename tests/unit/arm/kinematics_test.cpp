@@ -100,6 +100,34 @@ TEST(PandaKinematics, ReachesTheSamplingAndObservationPoses) {
   }
 }
 
+// The soil-surface planner turns the flange about the vertical to put the camera on the free
+// side (soil_surface.occupancy.approach_yaws_deg): every shipped yaw must be reachable over
+// the whole soil disk with the shipped 25 cm tool, from the safe height down to full depth.
+TEST(PandaKinematics, EveryApproachYawIsReachableOverTheSoilDisk) {
+  PandaKinematics k;
+  const iwm::common::Workstation ws;
+  int tried = 0;
+  // (-90 and -135 deg need joint 7 beyond its limit at some of these tips: not shipped.)
+  for (const double deg : {0.0, 45.0, -45.0, 90.0, 135.0, 180.0}) {
+    const Eigen::Matrix3d R = probe_down_rotation(deg * M_PI / 180.0);
+    EXPECT_NEAR((R * Eigen::Vector3d::UnitZ() - Eigen::Vector3d(0, 0, -1)).norm(), 0.0, 1e-12);
+    for (const double a : {0.0, 90.0, 180.0, 270.0}) {
+      for (const double rad : {0.0, 0.085}) {
+        for (const double z : {0.06, 0.14, 0.26}) {
+          const Eigen::Vector3d tip(ws.pot_center.x() + rad * std::cos(a * M_PI / 180.0),
+                                    ws.pot_center.y() + rad * std::sin(a * M_PI / 180.0), z);
+          const Eigen::Isometry3d T = flange_for_tip(tip, R, 0.25);
+          const IkResult r = k.inverse(T, seed_towards(tip));
+          ++tried;
+          EXPECT_TRUE(r.converged && r.position_error < 1e-4)
+              << "yaw " << deg << " tip " << tip.transpose() << " err " << r.position_error;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(tried, 6 * 4 * 2 * 3);
+}
+
 TEST(PandaKinematics, UnreachableTargetDoesNotConverge) {
   PandaKinematics k;
   const Eigen::Isometry3d T = flange_for_tip({0.0, 1.5, 0.2}, probe_down_rotation(), 0.12);

@@ -8,6 +8,7 @@ target_link_libraries(soil_surface_core_test PRIVATE iwm_soil_surface_core iwm_c
 add_executable(soil_surface_multiview_test multiview_test.cpp)
 target_link_libraries(soil_surface_multiview_test PRIVATE iwm_soil_surface_core iwm_camera_core
                                                           octomap octomath GTest::gtest_main)
+target_compile_definitions(soil_surface_multiview_test PRIVATE IWM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 iwm_target_defaults(soil_surface_multiview_test)
 gtest_discover_tests(soil_surface_multiview_test DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
 target_compile_definitions(soil_surface_core_test PRIVATE IWM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

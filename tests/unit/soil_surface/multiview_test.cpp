@@ -192,6 +192,73 @@ TEST(OccupancyMap, ThePathAvoidsALeafAndSaysWhyWhenTheSoilIsCovered) {
   }
 }
 
+// The camera beside the flange (the shipped D435, 5 cm off the probe axis, its lowest point
+// 15 cm over the soil at full depth) meets a leaf 17 cm over the soil on its side; turning the
+// flange by 180 deg puts it on the free side, and the planner says so with the yaw.
+TEST(OccupancyMap, TheCameraBesideTheFlangeIsTurnedToTheFreeSide) {
+  auto leaf_on_plus_x = [](double x, double y) {
+    if (x > 0.03 && x < 0.09 && std::abs(y - 0.55) < 0.03) return kSoil + 0.17;
+    return flat_soil(x, y);
+  };
+  std::vector<Eigen::Vector3f> soil;
+  for (double x = -0.09; x <= 0.09; x += 0.004) {
+    for (double y = 0.46; y <= 0.64; y += 0.004) {
+      if (std::hypot(x - kPot.x(), y - kPot.y()) < 0.09) soil.emplace_back(x, y, kSoil);
+    }
+  }
+  const common::Workstation ws =
+      common::load_workstation(std::string(IWM_SOURCE_DIR) + "/config/iwm.yaml");
+  OccupancySettings s;
+  s.tool_length_m = 0.25;
+  // The camera alone beside the probe: the flange body about the axis (tested above) would
+  // meet the unseen voxels at the leaf's edge whichever way the flange turns.
+  s.body_radius_m = 0.0;
+  set_camera_body(s, ws.T_flange_camera, Eigen::Vector3d(0.09, 0.025, 0.025));
+  ASSERT_NEAR(s.camera_bottom_m, 0.21, 1e-9);
+  auto build = [&](const OccupancySettings& st) {
+    auto map = make_map(st);
+    for (const double dx : {-0.15, 0.0, 0.15}) {
+      const auto T = down_from(Eigen::Vector3d(dx, 0.55, 0.6));
+      map.insert(look(T, leaf_on_plus_x).view(), T);
+    }
+    map.finish();
+    return map;
+  };
+  const Eigen::Vector3d preferred(0.0, 0.55, kSoil);
+  const Eigen::Vector2d xy = preferred.head<2>();
+  {  // yaw 0 only: the camera is over the leaf at the preferred target
+    auto map = build(s);
+
+    EXPECT_LT(map.clearance_at(kPlane, xy, 0.0), 0.0);
+    EXPECT_GE(map.clearance_at(kPlane, xy, M_PI), s.margin_m);
+  }
+  {  // without the camera the preferred target is clear at yaw 0
+    OccupancySettings none = s;
+    set_camera_body(none, ws.T_flange_camera, Eigen::Vector3d::Zero());
+    EXPECT_EQ(none.camera_radius_m, 0.0);
+    auto map = build(none);
+    EXPECT_GE(map.clearance_at(kPlane, xy, 0.0), s.margin_m);
+  }
+  {  // yaws 0 and 180 deg: the preferred target itself, the flange turned
+    OccupancySettings turned = s;
+    turned.approach_yaws_rad = {0.0, M_PI};
+    auto map = build(turned);
+    const ClearPath p = map.plan_path(kPlane, kPot, 0.1, preferred, soil);
+    ASSERT_TRUE(p.found) << p.reason;
+    EXPECT_LT((p.target - preferred).norm(), 0.006);
+    EXPECT_NEAR(p.yaw_rad, M_PI, 1e-12);
+    EXPECT_GE(p.clearance_m, s.margin_m);
+  }
+  {  // yaw 0 only: the target moves away from the leaf until the camera clears it
+    auto map = build(s);
+    const ClearPath p = map.plan_path(kPlane, kPot, 0.1, preferred, soil);
+    ASSERT_TRUE(p.found) << p.reason;
+    EXPECT_EQ(p.yaw_rad, 0.0);
+    EXPECT_GT((p.target - preferred).norm(), 0.01);
+    EXPECT_GE(p.clearance_m, s.margin_m);
+  }
+}
+
 TEST(OccupancyMap, CanopyOfABlockOverThePot) {
   // A 10 x 10 cm block whose top is 8 cm over the soil, on a stalk: cover = its share of the
   // pot's top disk (0.01 / (pi 0.1^2) = 0.32), height 8 cm.

@@ -371,7 +371,9 @@ TEST(SoilSurfaceConfig, OccupancyKeysAndABoxTooLargeIsRefused) {
   const auto& schema = soil_surface_schema();
   const auto p =
       schema.load_file(std::string(IWM_SOURCE_DIR) + "/config/sections/soil_surface.yaml");
-  const MultiViewSettings shipped = multiview_settings_from(p), code;
+  const common::Workstation ws =
+      common::load_workstation(std::string(IWM_SOURCE_DIR) + "/config/iwm.yaml");
+  const MultiViewSettings shipped = multiview_settings_from(p, ws), code;
   EXPECT_EQ(shipped.occupancy.resolution_m, code.occupancy.resolution_m);
   EXPECT_EQ(shipped.occupancy.box_half_width_m, code.occupancy.box_half_width_m);
   EXPECT_EQ(shipped.occupancy.box_height_m, code.occupancy.box_height_m);
@@ -381,10 +383,23 @@ TEST(SoilSurfaceConfig, OccupancyKeysAndABoxTooLargeIsRefused) {
   EXPECT_EQ(shipped.occupancy.insertion_depth_m, code.occupancy.insertion_depth_m);
   EXPECT_EQ(shipped.carve, code.carve);
   EXPECT_EQ(shipped.single_view_uses_map, code.single_view_uses_map);
+  // The shipped camera body: the D435 (90 x 25 x 25 mm) 5 cm beside the flange axis and 4 cm
+  // below the flange: its footprint from 3.75 to 6.25 cm in x at yaw 0, +-4.5 cm in y, its
+  // lowest point tool length - 4 cm above the tip.
+  EXPECT_NEAR(shipped.occupancy.camera_radius_m, 0.0125, 1e-9);
+  EXPECT_NEAR(shipped.occupancy.camera_a.x(), 0.05, 1e-9);
+  EXPECT_NEAR(shipped.occupancy.camera_b.x(), 0.05, 1e-9);
+  EXPECT_NEAR(std::abs(shipped.occupancy.camera_a.y() - shipped.occupancy.camera_b.y()), 0.09, 1e-9);
+  EXPECT_NEAR(shipped.occupancy.camera_bottom_m, 0.25 - 0.04, 1e-9);
+  EXPECT_EQ(shipped.occupancy.approach_yaws_rad.size(), 6u);
+  EXPECT_EQ(shipped.occupancy.approach_yaws_rad.front(), 0.0);
+  const auto no_yaws =
+      schema.load_string("soil_surface:\n  occupancy:\n    approach_yaws_deg: []\n");
+  EXPECT_THROW(multiview_settings_from(no_yaws, ws), common::ConfigError);
   const auto big = schema.load_string(
       "soil_surface:\n  occupancy:\n    resolution_m: 0.002\n    box_half_width_m: 0.5\n");
   try {
-    multiview_settings_from(big);
+    multiview_settings_from(big, ws);
     FAIL() << "a 500 x 500 x 200 voxel box was accepted";
   } catch (const common::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("soil_surface.occupancy.resolution_m"), std::string::npos)

@@ -53,6 +53,7 @@ SampleRequest from_msg(const msg::SampleRequest& m) {
   r.force_n = m.force_n();
   r.max_depth_m = m.max_depth_m();
   r.hold_s = m.hold_s();
+  r.approach_yaw_rad = m.approach_yaw_rad();
   return r;
 }
 
@@ -276,6 +277,7 @@ void ArmNode::control_loop() {
       if (sampler.busy()) {
         snapshot_.request_id = sampler.request().request_id;
         snapshot_.container_id = sampler.request().container_id;
+        snapshot_.approach_yaw_rad = sampler.request().approach_yaw_rad;
       }
     }
 
@@ -300,7 +302,7 @@ void ArmNode::control_loop() {
 }
 
 std::optional<std::string> ArmNode::reachable(const SampleRequest& r) const {
-  const Eigen::Matrix3d R = probe_down_rotation();
+  const Eigen::Matrix3d R = probe_down_rotation(r.approach_yaw_rad);
   for (const double dz : {config_.sampler.safe_height_m, 0.0, -r.max_depth_m}) {
     const Eigen::Vector3d tip = r.target + Eigen::Vector3d(0, 0, dz);
     const Eigen::Isometry3d T = flange_for_tip(tip, R, config_.service.tool_length_m);
@@ -411,9 +413,10 @@ void ArmNode::handle_request(const msg::SampleRequest& req) {
   }
   Job job{r, device_->prepare(r)};
   IWM_LOG_INFO("sample_accepted",
-               "request={} container={} target=({:.4f},{:.4f},{:.4f}) force_n={} device=\"{}\"",
-               id, r.container_id, r.target.x(), r.target.y(), r.target.z(), r.force_n,
-               job.prep.log);
+               "request={} container={} target=({:.4f},{:.4f},{:.4f}) yaw_deg={:.0f} force_n={} "
+               "device=\"{}\"",
+               id, r.container_id, r.target.x(), r.target.y(), r.target.z(),
+               r.approach_yaw_rad * 180.0 / M_PI, r.force_n, job.prep.log);
   std::lock_guard<std::mutex> lock(jobs_mutex_);
   jobs_.push_back(std::move(job));
 }
@@ -483,7 +486,7 @@ void ArmNode::publish_state(const Snapshot& s) {
     w = std::clamp((tip - home_tip_).norm() / std::max(span, 0.05), 0.0, 1.0);
     if (s.phase == Phase::Descend || s.phase == Phase::Hold) w = 1.0;
   }
-  const Eigen::Matrix3d R = blend(R_obs, probe_down_rotation(), w);
+  const Eigen::Matrix3d R = blend(R_obs, probe_down_rotation(s.approach_yaw_rad), w);
   const Eigen::Isometry3d T_0_f = (w == 0.0 && (tip - home_tip_).norm() < 1e-4)
                                       ? observe_flange_
                                       : flange_for_tip(tip, R, config_.service.tool_length_m);
@@ -499,7 +502,13 @@ void ArmNode::publish_state(const Snapshot& s) {
     q_next = kin_.inverse(T_0_f, q_, opt).q;
   }
   const bool moving_to_view = !s.busy && view_ && !view_->arrived;
-  if (moving_to_view) q_next = q_;
+  if (moving_to_view) {
+    // Along the joint-linear move the view planner checked clear of the workstation.
+    const double span = std::chrono::duration<double>(view_->arrive - view_->depart).count();
+    const double done = std::chrono::duration<double>(Clock::now() - view_->depart).count();
+    const double f = span > 0.0 ? std::clamp(done / span, 0.0, 1.0) : 1.0;
+    q_next = view_->q_from + (view_->view.q - view_->q_from) * f;
+  }
   const JointVector dq = (q_next - q_) * config_.service.state_rate_hz;
   q_ = q_next;
   const Eigen::Isometry3d T_fk = kin_.forward(q_);
@@ -602,9 +611,11 @@ void ArmNode::handle_view(const msg::ViewRequest& req, bool busy) {
   const double dist = (v.T_base_camera.translation() - from).norm();
   const double scale = std::max(1.0, config_.service.time_scale);
   const double move_s = dist / config_.service.view_speed_m_s / scale;
-  view_ = ActiveView{req, v, Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                                std::chrono::duration<double>(move_s)),
-                     false};
+  const auto now = Clock::now();
+  view_ = ActiveView{req, v,
+                     now + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(move_s)),
+                     false, q_, now};
   IWM_LOG_INFO("view_move", "request={} container={} view={}/{} distance_m={:.3f} move_s={:.2f}",
                id, req.container_id(), req.view_index(), req.views(), dist, move_s);
 }

@@ -68,6 +68,7 @@ class ArmNode {
     Phase phase = Phase::Idle;
     SampleFeedback feedback;
     std::string request_id, container_id;
+    double approach_yaw_rad = 0.0;  ///< of the request being sampled
     bool busy = false;
   };
 
@@ -133,6 +134,9 @@ class ArmNode {
     PlannedView view;
     std::chrono::steady_clock::time_point arrive;
     bool arrived = false;
+    /// The joint-linear move there (the one plan_views checked clear): from q_from at depart.
+    JointVector q_from = JointVector::Zero();
+    std::chrono::steady_clock::time_point depart;
   };
   std::optional<ActiveView> view_;
   std::map<std::uint32_t, std::vector<PlannedView>> view_plans_;

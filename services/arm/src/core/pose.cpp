@@ -4,14 +4,6 @@
 
 namespace iwm::arm {
 
-Eigen::Matrix3d probe_down_rotation() {
-  Eigen::Matrix3d R;
-  R << 1, 0, 0,  //
-      0, -1, 0,  //
-      0, 0, -1;
-  return R;
-}
-
 Eigen::Isometry3d observation_flange_pose(const iwm::common::Workstation& ws) {
   const Eigen::Isometry3d T_0_c =
       iwm::common::look_at(ws.observe_camera_position, ws.observe_look_at);

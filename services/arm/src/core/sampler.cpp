@@ -50,6 +50,9 @@ std::optional<std::string> Sampler::validate(const SampleRequest& r) const {
   if (!std::isfinite(r.force_n) || !std::isfinite(r.max_depth_m) || !std::isfinite(r.hold_s)) {
     return "force_n, max_depth_m or hold_s is not finite";
   }
+  if (!std::isfinite(r.approach_yaw_rad) || std::abs(r.approach_yaw_rad) > M_PI + 1e-9) {
+    return "approach_yaw_rad " + fmt(r.approach_yaw_rad) + " outside [-pi, pi]";
+  }
   if (r.force_n < cfg_.min_set_force_n || r.force_n > cfg_.max_set_force_n) {
     return "force_n " + fmt(r.force_n) + " N outside [" + fmt(cfg_.min_set_force_n) + ", " +
            fmt(cfg_.max_set_force_n) + "] N (force limit " + fmt(cfg_.force_limit_n) + " N)";

@@ -64,6 +64,7 @@ SurfaceEvent event_from(const msg::SoilSurface& s) {
   e.reference_lightness = s.reference_lightness();
   e.soil_pixels = s.soil_pixels();
   e.inliers = s.inliers();
+  e.approach_yaw_rad = std::isfinite(s.approach_yaw_rad()) ? s.approach_yaw_rad() : 0.0;
   return e;
 }
 
@@ -312,6 +313,7 @@ struct SchedulerNode::Impl {
                        {"center", {s.center().x(), s.center().y(), s.center().z()}},
                        {"g_min", {s.g_min().x(), s.g_min().y(), s.g_min().z()}},
                        {"target", {s.target().x(), s.target().y(), s.target().z()}},
+                       {"approach_yaw_rad", s.approach_yaw_rad()},
                        {"plane", s.plane()}, {"inliers", s.inliers()}, {"residual_m", s.residual_m()},
                        {"tilt_deg", s.tilt_deg()}, {"soil_lightness", s.soil_lightness()},
                        {"soil_chroma", s.soil_chroma()},
@@ -590,6 +592,7 @@ struct SchedulerNode::Impl {
       out.force_n(s->force_n);
       out.max_depth_m(s->max_depth_m);
       out.hold_s(s->hold_s);
+      out.approach_yaw_rad(s->approach_yaw_rad);
       out.cancel(false);
       sample_w->write(out);
       to_retire.push_back([this, out] { sample_w->retire(out); });

@@ -111,6 +111,7 @@ struct SensingChain::Impl {
     s.reason = d.reason;
     s.center = d.center;
     s.target = d.target;
+    s.approach_yaw_rad = d.approach_yaw_rad;
     s.normal = d.plane.head<3>().norm() > 0.5 ? Eigen::Vector3d(d.plane.head<3>().normalized())
                                                : Eigen::Vector3d::UnitZ();
     s.inliers = static_cast<unsigned>(d.inliers);

@@ -174,9 +174,13 @@ std::vector<Command> Visit::enter(VisitStep s, double now_s) {
       os.precision(3);
       os << "arm inserts the probe at (" << surf.target.x() << ", " << surf.target.y() << ", "
          << surf.target.z() << ") m with " << params_.force_n << " N";
+      if (surf.approach_yaw_rad != 0.0) {
+        os << ", the flange turned " << surf.approach_yaw_rad * 180.0 / M_PI
+           << " deg (camera clear of the plant)";
+      }
       note(os.str());
       return {SampleCommand{pending_id_, container_.id, surf.target, surf.normal, params_.force_n,
-                            params_.max_depth_m, params_.hold_s}};
+                            params_.max_depth_m, params_.hold_s, surf.approach_yaw_rad}};
     }
     case VisitStep::Decide: {
       decision_ = decide_(findings_);

@@ -76,6 +76,7 @@ msg::SoilSurface to_msg(const Detection& d, const std::string& container_id,
   m.center(v3(d.center));
   m.g_min(v3(d.g_min));
   m.target(v3(d.target));
+  m.approach_yaw_rad(d.approach_yaw_rad);
   for (int i = 0; i < 4; ++i) m.plane()[static_cast<std::size_t>(i)] = d.plane[i];
   m.inliers(static_cast<std::uint32_t>(d.inliers));
   m.residual_m(d.residual_m);

@@ -32,6 +32,7 @@ nlohmann::json to_json(const Detection& d) {
           {"center", vec(d.center)},
           {"g_min", vec(d.g_min)},
           {"target", vec(d.target)},
+          {"approach_yaw_deg", num(d.approach_yaw_rad * 180.0 / M_PI)},
           {"plane", nlohmann::json::array(
                         {num(d.plane[0]), num(d.plane[1]), num(d.plane[2]), num(d.plane[3])})},
           {"inliers", d.inliers},

@@ -123,6 +123,7 @@ MultiViewDetection MultiViewPerception::detect(const std::vector<ViewInput>& vie
       d.status = Status::Ok;
       d.reason.clear();
       out.clearance_m = out.path.clearance_m;
+      d.approach_yaw_rad = out.path.yaw_rad;
     } else {
       d.status = Status::NoClearPath;
       d.reason = out.path.reason;

@@ -12,6 +12,9 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include <Eigen/Eigenvalues>
+
+#include "iwm/common/workstation.hpp"
 #include "iwm/soil_surface/stages.hpp"
 
 namespace iwm::soil_surface {
@@ -56,8 +59,56 @@ struct OccupancyMap::Impl {
 };
 
 struct OccupancyMap::Columns {
-  cv::Mat probe_dist, body_dist;  ///< CV_32F, metres from the cell centre to the nearest obstacle column
+  /// CV_32F, metres from the cell centre to the nearest obstacle column of the probe, the
+  /// flange body and the camera body (empty without a camera body)
+  cv::Mat probe_dist, body_dist, camera_dist;
 };
+
+void set_camera_body(OccupancySettings& s, const Eigen::Isometry3d& T_flange_camera,
+                     const Eigen::Vector3d& size_m) {
+  s.camera_a = s.camera_b = Eigen::Vector2d::Zero();
+  s.camera_radius_m = s.camera_bottom_m = 0.0;
+  if (!(size_m.minCoeff() > 0.0)) return;
+  // The box's corners relative to the tip at the probing orientation (yaw 0): the flange is
+  // tool_length above the tip, the camera at T_f^c from the flange, its body behind the
+  // optical origin.
+  const Eigen::Matrix3d R = common::probe_down_rotation(0.0);
+  const Eigen::Vector3d flange(0.0, 0.0, s.tool_length_m);
+  std::vector<Eigen::Vector3d> corners;
+  for (const double x : {-0.5, 0.5}) {
+    for (const double y : {-0.5, 0.5}) {
+      for (const double z : {-1.0, 0.0}) {
+        const Eigen::Vector3d c(x * size_m.x(), y * size_m.y(), z * size_m.z());
+        corners.push_back(flange + R * (T_flange_camera * c));
+      }
+    }
+  }
+  // The stadium over the corners' footprint: along the footprint's longest extent, as wide as
+  // it is across (a rectangle with half disks on its ends: conservative by the radius there).
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  double bottom = std::numeric_limits<double>::infinity();
+  for (const auto& c : corners) {
+    mean += c.head<2>() / static_cast<double>(corners.size());
+    bottom = std::min(bottom, c.z());
+  }
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& c : corners) cov += (c.head<2>() - mean) * (c.head<2>() - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  const Eigen::Vector2d u = eig.eigenvectors().col(1), v = eig.eigenvectors().col(0);
+  double a0 = INFINITY, a1 = -INFINITY, b0 = INFINITY, b1 = -INFINITY;
+  for (const auto& c : corners) {
+    const Eigen::Vector2d d = c.head<2>() - mean;
+    a0 = std::min(a0, d.dot(u));
+    a1 = std::max(a1, d.dot(u));
+    b0 = std::min(b0, d.dot(v));
+    b1 = std::max(b1, d.dot(v));
+  }
+  const Eigen::Vector2d mid = mean + 0.5 * (b0 + b1) * v;
+  s.camera_a = mid + a0 * u;
+  s.camera_b = mid + a1 * u;
+  s.camera_radius_m = 0.5 * (b1 - b0);
+  s.camera_bottom_m = bottom;
+}
 
 OccupancyMap::OccupancyMap(OccupancySettings s, const Eigen::Vector3d& c, double pot_radius_m,
                            double pot_top_z)
@@ -261,7 +312,9 @@ OccupancyMap::Cell OccupancyMap::cell(const Eigen::Vector3f& p) const {
 OccupancyMap::Columns OccupancyMap::columns(const Eigen::Vector4d& plane) const {
   const double r = s_.resolution_m;
   // 0 where the column holds an occupied or unknown voxel in the swept height, 255 elsewhere.
+  const bool with_camera = s_.camera_radius_m > 0.0;
   cv::Mat probe(ny_, nx_, CV_8U, cv::Scalar(255)), body(ny_, nx_, CV_8U, cv::Scalar(255));
+  cv::Mat camera(ny_, nx_, CV_8U, cv::Scalar(255));
   for (int j = 0; j < ny_; ++j) {
     const double y = lo_.y() + (j + 0.5) * r;
     for (int i = 0; i < nx_; ++i) {
@@ -269,13 +322,18 @@ OccupancyMap::Columns OccupancyMap::columns(const Eigen::Vector4d& plane) const 
       const double zs = plane_z(plane, x, y);
       const double z_probe = zs + s_.plant_min_height_m;
       const double z_body = zs - s_.insertion_depth_m + s_.tool_length_m;
+      const double z_camera = zs - s_.insertion_depth_m + s_.camera_bottom_m;
       const int kp = std::max(0, static_cast<int>(std::floor((z_probe - lo_.z()) / r + 0.5)));
       const int kb = std::max(0, static_cast<int>(std::floor((z_body - lo_.z()) / r)));
-      for (int k = std::min(kp, kb); k < nz_; ++k) {
+      const int kc =
+          with_camera ? std::max(0, static_cast<int>(std::floor((z_camera - lo_.z()) / r))) : nz_;
+      const int k_all = std::max({kp, kb, with_camera ? kc : 0});
+      for (int k = std::min({kp, kb, kc}); k < nz_; ++k) {
         if (dense_[index(i, j, k)] == Cell::Free) continue;
         if (k >= kp) probe.at<std::uint8_t>(j, i) = 0;
         if (k >= kb) body.at<std::uint8_t>(j, i) = 0;
-        if (k >= kp && k >= kb) break;
+        if (k >= kc) camera.at<std::uint8_t>(j, i) = 0;
+        if (k >= k_all) break;
       }
     }
   }
@@ -285,18 +343,44 @@ OccupancyMap::Columns OccupancyMap::columns(const Eigen::Vector4d& plane) const 
   // Cells to metres, measured to the obstacle voxel's near face rather than its centre.
   c.probe_dist = c.probe_dist * r - 0.5 * r;
   c.body_dist = c.body_dist * r - 0.5 * r;
+  if (with_camera) {
+    cv::distanceTransform(camera, c.camera_dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+    c.camera_dist = c.camera_dist * r - 0.5 * r;
+  }
   return c;
 }
 
-double OccupancyMap::clearance_at(const Eigen::Vector4d& plane, const Eigen::Vector2d& xy) const {
+double OccupancyMap::clearance(const Columns& c, int i, int j, double yaw_rad,
+                               double stop_below) const {
+  double cl = std::min(c.probe_dist.at<float>(j, i) - s_.probe_radius_m,
+                       c.body_dist.at<float>(j, i) - s_.body_radius_m);
+  if (c.camera_dist.empty() || cl < stop_below) return cl;
+  // The camera's stadium turned by the yaw, sampled along its segment every half voxel;
+  // outside the map's box nothing is known of the plant, and nothing is there but the pot.
+  const double r = s_.resolution_m;
+  const Eigen::Rotation2Dd rot(yaw_rad);
+  const Eigen::Vector2d tip(lo_.x() + (i + 0.5) * r, lo_.y() + (j + 0.5) * r);
+  const Eigen::Vector2d a = tip + rot * s_.camera_a, b = tip + rot * s_.camera_b;
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.5 * r))));
+  for (int k = 0; k <= n; ++k) {
+    const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(k) / n);
+    const int ci = static_cast<int>(std::floor((p.x() - lo_.x()) / r));
+    const int cj = static_cast<int>(std::floor((p.y() - lo_.y()) / r));
+    if (ci < 0 || cj < 0 || ci >= nx_ || cj >= ny_) continue;
+    cl = std::min(cl, c.camera_dist.at<float>(cj, ci) - s_.camera_radius_m);
+    if (cl < stop_below) return cl;
+  }
+  return cl;
+}
+
+double OccupancyMap::clearance_at(const Eigen::Vector4d& plane, const Eigen::Vector2d& xy,
+                                  double yaw_rad) const {
   if (!finished_) return -1.0;
   const double r = s_.resolution_m;
   const int i = static_cast<int>(std::floor((xy.x() - lo_.x()) / r));
   const int j = static_cast<int>(std::floor((xy.y() - lo_.y()) / r));
   if (i < 0 || j < 0 || i >= nx_ || j >= ny_) return -1.0;
-  const Columns c = columns(plane);
-  return std::min(c.probe_dist.at<float>(j, i) - s_.probe_radius_m,
-                  c.body_dist.at<float>(j, i) - s_.body_radius_m);
+  return clearance(columns(plane), i, j, yaw_rad);
 }
 
 ClearPath OccupancyMap::plan_path(const Eigen::Vector4d& plane, const Eigen::Vector2d& disk_center,
@@ -317,15 +401,31 @@ ClearPath OccupancyMap::plan_path(const Eigen::Vector4d& plane, const Eigen::Vec
     if (i >= 0 && j >= 0 && i < nx_ && j < ny_) no_soil.at<std::uint8_t>(j, i) = 0;
   }
   cv::distanceTransform(no_soil, soil_dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
-  auto clearance = [&](int i, int j) {
-    return std::min(c.probe_dist.at<float>(j, i) - s_.probe_radius_m,
-                    c.body_dist.at<float>(j, i) - s_.body_radius_m);
+  const std::vector<double> yaws =
+      s_.approach_yaws_rad.empty() ? std::vector<double>{0.0} : s_.approach_yaws_rad;
+  // The best yaw at a cell: the largest clearance, ties (within 0.1 mm) to the earlier yaw.
+  // `exact` false: a yaw is given up as soon as it is below the margin or cannot beat the best
+  // so far (the result is exact when it is clear, an upper bound below the margin otherwise).
+  auto best_yaw = [&](int i, int j, double& yaw, bool exact) {
+    double best = -std::numeric_limits<double>::infinity();
+    for (const double y : yaws) {
+      const double stop = exact ? -std::numeric_limits<double>::infinity()
+                                : std::max(best + 1e-4, s_.margin_m);
+      const double cl = clearance(c, i, j, y, stop);
+      if (cl > best + 1e-4) {
+        best = cl;
+        yaw = y;
+      }
+    }
+    return best;
   };
   const bool has_pref = preferred.allFinite();
   if (has_pref) {
     const int i = static_cast<int>(std::floor((preferred.x() - lo_.x()) / r));
     const int j = static_cast<int>(std::floor((preferred.y() - lo_.y()) / r));
-    if (i >= 0 && j >= 0 && i < nx_ && j < ny_) out.preferred_clearance_m = clearance(i, j);
+    if (i >= 0 && j >= 0 && i < nx_ && j < ny_) {
+      out.preferred_clearance_m = clearance(c, i, j, yaws.front());
+    }
   }
   const double r_max = disk_radius_m - s_.wall_clearance_m;
   if (!(r_max > 0.0)) {
@@ -333,34 +433,48 @@ ClearPath OccupancyMap::plan_path(const Eigen::Vector4d& plane, const Eigen::Vec
     return out;
   }
   double best_d = std::numeric_limits<double>::infinity(), best_c = -1.0;
-  double max_seen_clearance = -std::numeric_limits<double>::infinity();
+  // The candidates: on the soil disk inside the wall's clearance, with observed soil near.
+  std::vector<std::pair<int, int>> cells;
   for (int j = 0; j < ny_; ++j) {
     const double y = lo_.y() + (j + 0.5) * r;
     for (int i = 0; i < nx_; ++i) {
       const double x = lo_.x() + (i + 0.5) * r;
       if (std::hypot(x - disk_center.x(), y - disk_center.y()) > r_max) continue;
       if (soil_dist.at<float>(j, i) * r > s_.soil_support_radius_m) continue;
-      ++out.candidates;
-      const double cl = clearance(i, j);
-      max_seen_clearance = std::max(max_seen_clearance, cl);
-      if (cl < s_.margin_m) continue;
-      ++out.clear_candidates;
-      const double d = has_pref ? std::hypot(x - preferred.x(), y - preferred.y()) : -cl;
-      if (d < best_d - 1e-3 || (d < best_d + 1e-3 && cl > best_c)) {
-        best_d = d;
-        best_c = cl;
-        out.target = Eigen::Vector3d(x, y, plane_z(plane, x, y));
-      }
+      cells.emplace_back(i, j);
+    }
+  }
+  out.candidates = cells.size();
+  for (const auto& [i, j] : cells) {
+    const double x = lo_.x() + (i + 0.5) * r, y = lo_.y() + (j + 0.5) * r;
+    double yaw = yaws.front();
+    const double cl = best_yaw(i, j, yaw, false);
+    if (cl < s_.margin_m) continue;
+    ++out.clear_candidates;
+    const double d = has_pref ? std::hypot(x - preferred.x(), y - preferred.y()) : -cl;
+    if (d < best_d - 1e-3 || (d < best_d + 1e-3 && cl > best_c)) {
+      best_d = d;
+      best_c = cl;
+      out.yaw_rad = yaw;
+      out.target = Eigen::Vector3d(x, y, plane_z(plane, x, y));
     }
   }
   if (out.clear_candidates == 0) {
+    // The best clearance there is, exactly (the search above stopped at the margin).
+    double max_seen_clearance = -std::numeric_limits<double>::infinity();
+    for (const auto& [i, j] : cells) {
+      double yaw = 0.0;
+      max_seen_clearance = std::max(max_seen_clearance, best_yaw(i, j, yaw, true));
+    }
     std::ostringstream os;
     os.precision(3);
     if (out.candidates == 0) {
       os << "no observed soil within " << 1e3 * r_max << " mm of the soil centre";
     } else {
-      os << "none of " << out.candidates << " targets on the seen soil has the probe and the "
-         << "flange body clear of occupied or unseen voxels (best clearance "
+      os << "none of " << out.candidates << " targets on the seen soil has the probe, the "
+         << "flange" << (c.camera_dist.empty() ? "" : " and the camera")
+         << " clear of occupied or unseen voxels at any of " << yaws.size()
+         << " flange yaws (best clearance "
          << 1e3 * max_seen_clearance << " mm < margin " << 1e3 * s_.margin_m << " mm)";
     }
     out.reason = os.str();

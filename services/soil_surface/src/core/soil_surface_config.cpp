@@ -98,7 +98,16 @@ const common::Schema& soil_surface_schema() {
         .add_double("occupancy.insertion_depth_m", 0.06, "m", 0.0, 0.3,
                     "deepest the tip goes under the soil (the body's lowest point above it)")
         .add_double("occupancy.body_radius_m", 0.04, "m", 0.0, 0.3,
-                    "flange and camera body about the probe axis; 0: the probe only")
+                    "flange body about the probe axis; 0: the probe only")
+        .add_double_list("occupancy.camera_body_m", {0.09, 0.025, 0.025}, "m", 3, 0.0, 0.5,
+                         "the camera's box beside the flange (width along the image x, height "
+                         "along y, depth behind the optical origin; placed by "
+                         "workstation.hand_eye_T_flange_camera); 0 0 0: no camera body")
+        .add_double_list("occupancy.approach_yaws_deg", {0, 45, -45, 90, 135, 180},
+                         "deg", std::nullopt, -180.0, 180.0,
+                         "flange yaws about the vertical tried at each target, preferred first "
+                         "(the probe is round: the yaw puts the camera on the free side; each must be "
+                         "reachable, the Panda's joint 7 leaves out -90 and -135)")
         .add_double("occupancy.wall_clearance_m", 0.015, "m", 0.0, 0.1,
                     "target from the soil disk's edge")
         .add_double("occupancy.soil_support_radius_m", 0.01, "m", 0.0, 0.05,
@@ -185,7 +194,7 @@ PipelineSettings settings_from(const common::Params& p, const common::Workstatio
   return s;
 }
 
-MultiViewSettings multiview_settings_from(const common::Params& p) {
+MultiViewSettings multiview_settings_from(const common::Params& p, const common::Workstation& ws) {
   MultiViewSettings m;
   auto& o = m.occupancy;
   o.enabled = p.get_bool("occupancy.enabled");
@@ -201,6 +210,16 @@ MultiViewSettings multiview_settings_from(const common::Params& p) {
   o.tool_length_m = p.get_double("occupancy.tool_length_m");
   o.insertion_depth_m = p.get_double("occupancy.insertion_depth_m");
   o.body_radius_m = p.get_double("occupancy.body_radius_m");
+  const auto& cam = p.get_double_list("occupancy.camera_body_m");
+  set_camera_body(o, ws.T_flange_camera, Eigen::Vector3d(cam[0], cam[1], cam[2]));
+  o.approach_yaws_rad.clear();
+  for (const double deg : p.get_double_list("occupancy.approach_yaws_deg")) {
+    o.approach_yaws_rad.push_back(deg * M_PI / 180.0);
+  }
+  if (o.approach_yaws_rad.empty()) {
+    throw common::ConfigError("soil_surface.occupancy.approach_yaws_deg",
+                              "needs at least one yaw (0: the probe-down default)");
+  }
   o.wall_clearance_m = p.get_double("occupancy.wall_clearance_m");
   o.soil_support_radius_m = p.get_double("occupancy.soil_support_radius_m");
   m.single_view_uses_map = p.get_bool("occupancy.single_view_uses_map");

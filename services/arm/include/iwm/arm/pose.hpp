@@ -9,9 +9,8 @@
 
 namespace iwm::arm {
 
-/// Flange orientation with the probe (flange z) pointing down -z of the base, flange x along
-/// base x: the Panda's orientation at q = 0.
-Eigen::Matrix3d probe_down_rotation();
+/// The probing orientation (common/workstation.hpp): probe down, turned by a yaw.
+using common::probe_down_rotation;
 
 /// Flange pose of the observation pose: camera at observe_camera_position looking at
 /// observe_look_at, flange = camera * inverse(T_f^c).

@@ -49,6 +49,9 @@ struct SampleRequest {
   double force_n = 10.0;      ///< set force F_r, N
   double max_depth_m = 0.08;  ///< below the surface estimate, m
   double hold_s = 2.0;
+  /// Flange yaw about the vertical while probing (common::probe_down_rotation), |yaw| <= pi:
+  /// the camera's side, as the soil surface's probe path chose it.
+  double approach_yaw_rad = 0.0;
 };
 
 struct SampleFeedback {

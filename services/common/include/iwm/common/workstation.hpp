@@ -37,4 +37,10 @@ Workstation load_workstation(const std::string& path);
 /// (optical frame: z forward, x right, y down). Used for the observation pose.
 Eigen::Isometry3d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target);
 
+/// Flange orientation while probing: the probe (flange z) pointing down -z of the base; at yaw
+/// 0 the flange x along base x (the Panda's orientation at q = 0), turned by `yaw_rad` about
+/// the vertical. The probe is round, so the yaw only decides on which side of the probe the
+/// camera beside the flange is: the soil-surface planner chooses it clear of the plant.
+Eigen::Matrix3d probe_down_rotation(double yaw_rad = 0.0);
+
 }  // namespace iwm::common

@@ -48,6 +48,7 @@ struct SampleCommand {
   double force_n = 0;
   double max_depth_m = 0;
   double hold_s = 0;
+  double approach_yaw_rad = 0;  ///< flange yaw while probing (the soil surface's)
 };
 struct ProbeCommand {
   std::string request_id;
@@ -81,6 +82,7 @@ struct SurfaceEvent {
   double reference_lightness = 0;
   unsigned soil_pixels = 0;
   unsigned inliers = 0;
+  double approach_yaw_rad = 0;  ///< flange yaw the probe path was found clear with
 };
 struct HoldEvent {  ///< the arm is holding at the set force
   std::string request_id;

@@ -35,11 +35,28 @@ struct OccupancySettings {
   double margin_m = 0.005;
   double tool_length_m = 0.25;     ///< flange to probe tip (arm.tool_length_m)
   double insertion_depth_m = 0.06;  ///< deepest the tip goes under the soil
-  double body_radius_m = 0.04;     ///< flange and camera body around the probe axis
+  double body_radius_m = 0.04;     ///< flange body around the probe axis
+  /// The camera beside the flange (camera_body_from): the footprint of its box at the
+  /// probing orientation with yaw 0 is covered by a stadium, the segment camera_a..camera_b
+  /// (x, y from the probe axis) widened by camera_radius_m, swept from camera_bottom_m above
+  /// the probe tip (at full insertion) up. camera_radius_m 0: no camera body.
+  Eigen::Vector2d camera_a = Eigen::Vector2d::Zero(), camera_b = Eigen::Vector2d::Zero();
+  double camera_radius_m = 0.0;
+  double camera_bottom_m = 0.0;
+  /// Flange yaws about the vertical tried at each target (rad, common::probe_down_rotation),
+  /// in order of preference: the probe is round, the yaw puts the camera on the free side.
+  std::vector<double> approach_yaws_rad{0.0};
   double wall_clearance_m = 0.015;  ///< target from the soil disk edge
   /// A target must have soil seen within this (observed soil under it).
   double soil_support_radius_m = 0.01;
 };
+
+/// Sets the camera body of `s` from the hand-eye transform T_f^c, the flange-to-tip length
+/// (s.tool_length_m) and the camera's box: `size_m` (width along the image x, height along
+/// the image y, depth behind the optical origin along -z), e.g. the D435's 90 x 25 x 25 mm.
+/// A zero size removes the camera body.
+void set_camera_body(OccupancySettings& s, const Eigen::Isometry3d& T_flange_camera,
+                     const Eigen::Vector3d& size_m);
 
 /// \brief The canopy above the soil, measured from the map.
 struct Canopy {
@@ -56,7 +73,10 @@ struct ClearPath {
   /// Free distance around the swept volume at the target: min over the probe and the body of
   /// (distance to the nearest occupied or unknown voxel) - radius. Negative: it meets one.
   double clearance_m = -1.0;
-  /// Clearance of the target the single-view planner proposed (the preferred one).
+  /// Flange yaw of the path (rad, common::probe_down_rotation): the camera's side.
+  double yaw_rad = 0.0;
+  /// Clearance of the target the single-view planner proposed (the preferred one), at the
+  /// first of the approach yaws.
   double preferred_clearance_m = -1.0;
   std::size_t candidates = 0, clear_candidates = 0;
   std::string reason;  ///< why none, when !found
@@ -108,8 +128,10 @@ class OccupancyMap {
   ClearPath plan_path(const Eigen::Vector4d& plane, const Eigen::Vector2d& disk_center,
                       double disk_radius_m, const Eigen::Vector3d& preferred,
                       const std::vector<Eigen::Vector3f>& soil) const;
-  /// Clearance (as ClearPath::clearance_m) of a vertical probe path at xy.
-  double clearance_at(const Eigen::Vector4d& plane, const Eigen::Vector2d& xy) const;
+  /// Clearance (as ClearPath::clearance_m) of a vertical probe path at xy with the flange at
+  /// `yaw_rad`.
+  double clearance_at(const Eigen::Vector4d& plane, const Eigen::Vector2d& xy,
+                      double yaw_rad = 0.0) const;
 
   /// OctoMap's binary serialisation (OcTree::writeBinaryData, maximum-likelihood), what
   /// octomap_msgs/Octomap carries in `data` with binary = true and id "OcTree".
@@ -132,9 +154,14 @@ class OccupancyMap {
   std::size_t index(int i, int j, int k) const {
     return (static_cast<std::size_t>(k) * ny_ + j) * nx_ + i;
   }
-  /// 2-D obstacle masks (probe column, body column) and their distance maps (m).
+  /// 2-D obstacle masks (probe column, body column, camera column) and their distance maps (m).
   struct Columns;
   Columns columns(const Eigen::Vector4d& plane) const;
+  /// Clearance of the swept volume with the tip over cell (i, j) and the flange at yaw; once
+  /// it is below `stop_below` the rest is not looked at (the value returned is then an upper
+  /// bound, below stop_below).
+  double clearance(const Columns& c, int i, int j, double yaw_rad,
+                   double stop_below = -std::numeric_limits<double>::infinity()) const;
 };
 
 }  // namespace iwm::soil_surface

@@ -12,6 +12,6 @@ namespace iwm::soil_surface {
 const common::Schema& soil_surface_schema();
 PipelineSettings settings_from(const common::Params& p, const common::Workstation& ws);
 /// The `occupancy` keys: the visit's map, the probe path and the canopy.
-MultiViewSettings multiview_settings_from(const common::Params& p);
+MultiViewSettings multiview_settings_from(const common::Params& p, const common::Workstation& ws);
 
 }  // namespace iwm::soil_surface

@@ -136,6 +136,9 @@ struct Detection {
   Eigen::Vector3d center = Eigen::Vector3d::Constant(std::nan(""));
   Eigen::Vector3d g_min = Eigen::Vector3d::Constant(std::nan(""));
   Eigen::Vector3d target = Eigen::Vector3d::Constant(std::nan(""));
+  /// Flange yaw about the vertical for the probe at `target` (rad, common::probe_down_rotation):
+  /// the camera's side the occupancy map found clear; 0 when no map decided the target.
+  double approach_yaw_rad = 0.0;
   Eigen::Vector4d plane = Eigen::Vector4d::Zero();  ///< a x + b y + c z + d = 0, unit, c > 0
   std::size_t inliers = 0;
   double residual_m = 0.0;   ///< RMS distance of the inliers to the plane
