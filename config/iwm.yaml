@@ -389,6 +389,20 @@ arm:
     # (tests/bench/graph/run_graph_eval.sh) sets its speed-up so that a visit takes the
     # simulated time it would take
     time_scale: 1.0
+  # backend franka only (a Panda through libfranka >= 0.13, docs/arm.md "A real arm")
+  franka:
+    address: ""                  # the robot's FCI IP or hostname
+    realtime: enforce            # enforce: refuse to run without a real-time kernel; ignore
+    force_sign: 1                # makes O_F_ext_hat_K's z the force pushing the tip up: check once with a known push
+    cartesian_stiffness: [3000, 3000, 3000, 300, 300, 300]  # N/m, Nm/rad: the robot's impedance
+    collision_force_n: 60.0      # the robot's reflex, above safety.force_limit_n
+    collision_torque_nm: 60.0
+    joint_speed_rad_s: 0.4       # peak joint speed of the move home at start
+    rotation_speed_rad_s: 0.5    # the flange turning to the probing yaw and back home
+    max_velocity_m_s: 0.5        # franka::limitRate of the Cartesian command
+    max_acceleration_m_s2: 4.0
+    max_jerk_m_s3: 2000.0
+    min_success_rate: 0.95       # control_command_success_rate below this is logged
   service:
     state_rate_hz: 200.0
     feedback_rate_hz: 50.0

@@ -20,6 +20,22 @@ target_include_directories(iwm_arm_adapter PUBLIC src/adapter)
 target_link_libraries(iwm_arm_adapter PUBLIC iwm_arm_core iwm_dds iwm_ros2 Threads::Threads)
 iwm_target_defaults(iwm_arm_adapter)
 
+# A real Panda (arm.backend franka) through libfranka's external-loop API (>= 0.13), built only
+# when libfranka is found (it is not a Debian package: install it from Franka Robotics and point
+# CMAKE_PREFIX_PATH at it). Without it the same source is compiled and tested against a test
+# double of libfranka's declarations (tests/unit/arm/franka_double).
+find_package(Franka 0.13 QUIET CONFIG)
+if(Franka_FOUND)
+  add_library(iwm_arm_franka STATIC src/franka/franka_backend.cpp)
+  target_link_libraries(iwm_arm_franka PUBLIC iwm_arm_core Franka::Franka)
+  iwm_target_defaults(iwm_arm_franka)
+  target_link_libraries(iwm_arm_adapter PUBLIC iwm_arm_franka)
+  target_compile_definitions(iwm_arm_adapter PRIVATE IWM_HAVE_FRANKA=1)
+  message(STATUS "iwm_arm: libfranka ${Franka_VERSION} found, arm.backend franka built")
+else()
+  message(STATUS "iwm_arm: libfranka (>= 0.13) not found, arm.backend franka not built (sim only)")
+endif()
+
 # Hand-eye calibration: the ChArUco board simulated and detected (OpenCV aruco), AX = XB and
 # the reprojection refinement. Pure: no DDS.
 add_library(iwm_arm_calib STATIC

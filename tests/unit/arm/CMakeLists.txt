@@ -49,3 +49,13 @@ set_tests_properties(arm.help PROPERTIES LABELS unit
 add_test(NAME arm.bad_config COMMAND iwm_arm --config ${CMAKE_CURRENT_SOURCE_DIR}/bad_arm.yaml
                                      simulate --scenario dry --json)
 set_tests_properties(arm.bad_config PROPERTIES LABELS unit WILL_FAIL TRUE)
+
+# The libfranka backend's source against a test double of libfranka's declarations: built and
+# run everywhere (no libfranka needed); with libfranka the same source goes into iwm_arm.
+add_executable(iwm_franka_backend_test franka_backend_test.cpp franka_double/fake_robot.cpp
+                                       ${PROJECT_SOURCE_DIR}/services/arm/src/franka/franka_backend.cpp)
+target_include_directories(iwm_franka_backend_test BEFORE PRIVATE
+                           ${CMAKE_CURRENT_SOURCE_DIR}/franka_double/include)
+target_link_libraries(iwm_franka_backend_test PRIVATE iwm_arm_core GTest::gtest_main)
+iwm_target_defaults(iwm_franka_backend_test)
+gtest_discover_tests(iwm_franka_backend_test DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)

@@ -55,6 +55,18 @@ TEST(ArmParams, RejectsBadValuesNamingTheKey) {
       std::string::npos);
   EXPECT_NE(key_of("arm: {sim: {soil_model: mud}}").find("soil_model"), std::string::npos);
   EXPECT_EQ(key_of("arm: {adaptation: {p1: 8.0}}"), "");
+  // backend franka: the robot must be named, its reflex above the sampler's force limit.
+  EXPECT_EQ(key_of("arm: {backend: franka}"), "arm.franka.address");
+  EXPECT_EQ(key_of("arm: {backend: franka, franka: {address: 172.16.0.2, collision_force_n: 20}}"),
+            "arm.franka.collision_force_n");
+  EXPECT_EQ(key_of("arm: {franka: {force_sign: 0}}"), "arm.franka.force_sign");
+  EXPECT_NE(key_of("arm: {franka: {realtime: maybe}}").find("franka.realtime"), std::string::npos);
+  EXPECT_EQ(key_of("arm: {backend: franka, franka: {address: 172.16.0.2, realtime: ignore}}"), "");
+  const ArmConfig f = arm_config_from(schema.load_string(
+      "arm: {backend: franka, franka: {address: panda.local, force_sign: -1, realtime: ignore}}"));
+  EXPECT_EQ(f.franka.address, "panda.local");
+  EXPECT_EQ(f.franka.force_sign, -1.0);
+  EXPECT_FALSE(f.franka.realtime_enforce);
 }
 
 }  // namespace

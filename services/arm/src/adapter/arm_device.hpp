@@ -2,8 +2,8 @@
 // What iwm_arm drives: the backend of the 1 kHz exchange (iwm/arm/backend.hpp) and what it
 // must be told of each sampling before it starts. make_arm_device() picks it by `arm.backend`;
 // only the simulated device reads the world's truth (iwm/sim/truth), so the node holds no
-// simulation code. A real arm (libfranka: see backend.hpp for how it maps) is one more ArmDevice
-// whose prepare() tells nothing: the soil is what it is.
+// simulation code. The real arm (FrankaArmDevice in arm_device.cpp, built with libfranka) tells
+// the robot nothing of the soil: its prepare() turns the flange to the request's yaw.
 
 #include <functional>
 #include <map>
@@ -35,6 +35,9 @@ class ArmDevice {
   virtual ArmBackend& backend() = 0;
   /// Called on the publisher thread when a request is admitted.
   virtual Preparation prepare(const SampleRequest& r) = 0;
+  /// Whether the device goes to the views of a multi-view capture (ViewRequest beyond view 0);
+  /// false: they are answered `unreachable` and the camera captures the observation pose only.
+  virtual bool moves_between_views() const { return false; }
 };
 
 /// The simulated arm and soil: each container's soil (stiffness, true surface, stone) from
@@ -45,6 +48,7 @@ class SimArmDevice final : public ArmDevice {
                iwm::dds::Participant& participant);
   const char* name() const override { return "sim"; }
   ArmBackend& backend() override { return arm_; }
+  bool moves_between_views() const override { return true; }
   Preparation prepare(const SampleRequest& r) override;
 
  private:

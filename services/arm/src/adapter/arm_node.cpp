@@ -589,6 +589,13 @@ void ArmNode::handle_view(const msg::ViewRequest& req, bool busy) {
     return publish_view_result(req, "rejected", "view_index must be below views (1..8)",
                                observe_flange_);
   }
+  if (req.view_index() > 0 && !device_->moves_between_views()) {
+    // Never report a view the arm did not go to: the camera skips it and captures one view.
+    return publish_view_result(req, "unreachable",
+                               std::string("arm.backend ") + device_->name() +
+                                   " does not move between views (only the observation pose)",
+                               observe_flange_);
+  }
   auto it = view_plans_.find(req.views());
   if (it == view_plans_.end()) {
     ViewPlanSettings vs;

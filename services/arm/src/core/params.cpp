@@ -1,5 +1,6 @@
 #include "iwm/arm/params.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace iwm::arm {
@@ -22,7 +23,10 @@ const Schema& arm_schema() {
     const ComplianceAdaptation::Gains g;
     s.add_double("control_rate_hz", 1.0 / c.dt, "Hz", 100.0, 4000.0,
                  "Control loop rate (the sampler and the backend exchange)");
-    s.add_string("backend", v.backend, "Arm backend", {"sim"});
+    s.add_string("backend", v.backend,
+                 "Arm backend: sim, or franka (a Panda through libfranka >= 0.13; only when "
+                 "iwm_arm was built with libfranka)",
+                 {"sim", "franka"});
     s.add_double("tool_length_m", v.tool_length_m, "m", 0.0, 0.5,
                  "Probe tip offset along the flange z axis");
     s.add_double_list("impedance.mass_kg", vec(c.impedance.mass), "kg", 3, 0.0, 1e3,
@@ -144,6 +148,35 @@ const Schema& arm_schema() {
               "SCHED_FIFO priority of the 1 kHz control thread; 0: SCHED_OTHER");
     s.add_bool("service.lock_memory", v.lock_memory,
                "mlockall the process (no page faults on the control loop)");
+    const FrankaOptions f;
+    s.add_string("franka.address", f.address,
+                 "backend franka: the robot's IP or hostname (the FCI interface)");
+    s.add_string("franka.realtime", "enforce",
+                 "backend franka: enforce (refuse to run without a real-time kernel) or ignore",
+                 {"enforce", "ignore"});
+    s.add_int("franka.force_sign", 1, "", -1, 1,
+              "backend franka: sign making O_F_ext_hat_K's z the force pushing the tip up "
+              "(+1 or -1; check once with a known push, docs/arm.md)");
+    s.add_double_list("franka.cartesian_stiffness",
+                      std::vector<double>(f.cartesian_stiffness.begin(), f.cartesian_stiffness.end()),
+                      "N/m, Nm/rad", 6, 0.0, 5000.0,
+                      "backend franka: the robot's Cartesian impedance (x y z, roll pitch yaw)");
+    s.add_double("franka.collision_force_n", f.collision_force_n, "N", 5.0, 200.0,
+                 "backend franka: the robot's collision reflex, above safety.force_limit_n");
+    s.add_double("franka.collision_torque_nm", f.collision_torque_nm, "Nm", 5.0, 200.0,
+                 "backend franka: the robot's joint-torque collision reflex");
+    s.add_double("franka.joint_speed_rad_s", f.joint_speed_rad_s, "rad/s", 0.05, 2.0,
+                 "backend franka: peak joint speed of the move home at start");
+    s.add_double("franka.rotation_speed_rad_s", f.rotation_speed_rad_s, "rad/s", 0.05, 2.5,
+                 "backend franka: how fast the flange turns (to the probing yaw, back home)");
+    s.add_double("franka.max_velocity_m_s", f.max_velocity_m_s, "m/s", 0.01, 1.7,
+                 "backend franka: franka::limitRate of the Cartesian command, velocity");
+    s.add_double("franka.max_acceleration_m_s2", f.max_acceleration_m_s2, "m/s^2", 0.1, 13.0,
+                 "backend franka: limitRate, acceleration");
+    s.add_double("franka.max_jerk_m_s3", f.max_jerk_m_s3, "m/s^3", 10.0, 6500.0,
+                 "backend franka: limitRate, jerk");
+    s.add_double("franka.min_success_rate", f.min_success_rate, "", 0.0, 1.0,
+                 "backend franka: control_command_success_rate below this is logged");
     iwm::common::add_ledger_keys(s, "arm.db");
     return s;
   }();
@@ -234,6 +267,35 @@ ArmConfig arm_config_from(const Params& p) {
   c.service.trace_rate_hz = p.get_double("service.trace_rate_hz");
   c.service.realtime_priority = static_cast<int>(p.get_int("service.realtime_priority"));
   c.service.lock_memory = p.get_bool("service.lock_memory");
+  auto& f = c.franka;
+  f.address = p.get_string("franka.address");
+  f.realtime_enforce = p.get_string("franka.realtime") == "enforce";
+  const auto sign = p.get_int("franka.force_sign");
+  if (sign == 0) throw ConfigError("arm.franka.force_sign", "must be +1 or -1", p.origin());
+  f.force_sign = static_cast<double>(sign);
+  const auto& k = p.get_double_list("franka.cartesian_stiffness");
+  std::copy(k.begin(), k.end(), f.cartesian_stiffness.begin());
+  f.collision_force_n = p.get_double("franka.collision_force_n");
+  f.collision_torque_nm = p.get_double("franka.collision_torque_nm");
+  f.joint_speed_rad_s = p.get_double("franka.joint_speed_rad_s");
+  f.rotation_speed_rad_s = p.get_double("franka.rotation_speed_rad_s");
+  f.max_velocity_m_s = p.get_double("franka.max_velocity_m_s");
+  f.max_acceleration_m_s2 = p.get_double("franka.max_acceleration_m_s2");
+  f.max_jerk_m_s3 = p.get_double("franka.max_jerk_m_s3");
+  f.min_success_rate = p.get_double("franka.min_success_rate");
+  if (c.service.backend == "franka") {
+    if (f.address.empty()) {
+      throw ConfigError("arm.franka.address",
+                        "must name the robot (IP or hostname) when arm.backend is franka",
+                        p.origin());
+    }
+    if (f.collision_force_n <= s.force_limit_n) {
+      throw ConfigError("arm.franka.collision_force_n",
+                        "must be above arm.safety.force_limit_n (the sampler stops first, the "
+                        "robot's reflex is the last line)",
+                        p.origin());
+    }
+  }
   return c;
 }
 

@@ -2,17 +2,11 @@
 // The robot behind the sampler: one synchronous 1 kHz exchange of a Cartesian position command
 // for a measurement.
 //
-// A real Franka Panda backend (libfranka, not built here) implements this interface as
-// follows: franka::Robot::control() runs a franka::CartesianPose motion generator callback at
-// 1 kHz on its own real-time thread; exchange() hands the command x_c to that callback (the
-// callback builds O_T_EE_c from x_c and the tool orientation, keeping the velocity,
-// acceleration and jerk limits franka checks) and returns the franka::RobotState of the next
-// tick: the measured tool position from O_T_EE (joint encoders: the robot's own elasticity
-// is not seen, so it shows up in the compliance), the external force O_F_ext_hat_K (the
-// dynamics-model estimate the paper uses: noisy, with a pose- and velocity-dependent bias),
-// q and dq, and the robot time. A missed tick (communication_constraints_violation), a
-// reflex or a control exception sets valid = false; the sampler's watchdog then stops.
-// reset_to() would be a joint motion generator to a posture before control starts.
+// Backends: the simulated arm and soil (sim_backend.hpp) and a real Franka Panda through
+// libfranka's external-loop API (franka_backend.hpp, built when libfranka is found): there
+// exchange() is one writeOnce(CartesianPose) / readOnce() tick, the measurement the tip's
+// O_T_EE and the estimated external force O_F_ext_hat_K; a reflex or a lost link makes it
+// invalid (the sampler's watchdog stops) until the backend has recovered.
 
 #include <Eigen/Core>
 #include <cstdint>

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "iwm/arm/franka_backend.hpp"
 #include "iwm/arm/sampler.hpp"
 #include "iwm/arm/sim_backend.hpp"
 #include "iwm/common/config.hpp"
@@ -12,7 +13,8 @@
 namespace iwm::arm {
 
 struct ServiceConfig {
-  std::string backend = "sim";                     ///< only "sim" is built
+  /// "sim", or "franka" (built only when CMake found libfranka >= 0.13)
+  std::string backend = "sim";
   double tool_length_m = 0.25;                     ///< probe tip along the flange z axis, m
   double state_rate_hz = 200.0;                    ///< ArmState
   double feedback_rate_hz = 50.0;                  ///< SampleFeedback
@@ -35,6 +37,7 @@ struct ArmConfig {
   SamplerConfig sampler;
   SimArmParams sim;
   ServiceConfig service;
+  FrankaOptions franka;  ///< arm.franka.* (backend franka)
   iwm::common::LedgerOptions state;  ///< the command ledger (state.*)
 };
 
