@@ -40,10 +40,11 @@ trap sys_cleanup EXIT
 trap 'exit 130' INT
 trap 'exit 143' TERM
 export IWM_CONFIG_DIR="$root/config"
-# The services run without a supervisor here (no systemd, no launch.sh): a watchdog that exits
-# for a restart would lose the service, so it waits as long as before 24 Dec 2026 (a restarted
-# peer's pairs have taken over 20 s to match after a SIGKILL here).
-export IWM_UNMATCHED_TIMEOUT_S=60
+# Each service runs under the supervisor a deployment has (systemd's Restart=on-failure,
+# deploy/launch.sh): when its health watchdog exits 75 (a writer/reader pair that never
+# matched: a restarted peer's pairs have stayed unmatched for over 60 s after a SIGKILL here)
+# it is started again after 2 s on a fresh participant, its log continued. The watchdog keeps
+# its shipped timeout (20 s).
 # Services that persist what they executed (the probe) keep it under XDG_STATE_HOME: one per
 # run, so request ids of an earlier run are not answered from its records.
 export XDG_STATE_HOME="$SYS_DIR/state"
@@ -53,15 +54,40 @@ profile="$root/config/dds/loopback.xml"
 observer="${IWM_OBSERVER:-$build_dir/tests/system/iwm_system_observer}"
 sys_log "domain $domain, $visits visits, kills: $kills, shm clean on restart: $shm_clean, dir $SYS_DIR"
 
-declare -A pid=() starts=()
+declare -A pid=() sup=() starts=()
 start_service() {  # start_service NAME: (re)starts iwm_NAME, log NAME.N.log
   local svc="$1" n=$((${starts[$1]:-0} + 1))
   starts[$svc]=$n
-  "$build_dir/services/$svc/iwm_$svc" --domain "$domain" --config "$config" --profile "$profile" \
-    >"$SYS_DIR/$svc.$n.log" 2>&1 &
-  pid[$svc]=$!
+  local log="$SYS_DIR/$svc.$n.log" pidfile="$SYS_DIR/$svc.pid"
+  rm -f "$pidfile"
+  (
+    child=""
+    trap '[ -n "$child" ] && kill -TERM "$child" 2>/dev/null; exit 143' TERM INT
+    while :; do
+      "$build_dir/services/$svc/iwm_$svc" --domain "$domain" --config "$config" \
+        --profile "$profile" >>"$log" 2>&1 &
+      child=$!
+      echo "$child" >"$pidfile"
+      wait "$child"
+      rc=$?
+      [ "$rc" -eq 75 ] || exit "$rc"
+      echo "faults.sh: iwm_$svc exited 75 (its watchdog), started again in 2 s" >>"$log"
+      sleep 2
+    done
+  ) &
+  sup[$svc]=$!
   SYS_PIDS+=($!)
-  sys_wait_for "$SYS_DIR/$svc.$n.log" " ready " 60 "${pid[$svc]}"
+  local waited=0
+  until [ -s "$pidfile" ] || [ $waited -ge 50 ]; do sleep 0.1; waited=$((waited + 1)); done
+  pid[$svc]="$(cat "$pidfile")"
+  sys_wait_for "$log" " ready " 60 "${pid[$svc]}"
+}
+kill_service() {  # kill_service NAME: SIGKILL, the supervisor first so that it does not restart it
+  local svc="$1"
+  kill -KILL "${sup[$svc]}" 2>/dev/null
+  wait "${sup[$svc]}" 2>/dev/null
+  kill -KILL "$(cat "$SYS_DIR/$svc.pid")" 2>/dev/null
+  while kill -0 "$(cat "$SYS_DIR/$svc.pid")" 2>/dev/null; do sleep 0.05; done
 }
 for svc in sim ugv camera soil_surface arm probe; do start_service "$svc"; done
 sys_log "graph ready"
@@ -114,10 +140,7 @@ for i in "${!kill_list[@]}"; do
     sys_log "visit $v: scheduler restarted: $(grep -oE "(visit_resumed|visit_interrupted|container_recovery).*" "$sched_log" | head -1)"
     continue
   fi
-  for svc in ${group//+/ }; do
-    kill -KILL "${pid[$svc]}"
-    wait "${pid[$svc]}" 2>/dev/null
-  done
+  for svc in ${group//+/ }; do kill_service "$svc"; done
   sys_log "visit $v: killed ${group//+/ } (SIGKILL); $(ls /dev/shm | grep -c fastrtps) Fast DDS shm files"
   [ "$shm_clean" = on ] && "$root/deploy/shm-clean.sh" >/dev/null 2>&1
   t0=$SECONDS
