@@ -109,7 +109,24 @@ TEST(FrankaBackend, ASamplingRunsThroughTheRobotWithTheFlangeTurned) {
   req.max_depth_m = 0.06;
   req.hold_s = 0.5;
   req.approach_yaw_rad = M_PI / 4;
-  const SampleResult r = sample(b, f.home, req);
+  // The probe stays vertical (the flange at the yaw) from the turn to the end of the hold.
+  Sampler sampler(SamplerConfig{});
+  sampler.set_home(f.home);
+  sampler.hold_at(f.home);
+  ArmMeasurement m = b.measure();
+  ASSERT_TRUE(sampler.start(req, m, nullptr));
+  double worst_tilt = 0.0;
+  for (long i = 0; i < 120000 && sampler.phase() != Phase::Done; ++i) {
+    m = b.exchange(sampler.step(m), 1e-3);
+    if (sampler.phase() == Phase::Approach || sampler.phase() == Phase::Descend ||
+        sampler.phase() == Phase::Hold) {
+      worst_tilt = std::max(worst_tilt, Eigen::Quaterniond(world().O_T_EE.linear())
+                                            .angularDistance(Eigen::Quaterniond(R)));
+    }
+  }
+  ASSERT_EQ(sampler.phase(), Phase::Done);
+  EXPECT_LT(worst_tilt, 1e-9) << "the flange turned away from the probing orientation";
+  const SampleResult r = sampler.result();
   EXPECT_EQ(r.status, "ok") << r.reason;
   EXPECT_NEAR(r.final_force_n, 10.0, 0.2);
   EXPECT_NEAR(r.insertion_depth_m, 10.0 / 3000.0, 1e-3);

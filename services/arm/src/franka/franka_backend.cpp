@@ -168,6 +168,8 @@ struct FrankaBackend::Impl {
   static constexpr long kRecoverAfterTicks = 1000;  ///< 1 s at 1 kHz
   static constexpr long kRetryTicks = 2000;
   long faulted_ticks = 0;
+  bool probing = false;    ///< between reorient() and the tip's return home
+  bool left_home = false;  ///< the tip has been more than 2 cm from home since reorient()
   PandaKinematics kin;
 };
 
@@ -191,9 +193,13 @@ FrankaBackend::~FrankaBackend() = default;
 
 ArmMeasurement FrankaBackend::exchange(const Eigen::Vector3d& x_c, double /*dt: the robot's 1 kHz*/) {
   Impl& d = *impl_;
-  // Home orientation near home (the camera looks at the pot there), the probing one away.
+  // The probing orientation from reorient() until the tip has been away from home and come
+  // back within 2 cm of it (the retraction's end); then the home orientation again, where the
+  // camera looks at the pot.
   const bool near_home = (x_c - d.home_tip).norm() < 0.02;
-  d.tick(x_c, near_home ? d.R_home : d.R_probe);
+  if (d.probing && !near_home) d.left_home = true;
+  if (d.probing && d.left_home && near_home) d.probing = d.left_home = false;
+  d.tick(x_c, d.probing ? d.R_probe : d.R_home);
   return d.last;
 }
 
@@ -235,6 +241,8 @@ void FrankaBackend::reset_to(const Eigen::Vector3d& position) {
 bool FrankaBackend::reorient(const Eigen::Matrix3d& R) {
   Impl& d = *impl_;
   d.R_probe = R;
+  d.probing = true;
+  d.left_home = false;
   const Eigen::Vector3d x = d.last.position;
   // In place, until the command has turned there (a bound: twice the time it needs).
   const double angle = Eigen::Quaterniond(d.R_cmd).angularDistance(Eigen::Quaterniond(R));

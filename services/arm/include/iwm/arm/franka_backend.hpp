@@ -10,8 +10,9 @@
 // - reset_to(p): a joint motion (cosine profile, arm.franka.joint_speed_rad_s) to the IK of
 //   the tip at p with the home orientation (the observation pose), before control starts.
 // - exchange(x_c): one 1 kHz tick of Cartesian pose control: the command's translation is
-//   x_c, its orientation goes towards the probing orientation away from home and back to the
-//   home orientation near it, at most arm.franka.rotation_speed_rad_s; franka::limitRate keeps
+//   x_c, its orientation the probing one from reorient() until the tip is back within 2 cm of
+//   home after a sampling, then the home orientation, turning at most
+//   arm.franka.rotation_speed_rad_s; franka::limitRate keeps
 //   the command within arm.franka.max_velocity_m_s / max_acceleration_m_s2 / max_jerk_m_s3.
 // - reorient(R): before a sampling, the flange turns in place to R (probe down, the request's
 //   yaw), blocking, so that the probe is vertical before the approach starts.
