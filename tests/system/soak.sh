@@ -57,9 +57,10 @@ sed -E "s/^  speedup: [0-9.]+ /  speedup: $speedup /" "$root/config/iwm.yaml" >"
 cp "$root/config/calibration.yaml" "$SYS_DIR/"
 grep -q "^  speedup: $speedup " "$config" || sys_fail "could not set sim.speedup in $config"
 export IWM_CONFIG_DIR="$root/config" IWM_BUILD_DIR="$build_dir"
-# The services run without a supervisor here (no systemd, no launch.sh): a watchdog that exits
-# for a restart would lose the service, so it waits as long as before 24 Dec 2026 (a restarted
-# peer's pairs have taken over 20 s to match after a SIGKILL here).
+# The main loop below supervises the services as a deployment does (systemd's
+# Restart=on-failure, deploy/launch.sh): one whose health watchdog exits 75 (a pair that never
+# matched) is started again; any other exit fails the run. With 10 % loss a restarted peer's
+# pairs can take long to match, so the watchdog waits 60 s before it asks for that.
 export IWM_UNMATCHED_TIMEOUT_S=60
 export XDG_STATE_HOME="$SYS_DIR/state"  # every service's command ledger: one per run
 mkdir -p "$XDG_STATE_HOME"
@@ -103,6 +104,7 @@ sys_log "graph up; soaking"
 victims=(ugv camera soil_surface arm probe scheduler)
 round=()
 kills=0
+watchdog_restarts=0
 wall_limit=$((SECONDS + days * 86400 / speedup + 600))
 next_kill=$((SECONDS + kill_every))
 next_rss=$SECONDS
@@ -114,6 +116,15 @@ while :; do
     break
   fi
   [ $SECONDS -lt $wall_limit ] || sys_fail "the run did not reach day $days in time"
+  for s in sim camera soil_surface arm probe ugv; do
+    kill -0 "${pid[$s]}" 2>/dev/null && continue
+    wait "${pid[$s]}"
+    src=$?
+    [ "$src" -eq 75 ] || sys_fail "iwm_$s exited with $src by itself (log $SYS_DIR/$s.${starts[$s]}.log)"
+    watchdog_restarts=$((watchdog_restarts + 1))
+    start_service "$s"
+    sys_log "$s exited 75 (its watchdog): started again (instance ${starts[$s]})"
+  done
   if [ $SECONDS -ge $next_rss ]; then
     for s in "${!pid[@]}"; do
       r="$(rss_of "${pid[$s]}")"
@@ -141,7 +152,7 @@ while :; do
   sleep 1
 done
 [ "$rc" -eq 0 ] || sys_fail "the scheduler exited with $rc"
-sys_log "the scheduler reached day $days after $kills kills"
+sys_log "the scheduler reached day $days after $kills kills ($watchdog_restarts watchdog restarts)"
 kill -TERM "$SYS_PID_replayer" 2>/dev/null
 for _ in $(seq 1 50); do kill -0 "$SYS_PID_replayer" 2>/dev/null || break; sleep 0.2; done
 
