@@ -351,6 +351,16 @@ TEST(Sampler, RefusesBadRequestsWithAReason) {
   r = ok;
   r.max_depth_m = 0.5;
   expect_refused(r, "max_depth_m");
+  // The flange's yaw (the soil surface's camera side): within [-pi, pi], finite.
+  r = ok;
+  r.approach_yaw_rad = 4.0;
+  expect_refused(r, "approach_yaw_rad");
+  r = ok;
+  r.approach_yaw_rad = nan;
+  expect_refused(r, "approach_yaw_rad");
+  r = ok;
+  r.approach_yaw_rad = -M_PI;
+  EXPECT_FALSE(s.validate(r).has_value());
   r = ok;
   r.hold_s = -1.0;
   expect_refused(r, "hold_s");
