@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "franka_fake/world.h"
 #include "iwm/arm/pose.hpp"
 #include "iwm/arm/sampler.hpp"
@@ -74,17 +76,20 @@ TEST(FrankaBackend, ResetMovesByJointsToHomeWithinTheSpeedLimit) {
   EXPECT_LE(world().max_joint_step_rad, f.options.joint_speed_rad_s * 1e-3 * 1.01);
 }
 
-/// A whole sampling through the backend, as iwm_arm's control loop runs it.
+/// A whole sampling through the backend, as iwm_arm's control loop runs it; `each_tick` sees
+/// the sampler and the measurement after every exchange (tick index i).
 SampleResult sample(FrankaBackend& b, const Eigen::Vector3d& home, const SampleRequest& req,
-                    long max_ticks = 120000) {
+                    const std::function<void(long, const Sampler&, const ArmMeasurement&)>&
+                        each_tick = {}) {
   Sampler sampler(SamplerConfig{});
   sampler.set_home(home);
   sampler.hold_at(home);
   ArmMeasurement m = b.measure();
   std::string why;
   EXPECT_TRUE(sampler.start(req, m, &why)) << why;
-  for (long i = 0; i < max_ticks && sampler.phase() != Phase::Done; ++i) {
+  for (long i = 0; i < 120000 && sampler.phase() != Phase::Done; ++i) {
     m = b.exchange(sampler.step(m), 1e-3);
+    if (each_tick) each_tick(i, sampler, m);
   }
   EXPECT_EQ(sampler.phase(), Phase::Done);
   return sampler.result();
@@ -110,23 +115,14 @@ TEST(FrankaBackend, ASamplingRunsThroughTheRobotWithTheFlangeTurned) {
   req.hold_s = 0.5;
   req.approach_yaw_rad = M_PI / 4;
   // The probe stays vertical (the flange at the yaw) from the turn to the end of the hold.
-  Sampler sampler(SamplerConfig{});
-  sampler.set_home(f.home);
-  sampler.hold_at(f.home);
-  ArmMeasurement m = b.measure();
-  ASSERT_TRUE(sampler.start(req, m, nullptr));
   double worst_tilt = 0.0;
-  for (long i = 0; i < 120000 && sampler.phase() != Phase::Done; ++i) {
-    m = b.exchange(sampler.step(m), 1e-3);
-    if (sampler.phase() == Phase::Approach || sampler.phase() == Phase::Descend ||
-        sampler.phase() == Phase::Hold) {
+  const SampleResult r = sample(b, f.home, req, [&](long, const Sampler& s, const ArmMeasurement&) {
+    if (s.phase() == Phase::Approach || s.phase() == Phase::Descend || s.phase() == Phase::Hold) {
       worst_tilt = std::max(worst_tilt, Eigen::Quaterniond(world().O_T_EE.linear())
                                             .angularDistance(Eigen::Quaterniond(R)));
     }
-  }
-  ASSERT_EQ(sampler.phase(), Phase::Done);
+  });
   EXPECT_LT(worst_tilt, 1e-9) << "the flange turned away from the probing orientation";
-  const SampleResult r = sampler.result();
   EXPECT_EQ(r.status, "ok") << r.reason;
   EXPECT_NEAR(r.final_force_n, 10.0, 0.2);
   EXPECT_NEAR(r.insertion_depth_m, 10.0 / 3000.0, 1e-3);
@@ -152,16 +148,9 @@ TEST(FrankaBackend, AReflexStopsTheSamplingThenTheRobotRecoversAndRetracts) {
   req.request_id = "franka-reflex";
   req.target = {0.0, 0.52, 0.14};
   req.max_depth_m = 0.06;
-  Sampler sampler(SamplerConfig{});
-  sampler.set_home(f.home);
-  sampler.hold_at(f.home);
-  ArmMeasurement m = b.measure();
-  ASSERT_TRUE(sampler.start(req, m, nullptr));
-  long invalid = 0, first_invalid = -1, valid_again = -1;
-  for (long i = 0; i < 120000 && sampler.phase() != Phase::Done; ++i) {
-    m = b.exchange(sampler.step(m), 1e-3);
+  long first_invalid = -1, valid_again = -1;
+  const SampleResult r = sample(b, f.home, req, [&](long i, const Sampler&, const ArmMeasurement& m) {
     if (!m.valid) {
-      ++invalid;
       if (first_invalid < 0) {
         first_invalid = i;
         EXPECT_NE(b.fault().find("communication_constraints_violation"), std::string::npos)
@@ -170,9 +159,8 @@ TEST(FrankaBackend, AReflexStopsTheSamplingThenTheRobotRecoversAndRetracts) {
     } else if (first_invalid >= 0 && valid_again < 0) {
       valid_again = i;
     }
-  }
-  ASSERT_EQ(sampler.phase(), Phase::Done);
-  EXPECT_EQ(sampler.result().status, "watchdog") << sampler.result().reason;
+  });
+  EXPECT_EQ(r.status, "watchdog") << r.reason;
   // Invalid for the second before the recovery, then control again: the retraction home.
   EXPECT_GE(first_invalid, 0);
   EXPECT_NEAR(static_cast<double>(valid_again - first_invalid), 1000.0, 2.0);

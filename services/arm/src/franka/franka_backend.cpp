@@ -10,7 +10,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 #include "iwm/arm/pose.hpp"
 #include "iwm/common/log.hpp"
