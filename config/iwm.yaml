@@ -569,6 +569,9 @@ scheduler:
     scatter_window: 200            # visits (exponential weighting)
     scatter_min_visits: 10
   ugv_speed_m_s: 0.5
+  fleet:
+    ugvs: [ugv1]                 # the ugv.ugv_id of each UGV dispatched to (a list)
+    ugv_timeout_s: 20.0          # a UGV silent this long (wall) is out of the plan
   planner:
     k_sigma: 2.0
     lead_h: 9.0

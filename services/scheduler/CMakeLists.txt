@@ -11,7 +11,8 @@ add_library(iwm_scheduler_core STATIC
   src/core/report.cpp
   src/core/truth_score.cpp
   src/core/container_filter.cpp
-  src/core/climate_record.cpp)
+  src/core/climate_record.cpp
+  src/core/ugv_fleet.cpp)
 add_library(iwm::scheduler_core ALIAS iwm_scheduler_core)
 target_include_directories(iwm_scheduler_core PUBLIC include)
 target_link_libraries(iwm_scheduler_core PUBLIC iwm_common iwm_assessment SQLite::SQLite3

@@ -101,6 +101,12 @@ INSERT INTO meta VALUES('schema_version', '1');
   EXPECT_TRUE(s.offsets("c0001").empty());
   s.save_offset({"c0001", "feel", 1.0, 2.0, 3, 4.0});
   EXPECT_EQ(s.offsets("c0001").size(), 1u);
+  // v8: a visit recorded before it has no UGV; one recorded now keeps it.
+  EXPECT_FALSE(s.visit_ugv("v1"));
+  s.begin_visit({"v2", "c0001", 3.0, -1, "running", ""});
+  s.set_visit_ugv("v2", "ugv2");
+  EXPECT_EQ(s.visit_ugv("v2"), std::optional<std::string>("ugv2"));
+  EXPECT_THROW(s.set_visit_ugv("no-such-visit", "ugv1"), StoreError);  // references visits
 }
 
 TEST(Store, RejectsUpdatesOfUnknownContainers) {

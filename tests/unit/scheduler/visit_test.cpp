@@ -70,6 +70,30 @@ TEST_F(Fixture, HappyPathRunsEveryStepInOrder) {
   EXPECT_DOUBLE_EQ(visit.findings().probe->vwc, 0.2);
 }
 
+TEST_F(Fixture, AUgvLostDuringTheFetchFailsTheVisitAndSendsNothingMore) {
+  const auto fetch = only<MissionCommand>(visit.start(0));
+  visit.lose_vehicle("UGV ugv1 stopped answering during the fetch");
+  EXPECT_TRUE(visit.finished());
+  EXPECT_EQ(visit.outcome(), "failed");
+  EXPECT_EQ(visit.outcome_reason(), "UGV ugv1 stopped answering during the fetch");
+  EXPECT_TRUE(visit.pending_id().empty());
+  const auto notes = visit.take_notes();
+  ASSERT_FALSE(notes.empty());
+  EXPECT_EQ(notes.back().step, VisitStep::Fetch);
+  EXPECT_TRUE(notes.back().failure);
+  // A late success of the lost fetch, or the deadline, sends nothing.
+  EXPECT_TRUE(visit.on_event(MissionEvent{fetch.mission_id, MissionOutcome::Succeeded, ""}, 1).empty());
+  EXPECT_TRUE(visit.on_tick(1e6).empty());
+  EXPECT_EQ(visit.outcome(), "failed");
+}
+
+TEST_F(Fixture, PastTheFetchTheContainerIsOnTheUgvAndCannotBeLost) {
+  const auto fetch = only<MissionCommand>(visit.start(0));
+  only<CaptureCommand>(visit.on_event(MissionEvent{fetch.mission_id, MissionOutcome::Succeeded, ""}, 1));
+  EXPECT_THROW(visit.lose_vehicle("gone"), std::logic_error);
+  EXPECT_FALSE(visit.finished());
+}
+
 TEST_F(Fixture, NoIrrigationGoesStraightHome) {
   volume = 0;
   auto fetch = only<MissionCommand>(visit.start(0));

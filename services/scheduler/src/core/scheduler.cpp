@@ -184,6 +184,13 @@ common::Schema scheduler_schema() {
                "station samples kept (memory: about 150 per day)");
   probe::add_history_keys(s, "assessment.history");
   probe::add_refit_keys(s, "assessment.refit");
+  s.add_node("fleet.ugvs",
+             "the ugv.ugv_id of each UGV the graph's scheduler dispatches to (a list, in "
+             "preference order)",
+             YAML::Load("[ugv1]"));
+  s.add_double("fleet.ugv_timeout_s", d.fleet.ugv_timeout_s, "s", 1.0, 600.0,
+               "a UGV whose status is silent this long (wall) is out of the plan until it "
+               "answers again");
   return s;
 }
 
@@ -277,6 +284,24 @@ SchedulerParams scheduler_params_from(const common::Params& p) {
   o.assessment = probe::assessment_params_from(p, "assessment");
   o.history = probe::history_params_from(p, "assessment.history");
   o.refit = probe::refit_params_from(p, "assessment.refit");
+  o.fleet.ugv_timeout_s = p.get_double("fleet.ugv_timeout_s");
+  const YAML::Node& ugvs = p.get_node("fleet.ugvs");
+  if (!ugvs || !ugvs.IsSequence() || ugvs.size() == 0) {
+    throw common::ConfigError("scheduler.fleet.ugvs", "must be a non-empty list of ugv ids",
+                              p.origin());
+  }
+  o.fleet.ugvs.clear();
+  for (std::size_t i = 0; i < ugvs.size(); ++i) {
+    const std::string key = "scheduler.fleet.ugvs[" + std::to_string(i) + "]";
+    if (!ugvs[i].IsScalar() || ugvs[i].as<std::string>().empty()) {
+      throw common::ConfigError(key, "must be a UGV's ugv_id (a non-empty string)", p.origin());
+    }
+    const std::string id = ugvs[i].as<std::string>();
+    if (std::find(o.fleet.ugvs.begin(), o.fleet.ugvs.end(), id) != o.fleet.ugvs.end()) {
+      throw common::ConfigError(key, "names '" + id + "' a second time", p.origin());
+    }
+    o.fleet.ugvs.push_back(id);
+  }
   return o;
 }
 

@@ -153,6 +153,13 @@ CREATE TABLE IF NOT EXISTS canopies(
   cover_frac REAL NOT NULL, height_m REAL NOT NULL, kc REAL NOT NULL, time_s REAL NOT NULL);
 )SQL";
 
+// v8 (issue 16): the UGV each visit was dispatched to (a fleet shares the mission topics; a
+// visit interrupted with its UGV goes on with that one).
+const char* kSchemaV8 = R"SQL(
+CREATE TABLE IF NOT EXISTS visit_ugvs(
+  visit_id TEXT PRIMARY KEY REFERENCES visits(id), ugv_id TEXT NOT NULL);
+)SQL";
+
 ContainerRow row_from(const Stmt& s) {
   ContainerRow r;
   r.id = s.text(0);
@@ -242,6 +249,10 @@ void Store::migrate() {
     if (version < 7) {
       exec(kSchemaV7);
       exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '7');");
+    }
+    if (version < 8) {
+      exec(kSchemaV8);
+      exec("INSERT OR REPLACE INTO meta(key, value) VALUES('schema_version', '8');");
     }
     {
       // This database's instance tag, in every command id it sends: executors keep their
@@ -365,6 +376,19 @@ void Store::end_visit(const std::string& visit_id, double ended_s, const std::st
   Stmt s(db_, "UPDATE visits SET ended_s=?, status=?, reason=? WHERE id=?");
   s.bind(1, ended_s).bind(2, status).bind(3, reason).bind(4, visit_id);
   s.run();
+}
+
+void Store::set_visit_ugv(const std::string& visit_id, const std::string& ugv_id) {
+  Stmt s(db_, "INSERT OR REPLACE INTO visit_ugvs(visit_id, ugv_id) VALUES(?, ?)");
+  s.bind(1, visit_id).bind(2, ugv_id);
+  s.run();
+}
+
+std::optional<std::string> Store::visit_ugv(const std::string& visit_id) const {
+  Stmt s(db_, "SELECT ugv_id FROM visit_ugvs WHERE visit_id=?");
+  s.bind(1, visit_id);
+  if (!s.step()) return std::nullopt;
+  return s.text(0);
 }
 
 std::vector<VisitRow> Store::visits(const std::string& container_id) const {

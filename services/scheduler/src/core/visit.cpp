@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 namespace iwm::scheduler {
 
@@ -210,6 +211,17 @@ std::vector<Command> Visit::enter(VisitStep s, double now_s) {
       return {};
   }
   return {};
+}
+
+void Visit::lose_vehicle(const std::string& why) {
+  if (step_ != VisitStep::Fetch) {
+    throw std::logic_error("Visit::lose_vehicle: the container is on the UGV past the fetch");
+  }
+  note(why, true);
+  step_ = VisitStep::Done;
+  outcome_ = "failed";
+  outcome_reason_ = why;
+  pending_id_.clear();
 }
 
 std::vector<Command> Visit::abandon(const std::string& why, double now_s) {

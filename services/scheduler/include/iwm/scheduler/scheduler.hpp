@@ -21,6 +21,7 @@
 #include "iwm/scheduler/store.hpp"
 #include "iwm/scheduler/visit.hpp"
 #include "iwm/scheduler/container_filter.hpp"
+#include "iwm/scheduler/ugv_fleet.hpp"
 #include "iwm/scheduler/water_balance.hpp"
 
 namespace iwm::scheduler {
@@ -46,6 +47,9 @@ struct SchedulerParams {
   /// The greenhouse's climate station and forecast (`climate.*`): where the water balance's
   /// ETo comes from when they publish (fallback: water.eto_mm_per_day).
   ClimateSite climate;
+  /// The UGVs the graph's scheduler dispatches to (`fleet.*`): a visit goes to one that
+  /// answers; one silent for fleet.ugv_timeout_s is out of the plan until it answers again.
+  UgvFleetParams fleet;
   /// The drain gauge (`drainage.*`): whether a refill filled the pot, and the water before it.
   struct Drainage {
     bool enabled = true;

@@ -165,7 +165,7 @@ class Store {
  public:
   /// 1: the registry, visits, measurements, assessments, decisions, missions, irrigations,
   /// water log. 2: + modality_offsets (the assessment's per-container history offsets).
-  static constexpr int kSchemaVersion = 7;
+  static constexpr int kSchemaVersion = 8;
 
   /// Opens (creating when needed) the database at `path` (":memory:" for tests).
   explicit Store(const std::string& path);
@@ -200,6 +200,10 @@ class Store {
   std::vector<VisitRow> visits(const std::string& container_id = "") const;
   /// Visits still "running" (interrupted by a crash).
   std::vector<VisitRow> unfinished_visits() const;
+  /// The UGV a visit was dispatched to (a fleet member's ugv_id); none for visits recorded
+  /// before schema v8.
+  void set_visit_ugv(const std::string& visit_id, const std::string& ugv_id);
+  std::optional<std::string> visit_ugv(const std::string& visit_id) const;
 
   /// kind: "soil_surface", "sample", "probe"; payload is JSON.
   void add_measurement(const std::string& visit_id, const std::string& kind,

@@ -218,6 +218,12 @@ class Visit {
   /// commands of a safe abandonment.
   std::vector<Command> on_tick(double now_s);
 
+  /// The visit's UGV stopped answering during the fetch. A UGV reports a container as carried
+  /// only once its fetch ended, so the container is still in its slot: the visit fails with
+  /// `why` (nothing more is sent) and the container can be fetched by another UGV. Only
+  /// during Fetch (std::logic_error otherwise: past it the container is on that UGV).
+  void lose_vehicle(const std::string& why);
+
   VisitStep step() const { return step_; }
   bool finished() const { return step_ == VisitStep::Done; }
   /// "completed", "abandoned" (container returned without a full sample) or "failed"
