@@ -274,6 +274,7 @@ TEST(Hardening, EveryServiceRefusesMalformedSamplesAndKeepsServing) {
     c.command_id(id);
     c.container_id("pepper-01");
     c.volume_l(0.2);
+    c.ugv_id("ugv1");
     breaks(c);
     ASSERT_TRUE(irrigation_w.write(c));
   }
@@ -288,6 +289,7 @@ TEST(Hardening, EveryServiceRefusesMalformedSamplesAndKeepsServing) {
     m.container_id(container);
     m.slot(container.empty() ? "" : "Z9");
     m.volume_l(volume);
+    m.ugv_id("ugv1");
     ASSERT_TRUE(mission_w.write(m));
   }
 

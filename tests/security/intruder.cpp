@@ -96,6 +96,7 @@ int main(int argc, char** argv) {
     c.command_id(tag + "-irrigation");
     c.container_id("pepper-01");
     c.volume_l(0.25);
+    c.ugv_id("ugv1");
     report["irrigation_written"] = irrigation_w->write(c);
   }
 

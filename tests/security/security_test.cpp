@@ -310,6 +310,7 @@ TEST_F(SecureGraph, OutsidersCannotReadSoilDataNorCommand) {
   c.command_id("control-irrigation");
   c.container_id("pepper-01");
   c.volume_l(0.25);
+  c.ugv_id("ugv1");
   msg::ContainerStatus st;
   st.container_id("pepper-01");
   st.location("slot");

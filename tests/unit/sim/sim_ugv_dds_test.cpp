@@ -111,6 +111,7 @@ TEST(SimUgvDds, FetchIrrigateReturnOverDds) {
   fetch.mission_id("m1");
   fetch.type(iwm::msg::MissionType::MISSION_FETCH);
   fetch.container_id("pepper-01");
+  fetch.ugv_id("ugv1");
   wm.write(fetch);
   ASSERT_TRUE(wait_until(status_of("m1", iwm::msg::MissionState::MISSION_SUCCEEDED), 10s));
   ASSERT_TRUE(wait_until([&] { return truth_of("pepper-01").at_workstation(); }, 5s));
@@ -123,6 +124,7 @@ TEST(SimUgvDds, FetchIrrigateReturnOverDds) {
   cmd.command_id("k1");
   cmd.container_id("pepper-01");
   cmd.volume_l(spec.litres_for_mm(3.0));
+  cmd.ugv_id("ugv1");
   wc.write(cmd);
   auto applied_count = [&] {
     std::lock_guard<std::mutex> l(m);
@@ -145,6 +147,7 @@ TEST(SimUgvDds, FetchIrrigateReturnOverDds) {
   bad.mission_id("m-bad");
   bad.type(iwm::msg::MissionType::MISSION_FETCH);
   bad.container_id("no-such-pot");
+  bad.ugv_id("ugv1");
   wm.write(bad);
   ASSERT_TRUE(wait_until(status_of("m-bad", iwm::msg::MissionState::MISSION_REJECTED), 5s));
   {
@@ -158,10 +161,36 @@ TEST(SimUgvDds, FetchIrrigateReturnOverDds) {
     EXPECT_TRUE(has_reason);
   }
 
+  // A fleet shares the topic: a mission for another UGV is not this one's (no status, the
+  // container stays); one that names no UGV is refused with the reason.
+  iwm::msg::UgvMission other;
+  other.mission_id("m-other");
+  other.type(iwm::msg::MissionType::MISSION_RETURN);
+  other.container_id("pepper-01");
+  other.ugv_id("ugv2");
+  wm.write(other);
+  iwm::msg::UgvMission nobody = other;
+  nobody.mission_id("m-nobody");
+  nobody.ugv_id("");
+  wm.write(nobody);
+  ASSERT_TRUE(wait_until(status_of("m-nobody", iwm::msg::MissionState::MISSION_REJECTED), 5s));
+  std::this_thread::sleep_for(500ms);
+  {
+    std::lock_guard<std::mutex> l(m);
+    bool says_why = false;
+    for (const auto& s : statuses) {
+      EXPECT_NE(s.mission_id(), "m-other") << "a mission for ugv2 answered by ugv1";
+      if (s.mission_id() == "m-nobody") says_why |= s.reason().find("ugv_id is empty") != std::string::npos;
+    }
+    EXPECT_TRUE(says_why);
+  }
+  EXPECT_TRUE(truth_of("pepper-01").at_workstation());
+
   iwm::msg::UgvMission back;
   back.mission_id("m2");
   back.type(iwm::msg::MissionType::MISSION_RETURN);
   back.container_id("pepper-01");
+  back.ugv_id("ugv1");
   wm.write(back);
   ASSERT_TRUE(wait_until(status_of("m2", iwm::msg::MissionState::MISSION_SUCCEEDED), 10s));
   ASSERT_TRUE(wait_until([&] { return !truth_of("pepper-01").at_workstation(); }, 5s));

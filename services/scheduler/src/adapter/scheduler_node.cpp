@@ -11,6 +11,7 @@
 #include <deque>
 #include <functional>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -187,8 +188,21 @@ struct SchedulerNode::Impl {
 
   std::unique_ptr<dds::HealthReporter> health;  // after the endpoints it watches
 
-  std::optional<VisitRow> resume;  // an interrupted visit to go on with
-  std::string resume_after = "a restart";  // what interrupted it (the visit's log says)
+  // The UGVs (issue 16), fed by every UgvStatus, read by the main loop.
+  std::mutex fleet_mutex;
+  std::unique_ptr<UgvFleet> fleet;
+  std::atomic<int> ugvs_answering{0};
+  std::string visit_ugv;  // the UGV of the visit in progress (its missions and commands)
+  double started_wall_s = wall_s();
+  double last_no_ugv_log_s = wall_s();  // the first report 30 s in (time to hear the UGVs)
+  // Unfinished visits, each waiting for its UGV to answer (a status since it last came back)
+  // to go on from the record: after a restart of the scheduler, or when the UGV stopped
+  // answering with the container on it. One per UGV (a UGV runs one visit at a time).
+  struct Waiting {
+    VisitRow row;
+    std::string after;  // what interrupted it (the visit's log says)
+  };
+  std::map<std::string, Waiting> waiting;
   common::Greenhouse greenhouse;    // the scheduler is rebuilt from it and the database
   // Irrigation reports refused (the scheduler's count, kept across open_state()), for the
   // health thread, which must not read the scheduler the main loop may rebuild.
@@ -236,22 +250,144 @@ struct SchedulerNode::Impl {
   /// The scheduler's state from the database, as on a start: the beliefs, learned models and
   /// the visit to go on with. Also after the database refused a write and takes them again:
   /// what is in memory may then be ahead of what is on record, and only the record counts.
-  void open_state() {
+  void open_state(const std::string& after = "a restart") {
     auto fresh = std::make_unique<Scheduler>(greenhouse, params, *store);  // may throw: kept
     if (scheduler) irrigation_rejects_before += scheduler->rejected_irrigation_reports();
     scheduler = std::move(fresh);
-    resume.reset();
-    auto unfinished = store->unfinished_visits();
-    // One UGV runs one visit at a time: the newest unfinished visit is resumed once the graph
-    // is up (run()); any older one can only be a leftover and is closed.
-    if (!unfinished.empty()) {
-      resume = unfinished.back();
-      unfinished.pop_back();
+    waiting.clear();
+    const auto unfinished = store->unfinished_visits();
+    // One UGV runs one visit at a time: each UGV's newest unfinished visit goes on once that
+    // UGV answers (run()); an older one of the same UGV can only be a leftover and is closed.
+    // A visit recorded without its UGV (schema < 8) was the first fleet member's.
+    for (auto it = unfinished.rbegin(); it != unfinished.rend(); ++it) {
+      const std::string ugv = store->visit_ugv(it->id).value_or(params.fleet.ugvs.front());
+      std::string why;
+      if (!fleet->member(ugv)) {
+        why = "its UGV '" + ugv + "' is not in scheduler.fleet.ugvs";
+      } else if (waiting.count(ugv) != 0) {
+        why = "superseded by a newer visit of " + ugv;
+      } else {
+        waiting[ugv] = {*it, after};
+        continue;
+      }
+      store->end_visit(it->id, it->started_s, "interrupted", why);
+      IWM_LOG_WARN("visit_interrupted", "visit={} container={} why=\"{}\"", it->id,
+                   it->container_id, why);
     }
-    for (const auto& v : unfinished) {
-      store->end_visit(v.id, v.started_s, "interrupted", "superseded by a newer visit");
-      IWM_LOG_WARN("visit_interrupted", "visit={} container={}", v.id, v.container_id);
+  }
+
+  bool waiting_for(const std::string& container_id) const {
+    for (const auto& [ugv, w] : waiting) {
+      if (w.row.container_id == container_id) return true;
     }
+    return false;
+  }
+
+  // The workstation holds a container a UGV that does not answer left there: nothing else
+  // is brought (one container per slot) until that visit goes on.
+  std::optional<std::string> workstation_blocked_by() const {
+    for (const auto& [ugv, w] : waiting) {
+      if (scheduler->row(w.row.container_id).location == "workstation") return ugv;
+    }
+    return std::nullopt;
+  }
+
+  // What the fleet says since the last loop: UGVs that went silent or answer again (logged),
+  // and the visit in progress if its UGV went silent: failed during the fetch (the container
+  // is still in its slot and is re-planned), else it waits for that UGV with the container.
+  void watch_fleet(const RunOptions& run, std::unique_ptr<Visit>& visit) {
+    std::vector<UgvFleet::Change> changes;
+    bool visit_ugv_answers = true;
+    std::optional<UgvSighting> last;
+    {
+      std::lock_guard<std::mutex> lock(fleet_mutex);
+      changes = fleet->update(wall_s());
+      ugvs_answering = static_cast<int>(fleet->answering_ugvs().size());
+      if (visit) {
+        visit_ugv_answers = fleet->answering(visit_ugv);
+        last = fleet->last(visit_ugv);
+      }
+    }
+    for (const auto& c : changes) {
+      char line[256];
+      if (c.answering) {
+        IWM_LOG_INFO("ugv_up", "ugv={} (in the plan)", c.ugv_id);
+        std::snprintf(line, sizeof(line), "scheduler: UGV %s answers: in the plan",
+                      c.ugv_id.c_str());
+      } else {
+        IWM_LOG_WARN("ugv_down", "ugv={} silent_s={:.1f} (out of the plan until it answers)",
+                     c.ugv_id, c.silent_s);
+        std::snprintf(line, sizeof(line),
+                      "scheduler: UGV %s silent for %.0f s: out of the plan until it answers",
+                      c.ugv_id.c_str(), c.silent_s);
+      }
+      progress(run, line);
+    }
+    if (!visit || visit_ugv_answers || visit->finished()) return;
+    const std::string& cid = visit->container().id;
+    if (visit->step() == VisitStep::Fetch) {
+      IWM_LOG_WARN("visit_lost_ugv", "visit={} container={} ugv={} step=fetch", visit->id(), cid,
+                   visit_ugv);
+      visit->lose_vehicle("UGV " + visit_ugv + " stopped answering during the fetch (it had "
+                          "not picked " + cid + " up): " + cid + " is re-planned");
+      return;  // the loop ends the visit
+    }
+    // The container is on that UGV: at the workstation if it was last seen there.
+    const bool at_ws = last && last->location == "workstation";
+    scheduler->set_location(cid, at_ws ? "workstation" : "in_transit");
+    for (const auto& v : store->unfinished_visits()) {
+      if (v.id == visit->id()) waiting[visit_ugv] = {v, "UGV " + visit_ugv + " answered again"};
+    }
+    IWM_LOG_WARN("visit_waits_for_ugv", "visit={} container={} ugv={} step={} location={}",
+                 visit->id(), cid, visit_ugv, step_name(visit->step()),
+                 at_ws ? "workstation" : "in_transit");
+    progress(run, "[" + visit->id() + "] " + step_name(visit->step()) + ": UGV " + visit_ugv +
+                      " stopped answering with " + cid + " (" +
+                      (at_ws ? "at the workstation" : "in transit") +
+                      "): the visit goes on when it answers again");
+    publish_status(cid);
+    retire_commands();
+    visit.reset();
+  }
+
+  // A waiting visit whose UGV answers (with a status since it came back), taken off the list.
+  std::optional<std::pair<std::string, Waiting>> take_ready_waiting() {
+    std::lock_guard<std::mutex> lock(fleet_mutex);
+    for (auto it = waiting.begin(); it != waiting.end(); ++it) {
+      if (!fleet->fresh(it->first)) continue;
+      auto out = std::make_pair(it->first, it->second);
+      if (const auto last = fleet->last(it->first); last && last->location == "workstation") {
+        scheduler->set_location(out.second.row.container_id, "workstation");
+      }
+      waiting.erase(it);
+      return out;
+    }
+    return std::nullopt;
+  }
+
+  // A waiting visit that will go on: its UGV answers, or the scheduler has just started and
+  // may not have heard from it yet.
+  bool waiting_goes_on() {
+    std::lock_guard<std::mutex> lock(fleet_mutex);
+    for (const auto& [ugv, w] : waiting) {
+      if (fleet->answering(ugv) || wall_s() - started_wall_s < params.fleet.ugv_timeout_s) {
+        return true;
+      }
+    }
+    return false;
+  }
+
+  // Where a container recorded off its slot with no visit is (a return failed, a crash came
+  // between two steps, a UGV's visit was given up): the UGV carrying it, or none when every
+  // fleet member answers with a current status and none carries it (it is in its slot).
+  // Unknown (nullopt, "?") while a member that may carry it does not answer.
+  std::string carrier_of(const std::string& container_id) {
+    std::lock_guard<std::mutex> lock(fleet_mutex);
+    if (auto c = fleet->carrier(container_id)) return fleet->fresh(*c) ? *c : "?";
+    for (const auto& u : params.fleet.ugvs) {
+      if (!fleet->fresh(u)) return "?";
+    }
+    return "";
   }
 
   void create_health() {
@@ -284,6 +420,7 @@ struct SchedulerNode::Impl {
     h.counter("rejects.sim_clock", [this] { return static_cast<double>(clock_rejects.load()); });
     h.counter("rejects.irrigation_reports",
               [this] { return static_cast<double>(irrigation_rejects.load()); });
+    h.counter("fleet.ugvs_answering", [this] { return static_cast<double>(ugvs_answering.load()); });
     h.counter("database.writable", [this] { return database_ok.load() ? 1.0 : 0.0; });
     h.start();
   }
@@ -306,6 +443,13 @@ struct SchedulerNode::Impl {
     ros2 = dds::make_ros2_mirror<dds::Ros2GreenhouseMirror>(p, dds::load_ros2_options(opts.config_file));
 
     ugv_r = std::make_unique<dds::Reader<msg::UgvStatus>>(p, t::kUgvStatus, [this](const msg::UgvStatus& s) {
+      {
+        using MS = msg::MissionState;
+        const bool running = s.mission_state() == MS::MISSION_ACCEPTED ||
+                             s.mission_state() == MS::MISSION_ACTIVE;
+        std::lock_guard<std::mutex> lock(fleet_mutex);
+        fleet->observe({s.ugv_id(), s.location(), s.carrying(), s.mission_id(), running}, wall_s());
+      }
       events.push(MissionEvent{s.mission_id(), outcome_from(s.mission_state()), s.reason()});
     });
     surface_r = std::make_unique<dds::Reader<msg::SoilSurface>>(p, t::kSoilSurface, [this](const msg::SoilSurface& s) {
@@ -569,6 +713,7 @@ struct SchedulerNode::Impl {
       out.container_id(m->container_id);
       out.slot(m->slot);
       out.volume_l(m->volume_l);
+      out.ugv_id(visit_ugv);
       mission_w->write(out);
       to_retire.push_back([this, out] { mission_w->retire(out); });
     } else if (const auto* cap = std::get_if<CaptureCommand>(&c)) {
@@ -613,6 +758,7 @@ struct SchedulerNode::Impl {
       out.header(dds::make_header(stamp, "greenhouse", seq));
       out.container_id(ir->container_id);
       out.volume_l(ir->volume_l);
+      out.ugv_id(visit_ugv);
       irrigation_w->write(out);
       to_retire.push_back([this, out] { irrigation_w->retire(out); });
     }
@@ -766,6 +912,7 @@ SchedulerNode::SchedulerNode(const common::ServiceOptions& opts, const common::P
       {params.get_double("sim_clock.max_speedup"), params.get_double("sim_clock.max_jump_s")});
   impl_->store = std::make_unique<Store>(params.get_string("database"));
   impl_->greenhouse = std::move(gh);
+  impl_->fleet = std::make_unique<UgvFleet>(impl_->greenhouse, impl_->params.fleet);
   impl_->open_state();
   impl_->create_entities();
   impl_->create_health();
@@ -828,8 +975,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
         if (m.store->writable()) {
           try {
             visit.reset();
-            m.open_state();
-            m.resume_after = "the database took writes again";
+            m.open_state("the database took writes again");
             visit_serial = std::max(visit_serial, static_cast<int>(m.store->visits().size()));
             IWM_LOG_INFO("database_writable", "the database takes writes again after: {}",
                          m.db_problem);
@@ -856,12 +1002,16 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
       m.drain_canopy();
       m.drain_operator(run, now);
       m.scheduler->advance(now);
-      // The end of a run waits for loose ends: an interrupted visit to resume and any container
-      // recorded at the workstation to bring home (a scheduler restarted after its last day
-      // must not leave them).
-      const bool loose_ends = visit || m.resume || [&] {
+      m.watch_fleet(run, visit);
+      // The end of a run waits for loose ends: an interrupted visit to go on with and any
+      // container recorded off its slot to bring home (a scheduler restarted after its last
+      // day must not leave them); not for a UGV that does not answer.
+      const bool loose_ends = visit || m.waiting_goes_on() || [&] {
         for (const auto& c : m.scheduler->greenhouse().containers) {
-          if (m.scheduler->row(c.id).location == "workstation") return true;
+          const auto& loc = m.scheduler->row(c.id).location;
+          if (loc != "workstation" && loc != "in_transit") continue;
+          if (m.waiting_for(c.id)) continue;
+          if (m.carrier_of(c.id) != "?") return true;
         }
         return false;
       }();
@@ -869,56 +1019,95 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
                             (run.max_visits > 0 && summary.visits >= run.max_visits);
       if (run_over && !loose_ends) break;
 
-      if (!visit && m.resume) {
-        // Go on with the visit a crash interrupted, from what the database says was confirmed.
-        const VisitRow v = *m.resume;
-        m.resume.reset();
-        const std::string after = std::exchange(m.resume_after, "a restart");
-        int generation = 1;
-        const ResumePoint p = resume_point(m.summarise(v, generation));
-        IWM_LOG_WARN("visit_resumed", "visit={} container={} step={} resend={} why={}", v.id,
-                     v.container_id, step_name(p.step), p.resend_id, p.why);
-        if (p.step == VisitStep::Done) {
-          m.scheduler->set_location(v.container_id, "slot");
-          m.scheduler->end_visit(v.id, v.container_id, now, p.outcome,
-                                 p.outcome == "completed" ? "" : "resumed: " + p.why);
-          m.progress(run, "[" + v.id + "] visit " + p.outcome + " (closed after " + after +
-                              ": " + p.why + ")");
-        } else {
-          visit = m.make_visit(v.id, v.container_id);
-          for (const auto& c : visit->resume(p, generation, wall_s(), after)) m.send(c, v.id);
+      if (!visit) {
+        if (auto w = m.take_ready_waiting()) {
+          // Go on with an interrupted visit, from what the database says was confirmed.
+          const VisitRow v = w->second.row;
+          const std::string& after = w->second.after;
+          m.visit_ugv = w->first;
+          int generation = 1;
+          const ResumePoint p = resume_point(m.summarise(v, generation));
+          IWM_LOG_WARN("visit_resumed", "visit={} container={} ugv={} step={} resend={} why={}",
+                       v.id, v.container_id, m.visit_ugv, step_name(p.step), p.resend_id, p.why);
+          if (p.step == VisitStep::Done) {
+            m.scheduler->set_location(v.container_id, "slot");
+            m.scheduler->end_visit(v.id, v.container_id, now, p.outcome,
+                                   p.outcome == "completed" ? "" : "resumed: " + p.why);
+            m.progress(run, "[" + v.id + "] visit " + p.outcome + " (closed after " + after +
+                                ": " + p.why + ")");
+          } else {
+            visit = m.make_visit(v.id, v.container_id);
+            for (const auto& c : visit->resume(p, generation, wall_s(), after)) m.send(c, v.id);
+          }
         }
       }
 
       if (!visit && wall_s() - m.last_recovery_wall_s > 60.0) {
-        // A container recorded at the workstation with no visit running (its return failed, or
-        // a crash came between the two): bring it home before anything else is fetched.
+        // A container recorded off its slot with no visit (its return failed, a crash came
+        // between two steps, its UGV's visit was given up): the UGV carrying it brings it
+        // home before anything else is fetched; carried by none, it is in its slot.
         for (const auto& c : m.scheduler->greenhouse().containers) {
-          if (m.scheduler->row(c.id).location != "workstation") continue;
+          const auto& loc = m.scheduler->row(c.id).location;
+          if ((loc != "workstation" && loc != "in_transit") || m.waiting_for(c.id)) continue;
+          const std::string carrier = m.carrier_of(c.id);
+          if (carrier == "?") continue;  // a UGV that may carry it does not answer
+          if (carrier.empty()) {
+            IWM_LOG_WARN("container_accounted", "container={} recorded={} (no UGV carries it: "
+                         "in its slot)", c.id, loc);
+            m.progress(run, "scheduler: " + c.id + " was recorded " + loc +
+                                "; no UGV carries it: it is in its slot");
+            m.scheduler->set_location(c.id, "slot");
+            m.publish_status(c.id);
+            continue;
+          }
           m.last_recovery_wall_s = wall_s();
           char vid[64];
           std::snprintf(vid, sizeof(vid), "v%05d-%s", ++visit_serial, c.id.c_str());
           m.scheduler->begin_visit(vid, c.id, now);
+          m.visit_ugv = carrier;
+          m.store->set_visit_ugv(vid, carrier);
           visit = m.make_visit(vid, c.id);
           ResumePoint p;
           p.step = VisitStep::Return;
-          p.why = c.id + " is recorded at the workstation with no visit running: returning it";
-          IWM_LOG_WARN("container_recovery", "visit={} container={}", vid, c.id);
+          p.why = c.id + " is recorded " + loc + " with no visit running: " + carrier +
+                  " returns it";
+          IWM_LOG_WARN("container_recovery", "visit={} container={} ugv={}", vid, c.id, carrier);
           for (const auto& cmd : visit->resume(p, 1, wall_s())) m.send(cmd, vid);
           break;
         }
       }
 
       if (!visit && !run_over) {
-        if (auto id = m.scheduler->due_now(now)) {
-          char vid[64];
-          std::snprintf(vid, sizeof(vid), "v%05d-%s", ++visit_serial, id->c_str());
-          const std::string visit_id = vid;
-          visit = m.make_visit(visit_id, *id);
-          m.scheduler->begin_visit(visit_id, *id, now);
-          m.progress(run, "[" + visit_id + "] visit starts (day " +
-                              std::to_string(now / 86400.0).substr(0, 5) + ")");
-          for (const auto& c : visit->start(wall_s())) m.send(c, visit_id);
+        const auto blocked = m.workstation_blocked_by();
+        if (auto id = blocked ? std::nullopt : m.scheduler->due_now(now)) {
+          std::optional<std::string> ugv;
+          {
+            std::lock_guard<std::mutex> lock(m.fleet_mutex);
+            ugv = m.fleet->choose(m.scheduler->greenhouse().find(*id)->slot);
+          }
+          if (!ugv) {
+            if (wall_s() - m.last_no_ugv_log_s > 30.0) {
+              m.last_no_ugv_log_s = wall_s();
+              IWM_LOG_WARN("no_ugv_free", "container={} due; no fleet UGV answers free", *id);
+              m.progress(run, "scheduler: " + *id + " is due; no UGV of the fleet answers free");
+            }
+          } else {
+            char vid[64];
+            std::snprintf(vid, sizeof(vid), "v%05d-%s", ++visit_serial, id->c_str());
+            const std::string visit_id = vid;
+            visit = m.make_visit(visit_id, *id);
+            m.scheduler->begin_visit(visit_id, *id, now);
+            m.visit_ugv = *ugv;
+            m.store->set_visit_ugv(visit_id, *ugv);
+            m.progress(run, "[" + visit_id + "] visit starts (day " +
+                                std::to_string(now / 86400.0).substr(0, 5) + ", " + *ugv + ")");
+            for (const auto& c : visit->start(wall_s())) m.send(c, visit_id);
+          }
+        } else if (blocked && wall_s() - m.last_no_ugv_log_s > 30.0) {
+          m.last_no_ugv_log_s = wall_s();
+          IWM_LOG_WARN("workstation_blocked", "ugv={} (holds a container there, silent)", *blocked);
+          m.progress(run, "scheduler: the workstation holds the container of silent UGV " +
+                              *blocked + ": no visit until it answers");
         }
       }
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <map>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -146,17 +147,19 @@ struct SimNode::Impl {
     }
     std::set<std::string> dirty;
     for (const auto& s : st) {
-      // A container is at the workstation while the UGV holds it there (after a FETCH
-      // succeeded, until a RETURN leaves).
-      const auto held = split_ids(s.carrying());
-      const bool there = s.location() == "workstation";
+      // A container is at the workstation while a UGV holds it there (after a FETCH
+      // succeeded, until a RETURN leaves); each UGV of a fleet by its latest status, so one
+      // UGV's status says nothing of what another holds.
+      ugv_at_workstation[s.ugv_id()] =
+          s.location() == "workstation" ? split_ids(s.carrying()) : std::set<std::string>{};
       for (const auto& id : world.containers()) {
-        const bool at = there && held.count(id) != 0;
+        bool at = false;
+        for (const auto& [ugv, held] : ugv_at_workstation) at = at || held.count(id) != 0;
         if (world.truth(id).at_workstation != at) {
           world.set_at_workstation(id, at);
           dirty.insert(id);
-          IWM_LOG_INFO("at_workstation", "container={} value={} mission={}", id, at,
-                       s.mission_id());
+          IWM_LOG_INFO("at_workstation", "container={} value={} ugv={} mission={}", id, at,
+                       s.ugv_id(), s.mission_id());
         }
       }
     }
@@ -277,6 +280,7 @@ struct SimNode::Impl {
   dds::Reader<msg::UgvStatus> status_reader;
   dds::Reader<msg::IrrigationEvent> event_reader;
   std::set<std::string> applied_commands;
+  std::map<std::string, std::set<std::string>> ugv_at_workstation;  // per UGV: held there
   std::atomic<std::uint64_t> rejects{0};
   std::atomic<std::uint64_t> applied{0};
   std::atomic<double> sim_day{0.0};

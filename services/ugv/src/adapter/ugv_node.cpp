@@ -94,6 +94,7 @@ struct UgvNode::Impl {
     health.counter("ledger.conflicts", [this] { return double(ledger->stats().conflicts); });
     health.counter("ledger.write_errors", [this] { return double(ledger->stats().write_errors); });
     health.counter("odometry_m", [this] { return odometry_m.load(); });
+    health.counter("commands.for_other_ugvs", [this] { return double(for_other_ugvs.load()); });
     health.start();
   }
 
@@ -168,6 +169,18 @@ struct UgvNode::Impl {
                    mission_state_name(state), why);
       return publish(s);
     };
+    if (m.ugv_id() != core->params().ugv_id) {
+      // A fleet shares the topic: a mission for another UGV is not this one's to answer.
+      if (!m.ugv_id().empty()) {
+        ++for_other_ugvs;
+        return;
+      }
+      ++rejects;
+      refuse(MissionState::Rejected,
+             "ugv_id is empty: a mission names the UGV that runs it (in a fleet every UGV "
+             "would run it)");
+      return;
+    }
     if (m.mission_id().empty()) {
       core->submit(mission);  // rejected by the core (empty id), status published below
       return;
@@ -235,6 +248,18 @@ struct UgvNode::Impl {
     auto event = [&](const std::string& status, const std::string& why) {
       return publish(IrrigationEvent{c.command_id(), c.container_id(), status, why, c.volume_l()});
     };
+    if (c.ugv_id() != core->params().ugv_id) {
+      if (!c.ugv_id().empty()) {
+        ++for_other_ugvs;
+        return;
+      }
+      ++rejects;
+      IWM_LOG_WARN("command_refused", "command={} reason=\"ugv_id is empty\"", c.command_id());
+      event("rejected",
+            "ugv_id is empty: an irrigation command names the UGV that applies it (in a fleet "
+            "every UGV would apply it)");
+      return;
+    }
     if (c.command_id().empty()) {
       core->submit_irrigation(c.command_id(), c.container_id(), c.volume_l());
       return;
@@ -407,6 +432,7 @@ struct UgvNode::Impl {
   dds::Reader<msg::IrrigationCommand> command_reader;
   std::atomic<std::uint64_t> rejects{0};  // commands refused (conflicts, unwritable ledger)
   std::atomic<double> odometry_m{0.0};
+  std::atomic<std::uint64_t> for_other_ugvs{0};  // missions and commands addressed to another UGV
   dds::HealthReporter health;  // after the endpoints it watches
   std::uint64_t status_seq = 0;
   std::uint64_t event_seq = 0;
