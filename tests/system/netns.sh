@@ -171,3 +171,21 @@ sys_wait_for() {
     sleep 0.2
   done
 }
+
+# sys_applied_once DB SIM_LOG: every irrigation the scheduler's database has as applied was
+# applied exactly once in the simulated world (its log), waiting up to 30 s for the world to
+# hear of the last ones (a lost event is repaired by the reliable protocol, possibly after the
+# scheduler ended). Sets SYS_DB_APPLIED (the command ids, sorted) or fails.
+sys_applied_once() {
+  local db="$1" sim_log="$2" sim_applied dups _
+  SYS_DB_APPLIED="$(sqlite3 "$db" "SELECT command_id FROM irrigations WHERE status='applied' ORDER BY command_id")"
+  for _ in $(seq 1 60); do
+    [ "$(sed -n 's/.*irrigation_applied.*command=\([^ ]*\).*/\1/p' "$sim_log" | sort -u)" = "$SYS_DB_APPLIED" ] && break
+    sleep 0.5
+  done
+  sim_applied="$(sed -n 's/.*irrigation_applied.*command=\([^ ]*\).*/\1/p' "$sim_log" | sort)"
+  dups="$(echo "$sim_applied" | uniq -d)"
+  [ -z "$dups" ] || sys_fail "irrigation applied twice in the world: $dups"
+  [ "$SYS_DB_APPLIED" = "$sim_applied" ] ||
+    sys_fail "irrigations in the database ($SYS_DB_APPLIED) differ from the world's ($sim_applied)"
+}

@@ -143,20 +143,9 @@ assessments="$(q "SELECT COUNT(*) FROM assessments")"
 sys_log "database: $completed visits completed, $surfaces soil surfaces ok, $assessments assessments"
 
 # Irrigation: each command applied exactly once, by the UGV and in the simulated world.
-db_applied="$(q "SELECT command_id FROM irrigations WHERE status='applied' ORDER BY command_id")"
-sim_applied_now() { sed -n 's/.*irrigation_applied.*command=\([^ ]*\).*/\1/p' "$SYS_DIR/ws/sim.log" | sort; }
-# The world (on the workstation side) hears of the last irrigation over the lossy link: a lost
-# event is repaired by the reliable protocol after a heartbeat, possibly after the scheduler
-# ended. Eventually it must be there, once.
-for _ in $(seq 1 60); do
-  [ "$(sim_applied_now | sort -u)" = "$db_applied" ] && break
-  sleep 0.5
-done
-sim_applied="$(sim_applied_now)"
-dups="$(echo "$sim_applied" | uniq -d)"
-[ -z "$dups" ] || sys_fail "irrigation applied twice in the world: $dups"
-[ "$db_applied" = "$sim_applied" ] ||
-  sys_fail "irrigations in the database ($db_applied) differ from the world's ($sim_applied)"
+# The world (on the workstation side) hears of the last irrigation over the lossy link.
+sys_applied_once "$db" "$SYS_DIR/ws/sim.log"
+db_applied="$SYS_DB_APPLIED"
 ugv_exec="$(grep -E "irrigation_event .*status=applied" "$SYS_DIR/ugv/ugv.log" | wc -l)"
 ugv_dup="$(grep -c "command_duplicate" "$SYS_DIR/ugv/ugv.log")"
 n_applied="$(echo -n "$db_applied" | grep -c . || true)"
