@@ -28,7 +28,7 @@ set_tests_properties(system.two_host.loss10 system.two_host.cut10s PROPERTIES
 # Fleet (issue 16): two UGVs (ugv1 on the UGV host, ugv2 on the workstation), ugv1 killed in
 # the middle of a return with the container on board and started again; domain 206.
 add_test(NAME system.fleet.ugv_killed
-         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/fleet.sh" --domain 206 --visits 4
+         COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/fleet.sh" --domain 206 --visits 3
                  --build-dir "${PROJECT_BINARY_DIR}")
 set_tests_properties(system.fleet.ugv_killed PROPERTIES
   LABELS system TIMEOUT 600 RUN_SERIAL TRUE SKIP_RETURN_CODE 77

@@ -4,18 +4,24 @@
 #   workstation host: sim camera soil_surface arm probe, the UGV "ugv2" and the scheduler
 #                     (scheduler.fleet.ugvs [ugv1, ugv2], fleet.ugv_timeout_s 5)
 #   UGV host:         the UGV "ugv1", every packet to and from it over the veth
-# ugv1 runs the first visit and is killed with SIGKILL in the middle of its return, the
-# container on board; it is started again (same ledger) 25 s later.
+# ugv1 runs the first visit and is killed with SIGKILL in the middle of one of its missions;
+# it is started again (same ledger) 15 s later.
 #
-#   tests/system/fleet.sh --domain N --build-dir DIR [--visits K]
+#   tests/system/fleet.sh --domain N --build-dir DIR [--visits K] [--kill-in return|fetch]
 #
-# Passes when: the scheduler takes ugv1 out of the plan (ugv_down) and its visit waits for it
-# with the container; the visits in between go to ugv2; when ugv1 answers again its visit goes
-# on and the container is brought back to its slot by ugv1 (the return interrupted by the kill
-# is not run twice: a new return is sent); the run completes K visits; every container ends in
-# its slot in the scheduler's database and none at the workstation in the world; every
-# irrigation is applied exactly once (database, world, UGV logs); no UGV ran a mission or
-# command addressed to the other.
+# --kill-in return (default): killed during the visit's return, the container on board. Passes
+# when the scheduler takes ugv1 out of the plan (ugv_down) and its visit waits for it with the
+# container; the visits in between go to ugv2; when ugv1 answers again its visit goes on and
+# the container is brought back to its slot by ugv1 (the return interrupted by the kill is not
+# run twice: a new return is sent); the run completes K visits.
+# --kill-in fetch: killed during the visit's fetch (a UGV reports a container as carried only
+# once the fetch ended: it is still in its slot). Passes when that visit fails with the reason,
+# the container is re-planned and visited by ugv2, and ugv1 runs nothing of the failed visit
+# after its restart; the scheduler's exit status is 1 (one visit of K failed) with that visit
+# as its first failure.
+# Both: every container ends in its slot in the scheduler's database and none at the
+# workstation in the world; every irrigation is applied exactly once (database, world, UGV
+# logs); no UGV ran a mission or command addressed to the other.
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -25,17 +31,20 @@ root="$(cd "$here/../.." && pwd)"
 domain=206
 build_dir="${IWM_BUILD_DIR:-$root/build}"
 visits=4
-down_s=25
+down_s=15
+kill_in=return
 while [ $# -gt 0 ]; do
   case "$1" in
     --domain) domain="$2"; shift 2 ;;
     --build-dir) build_dir="$2"; shift 2 ;;
     --visits) visits="$2"; shift 2 ;;
-    -h|--help) sed -n '2,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --kill-in) kill_in="$2"; shift 2 ;;
+    -h|--help) sed -n '2,27p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "fleet: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
 
+case "$kill_in" in return|fetch) ;; *) echo "fleet: --kill-in return|fetch" >&2; exit 2 ;; esac
 sys_require_root
 sys_setup "flt$$" "$((domain - 180))"
 sys_log "namespaces $SYS_WS ($SYS_WS_IP) and $SYS_UGV ($SYS_UGV_IP), domain $domain, work dir $SYS_DIR"
@@ -82,31 +91,45 @@ sys_spawn "$SYS_WS" ws_launch "$root/deploy/launch.sh" --domain "$domain" --conf
 launch_pid="$SYS_PID_ws_launch"
 
 # The first visit goes to ugv1 (both at home: the fleet's first member). Kill it in the middle
-# of that visit's return, with the container on board.
-sys_wait_for "$SYS_DIR/ugv1_1.log" "mission_state mission=v[0-9]+-[^ ]*return[^ ]* type=RETURN state=ACTIVE" 300 "$launch_pid"
-sleep 1
-line="$(grep -m1 -E "mission_state mission=v[0-9]+-[^ ]*return[^ ]* type=RETURN state=ACTIVE" "$SYS_DIR/ugv1_1.log")"
-carried="$(echo "$line" | sed -n 's/.* carrying=\([^ ]*\).*/\1/p')"
+# of that visit's return (the container on board) or fetch.
+mission="$(echo "$kill_in" | tr a-z A-Z)"
+active_re="mission_state mission=v[0-9]+-[^ ]*$kill_in[^ ]* type=$mission state=ACTIVE"
+sys_wait_for "$SYS_DIR/ugv1_1.log" "$active_re" 300 "$launch_pid"
+[ "$kill_in" = return ] && sleep 0.3
+line="$(grep -m1 -E "$active_re" "$SYS_DIR/ugv1_1.log")"
 first_visit="$(echo "$line" | sed -n 's/.*mission=\(v[0-9]*-[^/]*\)\/.*/\1/p')"
-[ -n "$carried" ] && [ -n "$first_visit" ] || sys_fail "cannot read the return of ugv1: $line"
-grep -q "mission=$first_visit/[^ ]*return[^ ]* type=RETURN state=SUCCEEDED" "$SYS_DIR/ugv1_1.log" &&
-  sys_fail "the return of $first_visit ended before the kill (too fast to test)"
+first_container="${first_visit#v*-}"
+carried="$(echo "$line" | sed -n 's/.* carrying=\([^ ]*\).*/\1/p')"
+[ -n "$first_visit" ] || sys_fail "cannot read the mission of ugv1: $line"
+[ "$kill_in" = fetch ] || [ -n "$carried" ] || sys_fail "ugv1 carries nothing on its return: $line"
+grep -q "mission=$first_visit/[^ ]*$kill_in[^ ]* type=$mission state=SUCCEEDED" "$SYS_DIR/ugv1_1.log" &&
+  sys_fail "the $kill_in of $first_visit ended before the kill (too fast to test)"
 kill -KILL -- "-$ugv1_pid"
-wait "$ugv1_pid" 2>/dev/null  # (reaped here, so the shell does not report it "Killed")
+{ wait "$ugv1_pid"; } 2>/dev/null  # reaped here, so the shell does not report it "Killed"
 killed_at="$(date +%s)"
-sys_log "ugv1 killed with SIGKILL during the return of $first_visit, carrying $carried"
+sys_log "ugv1 killed with SIGKILL during the $kill_in of $first_visit (carrying: ${carried:-nothing})"
 
 sched_log="$SYS_DIR/ws_launch.log"
 sys_wait_for "$sched_log" "UGV ugv1 silent for" 30 "$launch_pid"
-sys_wait_for "$sched_log" "\\[$first_visit\\] return: UGV ugv1 stopped answering with $carried" 10 "$launch_pid"
-sys_log "the scheduler took ugv1 out of the plan; $first_visit waits for it"
+if [ "$kill_in" = return ]; then
+  sys_wait_for "$sched_log" "\\[$first_visit\\] return: UGV ugv1 stopped answering with $carried" 10 "$launch_pid"
+  sys_log "the scheduler took ugv1 out of the plan; $first_visit waits for it"
+else
+  sys_wait_for "$sched_log" "\\[$first_visit\\] visit failed: UGV ugv1 stopped answering during the fetch" 10 "$launch_pid"
+  sys_log "the scheduler took ugv1 out of the plan; $first_visit failed, $first_container is re-planned"
+fi
 # The next visit goes to ugv2 while ugv1 is down.
 sys_wait_for "$sched_log" "visit starts \\(day [0-9.]+, ugv2\\)" 120 "$launch_pid"
 sys_log "a visit started with ugv2"
 while [ $(($(date +%s) - killed_at)) -lt "$down_s" ]; do sleep 0.5; done
 start_ugv1
-sys_wait_for "$SYS_DIR/ugv1_2.log" "state_restored.*carrying=$carried" 60 "$ugv1_pid"
-sys_log "ugv1 started again: it says it carries $carried"
+if [ "$kill_in" = return ]; then
+  sys_wait_for "$SYS_DIR/ugv1_2.log" "state_restored.*carrying=$carried" 60 "$ugv1_pid"
+  sys_log "ugv1 started again: it says it carries $carried"
+else
+  sys_wait_for "$SYS_DIR/ugv1_2.log" "ready.*ugv_id=ugv1" 60 "$ugv1_pid"
+  sys_log "ugv1 started again"
+fi
 
 deadline=$((SECONDS + 400))
 while kill -0 "$launch_pid" 2>/dev/null; do
@@ -115,30 +138,47 @@ while kill -0 "$launch_pid" 2>/dev/null; do
 done
 wait "$launch_pid"
 rc=$?
-[ $rc -eq 0 ] || sys_fail "the workstation side (services + scheduler) exited with $rc"
+if [ "$kill_in" = return ]; then
+  [ $rc -eq 0 ] || sys_fail "the workstation side (services + scheduler) exited with $rc"
+else
+  [ $rc -eq 1 ] || sys_fail "the workstation side exited with $rc (1 expected: one visit failed)"
+  grep -q "summary: .* 1 failed, .*first failure: $first_visit: UGV ugv1 stopped answering during the fetch" "$sched_log" ||
+    sys_fail "the scheduler's summary does not name $first_visit's lost fetch as its only failure"
+fi
 sys_log "scheduler run finished"
 
 # --- checks ---
 q() { sqlite3 "$db" "$1"; }
 grep -q "UGV ugv1 answers: in the plan" "$sched_log" || sys_fail "the scheduler never counted ugv1 back in"
-grep -qE "\\[$first_visit\\] .*resumed after UGV ugv1 answered again" "$sched_log" ||
-  sys_fail "$first_visit did not go on when ugv1 answered again"
-status="$(q "SELECT status FROM visits WHERE id='$first_visit'")"
-[ "$status" = completed ] || sys_fail "$first_visit ended '$status', not completed"
 [ "$(q "SELECT ugv_id FROM visit_ugvs WHERE visit_id='$first_visit'")" = ugv1 ] ||
   sys_fail "$first_visit is not recorded as ugv1's"
-# Its container was brought back by ugv1: the interrupted return answered "not run again" from
-# the ledger, a new one ran and succeeded.
-grep -qE "mission_refused mission=$first_visit/[^ ]*return[^ ]* state=FAILED reason=\"interrupted by a restart" "$SYS_DIR/ugv1_2.log" ||
-  sys_fail "ugv1 did not answer the interrupted return from its ledger"
-grep -qE "mission=$first_visit/r[0-9]+\\.[^ ]*return[^ ]* type=RETURN state=SUCCEEDED" "$SYS_DIR/ugv1_2.log" ||
-  sys_fail "ugv1 did not bring $carried back"
-sys_log "$first_visit went on with ugv1 after its restart; $carried is back in its slot"
+status="$(q "SELECT status FROM visits WHERE id='$first_visit'")"
+if [ "$kill_in" = return ]; then
+  grep -qE "\\[$first_visit\\] .*resumed after UGV ugv1 answered again" "$sched_log" ||
+    sys_fail "$first_visit did not go on when ugv1 answered again"
+  [ "$status" = completed ] || sys_fail "$first_visit ended '$status', not completed"
+  # Its container was brought back by ugv1: the interrupted return answered "not run again"
+  # from the ledger, a new one ran and succeeded.
+  grep -qE "mission_refused mission=$first_visit/[^ ]*return[^ ]* state=FAILED reason=\"interrupted by a restart" "$SYS_DIR/ugv1_2.log" ||
+    sys_fail "ugv1 did not answer the interrupted return from its ledger"
+  grep -qE "mission=$first_visit/r[0-9]+\\.[^ ]*return[^ ]* type=RETURN state=SUCCEEDED" "$SYS_DIR/ugv1_2.log" ||
+    sys_fail "ugv1 did not bring $carried back"
+  sys_log "$first_visit went on with ugv1 after its restart; $carried is back in its slot"
+else
+  [ "$status" = failed ] || sys_fail "$first_visit ended '$status', not failed"
+  ! grep -q "mission=$first_visit/" "$SYS_DIR/ugv1_2.log" ||
+    sys_fail "ugv1 ran something of the failed $first_visit after its restart"
+  again="$(q "SELECT v.id FROM visits v JOIN visit_ugvs u ON u.visit_id=v.id WHERE v.container_id='$first_container' AND v.id!='$first_visit' AND v.status='completed' AND u.ugv_id='ugv2'")"
+  [ -n "$again" ] || sys_fail "$first_container was not visited again by ugv2"
+  sys_log "$first_visit failed; $first_container re-planned and visited by ugv2 ($again)"
+fi
 # The visits while ugv1 was down went to ugv2.
 by_ugv2="$(q "SELECT COUNT(*) FROM visit_ugvs u JOIN visits v ON v.id=u.visit_id WHERE u.ugv_id='ugv2' AND v.status='completed'")"
 [ "${by_ugv2:-0}" -ge 1 ] || sys_fail "no visit was completed by ugv2"
 completed="$(q "SELECT COUNT(*) FROM visits WHERE status='completed'")"
-[ "$completed" -ge "$visits" ] || sys_fail "$completed visits completed, expected $visits"
+expected=$visits
+[ "$kill_in" = fetch ] && expected=$((visits - 1))
+[ "$completed" -ge "$expected" ] || sys_fail "$completed visits completed, expected $expected"
 q "SELECT v.id, v.container_id, u.ugv_id, v.status FROM visits v LEFT JOIN visit_ugvs u ON u.visit_id=v.id ORDER BY v.started_s" |
   sed 's/^/  visit /'
 off="$(q "SELECT id || ':' || location FROM containers WHERE location!='slot'")"

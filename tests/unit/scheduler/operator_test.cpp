@@ -131,7 +131,9 @@ TEST(OperatorCommands, PauseSkipAndTheSchedulesPauseHoldVisitsBack) {
   EXPECT_NE(s.operator_hold(b, 0).find("skipped until day"), std::string::npos);
   for (const auto& v : s.plan(0, 86400)) {
     EXPECT_NE(v.container_id, a);
-    if (v.container_id == b) EXPECT_GE(v.start_s, 7200.0);
+    if (v.container_id == b) {
+      EXPECT_GE(v.start_s, 7200.0);
+    }
   }
   // The skip ends by itself; the pause holds until resumed.
   ASSERT_TRUE(s.due_now(7300).has_value());

@@ -118,3 +118,27 @@ TEST(UgvFleetConfig, ListsTheFleetAndRefusesAMalformedOneNamingTheKey) {
 
 }  // namespace
 }  // namespace iwm::scheduler
+
+namespace iwm::scheduler {
+namespace {
+
+// A visit whose UGV was lost during the fetch never had the container: it is due again at
+// once (another UGV fetches it), while a failed visit that had it holds off min_revisit_h.
+TEST(UgvFleetReplan, AVisitWithoutTheContainerDoesNotHoldOffTheNext) {
+  Store store(":memory:");
+  Scheduler s(common::make_greenhouse(1, 2), SchedulerParams{}, store);
+  const std::string id = s.greenhouse().containers.at(0).id;
+  ASSERT_EQ(s.due_now(0.0), std::optional<std::string>(id));  // a newcomer is due at once
+  s.begin_visit("v1", id, 0.0);
+  s.end_visit("v1", id, 10.0, "failed", "UGV ugv1 stopped answering during the fetch", false);
+  EXPECT_EQ(s.due_now(20.0), std::optional<std::string>(id));
+  EXPECT_EQ(s.row(id).visits, 0);
+  EXPECT_EQ(store.visits(id).at(0).status, "failed");  // on record all the same
+  s.begin_visit("v2", id, 20.0);
+  s.end_visit("v2", id, 30.0, "failed", "the return failed");
+  EXPECT_EQ(s.row(id).visits, 1);
+  EXPECT_FALSE(s.due_now(40.0));  // min_revisit_h from the visit that had it
+}
+
+}  // namespace
+}  // namespace iwm::scheduler

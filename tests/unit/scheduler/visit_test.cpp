@@ -76,6 +76,7 @@ TEST_F(Fixture, AUgvLostDuringTheFetchFailsTheVisitAndSendsNothingMore) {
   EXPECT_TRUE(visit.finished());
   EXPECT_EQ(visit.outcome(), "failed");
   EXPECT_EQ(visit.outcome_reason(), "UGV ugv1 stopped answering during the fetch");
+  EXPECT_TRUE(visit.vehicle_lost());
   EXPECT_TRUE(visit.pending_id().empty());
   const auto notes = visit.take_notes();
   ASSERT_FALSE(notes.empty());
@@ -91,6 +92,7 @@ TEST_F(Fixture, PastTheFetchTheContainerIsOnTheUgvAndCannotBeLost) {
   const auto fetch = only<MissionCommand>(visit.start(0));
   only<CaptureCommand>(visit.on_event(MissionEvent{fetch.mission_id, MissionOutcome::Succeeded, ""}, 1));
   EXPECT_THROW(visit.lose_vehicle("gone"), std::logic_error);
+  EXPECT_FALSE(visit.vehicle_lost());
   EXPECT_FALSE(visit.finished());
 }
 

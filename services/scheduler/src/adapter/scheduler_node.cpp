@@ -323,6 +323,7 @@ struct SchedulerNode::Impl {
       }
       progress(run, line);
     }
+    give_up_waiting_fetches(run);
     if (!visit || visit_ugv_answers || visit->finished()) return;
     const std::string& cid = visit->container().id;
     if (visit->step() == VisitStep::Fetch) {
@@ -348,6 +349,33 @@ struct SchedulerNode::Impl {
     publish_status(cid);
     retire_commands();
     visit.reset();
+  }
+
+  // A visit recorded before a restart still in its fetch, whose UGV does not answer once the
+  // scheduler has had time to hear it: the UGV never had the container, so the visit fails and
+  // the container is re-planned (as when the UGV goes silent during a fetch while running).
+  void give_up_waiting_fetches(const RunOptions& run) {
+    if (wall_s() - started_wall_s <= params.fleet.ugv_timeout_s) return;
+    for (auto it = waiting.begin(); it != waiting.end();) {
+      bool answers = false;
+      {
+        std::lock_guard<std::mutex> lock(fleet_mutex);
+        answers = fleet->answering(it->first);
+      }
+      int generation = 1;
+      const VisitRow& v = it->second.row;
+      if (answers || resume_point(summarise(v, generation)).step != VisitStep::Fetch) {
+        ++it;
+        continue;
+      }
+      const std::string why = "UGV " + it->first + " does not answer and had not picked " +
+                              v.container_id + " up: " + v.container_id + " is re-planned";
+      IWM_LOG_WARN("visit_lost_ugv", "visit={} container={} ugv={} step=fetch (recorded)", v.id,
+                   v.container_id, it->first);
+      scheduler->end_visit(v.id, v.container_id, now_s(), "failed", why, false);
+      progress(run, "[" + v.id + "] visit failed: " + why);
+      it = waiting.erase(it);
+    }
   }
 
   // A waiting visit whose UGV answers (with a status since it came back), taken off the list.
@@ -1079,13 +1107,22 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
 
       if (!visit && !run_over) {
         const auto blocked = m.workstation_blocked_by();
-        if (auto id = blocked ? std::nullopt : m.scheduler->due_now(now)) {
+        // A container with a visit waiting for its UGV is that visit's, not a new one's.
+        const auto free = [&m](const std::string& id) { return !m.waiting_for(id); };
+        if (auto id = blocked ? std::nullopt : m.scheduler->due_now(now, free)) {
           std::optional<std::string> ugv;
+          bool hearing = false;  // the fleet's first moments: not every member heard yet
           {
             std::lock_guard<std::mutex> lock(m.fleet_mutex);
-            ugv = m.fleet->choose(m.scheduler->greenhouse().find(*id)->slot);
+            hearing = m.fleet->answering_ugvs().size() < m.params.fleet.ugvs.size() &&
+                      wall_s() - m.started_wall_s < m.params.fleet.ugv_timeout_s;
+            // At the start every member has ugv_timeout_s to be heard, so the first visit
+            // goes by the fleet's order and distances, not by whose status arrived first.
+            if (!hearing) ugv = m.fleet->choose(m.scheduler->greenhouse().find(*id)->slot);
           }
-          if (!ugv) {
+          if (hearing) {
+            // waiting for the rest of the fleet (logged below only once that is over)
+          } else if (!ugv) {
             if (wall_s() - m.last_no_ugv_log_s > 30.0) {
               m.last_no_ugv_log_s = wall_s();
               IWM_LOG_WARN("no_ugv_free", "container={} due; no fleet UGV answers free", *id);
@@ -1190,8 +1227,10 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
         if (visit->finished()) {
           m.store_raw(visit->id());
           const double t_end = m.now_s();
+          // A visit whose UGV was lost during the fetch never had the container: it is
+          // re-planned at once (another UGV), not held off as a visit.
           m.scheduler->end_visit(visit->id(), visit->container().id, t_end, visit->outcome(),
-                                 visit->outcome_reason());
+                                 visit->outcome_reason(), !visit->vehicle_lost());
           ++summary.visits;
           if (visit->outcome() == "completed") {
             ++summary.completed;

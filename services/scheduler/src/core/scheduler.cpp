@@ -1203,9 +1203,11 @@ void Scheduler::begin_visit(const std::string& visit_id, const std::string& cont
 }
 
 void Scheduler::end_visit(const std::string& visit_id, const std::string& container_id,
-                          double now_s, const std::string& outcome, const std::string& reason) {
+                          double now_s, const std::string& outcome, const std::string& reason,
+                          bool counted) {
   store_.end_visit(visit_id, now_s, outcome, reason);
   operator_visit_ended(visit_id, outcome, reason);
+  if (!counted) return;
   auto& r = rows_.at(container_id);
   r.last_visit_s = now_s;
   ++r.visits;

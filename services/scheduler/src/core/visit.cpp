@@ -218,6 +218,7 @@ void Visit::lose_vehicle(const std::string& why) {
     throw std::logic_error("Visit::lose_vehicle: the container is on the UGV past the fetch");
   }
   note(why, true);
+  vehicle_lost_ = true;
   step_ = VisitStep::Done;
   outcome_ = "failed";
   outcome_reason_ = why;

@@ -175,8 +175,10 @@ class Scheduler {
   /// Reports refused by record_irrigation since start.
   int rejected_irrigation_reports() const { return rejected_irrigation_reports_; }
   void begin_visit(const std::string& visit_id, const std::string& container_id, double now_s);
+  /// `counted` false: the visit never had the container (its UGV was lost during the fetch),
+  /// so it neither counts as the container's visit nor holds off the next (min_revisit_h).
   void end_visit(const std::string& visit_id, const std::string& container_id, double now_s,
-                 const std::string& outcome, const std::string& reason);
+                 const std::string& outcome, const std::string& reason, bool counted = true);
   void set_location(const std::string& container_id, const std::string& location);
 
   /// An operator's command (iwm/operator/command: the dashboard, a script), validated,

@@ -224,6 +224,9 @@ class Visit {
   /// during Fetch (std::logic_error otherwise: past it the container is on that UGV).
   void lose_vehicle(const std::string& why);
 
+  /// lose_vehicle() ended it.
+  bool vehicle_lost() const { return vehicle_lost_; }
+
   VisitStep step() const { return step_; }
   bool finished() const { return step_ == VisitStep::Done; }
   /// "completed", "abandoned" (container returned without a full sample) or "failed"
@@ -264,6 +267,7 @@ class Visit {
   bool probe_done_ = false;
   bool at_workstation_ = false;
   bool abandoning_ = false;
+  bool vehicle_lost_ = false;
 
   VisitFindings findings_;
   std::optional<Decision> decision_;
