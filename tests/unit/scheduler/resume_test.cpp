@@ -61,10 +61,18 @@ TEST(ResumePoint, AnUnconfirmedIrrigationIsResentNeverReissued) {
   EXPECT_EQ(p.step, VisitStep::Irrigate);
   EXPECT_EQ(p.resend_id, "v1/irrigate-5");
   EXPECT_DOUBLE_EQ(p.volume_l, 0.4);
+  EXPECT_DOUBLE_EQ(p.irrigated_l, 0.0);
   r.irrigations[0].status = "applied";
   p = resume_point(r);
   EXPECT_EQ(p.step, VisitStep::Return);
   EXPECT_TRUE(p.resend_id.empty());
+  // What was applied before the interruption is the visit's water when it goes on.
+  EXPECT_DOUBLE_EQ(p.irrigated_l, 0.4);
+  Visit v("v1", common::ContainerSpec{}, VisitParams{}, [](const VisitFindings&) {
+    return Decision{0.0, "not asked"};
+  });
+  v.resume(p, 1, 0.0);
+  EXPECT_DOUBLE_EQ(v.irrigated_l(), 0.4);
 }
 
 TEST(ResumePoint, AReturnedContainerClosesTheVisit) {

@@ -58,6 +58,9 @@ TEST(UgvFleet, AMemberSilentPastTheTimeoutIsOutOfThePlanUntilItAnswers) {
   ASSERT_EQ(c.size(), 1u);
   EXPECT_TRUE(c[0].answering);
   EXPECT_EQ(f.carrier("c0002"), std::optional<std::string>("ugv1"));
+  EXPECT_EQ(f.carried("ugv1"), (std::vector<std::string>{"c0002"}));
+  EXPECT_TRUE(f.carried("ugv2").empty());
+  EXPECT_TRUE(f.carried("intruder").empty());
   EXPECT_FALSE(f.carrier("c0001"));
   EXPECT_FALSE(f.fresh("ugv1"));
   f.observe(at("ugv1", "workstation", "c0002"), 20.3);

@@ -405,10 +405,37 @@ struct SchedulerNode::Impl {
     return false;
   }
 
+  // A container recorded in its slot that a UGV's current status says it carries, with no
+  // visit of its own (its visit gave the UGV up during the fetch, but the UGV was only out of
+  // reach and finished it): recorded where that UGV is, so that it is brought home.
+  void reconcile_carried(const RunOptions& run) {
+    std::vector<std::pair<std::string, std::string>> found;  // container, where
+    {
+      std::lock_guard<std::mutex> lock(fleet_mutex);
+      for (const auto& u : params.fleet.ugvs) {
+        if (!fleet->fresh(u)) continue;
+        const auto last = fleet->last(u);
+        for (const auto& id : fleet->carried(u)) {
+          if (scheduler->greenhouse().find(id) == nullptr) continue;
+          found.emplace_back(id, last && last->location == "workstation" ? "workstation"
+                                                                          : "in_transit");
+        }
+      }
+    }
+    for (const auto& [id, where] : found) {
+      if (scheduler->row(id).location != "slot" || waiting_for(id)) continue;
+      IWM_LOG_WARN("container_found_on_ugv", "container={} location={}", id, where);
+      progress(run, "scheduler: " + id + " was recorded in its slot but a UGV carries it (" +
+                        where + "): bringing it home");
+      scheduler->set_location(id, where);
+      publish_status(id);
+    }
+  }
+
   // Where a container recorded off its slot with no visit is (a return failed, a crash came
   // between two steps, a UGV's visit was given up): the UGV carrying it, or none when every
   // fleet member answers with a current status and none carries it (it is in its slot).
-  // Unknown (nullopt, "?") while a member that may carry it does not answer.
+  // "?" (unknown) while a member that may carry it does not answer or has no current status.
   std::string carrier_of(const std::string& container_id) {
     std::lock_guard<std::mutex> lock(fleet_mutex);
     if (auto c = fleet->carrier(container_id)) return fleet->fresh(*c) ? *c : "?";
@@ -1070,6 +1097,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
         }
       }
 
+      if (!visit) m.reconcile_carried(run);
       if (!visit && wall_s() - m.last_recovery_wall_s > 60.0) {
         // A container recorded off its slot with no visit (its return failed, a crash came
         // between two steps, its UGV's visit was given up): the UGV carrying it brings it

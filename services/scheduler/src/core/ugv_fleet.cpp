@@ -115,6 +115,18 @@ std::optional<std::string> UgvFleet::carrier(const std::string& container_id) co
   return std::nullopt;
 }
 
+std::vector<std::string> UgvFleet::carried(const std::string& id) const {
+  std::vector<std::string> out;
+  auto it = members_.find(id);
+  if (it == members_.end() || !it->second.last) return out;
+  std::stringstream ss(it->second.last->carrying);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
 std::optional<UgvSighting> UgvFleet::last(const std::string& id) const {
   auto it = members_.find(id);
   if (it == members_.end()) return std::nullopt;

@@ -39,6 +39,9 @@ ResumePoint resume_point(const VisitRecordSummary& r) {
     if (m.type == "return") ret = &m;
   }
   p.decided = r.decided_volume_l.has_value();
+  for (const auto& i : r.irrigations) {
+    if (i.status == "applied") p.irrigated_l += i.volume_l;
+  }
   if (ret != nullptr) {
     if (ret->state == "succeeded") {
       p.step = VisitStep::Done;
@@ -96,6 +99,7 @@ std::vector<Command> Visit::resume(const ResumePoint& p, int generation, double 
   id_tag_ = "r" + std::to_string(generation) + ".";
   attempt_ = 0;
   at_workstation_ = p.step != VisitStep::Fetch;
+  irrigated_l_ = p.irrigated_l;  // what was applied before the interruption counts
   note("resumed after " + after + ": " + p.why);
   if (p.decided) decision_ = Decision{p.volume_l, "decided before the restart"};
   if (p.step == VisitStep::Irrigate && !decision_) decision_ = Decision{p.volume_l, "resumed"};
@@ -349,7 +353,7 @@ std::vector<Command> Visit::on_event(const Event& e, double now_s) {
   if (const auto* i = std::get_if<IrrigationEvent>(&e)) {
     if (step_ != VisitStep::Irrigate || i->command_id != pending_id_) return {};
     if (i->status == "applied") {
-      irrigated_l_ = i->volume_l;
+      irrigated_l_ += i->volume_l;
       std::ostringstream os;
       os.precision(3);
       os << "irrigation applied: " << i->volume_l << " l";

@@ -58,6 +58,8 @@ class UgvFleet {
                                     const std::set<std::string>& busy = {}) const;
   /// The member whose latest status carries `container_id` (answering or not).
   std::optional<std::string> carrier(const std::string& container_id) const;
+  /// The containers a member's latest status says it carries (empty: none, or never heard).
+  std::vector<std::string> carried(const std::string& ugv_id) const;
   /// The latest status of a member, if any came.
   std::optional<UgvSighting> last(const std::string& ugv_id) const;
   bool member(const std::string& ugv_id) const { return members_.count(ugv_id) != 0; }

@@ -161,6 +161,7 @@ struct ResumePoint {
   /// ran it answers from its record instead of running it again ("" : a new command).
   std::string resend_id;
   double volume_l = 0;              ///< Irrigate: the litres decided
+  double irrigated_l = 0;           ///< what the record has as applied already
   bool decided = false;             ///< the visit had taken its decision
   std::string outcome;              ///< Done: "completed" or "abandoned"
   std::string why;                  ///< for the log
