@@ -91,6 +91,40 @@ TEST(UgvFleet, ChoosesAFreeAnsweringMemberNearestTheSlot) {
   EXPECT_FALSE(f.choose(near, {"ugv2"}));
 }
 
+// Who has a container: known only when the fleet can tell (every member current, or the
+// carrier current).
+TEST(UgvFleet, TellsWhoHasAContainerOnlyWhenItCan) {
+  const auto gh = common::make_greenhouse(4, 1);
+  UgvFleet f(gh, {{"ugv1", "ugv2"}, 10.0});
+  const auto speak = [&](double t, const std::string& ugv1_carries) {
+    f.observe(at("ugv1", ugv1_carries.empty() ? "home" : "workstation", ugv1_carries), t);
+    f.observe(at("ugv2", "home"), t);
+    f.update(t);
+  };
+  EXPECT_FALSE(f.whereabouts("c0001").known);  // nobody heard
+  speak(0.0, "c0001");
+  EXPECT_FALSE(f.whereabouts("c0001").known);  // heard once: not yet current
+  EXPECT_TRUE(f.loads().empty());
+  speak(0.5, "c0001");
+  auto w = f.whereabouts("c0001");
+  EXPECT_TRUE(w.known);
+  EXPECT_EQ(w.ugv, "ugv1");
+  w = f.whereabouts("c0002");
+  EXPECT_TRUE(w.known);
+  EXPECT_EQ(w.ugv, "");  // every member current, none carries it: in its slot
+  const auto loads = f.loads();
+  ASSERT_EQ(loads.size(), 1u);
+  EXPECT_EQ(loads[0].container_id, "c0001");
+  EXPECT_EQ(loads[0].ugv_id, "ugv1");
+  EXPECT_TRUE(loads[0].at_workstation);
+  // ugv1 goes silent: what it holds is unknown, and so is whether anyone holds c0002.
+  for (double t = 1.0; t <= 12.0; t += 1.0) f.observe(at("ugv2", "home"), t);
+  f.update(12.0);
+  EXPECT_FALSE(f.whereabouts("c0001").known);
+  EXPECT_FALSE(f.whereabouts("c0002").known);
+  EXPECT_TRUE(f.loads().empty());
+}
+
 // scheduler.fleet.*: the shipped default is one UGV; a malformed list is refused naming the key.
 TEST(UgvFleetConfig, ListsTheFleetAndRefusesAMalformedOneNamingTheKey) {
   const auto& schema = scheduler_schema();

@@ -409,40 +409,31 @@ struct SchedulerNode::Impl {
   // visit of its own (its visit gave the UGV up during the fetch, but the UGV was only out of
   // reach and finished it): recorded where that UGV is, so that it is brought home.
   void reconcile_carried(const RunOptions& run) {
-    std::vector<std::pair<std::string, std::string>> found;  // container, where
+    std::vector<UgvFleet::Load> loads;
     {
       std::lock_guard<std::mutex> lock(fleet_mutex);
-      for (const auto& u : params.fleet.ugvs) {
-        if (!fleet->fresh(u)) continue;
-        const auto last = fleet->last(u);
-        for (const auto& id : fleet->carried(u)) {
-          if (scheduler->greenhouse().find(id) == nullptr) continue;
-          found.emplace_back(id, last && last->location == "workstation" ? "workstation"
-                                                                          : "in_transit");
-        }
-      }
+      loads = fleet->loads();
     }
-    for (const auto& [id, where] : found) {
-      if (scheduler->row(id).location != "slot" || waiting_for(id)) continue;
-      IWM_LOG_WARN("container_found_on_ugv", "container={} location={}", id, where);
-      progress(run, "scheduler: " + id + " was recorded in its slot but a UGV carries it (" +
-                        where + "): bringing it home");
-      scheduler->set_location(id, where);
-      publish_status(id);
+    for (const auto& l : loads) {
+      if (scheduler->greenhouse().find(l.container_id) == nullptr) continue;
+      if (scheduler->row(l.container_id).location != "slot" || waiting_for(l.container_id)) continue;
+      const std::string where = l.at_workstation ? "workstation" : "in_transit";
+      IWM_LOG_WARN("container_found_on_ugv", "container={} ugv={} location={}", l.container_id,
+                   l.ugv_id, where);
+      progress(run, "scheduler: " + l.container_id + " was recorded in its slot but " + l.ugv_id +
+                        " carries it (" + where + "): bringing it home");
+      scheduler->set_location(l.container_id, where);
+      publish_status(l.container_id);
     }
   }
 
   // Where a container recorded off its slot with no visit is (a return failed, a crash came
-  // between two steps, a UGV's visit was given up): the UGV carrying it, or none when every
-  // fleet member answers with a current status and none carries it (it is in its slot).
-  // "?" (unknown) while a member that may carry it does not answer or has no current status.
+  // between two steps, a UGV's visit was given up): the UGV carrying it, "" when none does (it
+  // is in its slot), "?" while the fleet cannot tell (UgvFleet::whereabouts).
   std::string carrier_of(const std::string& container_id) {
     std::lock_guard<std::mutex> lock(fleet_mutex);
-    if (auto c = fleet->carrier(container_id)) return fleet->fresh(*c) ? *c : "?";
-    for (const auto& u : params.fleet.ugvs) {
-      if (!fleet->fresh(u)) return "?";
-    }
-    return "";
+    const auto w = fleet->whereabouts(container_id);
+    return w.known ? w.ugv : "?";
   }
 
   void create_health() {

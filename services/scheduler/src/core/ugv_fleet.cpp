@@ -127,6 +127,24 @@ std::vector<std::string> UgvFleet::carried(const std::string& id) const {
   return out;
 }
 
+UgvFleet::Whereabouts UgvFleet::whereabouts(const std::string& container_id) const {
+  if (const auto c = carrier(container_id)) return {fresh(*c), fresh(*c) ? *c : ""};
+  for (const auto& id : params_.ugvs) {
+    if (!fresh(id)) return {};
+  }
+  return {true, ""};
+}
+
+std::vector<UgvFleet::Load> UgvFleet::loads() const {
+  std::vector<Load> out;
+  for (const auto& id : params_.ugvs) {
+    if (!fresh(id)) continue;
+    const bool at_ws = members_.at(id).last->location == "workstation";
+    for (const auto& c : carried(id)) out.push_back({c, id, at_ws});
+  }
+  return out;
+}
+
 std::optional<UgvSighting> UgvFleet::last(const std::string& id) const {
   auto it = members_.find(id);
   if (it == members_.end()) return std::nullopt;

@@ -58,6 +58,22 @@ class UgvFleet {
                                     const std::set<std::string>& busy = {}) const;
   /// The member whose latest status carries `container_id` (answering or not).
   std::optional<std::string> carrier(const std::string& container_id) const;
+  /// Who has a container, as far as the fleet can tell: `ugv` the member whose current status
+  /// carries it; none (`known`, empty `ugv`) when every member answers with a current status
+  /// and none carries it (it is in its slot); unknown (`known` false) while a member that may
+  /// carry it does not answer or has not spoken since it came back.
+  struct Whereabouts {
+    bool known = false;
+    std::string ugv;
+  };
+  Whereabouts whereabouts(const std::string& container_id) const;
+  /// What the members with a current status carry: container, member, whether it is at the
+  /// workstation (else in transit or at a slot).
+  struct Load {
+    std::string container_id, ugv_id;
+    bool at_workstation = false;
+  };
+  std::vector<Load> loads() const;
   /// The containers a member's latest status says it carries (empty: none, or never heard).
   std::vector<std::string> carried(const std::string& ugv_id) const;
   /// The latest status of a member, if any came.
