@@ -25,7 +25,7 @@ set_tests_properties(system.two_host.loss10 system.two_host.cut10s PROPERTIES
   LABELS system TIMEOUT 420 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
   ENVIRONMENT "${iwm_system_env}")
 
-# Fleet (issue 16): two UGVs (ugv1 on the UGV host, ugv2 on the workstation), ugv1 killed in
+# Fleet (issue 16): two UGVs, each on a namespace host of its own, ugv1 killed in
 # the middle of a return with the container on board and started again; domain 206.
 add_test(NAME system.fleet.ugv_killed
          COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/fleet.sh" --domain 206 --visits 3

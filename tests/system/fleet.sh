@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Fleet system test (issue 16): two UGVs in one domain, each a service instance with its own
-# ugv_id, on two network-namespace hosts joined by a veth (discovery server on the workstation):
-#   workstation host: sim camera soil_surface arm probe, the UGV "ugv2" and the scheduler
+# ugv_id, each on a network-namespace host of its own joined to the workstation's by its own
+# veth (discovery server on the workstation):
+#   workstation host: sim camera soil_surface arm probe and the scheduler
 #                     (scheduler.fleet.ugvs [ugv1, ugv2], fleet.ugv_timeout_s 5)
-#   UGV host:         the UGV "ugv1", every packet to and from it over the veth
+#   UGV host 1:       the UGV "ugv1", every packet to and from it over its veth (counted)
+#   UGV host 2:       the UGV "ugv2", over its own veth
 # ugv1 runs the first visit and is killed with SIGKILL in the middle of one of its missions;
 # it is started again (same ledger) 15 s later.
 #
@@ -47,9 +49,13 @@ done
 case "$kill_in" in return|fetch) ;; *) echo "fleet: --kill-in return|fetch" >&2; exit 2 ;; esac
 sys_require_root
 sys_setup "flt$$" "$((domain - 180))"
+sys_add_host "flt$$" "$((domain - 179))"
 sys_log "namespaces $SYS_WS ($SYS_WS_IP) and $SYS_UGV ($SYS_UGV_IP), domain $domain, work dir $SYS_DIR"
 # No shared memory on the UGV host: a restarted ugv1 is found over UDP only.
 sys_profiles off
+"$root/deploy/gen-profile.sh" --role ugv --address "$SYS_H3_IP" --discovery-server "$SYS_SERVER" \
+  --shm off --output "$SYS_DIR/ugv2.xml" || sys_fail "gen-profile ugv2"
+sys_log "ugv2's host $SYS_H3 ($SYS_H3_IP)"
 
 # The workstation's config: the second UGV's id, the fleet and a short timeout. ugv1 runs the
 # shipped config (ugv_id ugv1). The calibration file is found next to the config.
@@ -61,7 +67,7 @@ grep -q '^  ugv_id: ugv2$' "$ws_config" && grep -q 'ugvs: \[ugv1, ugv2\]' "$ws_c
   grep -q 'ugv_timeout_s: 5.0' "$ws_config" || sys_fail "could not write the workstation's config"
 export IWM_CONFIG_DIR="$root/config" IWM_BUILD_DIR="$build_dir"
 export XDG_STATE_HOME="$SYS_DIR/state-ws"
-mkdir -p "$XDG_STATE_HOME" "$SYS_DIR/state-ugv1"
+mkdir -p "$XDG_STATE_HOME" "$SYS_DIR/state-ugv1" "$SYS_DIR/state-ugv2"
 
 sys_spawn "$SYS_WS" discovery fast-discovery-server -i 0 -l "$SYS_WS_IP" -p 11811
 sys_wait_for "$SYS_DIR/discovery.log" "Server is running" 20 "$SYS_PID_discovery"
@@ -81,11 +87,15 @@ start_ugv1() {
 }
 start_ugv1
 sys_wait_for "$SYS_DIR/ugv1_1.log" "ready.*ugv_id=ugv1" 60 "$ugv1_pid"
+# ugv2 on the other UGV host (the workstation's config: ugv_id ugv2).
+sys_spawn "$SYS_H3" ugv2 env XDG_STATE_HOME="$SYS_DIR/state-ugv2" \
+  "$build_dir/services/ugv/iwm_ugv" --domain "$domain" --config "$ws_config" --profile "$SYS_DIR/ugv2.xml"
+sys_wait_for "$SYS_DIR/ugv2.log" "ready.*ugv_id=ugv2" 60 "$SYS_PID_ugv2"
 
 db="$SYS_DIR/iwm.db"
 sys_spawn "$SYS_WS" ws_launch "$root/deploy/launch.sh" --domain "$domain" --config "$ws_config" \
   --profile "$SYS_DIR/workstation.xml" --log-dir "$SYS_DIR/ws" \
-  --services "sim camera soil_surface arm probe ugv" --ready-timeout 90 -- \
+  --services "sim camera soil_surface arm probe" --ready-timeout 90 -- \
   "$build_dir/services/scheduler/iwm_scheduler" --domain "$domain" --config "$ws_config" \
   --profile "$SYS_DIR/workstation.xml" --database "$db" --visits "$visits" --wait-for-graph 60
 launch_pid="$SYS_PID_ws_launch"
@@ -195,12 +205,12 @@ unsettled="$(q "SELECT command_id FROM irrigations WHERE status='commanded'")"
 [ -z "$unsettled" ] || sys_fail "irrigations never confirmed: $unsettled"
 executed() { cat "$@" | grep -E "irrigation_event .*status=applied" | grep -v command_duplicate |
   sed -n 's/.*command=\([^ ]*\).*/\1/p' | sort; }
-ugv_exec="$(executed "$SYS_DIR"/ugv1_*.log "$SYS_DIR/ws/ugv.log")"
+ugv_exec="$(executed "$SYS_DIR"/ugv1_*.log "$SYS_DIR/ugv2.log")"
 [ -z "$(echo "$ugv_exec" | uniq -d)" ] || sys_fail "a UGV executed an irrigation twice: $(echo "$ugv_exec" | uniq -d)"
 [ "$ugv_exec" = "$db_applied" ] || sys_fail "the UGVs executed ($ugv_exec), the database has ($db_applied)"
 # Every command and mission ran on the UGV it was addressed to (the other ignored it).
 for ugv in ugv1 ugv2; do
-  [ $ugv = ugv1 ] && logs=("$SYS_DIR"/ugv1_*.log) || logs=("$SYS_DIR/ws/ugv.log")
+  [ $ugv = ugv1 ] && logs=("$SYS_DIR"/ugv1_*.log) || logs=("$SYS_DIR/ugv2.log")
   ran="$(cat "${logs[@]}" | sed -n 's/.*mission_state mission=\(v[0-9]*-[^ ]*\) .*state=SUCCEEDED.*/\1/p' | sort -u)"
   for id in $ran; do
     v="${id%%/*}"
@@ -211,6 +221,10 @@ done
 n_applied="$(echo -n "$db_applied" | grep -c . || true)"
 sys_log "irrigations applied once each: $n_applied; every mission ran on the UGV it named"
 in_pk="$(sys_counter link_in)" out_pk="$(sys_counter link_out)"
-sys_log "veth packets into the UGV host $in_pk, out $out_pk"
+sys_log "veth packets into ugv1's host $in_pk, out $out_pk"
 [ "${in_pk:-0}" -gt 200 ] && [ "${out_pk:-0}" -gt 100 ] || sys_fail "too little traffic on the veth"
+h3_stat() { ip netns exec "$SYS_H3" cat "/sys/class/net/$SYS_VETH_H3/statistics/$1"; }
+h3_rx="$(h3_stat rx_packets)" h3_tx="$(h3_stat tx_packets)"
+sys_log "veth packets into ugv2's host $h3_rx, out $h3_tx"
+[ "${h3_rx:-0}" -gt 200 ] && [ "${h3_tx:-0}" -gt 100 ] || sys_fail "too little traffic on ugv2's veth"
 sys_log "PASS"

@@ -35,13 +35,14 @@ sys_cleanup() {
   done
   # Anything still inside the namespaces (a service started by a restart path).
   local ns
-  for ns in "${SYS_WS:-}" "${SYS_UGV:-}"; do
+  for ns in "${SYS_WS:-}" "${SYS_UGV:-}" "${SYS_H3:-}"; do
     [ -n "$ns" ] || continue
     for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$pid" 2>/dev/null; done
     ip netns del "$ns" 2>/dev/null
   done
   # nft tables live in the namespaces and went with them; the veth pair too.
   ip link del "${SYS_VETH_WS:-none}" 2>/dev/null
+  ip link del "${SYS_VETH_H3_WS:-none}" 2>/dev/null
   # Every process of the test is gone (system tests run serially): no age limit needed.
   "$(dirname "${BASH_SOURCE[0]}")/../../deploy/shm-clean.sh" --min-age 0 >/dev/null 2>&1
   if [ $rc -ne 0 ] && [ -n "${SYS_DIR:-}" ]; then
@@ -115,6 +116,32 @@ table inet iwm_link {
   chain faults {}
 }
 NFT
+}
+
+# sys_add_host NAME INDEX (after sys_setup): a third host, namespace iwm-ugv-bNAME, joined to
+# the workstation by a veth of its own (10.77.INDEX.0/24); it reaches the workstation's first
+# address ($SYS_WS_IP, the discovery server's) through it. Sets $SYS_H3, $SYS_H3_IP and
+# $SYS_VETH_H3 (its end of the link).
+sys_add_host() {
+  local name="$1" index="$2"
+  SYS_H3="iwm-ugv-b$name"
+  SYS_VETH_H3_WS="iwmx$name"
+  SYS_VETH_H3="iwmy$name"
+  local veth_h3="$SYS_VETH_H3"
+  local ws_ip="10.77.$index.1"
+  SYS_H3_IP="10.77.$index.2"
+  ip netns add "$SYS_H3" || sys_fail "cannot create namespace $SYS_H3"
+  ip link add "$SYS_VETH_H3_WS" type veth peer name "$veth_h3" || sys_fail "cannot create veth"
+  ip link set "$SYS_VETH_H3_WS" netns "$SYS_WS"
+  ip link set "$veth_h3" netns "$SYS_H3"
+  ip -n "$SYS_WS" addr add "$ws_ip/24" dev "$SYS_VETH_H3_WS"
+  ip -n "$SYS_H3" addr add "$SYS_H3_IP/24" dev "$veth_h3"
+  ip -n "$SYS_H3" link set lo up
+  ip -n "$SYS_WS" link set "$SYS_VETH_H3_WS" up
+  ip -n "$SYS_H3" link set "$veth_h3" up
+  ip -n "$SYS_H3" route add "$SYS_WS_IP/32" via "$ws_ip" || sys_fail "no route from $SYS_H3 to $SYS_WS_IP"
+  ip -n "$SYS_H3" route get "$SYS_WS_IP" 2>/dev/null | grep -q "dev $veth_h3" ||
+    sys_fail "no route over the veth from $SYS_H3 to $SYS_WS_IP"
 }
 
 # Drops PCT % of the packets of the link, both ways.
