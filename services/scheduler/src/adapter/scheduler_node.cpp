@@ -347,6 +347,7 @@ struct SchedulerNode::Impl {
                       (at_ws ? "at the workstation" : "in transit") +
                       "): the visit goes on when it answers again");
     publish_status(cid);
+    store_raw(visit->id());  // what it measured so far is kept with it
     retire_commands();
     visit.reset();
   }
