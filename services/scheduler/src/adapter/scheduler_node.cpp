@@ -201,6 +201,7 @@ struct SchedulerNode::Impl {
   struct Waiting {
     VisitRow row;
     std::string after;  // what interrupted it (the visit's log says)
+    bool fetching = false;  // its record ends in the fetch (the UGV never had the container)
   };
   std::map<std::string, Waiting> waiting;
   common::Greenhouse greenhouse;    // the scheduler is rebuilt from it and the database
@@ -267,7 +268,9 @@ struct SchedulerNode::Impl {
       } else if (waiting.count(ugv) != 0) {
         why = "superseded by a newer visit of " + ugv;
       } else {
-        waiting[ugv] = {*it, after};
+        int generation = 1;
+        const bool fetching = resume_point(summarise(*it, generation)).step == VisitStep::Fetch;
+        waiting[ugv] = {*it, after, fetching};
         continue;
       }
       store->end_visit(it->id, it->started_s, "interrupted", why);
@@ -337,7 +340,7 @@ struct SchedulerNode::Impl {
     const bool at_ws = last && last->location == "workstation";
     scheduler->set_location(cid, at_ws ? "workstation" : "in_transit");
     for (const auto& v : store->unfinished_visits()) {
-      if (v.id == visit->id()) waiting[visit_ugv] = {v, "UGV " + visit_ugv + " answered again"};
+      if (v.id == visit->id()) waiting[visit_ugv] = {v, "UGV " + visit_ugv + " answered again", false};
     }
     IWM_LOG_WARN("visit_waits_for_ugv", "visit={} container={} ugv={} step={} location={}",
                  visit->id(), cid, visit_ugv, step_name(visit->step()),
@@ -363,9 +366,8 @@ struct SchedulerNode::Impl {
         std::lock_guard<std::mutex> lock(fleet_mutex);
         answers = fleet->answering(it->first);
       }
-      int generation = 1;
       const VisitRow& v = it->second.row;
-      if (answers || resume_point(summarise(v, generation)).step != VisitStep::Fetch) {
+      if (answers || !it->second.fetching) {  // (the record does not change while it waits)
         ++it;
         continue;
       }

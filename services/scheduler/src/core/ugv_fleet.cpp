@@ -1,24 +1,12 @@
 #include "iwm/scheduler/ugv_fleet.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 
 namespace iwm::scheduler {
-
-namespace {
-
-bool carries(const std::string& list, const std::string& id) {
-  std::stringstream ss(list);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (item == id) return true;
-  }
-  return false;
-}
-
-}  // namespace
 
 UgvFleet::UgvFleet(const common::Greenhouse& gh, UgvFleetParams p)
     : gh_(gh), params_(std::move(p)) {
@@ -109,8 +97,8 @@ std::optional<std::string> UgvFleet::choose(const std::string& slot,
 
 std::optional<std::string> UgvFleet::carrier(const std::string& container_id) const {
   for (const auto& id : params_.ugvs) {
-    const Member& m = members_.at(id);
-    if (m.last && carries(m.last->carrying, container_id)) return id;
+    const auto load = carried(id);
+    if (std::find(load.begin(), load.end(), container_id) != load.end()) return id;
   }
   return std::nullopt;
 }
