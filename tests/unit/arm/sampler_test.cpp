@@ -26,6 +26,29 @@ Scenario stiffness(double k, double err = 0.0, unsigned seed = 1) {
   return s;
 }
 
+// A caller that needs only the result (simulate-season) stops at the retract: the result is the
+// one the whole run gives, in fewer steps; the way home changes none of it.
+TEST(RunScenario, StoppingAtTheRetractGivesTheWholeRunsResult) {
+  for (const char* preset : {"moist", "dry", "rock"}) {
+    Scenario s = scenario_preset(preset);
+    const SimOutcome whole = run(s);
+    s.stop_at_retract = true;
+    const SimOutcome part = run(s);
+    const SampleResult &a = whole.result, &b = part.result;
+    ASSERT_FALSE(a.status.empty()) << preset;
+    EXPECT_EQ(a.status, b.status) << preset;
+    EXPECT_EQ(a.reason, b.reason) << preset;
+    EXPECT_DOUBLE_EQ(a.final_force_n, b.final_force_n) << preset;
+    EXPECT_DOUBLE_EQ(a.peak_force_n, b.peak_force_n) << preset;
+    EXPECT_DOUBLE_EQ(a.insertion_depth_m, b.insertion_depth_m) << preset;
+    EXPECT_DOUBLE_EQ(a.kappa_total_m_per_n, b.kappa_total_m_per_n) << preset;
+    EXPECT_DOUBLE_EQ(a.soil_compliance_m_per_n, b.soil_compliance_m_per_n) << preset;
+    EXPECT_DOUBLE_EQ(a.settling_time_s, b.settling_time_s) << preset;
+    EXPECT_DOUBLE_EQ(whole.true_compliance_m_per_n, part.true_compliance_m_per_n) << preset;
+    EXPECT_LT(part.steps, whole.steps) << preset;
+  }
+}
+
 // One gain set (the defaults) over three decades of stiffness.
 class StiffnessSweep : public ::testing::TestWithParam<double> {};
 

@@ -106,7 +106,8 @@ void SimArm::solve_contact() {
   // k_r (z_t - z_m) = F_soil(zs - z_t), z_t in [z_m, zs]; g is increasing in z_t.
   const double kr = params_.robot_stiffness_n_per_m;
   double lo = zm, hi = zs;
-  for (int i = 0; i < 60; ++i) {
+  // To 1 pm (the force to 1e-7 N at the default robot stiffness); at most 60 halvings.
+  for (int i = 0; i < 60 && hi - lo > 1e-12; ++i) {
     const double mid = 0.5 * (lo + hi);
     const double g = kr * (mid - zm) - soil_force(zs - mid);
     if (g < 0.0)

@@ -56,7 +56,9 @@ SimOutcome run_scenario(const Scenario& sc, const SamplerConfig& config, const S
   const long max_steps = static_cast<long>(120.0 / config.dt);
   bool captured = false;
   ArmMeasurement m = sim.measure();
-  for (; out.steps < max_steps && sampler.phase() != Phase::Done; ++out.steps) {
+  for (; out.steps < max_steps && sampler.phase() != Phase::Done &&
+         !(sc.stop_at_retract && sampler.phase() == Phase::Retract);
+       ++out.steps) {
     const Phase before = sampler.phase();
     const Eigen::Vector3d x_c = sampler.step(m);
     m = sim.exchange(x_c, config.dt);

@@ -20,6 +20,11 @@ struct Scenario {
   double hold_s = 2.0;
   double max_depth_m = 0.10;
   unsigned seed = 1;
+  /// End the run when the sampler starts to retract: its result (status, forces, depth,
+  /// compliance, settling) is final then and the way home changes none of it (for callers
+  /// that need only the result, such as `simulate-season`'s sensing); the trace and
+  /// true_peak_force_n then stop there too.
+  bool stop_at_retract = false;
 };
 
 /// "moist" (1,000 N/m), "dry" (20,000 N/m), "rock" (moist soil over a stone 5 mm down).
