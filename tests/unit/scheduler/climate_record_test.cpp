@@ -56,6 +56,26 @@ TEST(ClimateRecord, SamplesGiveTheFao56HourlyRateBetweenThem) {
   EXPECT_LT(night.eto_mm(kDay + 3600.0, kDay + 7200.0), 0.02);
 }
 
+// Every container's water balance asks for the same interval in a step: the record answers the
+// repeat from its last answer, and a new sample or forecast is in the next answer.
+TEST(ClimateRecord, ANewSampleOrForecastIsInTheNextAnswerToTheSameQuestion) {
+  ClimateRecord r(site());
+  const double t0 = 2 * kDay + 11 * 3600.0;
+  ASSERT_EQ(r.offer(noon_like(t0)), "");
+  ASSERT_EQ(r.offer(noon_like(t0 + 600.0)), "");
+  const double a = r.eto_mm(t0, t0 + 1800.0);
+  EXPECT_DOUBLE_EQ(r.eto_mm(t0, t0 + 1800.0), a);
+  ASSERT_EQ(r.offer({t0 + 1200.0, 30.0, 30.0, 800.0, 1.5}), "");  // hotter, drier, sunnier
+  const double b = r.eto_mm(t0, t0 + 1800.0);
+  EXPECT_GT(b, a);
+  EXPECT_NEAR(b, ClimateRecord(r).eto_mm(t0, t0 + 1800.0), 1e-15);
+  std::vector<ClimateObs> hours;
+  for (int h = 0; h < 3; ++h) hours.push_back({std::floor(t0 / 3600.0) * 3600.0 + h * 3600.0, 35.0,
+                                               20.0, 900.0, 2.0});
+  ASSERT_EQ(r.set_forecast(t0, hours), "");
+  EXPECT_GT(r.eto_mm(t0, t0 + 1800.0), b);  // the forecast now covers the part after the samples
+}
+
 TEST(ClimateRecord, ForecastAfterTheSamplesAndTheConfiguredMeanBeyond) {
   ClimateRecord r(site());
   const double t0 = kDay + 10 * 3600.0;

@@ -15,6 +15,22 @@ TEST(Planner, UncertainContainersAreDueNow) {
   EXPECT_NE(p.due(unsure, -1).second.find("uncertain"), std::string::npos);
 }
 
+TEST(Planner, TheDueTimeAloneIsTheDueTimeWithItsReason) {
+  const auto gh = common::make_greenhouse(4, 3);
+  Planner p(PlannerParams{}, WaterBalanceParams{});
+  for (const auto& c : gh.containers) {
+    for (const double depletion : {0.0, 3.0, 9.0}) {
+      for (const double variance : {1.0, 30.0, 400.0}) {
+        WaterBalance b(c, WaterBalanceParams{}, WaterState{depletion, variance, 5000.0});
+        for (const double last : {-1.0, 0.0, 4000.0}) {
+          EXPECT_DOUBLE_EQ(p.due_s(b, last), p.due(b, last).first)
+              << c.id << " D " << depletion << " var " << variance << " last " << last;
+        }
+      }
+    }
+  }
+}
+
 TEST(Planner, MoreDepletedIsSoonerAndPlanIsSequenced) {
   Planner p(PlannerParams{}, WaterBalanceParams{});
   std::vector<WaterBalance> b;

@@ -118,6 +118,26 @@ TEST(Store, RejectsUpdatesOfUnknownContainers) {
   EXPECT_THROW(s.begin_visit({"v", "ghost", 0, -1, "running", ""}), StoreError);
 }
 
+// The store keeps its prepared statements: each use starts unbound and from the first row, and
+// one that failed does not spoil the next.
+TEST(Store, ReusedStatementsStartAfresh) {
+  Store s(":memory:");
+  const auto gh = common::make_greenhouse(3, 1);
+  ASSERT_EQ(s.register_containers(gh, WaterState{0.0, 4.0, 0.0}), 3);
+  for (int round = 0; round < 3; ++round) {
+    for (const auto& c : gh.containers) {
+      const auto r = s.container(c.id);
+      ASSERT_TRUE(r.has_value());
+      EXPECT_EQ(r->id, c.id);
+    }
+    EXPECT_FALSE(s.container("ghost").has_value());
+    EXPECT_EQ(s.containers().size(), 3u);
+    EXPECT_THROW(s.begin_visit({"v", "ghost", 0, -1, "running", ""}), StoreError);
+    s.begin_visit({"v" + std::to_string(round), gh.containers[0].id, 1.0 * round, -1, "running", ""});
+  }
+  EXPECT_EQ(s.visits(gh.containers[0].id).size(), 3u);
+}
+
 TEST(Store, UnopenablePathIsAClearError) {
   try {
     Store s("/nonexistent-dir/x.db");

@@ -225,6 +225,18 @@ TEST(World, DrainsOnlyAboveFieldCapacityAndConvertsLitresToMm) {
   EXPECT_NEAR(spec.litres_for_mm(1.0), spec.soil_area_m2(), 1e-15);  // 1 mm on 1 m2 = 1 l
 }
 
+TEST(World, TheLowestAvailableWaterIsTheTruthsLowest) {
+  const Greenhouse gh = iwm::common::make_greenhouse(9, 4);
+  World w(gh, WorldParams{}, 4);
+  for (int day = 0; day < 3; ++day) {
+    double lowest = 100.0;
+    for (const auto& t : w.truths()) lowest = std::min(lowest, t.available_water_pct);
+    EXPECT_DOUBLE_EQ(w.min_available_water_pct(), lowest) << "day " << day;
+    w.step(86400.0);
+  }
+  EXPECT_LT(w.min_available_water_pct(), 100.0);
+}
+
 TEST(World, RefusesBadInput) {
   World w(one_container(), steady(), 1);
   EXPECT_THROW(w.apply_irrigation("nope", 0.1), std::out_of_range);

@@ -85,6 +85,7 @@ std::string ClimateRecord::offer(const ClimateObs& o) {
     return std::string("ETo: ") + e.what();
   }
   samples_.push_back({o.t_s, rate});
+  memo_.valid = false;
   while (!samples_.empty() && samples_.front().t_s < o.t_s - site_.keep_days * kDay) {
     samples_.pop_front();
   }
@@ -116,6 +117,7 @@ std::string ClimateRecord::set_forecast(double issued_s, const std::vector<Clima
     }
   }
   forecast_ = std::move(pts);
+  memo_.valid = false;
   return "";
 }
 
@@ -143,8 +145,11 @@ double ClimateRecord::integrate(const std::deque<Point>& pts, double a, double b
 }
 
 double ClimateRecord::eto_mm(double t0_s, double t1_s) const {
+  if (memo_.valid && memo_.t0_s == t0_s && memo_.t1_s == t1_s) return memo_.mm;
   Coverage unused;
-  return accumulate(t0_s, t1_s, unused);
+  const double mm = accumulate(t0_s, t1_s, unused);
+  memo_ = {true, t0_s, t1_s, mm};
+  return mm;
 }
 
 ClimateRecord::Coverage ClimateRecord::coverage(double t0_s, double t1_s) const {

@@ -7,6 +7,14 @@
 
 namespace iwm::scheduler {
 
+double Planner::due_s(const WaterBalance& b, double last_visit_s) const {
+  const double now = b.state().time_s;
+  const double earliest = last_visit_s < 0 ? now : last_visit_s + params_.min_revisit_s;
+  if (b.sigma_mm() > params_.max_sigma_mm) return std::max(now, earliest);
+  const double reach = b.time_reaching_raw_s(params_.k_sigma);
+  return std::max(std::max(reach - params_.lead_s, earliest), now);
+}
+
 std::pair<double, std::string> Planner::due(const WaterBalance& b, double last_visit_s) const {
   const double now = b.state().time_s;
   const double earliest = last_visit_s < 0 ? now : last_visit_s + params_.min_revisit_s;

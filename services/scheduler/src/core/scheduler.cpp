@@ -467,10 +467,11 @@ std::optional<std::string> Scheduler::due_now(
   for (const auto& c : gh_.containers) {
     const auto& r = rows_.at(c.id);
     if (r.location != "slot") continue;
+    // Whether it is due first: most containers are not, and the other checks cost more.
+    const auto& b = beliefs_.at(c.id);
+    if (planner_.due_s(b, r.last_visit_s) > now_s) continue;
     if (eligible && !eligible(c.id)) continue;
     if (operator_blocked(c.id, now_s)) continue;
-    const auto& b = beliefs_.at(c.id);
-    if (planner_.due(b, r.last_visit_s).first > now_s) continue;
     const double reach = b.time_reaching_raw_s(params_.planner.k_sigma);
     if (!best || reach < best_reach) {
       best_reach = reach;

@@ -5,6 +5,7 @@
 #include <limits>
 #include <chrono>
 #include <random>
+#include <unordered_map>
 
 #include <memory>
 
@@ -13,14 +14,63 @@ namespace iwm::scheduler {
 namespace {
 
 // A prepared statement with positional binds; throws StoreError with the SQL's message.
+sqlite3_stmt* prepare(sqlite3* db, const char* sql) {
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db, sql, -1, &st, nullptr) != SQLITE_OK) {
+    throw StoreError(std::string("sqlite prepare: ") + sqlite3_errmsg(db) + " in: " + sql);
+  }
+  return st;
+}
+
+}  // namespace
+
+/// The store's prepared statements, one per SQL text, kept for the connection's life: a visit
+/// writes a dozen rows, and preparing each statement anew cost as much as running it.
+struct Store::Statements {
+  explicit Statements(sqlite3* d) : db(d) {}
+  ~Statements() {
+    for (auto& [sql, e] : cache) sqlite3_finalize(e.stmt);
+  }
+  Statements(const Statements&) = delete;
+  Statements& operator=(const Statements&) = delete;
+  struct Entry {
+    sqlite3_stmt* stmt = nullptr;
+    bool in_use = false;
+  };
+  sqlite3* db;
+  std::unordered_map<std::string, Entry> cache;
+};
+
+namespace {
+
 class Stmt {
  public:
-  Stmt(sqlite3* db, const char* sql) : db_(db) {
-    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK) {
-      throw StoreError(std::string("sqlite prepare: ") + sqlite3_errmsg(db) + " in: " + sql);
+  /// The cached statement of `sql`, reset and unbound; a fresh one (finalized after) when that
+  /// one is in use further up the stack.
+  Stmt(Store::Statements& c, const char* sql) : db_(c.db) {
+    auto& e = c.cache[sql];
+    if (e.stmt != nullptr && !e.in_use) {
+      stmt_ = e.stmt;
+      entry_ = &e;
+      e.in_use = true;
+      return;
+    }
+    stmt_ = prepare(db_, sql);
+    if (e.stmt == nullptr) {
+      e.stmt = stmt_;
+      entry_ = &e;
+      e.in_use = true;
     }
   }
-  ~Stmt() { sqlite3_finalize(stmt_); }
+  ~Stmt() {
+    if (entry_ == nullptr) {
+      sqlite3_finalize(stmt_);
+      return;
+    }
+    sqlite3_reset(stmt_);
+    sqlite3_clear_bindings(stmt_);
+    entry_->in_use = false;
+  }
   Stmt(const Stmt&) = delete;
   Stmt& operator=(const Stmt&) = delete;
 
@@ -62,6 +112,7 @@ class Stmt {
  private:
   sqlite3* db_;
   sqlite3_stmt* stmt_ = nullptr;
+  Store::Statements::Entry* entry_ = nullptr;  ///< null: not cached, finalized here
 };
 
 const char* kSchemaV1 = R"SQL(
@@ -190,6 +241,7 @@ Store::Store(const std::string& path) {
     throw StoreError("cannot open database '" + path + "': " + msg);
   }
   sqlite3_busy_timeout(db_, 5000);
+  stmts_ = std::make_unique<Statements>(db_);
   exec("PRAGMA journal_mode=WAL;");
   // FULL: a committed transaction survives power loss, not only a process crash.
   exec("PRAGMA synchronous=FULL;");
@@ -197,7 +249,10 @@ Store::Store(const std::string& path) {
   migrate();
 }
 
-Store::~Store() { sqlite3_close(db_); }
+Store::~Store() {
+  stmts_.reset();  // finalized before the connection closes
+  sqlite3_close(db_);
+}
 
 void Store::exec(const std::string& sql) const {
   char* err = nullptr;
@@ -214,7 +269,7 @@ void Store::migrate() {
     exec("CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);");
     int version = 0;
     {
-      Stmt s(db_, "SELECT value FROM meta WHERE key='schema_version'");
+      Stmt s(*stmts_, "SELECT value FROM meta WHERE key='schema_version'");
       if (s.step()) version = std::stoi(s.text(0));
     }
     if (version > kSchemaVersion) {
@@ -262,7 +317,7 @@ void Store::migrate() {
       std::random_device rd;
       char tag[16];
       std::snprintf(tag, sizeof(tag), "i%08x", static_cast<unsigned>(rd()));
-      Stmt s(db_, "INSERT OR IGNORE INTO meta(key, value) VALUES('instance', ?)");
+      Stmt s(*stmts_, "INSERT OR IGNORE INTO meta(key, value) VALUES('instance', ?)");
       s.bind(1, std::string(tag)).step();
     }
     exec("COMMIT;");
@@ -273,12 +328,12 @@ void Store::migrate() {
 }
 
 std::string Store::instance_tag() const {
-  Stmt s(db_, "SELECT value FROM meta WHERE key='instance'");
+  Stmt s(*stmts_, "SELECT value FROM meta WHERE key='instance'");
   return s.step() ? s.text(0) : std::string();
 }
 
 std::optional<std::string> Store::meta(const std::string& key) const {
-  Stmt s(db_, "SELECT value FROM meta WHERE key=?");
+  Stmt s(*stmts_, "SELECT value FROM meta WHERE key=?");
   s.bind(1, key);
   if (!s.step()) return std::nullopt;
   return s.text(0);
@@ -288,7 +343,7 @@ void Store::set_meta(const std::string& key, const std::string& value) {
   if (key == "schema_version" || key == "instance") {
     throw StoreError("meta key '" + key + "' is the store's own");
   }
-  Stmt s(db_, "INSERT OR REPLACE INTO meta(key, value) VALUES(?, ?)");
+  Stmt s(*stmts_, "INSERT OR REPLACE INTO meta(key, value) VALUES(?, ?)");
   s.bind(1, key).bind(2, value).step();
 }
 
@@ -296,7 +351,7 @@ bool Store::writable() {
   try {
     exec("BEGIN IMMEDIATE;");
     try {
-      Stmt s(db_, "INSERT OR REPLACE INTO meta(key, value) VALUES('writable_probe', ?)");
+      Stmt s(*stmts_, "INSERT OR REPLACE INTO meta(key, value) VALUES('writable_probe', ?)");
       s.bind(1, std::to_string(std::chrono::duration_cast<std::chrono::seconds>(
                                    std::chrono::system_clock::now().time_since_epoch())
                                    .count()))
@@ -313,7 +368,7 @@ bool Store::writable() {
 }
 
 int Store::schema_version() const {
-  Stmt s(db_, "SELECT value FROM meta WHERE key='schema_version'");
+  Stmt s(*stmts_, "SELECT value FROM meta WHERE key='schema_version'");
   return s.step() ? std::stoi(s.text(0)) : 0;
 }
 
@@ -322,7 +377,7 @@ int Store::register_containers(const common::Greenhouse& g, const WaterState& in
   exec("BEGIN IMMEDIATE;");
   try {
     for (const auto& c : g.containers) {
-      Stmt s(db_,
+      Stmt s(*stmts_,
              "INSERT OR IGNORE INTO containers(id, slot, texture, location, depletion_mm, "
              "variance_mm2, belief_time_s, last_visit_s, last_irrigation_l, visits) "
              "VALUES(?,?,?,'slot',?,?,?,-1,0,0)");
@@ -340,21 +395,21 @@ int Store::register_containers(const common::Greenhouse& g, const WaterState& in
 }
 
 std::vector<ContainerRow> Store::containers() const {
-  Stmt s(db_, (std::string("SELECT ") + kContainerColumns + " FROM containers ORDER BY id").c_str());
+  Stmt s(*stmts_, (std::string("SELECT ") + kContainerColumns + " FROM containers ORDER BY id").c_str());
   std::vector<ContainerRow> out;
   while (s.step()) out.push_back(row_from(s));
   return out;
 }
 
 std::optional<ContainerRow> Store::container(const std::string& id) const {
-  Stmt s(db_, (std::string("SELECT ") + kContainerColumns + " FROM containers WHERE id=?").c_str());
+  Stmt s(*stmts_, (std::string("SELECT ") + kContainerColumns + " FROM containers WHERE id=?").c_str());
   s.bind(1, id);
   if (!s.step()) return std::nullopt;
   return row_from(s);
 }
 
 void Store::save_container(const ContainerRow& r) {
-  Stmt s(db_,
+  Stmt s(*stmts_,
          "UPDATE containers SET slot=?, texture=?, location=?, depletion_mm=?, variance_mm2=?, "
          "belief_time_s=?, last_visit_s=?, last_irrigation_l=?, visits=? WHERE id=?");
   s.bind(1, r.slot).bind(2, r.texture).bind(3, r.location).bind(4, r.water.depletion_mm);
@@ -365,7 +420,7 @@ void Store::save_container(const ContainerRow& r) {
 }
 
 void Store::begin_visit(const VisitRow& v) {
-  Stmt s(db_, "INSERT INTO visits(id, container_id, started_s, ended_s, status, reason) "
+  Stmt s(*stmts_, "INSERT INTO visits(id, container_id, started_s, ended_s, status, reason) "
               "VALUES(?,?,?,-1,'running','')");
   s.bind(1, v.id).bind(2, v.container_id).bind(3, v.started_s);
   s.run();
@@ -373,26 +428,26 @@ void Store::begin_visit(const VisitRow& v) {
 
 void Store::end_visit(const std::string& visit_id, double ended_s, const std::string& status,
                       const std::string& reason) {
-  Stmt s(db_, "UPDATE visits SET ended_s=?, status=?, reason=? WHERE id=?");
+  Stmt s(*stmts_, "UPDATE visits SET ended_s=?, status=?, reason=? WHERE id=?");
   s.bind(1, ended_s).bind(2, status).bind(3, reason).bind(4, visit_id);
   s.run();
 }
 
 void Store::set_visit_ugv(const std::string& visit_id, const std::string& ugv_id) {
-  Stmt s(db_, "INSERT OR REPLACE INTO visit_ugvs(visit_id, ugv_id) VALUES(?, ?)");
+  Stmt s(*stmts_, "INSERT OR REPLACE INTO visit_ugvs(visit_id, ugv_id) VALUES(?, ?)");
   s.bind(1, visit_id).bind(2, ugv_id);
   s.run();
 }
 
 std::optional<std::string> Store::visit_ugv(const std::string& visit_id) const {
-  Stmt s(db_, "SELECT ugv_id FROM visit_ugvs WHERE visit_id=?");
+  Stmt s(*stmts_, "SELECT ugv_id FROM visit_ugvs WHERE visit_id=?");
   s.bind(1, visit_id);
   if (!s.step()) return std::nullopt;
   return s.text(0);
 }
 
 std::vector<VisitRow> Store::visits(const std::string& container_id) const {
-  Stmt s(db_, container_id.empty()
+  Stmt s(*stmts_, container_id.empty()
                   ? "SELECT id, container_id, started_s, ended_s, status, reason FROM visits "
                     "ORDER BY started_s"
                   : "SELECT id, container_id, started_s, ended_s, status, reason FROM visits "
@@ -415,7 +470,7 @@ void Store::add_measurement(const std::string& visit_id, const std::string& kind
                             const std::string& request_id, const std::string& status,
                             double time_s, const std::string& payload_json) {
   // A repeated sample of the same request (a republished result) is stored once.
-  Stmt s(db_, "INSERT OR IGNORE INTO measurements(visit_id, kind, request_id, status, time_s, "
+  Stmt s(*stmts_, "INSERT OR IGNORE INTO measurements(visit_id, kind, request_id, status, time_s, "
               "payload) VALUES(?,?,?,?,?,?)");
   s.bind(1, visit_id).bind(2, kind).bind(3, request_id).bind(4, status).bind(5, time_s);
   s.bind(6, payload_json);
@@ -423,13 +478,13 @@ void Store::add_measurement(const std::string& visit_id, const std::string& kind
 }
 
 int Store::count_measurements(const std::string& visit_id, const std::string& kind) const {
-  Stmt s(db_, "SELECT COUNT(*) FROM measurements WHERE visit_id=? AND kind=?");
+  Stmt s(*stmts_, "SELECT COUNT(*) FROM measurements WHERE visit_id=? AND kind=?");
   s.bind(1, visit_id).bind(2, kind);
   return s.step() ? s.integer(0) : 0;
 }
 
 std::vector<Store::Measurement> Store::measurements(const std::string& visit_id) const {
-  Stmt s(db_, "SELECT visit_id, kind, request_id, status, time_s, payload FROM measurements "
+  Stmt s(*stmts_, "SELECT visit_id, kind, request_id, status, time_s, payload FROM measurements "
               "WHERE visit_id=? ORDER BY id");
   s.bind(1, visit_id);
   std::vector<Measurement> out;
@@ -438,7 +493,7 @@ std::vector<Store::Measurement> Store::measurements(const std::string& visit_id)
 }
 
 void Store::add_assessment(const AssessmentRow& a) {
-  Stmt s(db_, "INSERT INTO assessments(visit_id, container_id, time_s, available_water_pct, "
+  Stmt s(*stmts_, "INSERT INTO assessments(visit_id, container_id, time_s, available_water_pct, "
               "band, confidence, detail) VALUES(?,?,?,?,?,?,?)");
   s.bind(1, a.visit_id).bind(2, a.container_id).bind(3, a.time_s).bind(4, a.available_water_pct);
   s.bind(5, a.band).bind(6, a.confidence).bind(7, a.detail_json);
@@ -446,7 +501,7 @@ void Store::add_assessment(const AssessmentRow& a) {
 }
 
 std::vector<AssessmentRow> Store::assessments(const std::string& container_id) const {
-  Stmt s(db_, "SELECT visit_id, container_id, time_s, available_water_pct, band, confidence, "
+  Stmt s(*stmts_, "SELECT visit_id, container_id, time_s, available_water_pct, band, confidence, "
               "detail FROM assessments WHERE container_id=? ORDER BY time_s");
   s.bind(1, container_id);
   std::vector<AssessmentRow> out;
@@ -459,7 +514,7 @@ std::vector<AssessmentRow> Store::assessments(const std::string& container_id) c
 void Store::add_decision(const std::string& visit_id, const std::string& container_id,
                          double time_s, bool irrigate, double volume_l, double depletion_mm,
                          const std::string& reason) {
-  Stmt s(db_, "INSERT INTO decisions(visit_id, container_id, time_s, irrigate, volume_l, "
+  Stmt s(*stmts_, "INSERT INTO decisions(visit_id, container_id, time_s, irrigate, volume_l, "
               "depletion_mm, reason) VALUES(?,?,?,?,?,?,?)");
   s.bind(1, visit_id).bind(2, container_id).bind(3, time_s).bind(4, irrigate ? 1 : 0);
   s.bind(5, volume_l).bind(6, depletion_mm).bind(7, reason);
@@ -469,7 +524,7 @@ void Store::add_decision(const std::string& visit_id, const std::string& contain
 void Store::upsert_mission(const std::string& id, const std::string& visit_id,
                            const std::string& type, const std::string& container_id,
                            const std::string& state, const std::string& reason) {
-  Stmt s(db_, "INSERT INTO missions(id, visit_id, type, container_id, state, reason) "
+  Stmt s(*stmts_, "INSERT INTO missions(id, visit_id, type, container_id, state, reason) "
               "VALUES(?,?,?,?,?,?) ON CONFLICT(id) DO UPDATE SET state=excluded.state, "
               "reason=excluded.reason, updated=CURRENT_TIMESTAMP");
   s.bind(1, id).bind(2, visit_id).bind(3, type).bind(4, container_id).bind(5, state).bind(6, reason);
@@ -477,7 +532,7 @@ void Store::upsert_mission(const std::string& id, const std::string& visit_id,
 }
 
 std::vector<MissionRow> Store::missions(const std::string& visit_id) const {
-  Stmt s(db_, "SELECT id, visit_id, type, state, reason FROM missions WHERE visit_id=? "
+  Stmt s(*stmts_, "SELECT id, visit_id, type, state, reason FROM missions WHERE visit_id=? "
               "ORDER BY rowid");
   s.bind(1, visit_id);
   std::vector<MissionRow> out;
@@ -486,7 +541,7 @@ std::vector<MissionRow> Store::missions(const std::string& visit_id) const {
 }
 
 std::optional<DecisionRow> Store::decision(const std::string& visit_id) const {
-  Stmt s(db_, "SELECT visit_id, time_s, irrigate, volume_l, reason FROM decisions "
+  Stmt s(*stmts_, "SELECT visit_id, time_s, irrigate, volume_l, reason FROM decisions "
               "WHERE visit_id=? ORDER BY id DESC LIMIT 1");
   s.bind(1, visit_id);
   if (!s.step()) return std::nullopt;
@@ -494,7 +549,7 @@ std::optional<DecisionRow> Store::decision(const std::string& visit_id) const {
 }
 
 bool Store::add_operator_command(const OperatorRow& r) {
-  Stmt s(db_, "INSERT OR IGNORE INTO operator_commands(command_id, action, container_id, "
+  Stmt s(*stmts_, "INSERT OR IGNORE INTO operator_commands(command_id, action, container_id, "
               "volume_l, hours, source, status, reason, time_s, visit_id) "
               "VALUES(?,?,?,?,?,?,?,?,?,?)");
   s.bind(1, r.command_id).bind(2, r.action).bind(3, r.container_id).bind(4, r.volume_l);
@@ -506,7 +561,7 @@ bool Store::add_operator_command(const OperatorRow& r) {
 
 void Store::update_operator_command(const std::string& command_id, const std::string& status,
                                     const std::string& reason, const std::string& visit_id) {
-  Stmt s(db_, "UPDATE operator_commands SET status=?, reason=?, visit_id=? WHERE command_id=?");
+  Stmt s(*stmts_, "UPDATE operator_commands SET status=?, reason=?, visit_id=? WHERE command_id=?");
   s.bind(1, status).bind(2, reason).bind(3, visit_id).bind(4, command_id);
   s.run();
 }
@@ -523,7 +578,7 @@ OperatorRow operator_row_from(const Stmt& s) {
 
 std::optional<OperatorRow> Store::operator_command(const std::string& command_id) const {
   const std::string sql = std::string(kOperatorColumns) + "WHERE command_id=?";
-  Stmt s(db_, sql.c_str());
+  Stmt s(*stmts_, sql.c_str());
   s.bind(1, command_id);
   if (!s.step()) return std::nullopt;
   return operator_row_from(s);
@@ -533,7 +588,7 @@ std::vector<OperatorRow> Store::operator_commands(const std::string& container_i
   const std::string sql =
       std::string(kOperatorColumns) +
       (container_id.empty() ? "ORDER BY rowid" : "WHERE container_id=? ORDER BY rowid");
-  Stmt s(db_, sql.c_str());
+  Stmt s(*stmts_, sql.c_str());
   if (!container_id.empty()) s.bind(1, container_id);
   std::vector<OperatorRow> out;
   while (s.step()) out.push_back(operator_row_from(s));
@@ -541,7 +596,7 @@ std::vector<OperatorRow> Store::operator_commands(const std::string& container_i
 }
 
 std::vector<IrrigationRow> Store::visit_irrigations(const std::string& visit_id) const {
-  Stmt s(db_, "SELECT command_id, visit_id, container_id, volume_l, status, reason, time_s "
+  Stmt s(*stmts_, "SELECT command_id, visit_id, container_id, volume_l, status, reason, time_s "
               "FROM irrigations WHERE visit_id=? ORDER BY rowid");
   s.bind(1, visit_id);
   std::vector<IrrigationRow> out;
@@ -552,7 +607,7 @@ std::vector<IrrigationRow> Store::visit_irrigations(const std::string& visit_id)
 }
 
 void Store::upsert_irrigation(const IrrigationRow& r) {
-  Stmt s(db_, "INSERT INTO irrigations(command_id, visit_id, container_id, volume_l, status, "
+  Stmt s(*stmts_, "INSERT INTO irrigations(command_id, visit_id, container_id, volume_l, status, "
               "reason, time_s) VALUES(?,?,?,?,?,?,?) ON CONFLICT(command_id) DO UPDATE SET "
               "status=excluded.status, reason=excluded.reason, volume_l=excluded.volume_l");
   s.bind(1, r.command_id).bind(2, r.visit_id).bind(3, r.container_id).bind(4, r.volume_l);
@@ -561,7 +616,7 @@ void Store::upsert_irrigation(const IrrigationRow& r) {
 }
 
 bool Store::add_drainage(const DrainageRow& d) {
-  Stmt s(db_, "INSERT OR IGNORE INTO drainage(command_id, container_id, drained_l, sigma_l, "
+  Stmt s(*stmts_, "INSERT OR IGNORE INTO drainage(command_id, container_id, drained_l, sigma_l, "
               "overflowed, time_s) VALUES(?,?,?,?,?,?)");
   s.bind(1, d.command_id).bind(2, d.container_id).bind(3, d.drained_l).bind(4, d.sigma_l);
   s.bind(5, d.overflowed ? 1 : 0).bind(6, d.time_s);
@@ -587,14 +642,14 @@ DrainageRow drainage_from(const Stmt& s) {
 }  // namespace
 
 std::optional<DrainageRow> Store::drainage(const std::string& command_id) const {
-  Stmt s(db_, (std::string(kDrainageColumns) + "WHERE command_id=?").c_str());
+  Stmt s(*stmts_, (std::string(kDrainageColumns) + "WHERE command_id=?").c_str());
   s.bind(1, command_id);
   if (!s.step()) return std::nullopt;
   return drainage_from(s);
 }
 
 void Store::set_drainage_anchor(const DrainageRow& d) {
-  Stmt s(db_, "UPDATE drainage SET anchor_sigma_pct=?, err_probe=?, err_feel=?, "
+  Stmt s(*stmts_, "UPDATE drainage SET anchor_sigma_pct=?, err_probe=?, err_feel=?, "
               "err_appearance=? WHERE command_id=?");
   const auto bind_or_null = [&s](int i, double v) {
     if (std::isfinite(v)) {
@@ -610,7 +665,7 @@ void Store::set_drainage_anchor(const DrainageRow& d) {
 }
 
 void Store::save_innovation_scatter(const InnovationScatterRow& r) {
-  Stmt s(db_, "INSERT OR REPLACE INTO innovation_scatter(container_id, modality, n, weight, "
+  Stmt s(*stmts_, "INSERT OR REPLACE INTO innovation_scatter(container_id, modality, n, weight, "
               "sum, time_s) VALUES(?,?,?,?,?,?)");
   s.bind(1, r.container_id).bind(2, r.modality).bind(3, r.n).bind(4, r.weight).bind(5, r.sum);
   s.bind(6, r.time_s);
@@ -618,7 +673,7 @@ void Store::save_innovation_scatter(const InnovationScatterRow& r) {
 }
 
 std::vector<InnovationScatterRow> Store::innovation_scatter() const {
-  Stmt s(db_, "SELECT container_id, modality, n, weight, sum, time_s FROM innovation_scatter "
+  Stmt s(*stmts_, "SELECT container_id, modality, n, weight, sum, time_s FROM innovation_scatter "
               "ORDER BY container_id, modality");
   std::vector<InnovationScatterRow> out;
   while (s.step()) {
@@ -628,7 +683,7 @@ std::vector<InnovationScatterRow> Store::innovation_scatter() const {
 }
 
 std::vector<DrainageRow> Store::drainage_anchors() const {
-  Stmt s(db_, (std::string(kDrainageColumns) +
+  Stmt s(*stmts_, (std::string(kDrainageColumns) +
                "WHERE anchor_sigma_pct IS NOT NULL ORDER BY time_s, command_id")
                   .c_str());
   std::vector<DrainageRow> out;
@@ -637,7 +692,7 @@ std::vector<DrainageRow> Store::drainage_anchors() const {
 }
 
 std::optional<IrrigationRow> Store::irrigation(const std::string& command_id) const {
-  Stmt s(db_, "SELECT command_id, visit_id, container_id, volume_l, status, reason, time_s "
+  Stmt s(*stmts_, "SELECT command_id, visit_id, container_id, volume_l, status, reason, time_s "
               "FROM irrigations WHERE command_id=?");
   s.bind(1, command_id);
   if (!s.step()) return std::nullopt;
@@ -645,7 +700,7 @@ std::optional<IrrigationRow> Store::irrigation(const std::string& command_id) co
 }
 
 std::vector<IrrigationRow> Store::irrigations(const std::string& container_id) const {
-  Stmt s(db_, container_id.empty()
+  Stmt s(*stmts_, container_id.empty()
                   ? "SELECT command_id, visit_id, container_id, volume_l, status, reason, time_s "
                     "FROM irrigations ORDER BY time_s"
                   : "SELECT command_id, visit_id, container_id, volume_l, status, reason, time_s "
@@ -659,12 +714,12 @@ std::vector<IrrigationRow> Store::irrigations(const std::string& container_id) c
 }
 
 double Store::applied_litres() const {
-  Stmt s(db_, "SELECT COALESCE(SUM(volume_l), 0) FROM irrigations WHERE status='applied'");
+  Stmt s(*stmts_, "SELECT COALESCE(SUM(volume_l), 0) FROM irrigations WHERE status='applied'");
   return s.step() ? s.real(0) : 0.0;
 }
 
 void Store::save_offset(const OffsetRow& r) {
-  Stmt s(db_, "INSERT INTO modality_offsets(container_id, modality, offset_pct, variance_pct2, "
+  Stmt s(*stmts_, "INSERT INTO modality_offsets(container_id, modality, offset_pct, variance_pct2, "
               "updates, time_s, scatter_ratio_sum) VALUES(?,?,?,?,?,?,?) ON CONFLICT("
               "container_id, modality) DO UPDATE SET offset_pct=excluded.offset_pct, "
               "variance_pct2=excluded.variance_pct2, updates=excluded.updates, "
@@ -675,7 +730,7 @@ void Store::save_offset(const OffsetRow& r) {
 }
 
 std::vector<OffsetRow> Store::offsets(const std::string& container_id) const {
-  Stmt s(db_, "SELECT container_id, modality, offset_pct, variance_pct2, updates, time_s, "
+  Stmt s(*stmts_, "SELECT container_id, modality, offset_pct, variance_pct2, updates, time_s, "
               "scatter_ratio_sum FROM modality_offsets WHERE container_id=? ORDER BY modality");
   s.bind(1, container_id);
   std::vector<OffsetRow> out;
@@ -687,7 +742,7 @@ std::vector<OffsetRow> Store::offsets(const std::string& container_id) const {
 }
 
 void Store::save_refit(const RefitRow& r) {
-  Stmt s(db_, "INSERT OR REPLACE INTO texture_refits(texture, modality, j00, j01, j11, h0, h1, "
+  Stmt s(*stmts_, "INSERT OR REPLACE INTO texture_refits(texture, modality, j00, j01, j11, h0, h1, "
               "updates, residual2_sum, anchor2_sum, time_s) VALUES(?,?,?,?,?,?,?,?,?,?,?)");
   s.bind(1, r.texture).bind(2, r.modality).bind(3, r.j00).bind(4, r.j01).bind(5, r.j11);
   s.bind(6, r.h0).bind(7, r.h1).bind(8, r.updates).bind(9, r.residual2_sum);
@@ -696,7 +751,7 @@ void Store::save_refit(const RefitRow& r) {
 }
 
 std::vector<RefitRow> Store::refits() const {
-  Stmt s(db_, "SELECT texture, modality, j00, j01, j11, h0, h1, updates, residual2_sum, "
+  Stmt s(*stmts_, "SELECT texture, modality, j00, j01, j11, h0, h1, updates, residual2_sum, "
               "anchor2_sum, time_s FROM texture_refits ORDER BY texture, modality");
   std::vector<RefitRow> out;
   while (s.step()) {
@@ -707,7 +762,7 @@ std::vector<RefitRow> Store::refits() const {
 }
 
 void Store::save_canopy(const CanopyRow& r) {
-  Stmt s(db_, "INSERT OR REPLACE INTO canopies(container_id, request_id, cover_frac, height_m, "
+  Stmt s(*stmts_, "INSERT OR REPLACE INTO canopies(container_id, request_id, cover_frac, height_m, "
               "kc, time_s) VALUES(?,?,?,?,?,?)");
   s.bind(1, r.container_id).bind(2, r.request_id).bind(3, r.cover_frac).bind(4, r.height_m);
   s.bind(5, r.kc).bind(6, r.time_s);
@@ -715,7 +770,7 @@ void Store::save_canopy(const CanopyRow& r) {
 }
 
 std::optional<CanopyRow> Store::canopy(const std::string& container_id) const {
-  Stmt s(db_, "SELECT container_id, request_id, cover_frac, height_m, kc, time_s FROM canopies "
+  Stmt s(*stmts_, "SELECT container_id, request_id, cover_frac, height_m, kc, time_s FROM canopies "
               "WHERE container_id=?");
   s.bind(1, container_id);
   if (!s.step()) return std::nullopt;
@@ -723,7 +778,7 @@ std::optional<CanopyRow> Store::canopy(const std::string& container_id) const {
 }
 
 void Store::save_et_scale(const EtScaleRow& r) {
-  Stmt s(db_, "INSERT OR REPLACE INTO et_scales(container_id, scale, variance, updates, time_s) "
+  Stmt s(*stmts_, "INSERT OR REPLACE INTO et_scales(container_id, scale, variance, updates, time_s) "
               "VALUES(?,?,?,?,?)");
   s.bind(1, r.container_id).bind(2, r.scale).bind(3, r.variance).bind(4, r.updates);
   s.bind(5, r.time_s);
@@ -731,7 +786,7 @@ void Store::save_et_scale(const EtScaleRow& r) {
 }
 
 std::optional<EtScaleRow> Store::et_scale(const std::string& container_id) const {
-  Stmt s(db_, "SELECT container_id, scale, variance, updates, time_s FROM et_scales "
+  Stmt s(*stmts_, "SELECT container_id, scale, variance, updates, time_s FROM et_scales "
               "WHERE container_id=?");
   s.bind(1, container_id);
   if (!s.step()) return std::nullopt;
@@ -740,28 +795,28 @@ std::optional<EtScaleRow> Store::et_scale(const std::string& container_id) const
 
 void Store::save_filter(const std::string& container_id, const std::string& state,
                         double time_s) {
-  Stmt s(db_, "INSERT OR REPLACE INTO container_filters(container_id, state, time_s) "
+  Stmt s(*stmts_, "INSERT OR REPLACE INTO container_filters(container_id, state, time_s) "
               "VALUES(?,?,?)");
   s.bind(1, container_id).bind(2, state).bind(3, time_s);
   s.run();
 }
 
 std::optional<std::string> Store::filter(const std::string& container_id) const {
-  Stmt s(db_, "SELECT state FROM container_filters WHERE container_id=?");
+  Stmt s(*stmts_, "SELECT state FROM container_filters WHERE container_id=?");
   s.bind(1, container_id);
   if (!s.step()) return std::nullopt;
   return s.text(0);
 }
 
 void Store::add_water_sample(const std::string& container_id, const WaterSample& w) {
-  Stmt s(db_, "INSERT OR REPLACE INTO water_log(container_id, time_s, depletion_mm, sigma_mm) "
+  Stmt s(*stmts_, "INSERT OR REPLACE INTO water_log(container_id, time_s, depletion_mm, sigma_mm) "
               "VALUES(?,?,?,?)");
   s.bind(1, container_id).bind(2, w.time_s).bind(3, w.depletion_mm).bind(4, w.sigma_mm);
   s.run();
 }
 
 std::vector<Store::WaterSample> Store::water_samples(const std::string& container_id) const {
-  Stmt s(db_, "SELECT time_s, depletion_mm, sigma_mm FROM water_log WHERE container_id=? "
+  Stmt s(*stmts_, "SELECT time_s, depletion_mm, sigma_mm FROM water_log WHERE container_id=? "
               "ORDER BY time_s");
   s.bind(1, container_id);
   std::vector<WaterSample> out;

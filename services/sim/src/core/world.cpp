@@ -346,6 +346,15 @@ std::vector<ContainerTruth> World::truths() const {
   return out;
 }
 
+double World::min_available_water_pct() const {
+  double m = 100.0;
+  for (const auto& s : states_) {
+    const double taw = spec_of(s).taw_mm();
+    m = std::min(m, taw > 0.0 ? 100.0 * (1.0 - s.depletion_mm / taw) : 0.0);
+  }
+  return m;
+}
+
 WorldTotals World::totals() const {
   WorldTotals t;
   for (const auto& s : states_) {

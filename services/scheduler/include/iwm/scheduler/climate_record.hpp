@@ -90,6 +90,13 @@ class ClimateRecord : public EtoSource {
   ClimateSite site_;
   std::deque<Point> samples_;
   std::deque<Point> forecast_;  ///< hourly means placed at the middle of their hour
+  /// The last eto_mm: every container's water balance asks for the same interval in one
+  /// step. Cleared by offer and set_forecast (not thread-safe, as the rest of the record).
+  struct Memo {
+    bool valid = false;
+    double t0_s = 0, t1_s = 0, mm = 0;
+  };
+  mutable Memo memo_;
 };
 
 }  // namespace iwm::scheduler

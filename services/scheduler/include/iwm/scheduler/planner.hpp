@@ -41,6 +41,9 @@ class Planner {
 
   /// When this container should next be visited (simulated s) and why.
   std::pair<double, std::string> due(const WaterBalance& b, double last_visit_s) const;
+  /// due(...).first, without composing the reason (the scheduler asks it of every container
+  /// whenever a UGV is free).
+  double due_s(const WaterBalance& b, double last_visit_s) const;
 
   /// The plan over [now, now + horizon]: visits in start order, sequenced on one
   /// UGV/workstation. `beliefs` and `last_visit_s` are parallel.

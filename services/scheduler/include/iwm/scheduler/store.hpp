@@ -8,6 +8,7 @@
 
 #include <array>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -286,6 +287,12 @@ class Store {
   void exec(const std::string& sql) const;
   void migrate();
   sqlite3* db_ = nullptr;
+
+ public:
+  struct Statements;  ///< the prepared statements (store.cpp)
+
+ private:
+  std::unique_ptr<Statements> stmts_;
 };
 
 }  // namespace iwm::scheduler

@@ -186,6 +186,9 @@ class World {
   /// Throws std::out_of_range for an unknown id.
   ContainerTruth truth(const std::string& id) const;
   std::vector<ContainerTruth> truths() const;
+  /// The lowest available water of all containers now, % (truths()' minimum of
+  /// available_water_pct, without the sensors' physics); 100 with no containers.
+  double min_available_water_pct() const;
   /// Container ids in greenhouse order.
   const std::vector<std::string>& containers() const { return ids_; }
   const common::Greenhouse& greenhouse() const { return gh_; }
