@@ -25,7 +25,8 @@ iwm_target_defaults(iwm_scheduler_core)
 add_library(iwm_season STATIC src/core/season.cpp src/core/sensing_chain.cpp)
 target_link_libraries(iwm_season PUBLIC iwm_scheduler_core iwm_sim_core
                                  PRIVATE iwm_camera_core iwm_soil_surface_core iwm_arm_core
-                                         iwm_probe_core)
+                                         iwm_probe_core opencv_core)
+target_include_directories(iwm_season SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 iwm_target_defaults(iwm_season)
 
 # calibrate: fits the probe's curve and the assessment's models from stored visits.

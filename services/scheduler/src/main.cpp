@@ -181,6 +181,17 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 20.0));
   season_cmd->add_option("--policy", season.policy, "planner, timer or oracle")
       ->check(CLI::IsMember({"planner", "timer", "oracle"}));
+  season_cmd
+      ->add_option("--geometries", season.shared_geometries,
+                   "Planner: 0 perceives each container in its own geometry; N > 0 lets the "
+                   "containers share N (the soil's shading, the arm and the probe stay each "
+                   "container's own; for seasons of hundreds of pots on one core). Default: 0 "
+                   "up to " +
+                       std::to_string(scheduler::SeasonOptions::kOwnGeometriesUpTo) +
+                       " containers, " +
+                       std::to_string(scheduler::SeasonOptions::kAutoSharedGeometries) +
+                       " above")
+      ->check(CLI::Range(0, 10000));
   season_cmd->add_option("--pairs", season.pairs_csv,
                          "Write every planner visit's assessment beside the world's truth (CSV)");
   auto* config_gh_flag =
@@ -279,6 +290,14 @@ int main(int argc, char** argv) {
       season.config_file =
           opts.config_file.empty() ? common::config_dir() + "/iwm.yaml" : opts.config_file;
       const auto season_params = schema.load_file(season.config_file);
+      if (season.policy == "planner" && !season.shared_geometries &&
+          !season.greenhouse_from_config &&
+          season.containers > scheduler::SeasonOptions::kOwnGeometriesUpTo) {
+        std::cerr << "simulate-season: " << season.containers
+                  << " containers: the sensing shares "
+                  << scheduler::SeasonOptions::kAutoSharedGeometries
+                  << " perceived geometries among them (--geometries 0: one each)\n";
+      }
       const auto wall0 = std::chrono::steady_clock::now();
       const auto r =
           scheduler::simulate_season(season, scheduler::scheduler_params_from(season_params));
@@ -309,7 +328,7 @@ int main(int argc, char** argv) {
         j["sensing"] = {{"visits", st.visits},     {"renders", st.renders},
                         {"pad_changes", st.pad_changes}, {"render_s", st.render_s},
                         {"colour_s", st.colour_s}, {"arm_s", st.arm_s},
-                        {"probe_s", st.probe_s}};
+                        {"probe_s", st.probe_s}, {"geometries", st.geometries}};
         j["truth"] = truth_score::to_json(r.truth);
         j["process_noise_mm2_per_day"] = r.process_noise_mm2_per_day;
       }

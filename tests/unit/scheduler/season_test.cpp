@@ -107,6 +107,74 @@ TEST(SensingChain, WetSoilIsDarkerSofterAndReadsWetter) {
   EXPECT_EQ(chain.stats().renders, 1);  // the same geometry: perceived once
 }
 
+// Shared geometries (a season of hundreds of pots on one core): a dozen containers perceived in
+// two geometries, each container always in the same one, and each still measured as its own
+// soil: the same geometry shades wetter soil darker.
+TEST(SensingChain, ContainersShareGeometriesAndKeepTheirOwnSoil) {
+  EXPECT_THROW(SensingChain(kConfig, 3, -1), std::invalid_argument);
+  const common::Greenhouse gh = common::make_greenhouse(12, 3);
+  sim::WorldParams wp = sim::world_params_from(sim::sim_schema().load_file(kConfig));
+  wp.plant.enabled = false;  // one plant size: one view per geometry
+  sim::World world(gh, wp, 3);
+  SensingChain shared(kConfig, 3, 2);
+  const VisitParams vp = shipped().visit;
+  std::uint64_t visit = 0;
+  for (int round = 0; round < 2; ++round) {
+    for (const auto& c : gh.containers) {
+      world.set_at_workstation(c.id, true);
+      const VisitFindings f = shared.sense(world.truth(c.id), c, vp, ++visit);
+      world.set_at_workstation(c.id, false);
+      ASSERT_TRUE(f.surface);
+      EXPECT_EQ(f.surface->status, "ok") << c.id << ": " << f.surface->reason;
+    }
+  }
+  EXPECT_EQ(shared.stats().visits, 24);
+  EXPECT_EQ(shared.stats().geometries, 2);
+  EXPECT_LE(shared.stats().renders, 2);  // against 12 with a geometry each
+  const auto& spec = gh.containers.at(2);
+  world.set_at_workstation(spec.id, true);
+  auto wet = world.truth(spec.id);
+  auto dry = wet;
+  wet.vwc = wet.field_capacity;
+  dry.vwc = wet.wilting_point + 0.2 * (wet.field_capacity - wet.wilting_point);
+  for (auto* t : {&wet, &dry}) {
+    sim::SoilState st{t->vwc, t->field_capacity, t->wilting_point, t->soil_temperature_c};
+    t->soil_reflectance = sim::soil_reflectance(t->soil, wp.physics, st);
+  }
+  const VisitFindings fw = shared.sense(wet, spec, vp, ++visit);
+  const VisitFindings fd = shared.sense(dry, spec, vp, ++visit);
+  ASSERT_TRUE(fw.surface && fd.surface);
+  EXPECT_LT(fw.surface->lightness, fd.surface->lightness - 3.0);
+  EXPECT_LE(shared.stats().renders, 2);
+}
+
+// On a season both ways: sharing two geometries among eight pots changes the plan and the
+// assessments little, and perceives a fraction of the geometries.
+TEST(Season, SharedGeometriesChangeThePlanAndTheAssessmentsLittle) {
+  SeasonOptions o;
+  o.containers = 8;
+  o.days = 10;
+  o.seed = 5;
+  o.config_file = kConfig;
+  const auto own = simulate_season(o, shipped());
+  o.shared_geometries = 2;
+  const auto shared = simulate_season(o, shipped());
+  EXPECT_EQ(own.sensing.geometries, 0);
+  EXPECT_EQ(shared.sensing.geometries, 2);
+  EXPECT_LT(shared.sensing.renders, own.sensing.renders / 2);
+  EXPECT_NEAR(shared.visits, own.visits, 0.2 * own.visits);
+  EXPECT_NEAR(shared.water_l, own.water_l, 0.1 * own.water_l);
+  EXPECT_LT(shared.stress_days, 0.05);
+  EXPECT_NEAR(shared.truth.fused.rmse_pct, own.truth.fused.rmse_pct, 1.0);
+  // Above kOwnGeometriesUpTo containers the season shares kAutoSharedGeometries by default.
+  SeasonOptions big;
+  big.containers = SeasonOptions::kOwnGeometriesUpTo + 1;
+  big.days = 0.05;
+  big.config_file = kConfig;
+  EXPECT_EQ(simulate_season(big, shipped()).sensing.geometries,
+            SeasonOptions::kAutoSharedGeometries);
+}
+
 // The simulated world's forecast misses by far less than the configured process noise (3
 // mm^2/day, a guess): learned from the innovations, the beliefs stay as sure as they really
 // are between visits, so the planner visits and refills later, with no plant stressed and the

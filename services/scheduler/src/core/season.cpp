@@ -92,6 +92,9 @@ class Fleet {
       }
       ws_of_[c.id] = best;
       one_way_m_[c.id] = d;
+      max_trip_s_.resize(ws_.size(), 0.0);
+      max_trip_s_[static_cast<std::size_t>(best)] =
+          std::max(max_trip_s_[static_cast<std::size_t>(best)], d / speed_);
     }
   }
   int workstations() const { return static_cast<int>(ws_.size()); }
@@ -110,6 +113,14 @@ class Fleet {
   bool station_ready(const std::string& id, double now) const {
     return ws_free_[static_cast<std::size_t>(workstation_of(id))] <= now + trip_s(id);
   }
+  /// Whether any container's workstation could be ready (station_ready for one of them): else
+  /// a look for a due container is no use.
+  bool any_station_ready(double now) const {
+    for (std::size_t k = 0; k < ws_free_.size(); ++k) {
+      if (k < max_trip_s_.size() && ws_free_[k] <= now + max_trip_s_[k]) return true;
+    }
+    return false;
+  }
   void dispatch(int ugv, const std::string& id, double now) {
     ugv_free_[static_cast<std::size_t>(ugv)] = now + visit_s(id);
     ws_free_[static_cast<std::size_t>(workstation_of(id))] = now + trip_s(id) + service_;
@@ -127,6 +138,7 @@ class Fleet {
   std::vector<Eigen::Vector2d> ws_;
   std::map<std::string, int> ws_of_;
   std::map<std::string, double> one_way_m_;
+  std::vector<double> max_trip_s_;  ///< per workstation: its farthest container's trip
   std::vector<double> ugv_free_, ws_free_;
 };
 
@@ -217,7 +229,13 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
   Scheduler sched(gh, params, store);
   // The planner senses through the workstation's own code (camera, perception, arm, probe).
   std::unique_ptr<SensingChain> chain;
-  if (o.policy == "planner") chain = std::make_unique<SensingChain>(config_file, o.seed);
+  if (o.policy == "planner") {
+    const int shared = o.shared_geometries.value_or(
+        static_cast<int>(gh.containers.size()) > SeasonOptions::kOwnGeometriesUpTo
+            ? SeasonOptions::kAutoSharedGeometries
+            : 0);
+    chain = std::make_unique<SensingChain>(config_file, o.seed, shared);
+  }
   std::vector<truth_score::Pair> pairs;  // every assessment with the world's truth then
   std::map<std::string, int> visits_of;
   std::ofstream pairs_out, refs_out;
@@ -402,7 +420,8 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
         }
         next_water_log = now + 6 * 3600.0;
       }
-      for (int u = fleet.free_ugv(now); u >= 0; u = fleet.free_ugv(now)) {
+      for (int u = fleet.free_ugv(now); u >= 0 && fleet.any_station_ready(now);
+           u = fleet.free_ugv(now)) {
         const auto id =
             sched.due_now(now, [&](const std::string& c) { return fleet.station_ready(c, now); });
         if (!id) break;
@@ -475,9 +494,7 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
     }
     const double dt = std::min(o.step_s, end - now);
     world.step(dt);
-    for (const auto& t : world.truths()) {
-      r.min_available_water_pct = std::min(r.min_available_water_pct, t.available_water_pct);
-    }
+    r.min_available_water_pct = std::min(r.min_available_water_pct, world.min_available_water_pct());
   }
   {
     const double t0 = end - o.days * 86400.0;

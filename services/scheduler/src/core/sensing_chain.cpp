@@ -4,7 +4,9 @@
 #include <cmath>
 #include <map>
 #include <random>
-#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/core/utility.hpp>
 
 #include "iwm/arm/params.hpp"
 #include "iwm/arm/pose.hpp"
@@ -30,6 +32,13 @@ std::uint64_t mix(std::uint64_t a, std::uint64_t b) {
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
   return z ^ (z >> 31);
+}
+
+// FNV-1a: the same geometry for a container on every machine and compiler.
+std::uint64_t fnv1a(const std::string& s) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const unsigned char ch : s) h = (h ^ ch) * 0x100000001b3ULL;
+  return h;
 }
 
 camera::ContainerScene scene_of(const sim::ContainerTruth& t) {
@@ -59,6 +68,8 @@ struct SensingChain::Impl {
   probe::ProbeConfig probe;
   std::uint64_t seed = 1;
   double rerender_m = 0.005;
+  int shared_geometries = 0;
+  int cv_threads_before = 1;  ///< OpenCV's thread count before the chain, restored after
 
   std::unique_ptr<camera::SimRenderer> renderer;
   std::unique_ptr<soil_surface::SoilSurfacePipeline> pipeline;
@@ -80,21 +91,29 @@ struct SensingChain::Impl {
 
   const View& view_for(const std::string& id, const camera::SceneParams& scene,
                        const sim::ContainerTruth& t, std::uint64_t frame_seed) {
-    std::ostringstream key;
-    // The plant grows: a new view once its leaf area changed by about 10 %.
+    // The plant grows: a new view once its leaf area changed by about 10 % (shared geometries:
+    // once it doubled, so that a few renders serve a season).
+    const double growth = shared_geometries > 0 ? 2.0 : 1.1;
     const long plant_step =
-        t.leaf_area_m2 > 0.0 ? std::lround(std::log(t.leaf_area_m2) / std::log(1.1)) : 0;
-    key << t.pot_height_m << '/' << t.pot_top_diameter_m << '/' << t.pot_bottom_diameter_m << '/'
-        << t.seed << '/' << plant_step;
-    auto it = views.find(id);
-    if (it != views.end() && it->second.scene_key == key.str() &&
-        std::abs(it->second.soil_height_m - t.soil_surface_height_m) <= rerender_m) {
+        t.leaf_area_m2 > 0.0 ? std::lround(std::log(t.leaf_area_m2) / std::log(growth)) : 0;
+    std::string key_str;  // pot, geometry, plant size: a different one is a different view
+    for (const double d : {t.pot_height_m, t.pot_top_diameter_m, t.pot_bottom_diameter_m}) {
+      key_str += std::to_string(std::llround(d * 1e6)) + '/';
+    }
+    key_str += std::to_string(scene.seed) + '/' + std::to_string(plant_step);
+    // Shared: one view per geometry and plant size, whatever the container's soil height (the
+    // surface is moved to it below); own: one per container, redone when its soil settles.
+    const std::string slot = shared_geometries > 0 ? key_str : id;
+    auto it = views.find(slot);
+    if (it != views.end() && it->second.scene_key == key_str &&
+        (shared_geometries > 0 ||
+         std::abs(it->second.soil_height_m - t.soil_surface_height_m) <= rerender_m)) {
       return it->second;
     }
     const auto t0 = Clock::now();
     View v;
     v.soil_height_m = t.soil_surface_height_m;
-    v.scene_key = key.str();
+    v.scene_key = key_str;
     const camera::CleanFrame clean = renderer->render_clean(scene, T_base_camera);
     const camera::Frame frame = renderer->add_noise(clean, scene.seed, frame_seed);
     const auto& c = frame.cloud;
@@ -121,7 +140,7 @@ struct SensingChain::Impl {
     v.label = camera::SimRenderer::shaded_pixels(clean, v.label_index);
     ++stats.renders;
     stats.render_s += seconds_since(t0);
-    return views[id] = std::move(v);
+    return views[slot] = std::move(v);
   }
 
   SurfaceEvent perceive(const sim::ContainerTruth& t, std::uint64_t visit) {
@@ -133,7 +152,15 @@ struct SensingChain::Impl {
       return s;
     }
     const std::uint64_t frame_seed = mix(seed, visit);
-    const View& v = view_for(t.container_id, scene, t, frame_seed);
+    // Shared geometries: the pot's relief and the plant's shape are one of N, by container; its
+    // own reflectance, light, water and plant size are shaded into that geometry each visit.
+    camera::SceneParams geometry = scene;
+    if (shared_geometries > 0) {
+      geometry.seed = static_cast<std::uint32_t>(
+          mix(seed ^ 0x6e0ULL, fnv1a(t.container_id) %
+                                   static_cast<std::uint64_t>(shared_geometries)));
+    }
+    const View& v = view_for(t.container_id, geometry, t, frame_seed);
     SurfaceEvent s = v.surface;
     // The soil settled since the geometry was perceived: the surface moved with it.
     const double dz = t.soil_surface_height_m - v.soil_height_m;
@@ -171,6 +198,7 @@ struct SensingChain::Impl {
     sc.target_x = surf.target.x();
     sc.target_y = surf.target.y();
     sc.seed = static_cast<unsigned>(mix(seed ^ 0xA5A5u, visit));
+    sc.stop_at_retract = true;  // the result is final; the way home is not measured
     const arm::SimOutcome out = arm::run_scenario(sc, arm.sampler, arm.sim);
     const auto& r = out.result;
     stats.arm_s += seconds_since(t0);
@@ -202,11 +230,17 @@ struct SensingChain::Impl {
   }
 };
 
-SensingChain::SensingChain(const std::string& config_file, std::uint64_t seed, double rerender_m)
+SensingChain::SensingChain(const std::string& config_file, std::uint64_t seed, int shared_geometries,
+                           double rerender_m)
     : impl_(std::make_unique<Impl>()) {
+  if (shared_geometries < 0) {
+    throw std::invalid_argument("SensingChain: shared_geometries must be 0 (own) or positive");
+  }
   Impl& m = *impl_;
   m.seed = seed;
   m.rerender_m = rerender_m;
+  m.shared_geometries = shared_geometries;
+  m.stats.geometries = shared_geometries;
   m.ws = common::load_workstation(config_file);
   m.cam = camera::camera_config_from(camera::camera_schema().load_file(config_file), m.ws);
   m.perception = soil_surface::settings_from(
@@ -222,9 +256,15 @@ SensingChain::SensingChain(const std::string& config_file, std::uint64_t seed, d
   m.T_base_camera = arm::observation_flange_pose(m.ws) * m.ws.T_flange_camera;
   m.image.assign(3 * static_cast<std::size_t>(m.cam.intrinsics.width) * m.cam.intrinsics.height, 0);
   soil_surface::warm_up_colour_conversion();
+  // Last, so that a constructor that threw has changed nothing.
+  // A season is one core's work: OpenCV's pool would wake a second thread for each visit's
+  // colour conversion of a few thousand pixels (and, pinned to one core, spin against it:
+  // 34.6 s instead of 27 s for 1,000 pots).
+  m.cv_threads_before = cv::getNumThreads();
+  cv::setNumThreads(1);
 }
 
-SensingChain::~SensingChain() = default;
+SensingChain::~SensingChain() { cv::setNumThreads(impl_->cv_threads_before); }
 
 const SensingStats& SensingChain::stats() const { return impl_->stats; }
 

@@ -14,6 +14,9 @@
 //             reference for visits)
 // A fleet of `ugvs` UGVs and `workstations` workstations (each container served by the
 // nearest); when the queue cannot reach a container before it reaches RAW, it is `at_risk`.
+// Above kOwnGeometriesUpTo containers the planner's sensing shares kAutoSharedGeometries
+// perceived geometries among them (SensingChain; `shared_geometries` sets it): 1,000 pots, 4
+// UGVs, 2 workstations, 30 days take about 27 s on one core (docs/BENCHMARKS.md).
 
 #include <cstdint>
 #include <string>
@@ -49,6 +52,11 @@ struct SeasonOptions {
   /// true: the greenhouse of the config file (its ids, textures and depletion fractions);
   /// false: `containers` generated ones (common::make_greenhouse).
   bool greenhouse_from_config = false;
+  /// Planner: how many perceived geometries the containers share (SensingChain); 0: each its
+  /// own; unset: 0 up to kOwnGeometriesUpTo containers, kAutoSharedGeometries above.
+  std::optional<int> shared_geometries;
+  static constexpr int kOwnGeometriesUpTo = 100;
+  static constexpr int kAutoSharedGeometries = 4;
   std::string pairs_csv;  ///< planner: every visit's assessment beside the truth (empty: none)
   /// planner: the scheduler's database (a new file; empty: in memory) and the world's VWC at
   /// each visit as reference samples (CSV container_id,time_s,vwc): together the input of

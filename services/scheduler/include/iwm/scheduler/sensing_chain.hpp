@@ -12,7 +12,9 @@
 // has settled by more than `rerender_m`; in between the target moves with the surface. Each
 // visit re-lights and re-colours those pixels from the world's reflectance and light of that
 // visit with fresh sensor noise (SimRenderer::reshade) and measures them with the pipeline's own
-// AppearanceExtractor; the arm and the probe run in full every visit.
+// AppearanceExtractor; the arm and the probe run in full every visit (the arm until it starts
+// to retract: its result is final then). For seasons of hundreds of pots the containers can
+// share a few geometries instead (`shared_geometries`, below).
 
 #include <cstdint>
 #include <memory>
@@ -29,6 +31,7 @@ namespace iwm::scheduler {
 struct SensingStats {
   int visits = 0;
   int renders = 0;       ///< ray-casts + perceptions of a container's geometry
+  int geometries = 0;    ///< shared geometries (0: each container its own)
   int pad_changes = 0;   ///< probe pads replaced when the reader suspected drift
   double render_s = 0;   ///< wall time in ray-casts and perception
   double colour_s = 0;   ///< wall time re-colouring and measuring the appearance
@@ -41,7 +44,17 @@ class SensingChain {
   /// Reads the workstation, camera, soil_surface, arm and probe sections of `config_file` with
   /// their services' own schemas (a bad key is a common::ConfigError naming it) and the probe's
   /// calibration file. `seed` varies the sensor noise between seasons.
-  SensingChain(const std::string& config_file, std::uint64_t seed, double rerender_m = 0.005);
+  ///
+  /// `shared_geometries` 0: each container is perceived in its own geometry (its soil relief
+  /// and plant shape), redone when its soil settles by `rerender_m` or its plant grows by 10 %.
+  /// N > 0, for seasons of hundreds of pots on one core: the containers share N geometries
+  /// (each container always the same one), each perceived once per pot shape and plant size
+  /// (50 % steps of leaf area) and moved to the container's own soil height; every visit still
+  /// shades that geometry with the container's own soil, water, light and plant size and
+  /// measures it with the pipeline's extractor, and the arm and the probe run in full. What is
+  /// approximated is only where the soil and the label are in the image and the plane's fit.
+  SensingChain(const std::string& config_file, std::uint64_t seed, int shared_geometries = 0,
+               double rerender_m = 0.005);
   ~SensingChain();
   SensingChain(const SensingChain&) = delete;
   SensingChain& operator=(const SensingChain&) = delete;
