@@ -4,6 +4,7 @@
 add_library(iwm_scheduler_core STATIC
   src/core/water_balance.cpp
   src/core/planner.cpp
+  src/core/visit_queue.cpp
   src/core/visit.cpp
   src/core/store.cpp
   src/core/scheduler.cpp

@@ -3,7 +3,7 @@ add_executable(iwm_scheduler_test visit_test.cpp resume_test.cpp water_balance_t
                                   season_test.cpp calibration_test.cpp truth_score_test.cpp
                                   container_filter_test.cpp eto_test.cpp
                                   climate_record_test.cpp operator_test.cpp
-                                  ugv_fleet_test.cpp)
+                                  ugv_fleet_test.cpp visit_queue_test.cpp)
 target_link_libraries(iwm_scheduler_test PRIVATE iwm_scheduler_core iwm_season iwm_calibration
                                                  nlohmann_json::nlohmann_json
                                                  GTest::gtest_main)

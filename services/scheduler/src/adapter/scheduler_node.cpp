@@ -14,6 +14,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <utility>
 
@@ -192,6 +193,51 @@ struct SchedulerNode::Impl {
   std::mutex fleet_mutex;
   std::unique_ptr<UgvFleet> fleet;
   std::atomic<int> ugvs_answering{0};
+  // Capacity (issue 16 item 4): the containers the one-visit-at-a-time queue cannot reach
+  // before their belief reaches RAW, checked every simulated hour. Said when it turns short or
+  // sufficient, and while short when the set changed, at most every 6 simulated hours (the
+  // queue's tail shifts every hour).
+  std::atomic<int> at_risk_count{0};
+  std::set<std::string> at_risk_ids;
+  double next_risk_check_s = -1.0;
+  double last_risk_log_s = -1e300;
+
+  void check_capacity(const RunOptions& run, double now) {
+    if (now < next_risk_check_s) return;
+    next_risk_check_s = now + 3600.0;
+    // One visit at a time holds the workstation and its UGV for the trip both ways and the
+    // service: the queue's pace is the longest of them.
+    double period_s = params.planner.service_s;
+    for (const auto& c : scheduler->greenhouse().containers) {
+      period_s = std::max(period_s, scheduler->visit_duration_s(c.id));
+    }
+    const auto risk = scheduler->at_risk(now, period_s);
+    std::set<std::string> ids;
+    for (const auto& a : risk) ids.insert(a.container_id);
+    at_risk_count.store(static_cast<int>(ids.size()));
+    if (ids == at_risk_ids) return;
+    const bool turned = ids.empty() != at_risk_ids.empty();
+    if (!turned && now - last_risk_log_s < 6 * 3600.0) return;  // the set kept for the next
+    at_risk_ids = ids;
+    last_risk_log_s = now;
+    if (risk.empty()) {
+      IWM_LOG_INFO("capacity_sufficient", "day={:.2f}", now / 86400.0);
+      progress(run, "scheduler: capacity suffices again: every container is reached before RAW");
+      return;
+    }
+    std::ostringstream os;
+    os.precision(3);
+    for (std::size_t i = 0; i < risk.size() && i < 8; ++i) {
+      os << (i ? "; " : "") << risk[i].container_id << " reaches RAW at day "
+         << risk[i].reaches_raw_s / 86400.0 << ", earliest visit day "
+         << risk[i].earliest_visit_s / 86400.0;
+    }
+    if (risk.size() > 8) os << "; and " << risk.size() - 8 << " more";
+    IWM_LOG_WARN("capacity_short", "day={:.2f} at_risk={} {}", now / 86400.0, risk.size(),
+                 os.str());
+    progress(run, "scheduler: capacity short: " + std::to_string(risk.size()) +
+                      " container(s) at risk: " + os.str());
+  }
   std::string visit_ugv;  // the UGV of the visit in progress (its missions and commands)
   double started_wall_s = wall_s();
   double last_no_ugv_log_s = wall_s();  // the first report 30 s in (time to hear the UGVs)
@@ -470,6 +516,7 @@ struct SchedulerNode::Impl {
     h.counter("rejects.irrigation_reports",
               [this] { return static_cast<double>(irrigation_rejects.load()); });
     h.counter("fleet.ugvs_answering", [this] { return static_cast<double>(ugvs_answering.load()); });
+    h.counter("capacity.at_risk", [this] { return static_cast<double>(at_risk_count.load()); });
     h.counter("database.writable", [this] { return database_ok.load() ? 1.0 : 0.0; });
     h.start();
   }
@@ -1170,6 +1217,7 @@ RunSummary SchedulerNode::run(const RunOptions& run) {
         }
       }
 
+      m.check_capacity(run, now);
       if (!visit && wall_s() - last_idle_note > 20.0) {
         // Between visits the sim clock runs on: say where the season is and what comes next.
         const auto next = m.scheduler->plan(now, 7 * 86400.0);

@@ -1,5 +1,7 @@
 #include "iwm/scheduler/scheduler.hpp"
 
+#include "iwm/scheduler/visit_queue.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -7,6 +9,8 @@
 #include <cmath>
 #include <tuple>
 #include <limits>
+#include <map>
+#include <set>
 #include <sstream>
 
 namespace iwm::scheduler {
@@ -479,6 +483,33 @@ std::optional<std::string> Scheduler::due_now(
     }
   }
   return best;
+}
+
+std::vector<Scheduler::AtRiskVisit> Scheduler::at_risk(
+    double now_s, double period_s, double horizon_s,
+    const std::function<int(const std::string&)>& workstation_of) const {
+  std::map<int, std::vector<QueueDeadline>> queues;
+  for (std::size_t i = 0; i < gh_.containers.size(); ++i) {
+    const auto& id = gh_.containers[i].id;
+    if (rows_.at(id).location != "slot" || operator_blocked(id, now_s)) continue;
+    const auto& b = beliefs_.at(id);
+    const double etc = b.etc_mm_per_day(now_s);  // Kc Ks ET0 x the learned scale
+    push_rounds(queues[workstation_of ? workstation_of(id) : 0], i, b.time_reaching_raw_s(0.0),
+                etc > 0.0 ? b.spec().raw_mm() / etc * 86400.0 : 0.0, now_s, horizon_s,
+                period_s);
+  }
+  std::vector<AtRiskVisit> out;
+  std::set<std::size_t> seen;
+  for (auto& [w, q] : queues) {
+    std::vector<LateVisit> late;
+    edf_slack(q, now_s, period_s, &late);
+    for (const auto& l : late) {
+      if (seen.insert(l.index).second) {
+        out.push_back({gh_.containers[l.index].id, l.deadline_s, l.start_s});
+      }
+    }
+  }
+  return out;
 }
 
 std::vector<PlannedVisit> Scheduler::plan(double now_s, double horizon_s) const {

@@ -12,6 +12,7 @@
 
 #include "iwm/common/config.hpp"
 #include "iwm/scheduler/sensing_chain.hpp"
+#include "iwm/scheduler/visit_queue.hpp"
 #include "iwm/sim/config.hpp"
 
 namespace iwm::scheduler {
@@ -142,35 +143,6 @@ class Fleet {
   std::vector<double> ugv_free_, ws_free_;
 };
 
-/// Earliest-deadline-first over one workstation's containers: the slack before the first of
-/// them must start so that every one starts by its deadline, visits one `period_s` apart.
-/// Adds to `late` the deadlines the queue cannot meet (their position's start after them).
-struct Deadline {
-  double deadline_s;
-  std::size_t index;
-  double depleted_frac = 0.0;  ///< D / RAW now: of equal deadlines (both due now) the driest first
-};
-struct Late {
-  std::size_t index;
-  double deadline_s, start_s;
-};
-double edf_slack(std::vector<Deadline>& d, double now, double period_s, std::vector<Late>* late) {
-  std::sort(d.begin(), d.end(), [](const Deadline& a, const Deadline& b) {
-    if (a.deadline_s != b.deadline_s) return a.deadline_s < b.deadline_s;
-    if (a.depleted_frac != b.depleted_frac) return a.depleted_frac > b.depleted_frac;
-    return a.index < b.index;
-  });
-  double slack = std::numeric_limits<double>::infinity();
-  for (std::size_t j = 0; j < d.size(); ++j) {
-    const double start = now + static_cast<double>(j) * period_s;
-    slack = std::min(slack, d[j].deadline_s - start);
-    if (late != nullptr && start > d[j].deadline_s) {
-      late->push_back({d[j].index, d[j].deadline_s, start});
-    }
-  }
-  return slack;
-}
-
 }  // namespace
 
 SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base) {
@@ -281,35 +253,26 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
   // before it reaches RAW (planner: its belief's mean; oracle: the truth). One record per
   // episode, closed by its next visit.
   std::set<std::string> open_risk;
-  const auto flag_late = [&](const std::vector<Late>& late, double now) {
-    for (const auto& l : late) {
-      const std::string& id = gh.containers[l.index].id;
-      if (!open_risk.insert(id).second) continue;
-      r.at_risk.push_back({id, now, l.deadline_s, l.start_s});
-    }
+  const auto flag = [&](const std::string& id, double now, double reaches_s, double start_s) {
+    if (open_risk.insert(id).second) r.at_risk.push_back({id, now, reaches_s, start_s});
   };
-  // Each container's deadlines over the horizon: the first, then one per refill interval
-  // (refilled at its deadline, it is due again a whole interval later), so that the queue
-  // counts the visits the next days will bring too.
+  // The queue counts the visits of the next three days (visit_queue.hpp).
   const double horizon_s = 3 * 86400.0;
-  const auto push_rounds = [&](std::vector<Deadline>& g, std::size_t i, double first,
-                               double interval_s, double now, double depleted_frac) {
-    g.push_back({first, i, depleted_frac});
-    if (!(interval_s > o.step_s) || !std::isfinite(first)) return;
-    for (double d = first + interval_s; d < now + horizon_s; d += interval_s) g.push_back({d, i});
-  };
+  const auto workstation_of = [&](const std::string& id) { return fleet.workstation_of(id); };
+  // The oracle's: the truth reaching RAW.
   const auto check_risk =
       [&](const std::function<std::pair<double, double>(std::size_t)>& deadline_of, double now) {
-        std::vector<std::vector<Deadline>> groups(static_cast<std::size_t>(fleet.workstations()));
+        std::vector<std::vector<QueueDeadline>> groups(
+            static_cast<std::size_t>(fleet.workstations()));
         for (std::size_t i = 0; i < gh.containers.size(); ++i) {
           const auto [first, interval] = deadline_of(i);
           push_rounds(groups[static_cast<std::size_t>(fleet.workstation_of(gh.containers[i].id))],
-                      i, first, interval, now, 0.0);
+                      i, first, interval, now, horizon_s, o.step_s);
         }
         for (auto& g : groups) {
-          std::vector<Late> late;
+          std::vector<LateVisit> late;
           edf_slack(g, now, period_s, &late);
-          flag_late(late, now);
+          for (const auto& l : late) flag(gh.containers[l.index].id, now, l.deadline_s, l.start_s);
         }
       };
   double next_risk_check = world.now_s();
@@ -429,15 +392,10 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
         open_risk.erase(*id);
         visit_planner(*id, now);
       }
-      if (now >= next_risk_check) {
-        check_risk(
-            [&](std::size_t i) {
-              const auto& b = sched.belief(gh.containers[i].id);
-              const double etc = b.etc_mm_per_day(now);  // Kc Ks ET0 x the learned scale
-              return std::pair{b.time_reaching_raw_s(0.0),
-                               etc > 0.0 ? b.spec().raw_mm() / etc * 86400.0 : 0.0};
-            },
-            now);
+      if (now >= next_risk_check) {  // the belief's mean reaching RAW out of the queue's reach
+        for (const auto& a : sched.at_risk(now, period_s, horizon_s, workstation_of)) {
+          flag(a.container_id, now, a.reaches_raw_s, a.earliest_visit_s);
+        }
         next_risk_check = now + 3600.0;
       }
     } else if (o.policy == "timer") {
@@ -459,12 +417,14 @@ SeasonResult simulate_season(const SeasonOptions& o, const SchedulerParams& base
             eto_cum[static_cast<std::size_t>(h)] +
             world.eto_between(now + h * 3600.0, now + (h + 1) * 3600.0);
       }
-      std::vector<std::vector<Deadline>> groups(static_cast<std::size_t>(fleet.workstations()));
+      std::vector<std::vector<QueueDeadline>> groups(
+          static_cast<std::size_t>(fleet.workstations()));
       for (std::size_t i = 0; i < truths.size(); ++i) {
         const auto& t = truths[i];
         push_rounds(groups[static_cast<std::size_t>(fleet.workstation_of(t.container_id))], i,
                     oracle_deadline(t, now, o.oracle_margin_raw_frac),
-                    oracle_interval(t, o.oracle_margin_raw_frac), now, t.depletion_mm / t.raw_mm);
+                    oracle_interval(t, o.oracle_margin_raw_frac), now, horizon_s, o.step_s,
+                    t.depletion_mm / t.raw_mm);
       }
       if (now >= next_risk_check) {  // at risk: the truth's RAW itself out of the queue's reach
         check_risk(

@@ -116,6 +116,23 @@ class Scheduler {
       double now_s, const std::function<bool(const std::string&)>& eligible) const;
   std::vector<PlannedVisit> plan(double now_s, double horizon_s) const;
 
+  /// A container the queue of visits cannot reach before its belief's mean reaches RAW.
+  struct AtRiskVisit {
+    std::string container_id;
+    /// When its belief's mean reaches RAW (simulated s); for a later round of the horizon, again
+    /// after the refills at the deadlines before it.
+    double reaches_raw_s = 0;
+    double earliest_visit_s = 0;  ///< the earliest the queue could start its visit
+  };
+  /// Capacity: earliest deadline first over the containers in their slots (an operator's pause
+  /// or skip leaves one out), each due when its belief's mean reaches RAW and again one refill
+  /// interval (RAW / ETc) later over the next `horizon_s`, visits `period_s` apart from now,
+  /// one queue per workstation (`workstation_of`; null: one). One record per container (its
+  /// first deadline missed), workstation by workstation; empty when capacity suffices.
+  std::vector<AtRiskVisit> at_risk(
+      double now_s, double period_s, double horizon_s = 3 * 86400.0,
+      const std::function<int(const std::string&)>& workstation_of = nullptr) const;
+
   /// Assessment and decision for a visit's findings; assimilates the assessment into the
   /// belief and records both. The assessment removes the container's learned feel/appearance
   /// offsets (from its earlier visits), then learns from this visit's measurements and
