@@ -12,15 +12,18 @@ const std::string kConfig = std::string(IWM_TEST_CONFIG_DIR) + "/iwm.yaml";
 
 SchedulerParams shipped() { return scheduler_params_from(scheduler_schema().load_file(kConfig)); }
 
-SeasonResult run(const std::string& policy) {
+// The short season of these tests: 8 containers, 10 days, seed 5.
+SeasonOptions short_season(const std::string& policy = "planner") {
   SeasonOptions o;
   o.containers = 8;
   o.days = 10;
   o.seed = 5;
   o.policy = policy;
   o.config_file = kConfig;
-  return simulate_season(o, shipped());
+  return o;
 }
+
+SeasonResult run(const std::string& policy) { return simulate_season(short_season(policy), shipped()); }
 
 TEST(Season, PlannerKeepsPlantsOutOfStressWithLessWaterThanTheTimer) {
   const auto planner = run("planner");
@@ -151,11 +154,7 @@ TEST(SensingChain, ContainersShareGeometriesAndKeepTheirOwnSoil) {
 // On a season both ways: sharing two geometries among eight pots changes the plan and the
 // assessments little, and perceives a fraction of the geometries.
 TEST(Season, SharedGeometriesChangeThePlanAndTheAssessmentsLittle) {
-  SeasonOptions o;
-  o.containers = 8;
-  o.days = 10;
-  o.seed = 5;
-  o.config_file = kConfig;
+  SeasonOptions o = short_season();
   const auto own = simulate_season(o, shipped());
   o.shared_geometries = 2;
   const auto shared = simulate_season(o, shipped());

@@ -84,3 +84,34 @@ TEST(SchedulerAtRisk, SaysWhichContainersTheQueueCannotReachAndWhen) {
 
 }  // namespace
 }  // namespace iwm::scheduler
+
+#include "iwm/scheduler/report.hpp"
+
+namespace iwm::scheduler {
+namespace {
+
+// `iwm_scheduler plan` ends with the capacity: sufficient for a few pots at the shipped pace,
+// short with the containers and days when a visit takes two hours of the workstation.
+TEST(PlanTable, SaysWhetherTheQueueReachesEveryContainer) {
+  {
+    Store store(":memory:");
+    Scheduler s(common::make_greenhouse(4, 2), SchedulerParams{}, store);
+    EXPECT_GE(s.visit_period_s(), s.params().planner.service_s);
+    const std::string t = plan_table(s, 0.0, 86400.0);
+    EXPECT_NE(t.find("capacity: every container is reached"), std::string::npos) << t;
+  }
+  Store store(":memory:");
+  SchedulerParams slow;
+  slow.planner.service_s = 7200.0;
+  Scheduler s(common::make_greenhouse(40, 2), slow, store);
+  const auto risk = s.at_risk(0.0, s.visit_period_s());
+  ASSERT_FALSE(risk.empty());
+  const std::string t = plan_table(s, 0.0, 86400.0);
+  EXPECT_NE(t.find("capacity short: " + std::to_string(risk.size()) + " container(s) at risk"),
+            std::string::npos)
+      << t;
+  EXPECT_NE(t.find("  " + risk.front().container_id + "  reaches RAW day"), std::string::npos) << t;
+}
+
+}  // namespace
+}  // namespace iwm::scheduler

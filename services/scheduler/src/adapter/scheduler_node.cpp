@@ -206,12 +206,8 @@ struct SchedulerNode::Impl {
     if (now < next_risk_check_s) return;
     next_risk_check_s = now + 3600.0;
     // One visit at a time holds the workstation and its UGV for the trip both ways and the
-    // service: the queue's pace is the longest of them.
-    double period_s = params.planner.service_s;
-    for (const auto& c : scheduler->greenhouse().containers) {
-      period_s = std::max(period_s, scheduler->visit_duration_s(c.id));
-    }
-    const auto risk = scheduler->at_risk(now, period_s);
+    // service.
+    const auto risk = scheduler->at_risk(now, scheduler->visit_period_s());
     std::set<std::string> ids;
     for (const auto& a : risk) ids.insert(a.container_id);
     at_risk_count.store(static_cast<int>(ids.size()));

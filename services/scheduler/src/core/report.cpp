@@ -104,6 +104,19 @@ std::string plan_table(const Scheduler& s, double now_s, double horizon_s) {
     os << "  day " << day(v.start_s) << "  " << v.container_id << "  (due day " << day(v.due_s)
        << ": " << v.reason << ")\n";
   }
+  // Capacity over the next three days, one visit at a time (as the node checks it).
+  const auto risk = s.at_risk(now_s, s.visit_period_s());
+  if (risk.empty()) {
+    os << "capacity: every container is reached before its belief reaches RAW (one visit per "
+       << fmt("%.0f", s.visit_period_s()) << " s)\n";
+  } else {
+    os << "capacity short: " << risk.size() << " container(s) at risk (one visit per "
+       << fmt("%.0f", s.visit_period_s()) << " s):\n";
+    for (const auto& a : risk) {
+      os << "  " << a.container_id << "  reaches RAW day " << day(a.reaches_raw_s)
+         << ", earliest visit day " << day(a.earliest_visit_s) << "\n";
+    }
+  }
   return os.str();
 }
 

@@ -454,6 +454,12 @@ double Scheduler::visit_duration_s(const std::string& id) const {
   return 2.0 * d / params_.ugv_speed_m_s + params_.planner.service_s;
 }
 
+double Scheduler::visit_period_s() const {
+  double p = params_.planner.service_s;
+  for (const auto& c : gh_.containers) p = std::max(p, visit_duration_s(c.id));
+  return p;
+}
+
 std::optional<std::string> Scheduler::due_now(
     double now_s, const std::function<bool(const std::string&)>& eligible) const {
   if (schedule_paused_) return std::nullopt;  // an operator paused the schedule

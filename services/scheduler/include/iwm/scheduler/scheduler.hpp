@@ -232,6 +232,10 @@ class Scheduler {
   const ContainerRow& row(const std::string& id) const;
   /// Duration of a visit of `id` in the plan (travel at ugv_speed plus service), s.
   double visit_duration_s(const std::string& id) const;
+  /// The pace of one visit at a time (one workstation, its UGV held for the trip both ways):
+  /// the longest visit_duration_s, at least planner.service_s. at_risk's `period_s` for the
+  /// node and `iwm_scheduler plan`.
+  double visit_period_s() const;
 
  private:
   void persist(const std::string& id);
