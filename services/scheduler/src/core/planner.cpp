@@ -11,25 +11,22 @@ double Planner::due_s(const WaterBalance& b, double last_visit_s) const {
   const double now = b.state().time_s;
   const double earliest = last_visit_s < 0 ? now : last_visit_s + params_.min_revisit_s;
   if (b.sigma_mm() > params_.max_sigma_mm) return std::max(now, earliest);
+  // The belief's sigma keeps growing until the visit; the due time where sigma crosses the
+  // bound is approximated by the variance growth rate of the water balance.
   const double reach = b.time_reaching_raw_s(params_.k_sigma);
   return std::max(std::max(reach - params_.lead_s, earliest), now);
 }
 
 std::pair<double, std::string> Planner::due(const WaterBalance& b, double last_visit_s) const {
-  const double now = b.state().time_s;
-  const double earliest = last_visit_s < 0 ? now : last_visit_s + params_.min_revisit_s;
   std::ostringstream why;
   why.precision(3);
   if (b.sigma_mm() > params_.max_sigma_mm) {
     why << "uncertain: sigma " << b.sigma_mm() << " mm > " << params_.max_sigma_mm << " mm";
-    return {std::max(now, earliest), why.str()};
+  } else {
+    why << "forecast reaches RAW (" << b.spec().raw_mm() << " mm) at day "
+        << b.time_reaching_raw_s(params_.k_sigma) / 86400.0;
   }
-  const double reach = b.time_reaching_raw_s(params_.k_sigma);
-  // The belief's sigma keeps growing until the visit; the due time where sigma crosses the
-  // bound is approximated by the variance growth rate of the water balance.
-  const double due = std::max(reach - params_.lead_s, earliest);
-  why << "forecast reaches RAW (" << b.spec().raw_mm() << " mm) at day " << reach / 86400.0;
-  return {std::max(due, now), why.str()};
+  return {due_s(b, last_visit_s), why.str()};
 }
 
 std::vector<PlannedVisit> Planner::plan(const std::vector<const WaterBalance*>& beliefs,

@@ -256,10 +256,10 @@ SensingChain::SensingChain(const std::string& config_file, std::uint64_t seed, i
   m.T_base_camera = arm::observation_flange_pose(m.ws) * m.ws.T_flange_camera;
   m.image.assign(3 * static_cast<std::size_t>(m.cam.intrinsics.width) * m.cam.intrinsics.height, 0);
   soil_surface::warm_up_colour_conversion();
-  // Last, so that a constructor that threw has changed nothing.
   // A season is one core's work: OpenCV's pool would wake a second thread for each visit's
   // colour conversion of a few thousand pixels (and, pinned to one core, spin against it:
-  // 34.6 s instead of 27 s for 1,000 pots).
+  // 34.6 s instead of 27 s for 1,000 pots). Set last, so that a constructor that threw has
+  // changed nothing.
   m.cv_threads_before = cv::getNumThreads();
   cv::setNumThreads(1);
 }

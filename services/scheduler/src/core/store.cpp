@@ -13,7 +13,7 @@ namespace iwm::scheduler {
 
 namespace {
 
-// A prepared statement with positional binds; throws StoreError with the SQL's message.
+// Throws StoreError with the SQL's message.
 sqlite3_stmt* prepare(sqlite3* db, const char* sql) {
   sqlite3_stmt* st = nullptr;
   if (sqlite3_prepare_v2(db, sql, -1, &st, nullptr) != SQLITE_OK) {
@@ -43,6 +43,7 @@ struct Store::Statements {
 
 namespace {
 
+// A prepared statement with positional binds; throws StoreError with the SQL's message.
 class Stmt {
  public:
   /// The cached statement of `sql`, reset and unbound; a fresh one (finalized after) when that
