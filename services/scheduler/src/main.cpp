@@ -290,19 +290,16 @@ int main(int argc, char** argv) {
       season.config_file =
           opts.config_file.empty() ? common::config_dir() + "/iwm.yaml" : opts.config_file;
       const auto season_params = schema.load_file(season.config_file);
-      if (season.policy == "planner" && !season.shared_geometries &&
-          !season.greenhouse_from_config &&
-          season.containers > scheduler::SeasonOptions::kOwnGeometriesUpTo) {
-        std::cerr << "simulate-season: " << season.containers
-                  << " containers: the sensing shares "
-                  << scheduler::SeasonOptions::kAutoSharedGeometries
-                  << " perceived geometries among them (--geometries 0: one each)\n";
-      }
       const auto wall0 = std::chrono::steady_clock::now();
       const auto r =
           scheduler::simulate_season(season, scheduler::scheduler_params_from(season_params));
       const double wall_s =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      if (!season.shared_geometries && r.sensing.geometries > 0) {  // the default chose it
+        std::cerr << "simulate-season: " << r.containers << " containers: the sensing shared "
+                  << r.sensing.geometries
+                  << " perceived geometries among them (--geometries 0: one each)\n";
+      }
       nlohmann::json j{{"policy", r.policy},         {"containers", r.containers},
                        {"days", season.days},         {"seed", season.seed},
                        {"eto_mm_per_day", r.eto_mm_per_day},
