@@ -9,6 +9,7 @@
 #include <limits>
 #include <set>
 
+#include "iwm/scheduler/report.hpp"
 #include "iwm/scheduler/scheduler.hpp"
 
 namespace iwm::scheduler {
@@ -81,14 +82,6 @@ TEST(SchedulerAtRisk, SaysWhichContainersTheQueueCannotReachAndWhen) {
   ASSERT_EQ(s.take_operator_command(pause, now).status, "executed");
   for (const auto& a : s.at_risk(now, 86400.0)) EXPECT_NE(a.container_id, paused);
 }
-
-}  // namespace
-}  // namespace iwm::scheduler
-
-#include "iwm/scheduler/report.hpp"
-
-namespace iwm::scheduler {
-namespace {
 
 // `iwm_scheduler plan` ends with the capacity: sufficient for a few pots at the shipped pace,
 // short with the containers and days when a visit takes two hours of the workstation.
