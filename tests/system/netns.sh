@@ -86,15 +86,8 @@ sys_setup() {
   trap 'exit 143' TERM
   ip netns add "$SYS_WS" || sys_fail "cannot create namespace $SYS_WS"
   ip netns add "$SYS_UGV" || sys_fail "cannot create namespace $SYS_UGV"
-  ip link add "$SYS_VETH_WS" type veth peer name "$SYS_VETH_UGV" || sys_fail "cannot create veth"
-  ip link set "$SYS_VETH_WS" netns "$SYS_WS"
-  ip link set "$SYS_VETH_UGV" netns "$SYS_UGV"
-  ip -n "$SYS_WS" addr add "$SYS_WS_IP/24" dev "$SYS_VETH_WS"
-  ip -n "$SYS_UGV" addr add "$SYS_UGV_IP/24" dev "$SYS_VETH_UGV"
-  local ns
-  for ns in "$SYS_WS" "$SYS_UGV"; do ip -n "$ns" link set lo up; done
-  ip -n "$SYS_WS" link set "$SYS_VETH_WS" up
-  ip -n "$SYS_UGV" link set "$SYS_VETH_UGV" up
+  ip -n "$SYS_WS" link set lo up
+  sys_veth "$SYS_WS" "$SYS_VETH_WS" "$SYS_WS_IP" "$SYS_UGV" "$SYS_VETH_UGV" "$SYS_UGV_IP"
   ip -n "$SYS_UGV" route get "$SYS_WS_IP" 2>/dev/null | grep -q "dev $SYS_VETH_UGV" ||
     sys_fail "no route over the veth from $SYS_UGV to $SYS_WS_IP"
   # Counters of every packet over the link, and a (yet empty) chain for loss and cuts.
@@ -118,6 +111,20 @@ table inet iwm_link {
 NFT
 }
 
+# sys_veth NS_A DEV_A IP_A NS_B DEV_B IP_B: a veth pair between two namespaces, each end with
+# its /24 address and up, and the loopback of NS_B up.
+sys_veth() {
+  local ns_a="$1" dev_a="$2" ip_a="$3" ns_b="$4" dev_b="$5" ip_b="$6"
+  ip link add "$dev_a" type veth peer name "$dev_b" || sys_fail "cannot create veth $dev_a"
+  ip link set "$dev_a" netns "$ns_a"
+  ip link set "$dev_b" netns "$ns_b"
+  ip -n "$ns_a" addr add "$ip_a/24" dev "$dev_a"
+  ip -n "$ns_b" addr add "$ip_b/24" dev "$dev_b"
+  ip -n "$ns_b" link set lo up
+  ip -n "$ns_a" link set "$dev_a" up
+  ip -n "$ns_b" link set "$dev_b" up
+}
+
 # sys_add_host NAME INDEX (after sys_setup): a third host, namespace iwm-ugv-bNAME, joined to
 # the workstation by a veth of its own (10.77.INDEX.0/24); it reaches the workstation's first
 # address ($SYS_WS_IP, the discovery server's) through it. Sets $SYS_H3, $SYS_H3_IP and
@@ -127,20 +134,12 @@ sys_add_host() {
   SYS_H3="iwm-ugv-b$name"
   SYS_VETH_H3_WS="iwmx$name"
   SYS_VETH_H3="iwmy$name"
-  local veth_h3="$SYS_VETH_H3"
   local ws_ip="10.77.$index.1"
   SYS_H3_IP="10.77.$index.2"
   ip netns add "$SYS_H3" || sys_fail "cannot create namespace $SYS_H3"
-  ip link add "$SYS_VETH_H3_WS" type veth peer name "$veth_h3" || sys_fail "cannot create veth"
-  ip link set "$SYS_VETH_H3_WS" netns "$SYS_WS"
-  ip link set "$veth_h3" netns "$SYS_H3"
-  ip -n "$SYS_WS" addr add "$ws_ip/24" dev "$SYS_VETH_H3_WS"
-  ip -n "$SYS_H3" addr add "$SYS_H3_IP/24" dev "$veth_h3"
-  ip -n "$SYS_H3" link set lo up
-  ip -n "$SYS_WS" link set "$SYS_VETH_H3_WS" up
-  ip -n "$SYS_H3" link set "$veth_h3" up
+  sys_veth "$SYS_WS" "$SYS_VETH_H3_WS" "$ws_ip" "$SYS_H3" "$SYS_VETH_H3" "$SYS_H3_IP"
   ip -n "$SYS_H3" route add "$SYS_WS_IP/32" via "$ws_ip" || sys_fail "no route from $SYS_H3 to $SYS_WS_IP"
-  ip -n "$SYS_H3" route get "$SYS_WS_IP" 2>/dev/null | grep -q "dev $veth_h3" ||
+  ip -n "$SYS_H3" route get "$SYS_WS_IP" 2>/dev/null | grep -q "dev $SYS_VETH_H3" ||
     sys_fail "no route over the veth from $SYS_H3 to $SYS_WS_IP"
 }
 
